@@ -10,7 +10,7 @@ import pytest
 from sphverify.methods import solve
 from sphverify.scene import make_scene
 from sphverify.stellar import lane_emden, radiative_star, structure_residuals
-from sphverify.stellar.radiative import eddington_beta
+from sphverify.stellar import eddington_beta
 from sphverify.stellar.structure import adiabatic_gradient
 
 A_RAD = 1e-3      # 1 - beta ~ 1e-5 to 6e-5 in the default star: a small but resolved effect

@@ -7,7 +7,7 @@ from typing import Any, Mapping
 
 from sphverify.scene import Band, Scene, choice, positive, register_scene
 from sphverify.stellar.lane_emden import CLOSED_FORM_INDICES, closed_form
-from sphverify.stellar.radiative import DEFAULT_STAR, SURFACES
+from sphverify.stellar import DEFAULT_STAR, SURFACES
 
 #: resolution k means integrator rtol = 10^-k (see sphverify.stellar.solver)
 LE_RESOLUTIONS = (4, 6, 8, 10, 12)

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from sphverify.stellar.lane_emden import lane_emden
-from sphverify.stellar.radiative import DEFAULT_STAR, radiative_star, structure_residuals
+from sphverify.stellar import DEFAULT_STAR, radiative_star, structure_residuals
 
 __all__ = ["stellar_section"]
 

@@ -18,7 +18,7 @@ from sphverify.methods import register_method
 from sphverify.scene import Scene
 from sphverify.solution import Cost, Solution
 from sphverify.stellar.lane_emden import lane_emden
-from sphverify.stellar.radiative import radiative_star
+from sphverify.stellar import radiative_star
 
 __all__ = ["solve_ode", "N_POINTS", "tolerance", "cell_centres"]
 
