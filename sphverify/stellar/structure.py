@@ -202,7 +202,15 @@ def envelope_index(laws: StarLaws) -> float:
 
     For :math:`m = M`, :math:`L = L_s` and :math:`\\kappa = \\kappa_0\\rho^a T^b`,
     :math:`dP/dT = 64\\pi\\sigma G M T^3/(3\\kappa L)` integrates to
-    :math:`P^{1+a} \\propto T^{4+a-b}` (Kippenhahn et al. 2012, section 11.2; Kramers: 4.25).
+    :math:`P^{1+a} \\propto T^{4+a-b}` (Kippenhahn et al. 2012, section 11.2), so
+    :math:`n_e = (4 + a - b)/(1 + a) - 1 = (3 - b)/(1 + a)`; for Kramers (:math:`a = 1`,
+    :math:`b = -3.5`) :math:`n_e = 3.25`, i.e. :math:`P \\propto T^{4.25}`.
+
+    Examples
+    --------
+    >>> envelope_index(StarLaws(G=1.0, mu=1.0, gas_constant=1.0, sigma=1.0, kappa0=1.0,
+    ...                         a=1.0, b=-3.5, eps0=1.0, lam=1.0, nu=4.0))
+    3.25
     """
     return (4.0 + laws.a - laws.b) / (1.0 + laws.a) - 1.0
 
