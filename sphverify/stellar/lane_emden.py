@@ -350,6 +350,15 @@ def lane_emden(n: float, rtol: float = 1e-13, xi_max: float = XI_MAX_N5) -> Poly
     ------
     ValueError
         If ``n`` is outside [0, 5] or not a number, or ``rtol`` is not in [1e-13, 1e-1].
+
+    Examples
+    --------
+    The n = 0 sphere of uniform density has :math:`\\theta = 1 - \\xi^2/6`, so its surface
+    is at :math:`\\xi_1 = \\sqrt{6}`:
+
+    >>> poly = lane_emden(0)
+    >>> round(poly.xi1**2, 10), round(float(poly.theta(1.0)), 10)
+    (6.0, 0.8333333333)
     """
     n = _check_index(n)
     if not (RTOL_MIN * (1 - 1e-12) <= rtol <= 0.1):
