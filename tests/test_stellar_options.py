@@ -1,4 +1,4 @@
-"""Radiative star options: radiation pressure and the photospheric surface (issue 5)."""
+"""Radiative star options: radiation pressure and the photospheric surface."""
 
 from __future__ import annotations
 
@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy.integrate import quad
 
 from sphverify.methods import solve
 from sphverify.scene import make_scene
@@ -37,17 +38,32 @@ def photospheric():
 # ---- radiation pressure -----------------------------------------------------------------------
 
 @pytest.mark.parametrize("route", ["shooting", "bvp"])
-def test_zero_radiation_constant_changes_nothing(route):
-    # a_rad = 0 takes the pure-gas branch of the equation of state: bitwise the same model
-    off, default = radiative_star(route=route, a_rad=0.0), radiative_star(route=route)
-    for name in ("r", "m", "P", "T", "L", "rho", "grad_rad", "kappa", "eps"):
-        assert np.array_equal(getattr(off, name), getattr(default, name)), name
-    assert np.all(off.beta == 1.0) and np.all(off.grad_ad == 0.4)
+def test_without_radiation_beta_is_one_and_grad_ad_two_fifths(route):
+    # a_rad = 0 (the default): no radiation pressure, so P_gas/P = 1 and the adiabatic
+    # gradient is the monatomic ideal gas's (gamma - 1)/gamma = 2/5 at every point
+    gas = radiative_star(route=route)
+    assert np.all(gas.beta == 1.0) and np.all(gas.grad_ad == 0.4)
+
+
+def test_radiation_effect_is_linear_in_a_rad(radiating):
+    # the a_rad = 0 model (the equation of state's pure-gas branch) must be the limit of the
+    # radiating ones: to first order in 1 - beta ~ 1e-5 every change is proportional to
+    # a_rad, so a tenth of A_RAD gives a tenth of the change. Measured ratios 10 to within
+    # 6e-5 to 1.1e-4 (eigenvalues) and 6.5e-5 (1 - beta, pointwise), the second-order term;
+    # bound 1e-3, 10x the largest
+    gas, strong = radiative_star(), radiating["shooting"]
+    weak = radiative_star(a_rad=A_RAD / 10.0)
+    for q in ("P_c", "T_c", "L_s", "eps0"):
+        change = getattr(strong, q) / getattr(gas, q) - 1.0
+        ratio = change / (getattr(weak, q) / getattr(gas, q) - 1.0)
+        assert abs(ratio / 10.0 - 1.0) < 1e-3, q
+    ratio = (1.0 - strong.beta[:-1]) / (1.0 - weak.beta[:-1])
+    assert np.max(np.abs(ratio / 10.0 - 1.0)) < 1e-3
 
 
 @pytest.mark.parametrize("quantity", ["P_c", "T_c", "L_s", "eps0"])
 def test_routes_agree_with_radiation(radiating, quantity):
-    # the issue's 1e-6; measured 1e-9 to 6e-9 (envelope starts at different depths)
+    # bound 1e-6; measured 1e-9 to 6e-9 (envelope starts at different depths)
     a, b = (getattr(radiating[k], quantity) for k in ("shooting", "bvp"))
     assert abs(a / b - 1) < 1e-6
 
@@ -62,7 +78,7 @@ def test_route_profiles_agree_with_radiation(radiating, field):
 @pytest.mark.parametrize("route", ["shooting", "bvp"])
 @pytest.mark.parametrize("equation", ["hydrostatic", "radiative"])
 def test_residuals_with_radiation(radiating, route, equation):
-    # the issue's bound; measured <= 5e-8 (the radiative-transfer one of the bvp route)
+    # bound 1e-6; measured <= 5e-8 (the radiative-transfer one of the bvp route)
     assert structure_residuals(radiating[route])[equation] < 1e-6
 
 
@@ -95,11 +111,19 @@ def test_beta_in_the_envelope_follows_the_envelope_index(radiating):
 
 
 def test_adiabatic_gradient_of_the_mixture(radiating):
-    # limits of the gas + radiation gradient (Kippenhahn et al. 2012, chapter 13)
+    # limits of the gas + radiation gradient (Kippenhahn et al. 2012, chapter 13): the
+    # monatomic gas's 2/5 and the photon gas's 1/4 (gamma = 4/3)
     assert adiabatic_gradient(1.0) == 0.4 and adiabatic_gradient(0.0) == 0.25
     star = radiating["shooting"]
     assert np.all(star.grad_ad < 0.4)
-    assert np.array_equal(star.convective, star.grad_rad > star.grad_ad)
+    # on the star, the unsimplified form of Kippenhahn et al. (2012, chapter 13),
+    # [1 + (1-beta)(4+beta)/beta^2]/[5/2 + 4(1-beta)(4+beta)/beta^2], with beta from the
+    # model's own P and T, beta = 1 - a_rad T^4/(3P) (the surface row, P = 0, excluded);
+    # the two forms agree to rounding (measured 2.8e-16, five units in the last place of 0.4;
+    # bound 2e-15)
+    beta = 1.0 - A_RAD * star.T[:-1] ** 4 / (3.0 * star.P[:-1])
+    x = (1.0 - beta) * (4.0 + beta) / beta**2
+    assert np.max(np.abs(star.grad_ad[:-1] - (1.0 + x) / (2.5 + 4.0 * x))) < 2e-15
 
 
 @pytest.mark.parametrize("M", [1.0, 2.0])
@@ -129,17 +153,32 @@ def test_bad_radiation_constant_rejected(bad):
 # ---- photospheric surface ---------------------------------------------------------------------
 
 def test_photospheric_pressure(photospheric):
-    # P = (2/3) g/kappa at r = R: the surface row is the photosphere's own Newton solution
-    # (converged to 1e-12 in ln P), so the relation holds to rounding
+    # P kappa = (2/3) g at r = R, with Kramers kappa = kappa0 rho T^b and rho = mu P/(R_gas T)
+    # (a = 1, no radiation pressure), has the closed form P^2 = 2 g R_gas T^(1-b)/(3 mu kappa0):
+    # an independent check of the photosphere's Newton iteration in ln P_gas. Measured 2e-15;
+    # bound 1e-13, rounding of T^(1-b) and the square root
     s, p = photospheric, photospheric.params
+    assert p["a"] == 1.0 and p["a_rad"] == 0.0
     g = p["G"] * p["M"] / p["R"] ** 2
-    assert abs(s.P[-1] * s.kappa[-1] / (2.0 * g / 3.0) - 1) < 1e-8
+    closed = math.sqrt(2.0 * g * p["gas_constant"] * s.T[-1] ** (1.0 - p["b"])
+                       / (3.0 * p["mu"] * p["kappa0"]))
+    assert abs(s.P[-1] / closed - 1) < 1e-13
 
 
 def test_photospheric_temperature(photospheric):
-    # T^4 = L/(4 pi R^2 sigma) with L the surface luminosity eigenvalue
+    # T^4 = L/(4 pi R^2 sigma): the surface radiates what the interior generates, L = int eps
+    # dm, integrated here by adaptive quadrature of the dense profile (energy conservation,
+    # independent of the luminosity eigenvalue the surface row is computed from). Measured
+    # 4e-13; bound 5e-12, about 10x that (the quadrature asks for 1e-12)
     s, p = photospheric, photospheric.params
-    assert abs(s.T[-1] ** 4 * 4 * math.pi * p["R"] ** 2 * p["sigma"] / s.L_s - 1) < 1e-8
+
+    def dL(r):
+        f = s.profile(np.array([r]))
+        rho, T = f["rho"][0], f["T"][0]
+        return 4.0 * math.pi * r**2 * rho * s.eps0 * rho ** p["lam"] * T ** p["nu"]
+
+    generated, _ = quad(dL, 1e-9, p["R"] * (1 - 1e-9), limit=200, epsabs=0, epsrel=1e-12)
+    assert abs(s.T[-1] ** 4 * 4 * math.pi * p["R"] ** 2 * p["sigma"] / generated - 1) < 5e-12
 
 
 def test_photospheric_model_is_continuous_at_the_surface(photospheric):
