@@ -1,4 +1,4 @@
-"""Lane-Emden polytropes and the radiative-star ODE (issue 5; DESIGN.md 2.4)."""
+"""Lane-Emden polytropes and the radiative-star ODE (sphverify.stellar)."""
 
 from __future__ import annotations
 
@@ -133,7 +133,7 @@ def test_dimensional_profile_is_hydrostatic(n):
 @pytest.mark.parametrize("n", [1.0, 1.5, 3.0, 4.5])
 def test_polytropic_eos_reproduces_lane_emden(n):
     # the structure integrator (mass + hydrostatic equations) with P = K rho^(1+1/n):
-    # both sides are integrated at rtol 1e-12-1e-13, so 1e-8 is the issue's bound with margin
+    # both sides are integrated at rtol 1e-12-1e-13, so a bound of 1e-8 has a wide margin
     K, rho_c = 0.7, 2.0
     model = polytropic_structure(n, K, rho_c)
     poly = lane_emden(n)
@@ -166,10 +166,15 @@ def cno_star():
     return radiative_star(nu=HIGH_NU)
 
 
+#: bounds on the default star's residuals: 10x the measured values (mass 1.9e-10, hydrostatic
+#: 2.5e-10, energy 1.6e-10, radiative 5.2e-9), rounded up; the margin covers rounding
+#: differences between platforms, not a change of the model
+RESIDUAL_BOUNDS = {"mass": 2e-9, "hydrostatic": 3e-9, "energy": 2e-9, "radiative": 6e-8}
+
+
 @pytest.mark.parametrize("equation", ["mass", "hydrostatic", "energy", "radiative"])
 def test_structure_residuals(default_star, equation):
-    # the issue's bound; the measured residuals are ~1e-9 (finite-difference limited)
-    assert structure_residuals(default_star)[equation] < 1e-6
+    assert structure_residuals(default_star)[equation] < RESIDUAL_BOUNDS[equation]
 
 
 @pytest.mark.parametrize("equation", ["hydrostatic", "radiative"])
@@ -191,12 +196,17 @@ def test_luminosity_is_integral_of_energy_generation(default_star):
     assert abs(total / star.L_s - 1) < 1e-8
 
 
+#: shooting (rtol 1e-12) against collocation (tol 1e-9, a different envelope depth): 10x the
+#: measured relative differences (P_c 8.3e-12, T_c 1.3e-11, L_s 1.8e-13, eps0 5.8e-13),
+#: rounded up. L_s and eps0 agree far better than the collocation tolerance, so a change of
+#: solve_bvp's mesh could move them; the bound is meant to notice that
+ROUTE_BOUNDS = {"P_c": 9e-11, "T_c": 2e-10, "L_s": 2e-12, "eps0": 6e-12}
+
+
 @pytest.mark.parametrize("quantity", ["P_c", "T_c", "L_s", "eps0"])
 def test_routes_agree_on_eigenvalues(default_star, default_bvp, quantity):
-    # shooting (rtol 1e-12) vs collocation (tol 1e-9) with different envelope depths:
-    # the issue's bound is 1e-6, measured ~1e-11
     a, b = getattr(default_star, quantity), getattr(default_bvp, quantity)
-    assert abs(a / b - 1) < 1e-6
+    assert abs(a / b - 1) < ROUTE_BOUNDS[quantity]
 
 
 @pytest.mark.parametrize("field", ["rho", "T", "P", "m", "L"])
@@ -218,10 +228,46 @@ def test_high_nu_star_has_convective_core(cno_star):
     assert 0.0 < cno_star.convective_core_radius < 0.5
 
 
-def test_boundary_conditions(default_star):
-    s = default_star
-    assert (s.m[0], s.L[0], s.P[-1], s.T[-1]) == (0.0, 0.0, 0.0, 0.0)
-    assert s.m[-1] == s.params["M"] and s.L[-1] == s.L_s
+def test_centre_boundary_conditions(default_star):
+    # m(0) = L(0) = 0 on the integrated profile, not just in the centre row the solver writes:
+    # near the centre m = (4 pi/3) rho_c r^3 (1 + O(r^2)) and L/m = eps_c (1 + O(r^2)), with
+    # eps_c from the central rho and T. The relative deviations at 1e-3 and 1e-2 R (both past
+    # the series' end at 1e-4 R) are measured -9.31e-6 / -9.31e-4 (m) and -3.97e-5 / -3.96e-3
+    # (L/m): a ratio of 100 = (1e-2/1e-3)^2, so the profile tends to the boundary values as the
+    # series says
+    s, p = default_star, default_star.params
+    eps_c = s.eps0 * s.rho_c ** p["lam"] * s.T_c ** p["nu"]
+    deviations = []
+    for r in (1e-3, 1e-2):
+        f = s.profile(np.array([r]))
+        m_series = 4.0 * math.pi / 3.0 * s.rho_c * r**3
+        deviations.append((f["m"][0] / m_series - 1.0, f["L"][0] / f["m"][0] / eps_c - 1.0))
+    (dm_small, dl_small), (dm_large, dl_large) = deviations
+    # small, within 10x the measured values, at 1e-3 R
+    assert abs(dm_small) < 1e-4 and abs(dl_small) < 4e-4
+    # measured ratios 99.95 (m) and 99.76 (L/m); 1% allows the next, O(r^4), term
+    assert abs(dm_large / dm_small / 100.0 - 1.0) < 1e-2
+    assert abs(dl_large / dl_small / 100.0 - 1.0) < 1e-2
+
+
+def test_surface_boundary_conditions(default_star):
+    # P = T = 0 at R on the integrated profile: in 0.99-0.998 R (inside the inward leg, which
+    # starts at 0.999 R) m and L equal M and L_s to 3e-9, so the radiative-zero solution
+    # (Kippenhahn et al. 2012, section 11.2) holds there, written out here from the structure
+    # equations: T = G M mu/((n_e + 1) R_gas) (1/r - 1/R), which vanishes at R, and
+    # P = C T^(1 + n_e) with C = [(1 + a)/(4 + a - b) 64 pi sigma G M/(3 kappa0 (mu/R_gas)^a
+    # L_s)]^(1/(1+a)), n_e = (3 - b)/(1 + a). Measured deviations <= 3.9e-10 (T) and 1.0e-9 (P),
+    # of the order of the envelope's neglected mass 1 - m/M; bounds 10x those
+    s, p = default_star, default_star.params
+    n_e = (3.0 - p["b"]) / (1.0 + p["a"])
+    r = np.linspace(0.99, 0.998, 9)
+    f = s.profile(r)
+    gas_factor = p["mu"] / p["gas_constant"]
+    T_env = p["G"] * p["M"] * gas_factor / (n_e + 1.0) * (1.0 / r - 1.0 / p["R"])
+    C = ((1.0 + p["a"]) / (4.0 + p["a"] - p["b"]) * 64.0 * math.pi * p["sigma"] * p["G"]
+         * p["M"] / (3.0 * p["kappa0"] * gas_factor ** p["a"] * s.L_s)) ** (1.0 / (1.0 + p["a"]))
+    assert np.max(np.abs(f["T"] / T_env - 1.0)) < 4e-9
+    assert np.max(np.abs(f["P"] / (C * f["T"] ** (n_e + 1.0)) - 1.0)) < 1e-8
     # m just below the surface: the envelope above 0.999 R holds < 1e-10 of the mass
     assert abs(s.profile(np.array([0.999]))["m"][0] - 1.0) < 1e-10
 
