@@ -68,12 +68,32 @@ def test_colour_gradient_calibration_is_two(kernel, dim):
     assert calibration_constant(kernel, dim, "colour-gradient") == pytest.approx(2.0, rel=1e-8)
 
 
+def _lattice_profile_error(kernel, form, h_factor):
+    # |n| of the particle sums down a flat lattice column against the continuum profile at the
+    # same depths: the largest difference within one kernel radius, in units of the profile at
+    # the surface, and the largest |n| deeper than that
+    from sphverify.sph.kernels import get_kernel
+    x, column = flat_lattice_column(3, h_factor, kernel)
+    n = np.linalg.norm(surface_vector(x, 1.0, h_factor, form=form, kernel=kernel), axis=1)[column]
+    depth = -x[column, 0] / h_factor
+    profile = np.array([half_space_profile(kernel, 3, form, z) for z in depth])
+    inside = depth < get_kernel(kernel).support
+    return np.max(np.abs(n - profile)[inside]) / profile[0], np.max(n[~inside])
+
+
 @pytest.mark.parametrize("form", FORMS)
 @pytest.mark.parametrize("kernel", KERNELS)
-def test_profile_vanishes_one_support_inside(kernel, form):
-    # q must vanish more than one kernel radius inside the surface (Brookshaw 1994, eq. 18)
-    from sphverify.sph.kernels import get_kernel
-    assert half_space_profile(kernel, 3, form, get_kernel(kernel).support) == 0.0
+def test_half_space_profile_is_the_lattice_limit(kernel, form):
+    # the quadrature profile against independent particle sums: q vanishes more than one kernel
+    # radius inside the surface (Brookshaw 1994, eq. 18), round-off only (measured <= 3.3e-16);
+    # above that the lattice differs by a quadrature error (measured 3.9-5.0% of the surface
+    # value at the default h/spacing, bound 10%) that shrinks as h/spacing grows (measured
+    # 2.7-4.1 times smaller at twice the default, bound 2)
+    error, deeper = _lattice_profile_error(kernel, form, DEFAULT_H_FACTOR[kernel])
+    finer, _ = _lattice_profile_error(kernel, form, 2.0 * DEFAULT_H_FACTOR[kernel])
+    assert deeper < 2e-15
+    assert error < 0.10
+    assert finer < error / 2.0
 
 
 @pytest.mark.parametrize("dim", DIMS)
@@ -88,7 +108,8 @@ def test_flat_lattice_flux_within_two_percent(kernel, form, dim):
 
 @pytest.mark.parametrize("form", FORMS)
 def test_lattice_flux_matches_an_independent_column(form):
-    # the 1D column sum by hand: layers at depth (l + 1/2), with no mirror needed this deep
+    # the same sum on a plain 40-layer column, its free bottom far below the top layers: the
+    # mirrored ghosts of flat_lattice_column must leave the top surface unchanged
     h = 1.5
     x = -(np.arange(40) + 0.5)[:, None]
     q = SurfaceTerm.build(x, 1.0, h, form=form, coefficient=1.0).q
@@ -167,7 +188,8 @@ def test_paper_ball_luminosity_converges_at_first_order(form):
     slope = np.polyfit(np.log(1.0 / np.array(RES_BALL)), np.log(defects), 1)[0]
     # the flat calibration's curvature bias is first order in h/R (continuum -0.43 h/R, cubic);
     # the cut lattice's roughness adds about +-1% that does not shrink smoothly (measured
-    # slope 1.36 over n = 6..16), hence the wide band
+    # slopes 1.36 first moment, 1.42 colour gradient over n = 6..16; the band of 0.5 is only 1.2
+    # times the larger deviation, so this noise allows no tighter one; defects 2.6% at n = 16)
     assert abs(slope - 1.0) < 0.5
     assert defects[-1] < 0.04
 
@@ -217,10 +239,13 @@ def test_renormalisation_matrix_is_identity_inside():
 
 @pytest.mark.parametrize("law", ["slab-radiative", "slab-robin"])
 def test_slab_energy_budget_closes(law):
-    sol = solve_slab(_scene(law, t_end=0.05), 30)
+    # t_end is a field of the scene (a t_end among the params is not read)
+    sol = solve_slab(dataclasses.replace(_scene(law), t_end=0.05), 30)
     # the pair term is antisymmetric and the radiated energy is marched with the same stage
-    # weights: the budget closes to round-off (1e-10 is the bound)
-    assert sol.energy_error < 1e-10
+    # weights: the budget closes to round-off (the bound is 1e-10). Measured here
+    # 4.9e-17 (radiative) and 0 (Robin), at most 4.4e-16 = 2 ulp over n = 20..60 and
+    # t_end = 0.05..0.2: the bound of 10 ulp is 5 times the largest
+    assert sol.energy_error < 10 * np.finfo(float).eps
 
 
 def test_negative_ambient_temperature_is_rejected():
