@@ -1,9 +1,12 @@
 """The ``sphverify`` command: list cases, run one, sweep resolutions, write the report.
 
     sphverify cases
-    sphverify run SCENE --method sph --n 100 [--set key=value ...] [--json]
+    sphverify run SCENE --method sph --n 100 [--set key=value ...] [--option key=value ...] [--json]
     sphverify run my-case.toml --method sph --n 100
-    sphverify sweep SCENE --method sph --n 25 50 100 [--set key=value ...] [--json]
+    sphverify sweep SCENE --method sph --n 25 50 100 [--set ...] [--option ...] [--json]
+
+``--set`` overrides a scene parameter (physics), ``--option`` a method option (for SPH the
+kernel, h/spacing, placement, integrator, ...).
     sphverify report [--quick] [--out reports]
 
 Errors in the input (unknown names, bad values) print one line and exit with status 2.
@@ -31,12 +34,12 @@ def _fail(message: str) -> int:
     return 2
 
 
-def _overrides(pairs: list[str]) -> dict[str, str]:
+def _overrides(pairs: list[str], flag: str = "--set") -> dict[str, str]:
     out = {}
     for pair in pairs or []:
         key, sep, value = pair.partition("=")
         if not sep or not key:
-            raise ValueError(f"--set expects key=value, got {pair!r}")
+            raise ValueError(f"{flag} expects key=value, got {pair!r}")
         out[key.strip()] = value.strip()
     return out
 
@@ -62,6 +65,7 @@ def _cmd_cases(args) -> int:
     names = scene_names()
     if args.json:
         _print_json([{"scene": n, "methods": list(make_scene(n).methods),
+                      "params": dict(SCENES[n].defaults),
                       "description": SCENES[n].description} for n in names])
         return 0
     width = max(map(len, names))
@@ -75,7 +79,7 @@ def _cmd_run(args) -> int:
     from sphverify.sweep import run_case
 
     scene = _scene(args.scene, args.set)
-    record = run_case(scene, args.method, args.n)
+    record = run_case(scene, args.method, args.n, _overrides(args.option, "--option"))
     if args.json:
         _print_json(record)
     else:
@@ -91,8 +95,9 @@ def _cmd_sweep(args) -> int:
 
     store = None if args.no_store else ResultStore(args.store)
     scene = _scene(args.scene, args.set)
-    result = sweep(scene.name, args.method, args.n, dict(scene.params), store=store,
-                   workers=args.workers, progress=not args.json)
+    result = sweep(scene.name, args.method, args.n, dict(scene.params),
+                   _overrides(args.option, "--option"), store=store, workers=args.workers,
+                   progress=not args.json)
     if args.json:
         _print_json(result.as_json())
         return 0
@@ -137,6 +142,8 @@ def _parser() -> argparse.ArgumentParser:
             p.add_argument("--n", type=int, required=True, help="resolution")
         p.add_argument("--set", action="append", metavar="KEY=VALUE", default=[],
                        help="override a scene parameter (repeatable)")
+        p.add_argument("--option", action="append", metavar="KEY=VALUE", default=[],
+                       help="set a method option (repeatable)")
         p.add_argument("--json", action="store_true", help="print one JSON object")
 
     run = sub.add_parser("run", help="run one scene at one resolution")

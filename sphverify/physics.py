@@ -26,6 +26,9 @@ Examples
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from functools import partial
+from typing import Callable, Mapping
 
 import numpy as np
 
@@ -46,6 +49,9 @@ __all__ = [
     "robin_flux_dT",
     "radiative_flux",
     "radiative_flux_dT",
+    "ConductivityLaw",
+    "CONDUCTIVITY_LAWS",
+    "conductivity_law",
 ]
 
 
@@ -222,3 +228,60 @@ def radiative_flux_dT(T, sigma: float, T_ext: float) -> np.ndarray:
     sigma = _check_scalar(sigma, "sigma", allow_zero=False)
     _check_scalar(T_ext, "ambient temperature T_ext")
     return 4.0 * sigma * T**3
+
+
+# -- the table of conductivity laws ----------------------------------------------------------
+
+@dataclass(frozen=True)
+class ConductivityLaw:
+    """A conductivity law bound to its parameters: :math:`k(T)`, :math:`dk/dT`, and whether
+    :math:`k` is independent of :math:`T` (then solvers assemble their operator once)."""
+
+    k: Callable[[np.ndarray], np.ndarray]
+    k_dT: Callable[[np.ndarray], np.ndarray]
+    constant: bool
+
+
+def _constant_law(p: Mapping[str, float]) -> ConductivityLaw:
+    k = _check_scalar(p["k"], "conductivity k", allow_zero=False)
+    return ConductivityLaw(partial(constant_conductivity, k=k),
+                           partial(constant_conductivity_dT, k=k), True)
+
+
+def _power_law(p: Mapping[str, float]) -> ConductivityLaw:
+    k0, n, rho = p["k0"], p["n"], p["rho"]
+    return ConductivityLaw(partial(power_law_conductivity, k0=k0, a=n, rho=rho, b=0.0),
+                           partial(power_law_conductivity_dT, k0=k0, a=n, rho=rho, b=0.0),
+                           n == 0)
+
+
+def _kramers_law(p: Mapping[str, float]) -> ConductivityLaw:
+    rho, sigma, kappa0 = p["rho"], p["sigma"], p["kappa0"]
+    return ConductivityLaw(partial(kramers_conductivity, rho=rho, sigma=sigma, kappa0=kappa0),
+                           partial(kramers_conductivity_dT, rho=rho, sigma=sigma, kappa0=kappa0),
+                           False)
+
+
+#: law name -> (parameter names it reads, builder)
+CONDUCTIVITY_LAWS: dict[str, tuple[tuple[str, ...], Callable[[Mapping], ConductivityLaw]]] = {
+    "constant": (("k",), _constant_law),
+    "power-law": (("k0", "n", "rho"), _power_law),
+    "kramers": (("rho", "sigma", "kappa0"), _kramers_law),
+}
+
+
+def conductivity_law(name: str, params: Mapping[str, float]) -> ConductivityLaw:
+    """The conductivity law ``name`` with its parameters read from ``params``.
+
+    >>> law = conductivity_law("kramers", {"rho": 1.0, "sigma": 3.0, "kappa0": 16.0})
+    >>> float(law.k(np.array([1.0]))[0]), law.constant
+    (1.0, False)
+    """
+    if name not in CONDUCTIVITY_LAWS:
+        raise ValueError(f"unknown conductivity law {name!r}; known: "
+                         f"{', '.join(CONDUCTIVITY_LAWS)}")
+    keys, build = CONDUCTIVITY_LAWS[name]
+    missing = [key for key in keys if key not in params]
+    if missing:
+        raise ValueError(f"conductivity law {name!r} needs parameters {missing}")
+    return build(params)

@@ -2,16 +2,17 @@
 
 A scene says what is solved: the geometry, the material laws, the boundary, the initial state,
 the end time, which physics terms are switched on and what the answer is checked against. It
-says nothing about how a method solves it. Scenes are registered by name with their default
+says nothing about how a method solves it: a method's options (an SPH kernel, h/spacing,
+integrator) travel beside the scene (:func:`sphverify.methods.solve`). Scenes are registered by name with their default
 parameters; :func:`make_scene` resolves user overrides (typed, validated) into a frozen
 :class:`Scene`.
 
 Examples
 --------
 >>> from sphverify.scene import make_scene
->>> scene = make_scene("bar-steady", {"placement": "frac"})
->>> scene.params["placement"], scene.kind
-('frac', 'bar')
+>>> scene = make_scene("sphere-robin", {"H": 4.0})
+>>> scene.params["H"], scene.kind, scene.has("robin-boundary")
+(4.0, 'sphere', True)
 """
 
 from __future__ import annotations
@@ -40,6 +41,7 @@ __all__ = [
     "load_scene",
     "scene_names",
     "choice",
+    "coerce",
     "positive",
     "non_negative",
 ]
@@ -75,12 +77,14 @@ class Scene:
     t_end : end time; ``math.inf`` marks a steady problem.
     exact : ``exact(x, t) -> T`` or None when the scene has no closed form.
     methods : names of the methods that can solve this scene.
-    bands : pass criteria per method.
+    bands : pass criteria per method: a :class:`Band`, or ``options -> Band`` where the
+        criterion depends on the method's options (particle placement, say).
     resolutions, quick_resolutions : the sweep the report runs (full and ``--quick``).
     reference : method whose finest run stands in for ``exact`` when it is None.
     field : the field that errors are measured on (``"T"`` for diffusion scenes).
     method_resolutions : ``method -> (full, quick)`` sweeps for methods whose resolution
-        means something else (SPH particles per radius against grid cells, say).
+        means something else (SPH particles per radius against grid cells, say), or
+        ``options -> (full, quick)`` where they depend on the method's options.
     quick_params : overrides the quick report applies (fewer time steps, say); a quick
         run's verdict is then indicative only.
     extent : length of the domain ``[0, extent]`` the ``exact`` method samples, when the
@@ -96,14 +100,14 @@ class Scene:
     t_end: float
     exact: Callable[[np.ndarray, float], np.ndarray] | None
     methods: tuple[str, ...]
-    bands: Mapping[str, Band] = _field(default_factory=dict)
+    bands: Mapping[str, Band | Callable[[Mapping[str, Any]], Band]] = \
+        _field(default_factory=dict)
     resolutions: tuple[int, ...] = ()
     quick_resolutions: tuple[int, ...] = ()
     reference: str | None = None
     field: str = "T"
     description: str = ""
-    method_resolutions: Mapping[str, tuple[tuple[int, ...], tuple[int, ...]]] = \
-        _field(default_factory=dict)
+    method_resolutions: Mapping[str, Any] = _field(default_factory=dict)
     quick_params: Mapping[str, Any] = _field(default_factory=dict)
     extent: float | None = None
     reference_resolution: int | None = None
@@ -116,10 +120,17 @@ class Scene:
         """Whether physics term ``term`` is switched on."""
         return term in self.terms
 
-    def sweep_resolutions(self, method: str, quick: bool = False) -> tuple[int, ...]:
+    def band(self, method: str, options: Mapping[str, Any] | None = None) -> Band | None:
+        """The pass criterion of ``method`` run with (resolved) ``options``; None if none."""
+        band = self.bands.get(method)
+        return band(options or {}) if callable(band) else band
+
+    def sweep_resolutions(self, method: str, quick: bool = False,
+                          options: Mapping[str, Any] | None = None) -> tuple[int, ...]:
         """The resolutions a sweep of ``method`` runs (the quick ones with ``quick``)."""
         if method in self.method_resolutions:
-            full, short = self.method_resolutions[method]
+            plan = self.method_resolutions[method]
+            full, short = plan(options or {}) if callable(plan) else plan
             return short if quick else full
         return self.quick_resolutions if quick else self.resolutions
 
@@ -150,8 +161,9 @@ def register_scene(name: str, defaults: Mapping[str, Any], description: str = ""
 
 def _load_registered() -> None:
     # The scene modules register themselves on import; importing them here keeps the registry
-    # complete whichever entry point (CLI, tests, library) is used first.
-    from sphverify import cases  # noqa: F401
+    # complete whichever entry point (CLI, tests, library) is used first. The import is
+    # deferred because the case modules import this one.
+    import sphverify.cases  # noqa: F401
 
 
 def scene_names() -> list[str]:
@@ -159,8 +171,15 @@ def scene_names() -> list[str]:
     return sorted(SCENES)
 
 
-def _coerce(name: str, key: str, value: Any, default: Any) -> Any:
-    """Convert ``value`` to the type of ``default``; strings (from the CLI or TOML) are parsed."""
+def coerce(owner: str, key: str, value: Any, default: Any) -> Any:
+    """Convert ``value`` to the type of ``default``; strings (from the CLI or TOML) are parsed.
+
+    ``owner`` names what the parameter belongs to in error messages (\"scene 'bar-steady'\",
+    \"method 'sph'\").
+
+    >>> coerce(\"scene 'x'\", \"n\", \"12\", 1)
+    12
+    """
     kind = type(default)
     if isinstance(value, str) and kind is not str:
         text = value.strip()
@@ -175,7 +194,7 @@ def _coerce(name: str, key: str, value: Any, default: Any) -> Any:
                 return float(text)
         except ValueError:
             raise ValueError(
-                f"scene {name!r}: parameter {key!r} expects {kind.__name__}, got {value!r}"
+                f"{owner}: parameter {key!r} expects {kind.__name__}, got {value!r}"
             ) from None
     if kind is float and isinstance(value, (int, float)) and not isinstance(value, bool):
         value = float(value)
@@ -183,10 +202,10 @@ def _coerce(name: str, key: str, value: Any, default: Any) -> Any:
         value = int(value)
     if not isinstance(value, kind) or (kind is not bool and isinstance(value, bool)):
         raise ValueError(
-            f"scene {name!r}: parameter {key!r} expects {kind.__name__}, got {value!r}"
+            f"{owner}: parameter {key!r} expects {kind.__name__}, got {value!r}"
         )
     if kind is float and not math.isfinite(value) and not math.isinf(default):
-        raise ValueError(f"scene {name!r}: parameter {key!r} must be finite, got {value!r}")
+        raise ValueError(f"{owner}: parameter {key!r} must be finite, got {value!r}")
     return value
 
 
@@ -207,7 +226,7 @@ def make_scene(name: str, overrides: Mapping[str, Any] | None = None) -> Scene:
                 f"scene {name!r} has no parameter {key!r}; "
                 f"its parameters are: {', '.join(sorted(spec.defaults))}"
             )
-        params[key] = _coerce(name, key, value, spec.defaults[key])
+        params[key] = coerce(f"scene {name!r}", key, value, spec.defaults[key])
     return spec.build(MappingProxyType(params))
 
 
@@ -216,10 +235,10 @@ def load_scene(path: str | Path) -> Scene:
 
     The file names a registered scene and overrides its parameters::
 
-        scene = "bar-steady"
+        scene = "sphere-robin"
         [params]
-        placement = "frac"
-        h_factor = 1.5
+        H = 4.0
+        t_end = 0.05
     """
     with open(path, "rb") as f:
         data = tomllib.load(f)

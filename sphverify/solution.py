@@ -30,6 +30,7 @@ class Solution:
     scene, method, resolution : what was solved, how, and at which resolution (particles,
         cells or elements).
     params : the resolved scene parameters the run used.
+    options : the resolved method options the run used (kernel, h/spacing, ... for SPH).
     x : positions (1D) or radii at which the fields are given, shape (n,).
     fields : named arrays on ``x`` at time ``t``; ``"T"`` is the temperature.
     weights : volume of each point (1D length, or shell volume for radial profiles), used by
@@ -53,6 +54,7 @@ class Solution:
     luminosity: tuple[np.ndarray, np.ndarray] | None = None
     energy_error: float | None = None
     meta: Mapping[str, Any] = field(default_factory=dict)
+    options: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self):
         n = np.shape(self.x)[0]

@@ -1,7 +1,7 @@
 """Results store: one SQLite row per finished run, written atomically.
 
-A run is keyed by scene, method, resolution, the resolved parameters and a fingerprint of the
-package's source, so a rerun skips what is done and a code change never reuses stale rows.
+A run is keyed by scene, method, resolution, the resolved scene parameters, the resolved method
+options and a fingerprint of the package's source, so a rerun skips what is done and a code change never reuses stale rows.
 """
 
 from __future__ import annotations
@@ -22,12 +22,13 @@ __all__ = ["ResultStore", "run_key", "code_fingerprint", "software_versions", "D
 DEFAULT_STORE = Path("results") / "sphverify.sqlite"
 
 _SCHEMA = """
-CREATE TABLE IF NOT EXISTS runs (
+CREATE TABLE IF NOT EXISTS run_records (
     key TEXT PRIMARY KEY,
     scene TEXT NOT NULL,
     method TEXT NOT NULL,
     resolution INTEGER NOT NULL,
     params TEXT NOT NULL,
+    options TEXT NOT NULL,
     record TEXT NOT NULL,
     versions TEXT NOT NULL,
     created REAL NOT NULL
@@ -79,9 +80,12 @@ def to_json(value: Any) -> str:
     return json.dumps(_jsonable(value), sort_keys=True)
 
 
-def run_key(scene: str, method: str, resolution: int, params: Mapping[str, Any]) -> str:
+def run_key(scene: str, method: str, resolution: int, params: Mapping[str, Any],
+            options: Mapping[str, Any]) -> str:
+    """The store key of a run: scene, method, resolution, scene parameters, method options
+    and the code fingerprint."""
     text = to_json({"scene": scene, "method": method, "n": resolution, "params": params,
-                    "code": code_fingerprint()})
+                    "options": options, "code": code_fingerprint()})
     return hashlib.sha256(text.encode()).hexdigest()
 
 
@@ -99,20 +103,22 @@ class ResultStore:
 
     def get(self, key: str) -> dict | None:
         with self._connect() as db:
-            row = db.execute("SELECT record FROM runs WHERE key = ?", (key,)).fetchone()
+            row = db.execute("SELECT record FROM run_records WHERE key = ?",
+                             (key,)).fetchone()
         return None if row is None else json.loads(row[0])
 
     def put(self, key: str, record: Mapping[str, Any]) -> None:
         """Insert one finished run in a single transaction (all of it or nothing)."""
         with self._connect() as db:
             db.execute(
-                "INSERT OR REPLACE INTO runs VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+                "INSERT OR REPLACE INTO run_records VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
                 (key, record["scene"], record["method"], int(record["n"]),
-                 to_json(record["params"]), to_json(record), to_json(software_versions()),
+                 to_json(record["params"]), to_json(record["options"]), to_json(record),
+                 to_json(software_versions()),
                  time.time()),
             )
         # leaving the context commits; sqlite's journal makes the write atomic
 
     def count(self) -> int:
         with self._connect() as db:
-            return db.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
+            return db.execute("SELECT COUNT(*) FROM run_records").fetchone()[0]

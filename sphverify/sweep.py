@@ -1,7 +1,7 @@
 """Run a scene over resolutions: local process pool (or in-process), results store, progress.
 
-Every run becomes a plain record (JSON-able dict): scene, method, n, params, errors, cost,
-profile, luminosity, energy budget, meta. Records are what the CLI prints and the report reads.
+Every run becomes a plain record (JSON-able dict): scene, method, n, params (the scene's),
+options (the method's), errors, cost, profile, luminosity, energy budget, meta. Records are what the CLI prints and the report reads.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from typing import Any, Mapping
 
 from tqdm import tqdm
 
-from sphverify.methods import solve
+from sphverify.methods import resolve_options, solve
 from sphverify.scene import Scene, make_scene
 from sphverify.solution import Solution
 from sphverify.store import ResultStore, run_key
@@ -32,7 +32,8 @@ def reference_resolution(scene: Scene, quick: bool = False) -> int:
 
 
 def reference_for(scene: Scene, quick: bool = False) -> Solution | None:
-    """The reference run, or None when the scene has a closed form."""
+    """The reference run (the reference method with its default options), or None when the
+    scene has a closed form."""
     if scene.exact is not None:
         return None
     return solve(scene, scene.reference, reference_resolution(scene, quick))
@@ -50,6 +51,7 @@ def record_of(solution: Solution, scene: Scene, reference: Solution | None = Non
         "method": solution.method,
         "n": solution.resolution,
         "params": dict(scene.params),
+        "options": dict(solution.options),
         "errors": errors,
         "wall_s": solution.cost.wall_s,
         "steps": solution.cost.steps,
@@ -68,13 +70,14 @@ def reference_job(name: str, overrides: Mapping[str, Any], quick: bool = False):
 
 
 def _solve_job(args) -> Solution:
-    name, overrides, method, n = args
-    return solve(make_scene(name, overrides), method, n)
+    name, overrides, method, n, options = args
+    return solve(make_scene(name, overrides), method, n, options)
 
 
-def run_case(scene: Scene, method: str, n: int) -> dict:
+def run_case(scene: Scene, method: str, n: int, options: Mapping[str, Any] | None = None) -> dict:
     """One run, measured against the exact solution or the scene's reference."""
-    return record_of(solve(scene, method, n), scene, reference_for(scene))
+    solution = solve(scene, method, n, options)  # first, so that bad options fail early
+    return record_of(solution, scene, reference_for(scene))
 
 
 class _Done:
@@ -102,6 +105,7 @@ class Sweep:
     scene: str
     method: str
     runs: tuple[dict, ...]
+    options: Mapping[str, Any]
 
     @property
     def resolutions(self) -> list[int]:
@@ -117,26 +121,27 @@ class Sweep:
             return math.nan
 
     def as_json(self) -> dict[str, Any]:
-        return {"scene": self.scene, "method": self.method, "runs": list(self.runs),
+        return {"scene": self.scene, "method": self.method, "options": dict(self.options),
+                "runs": list(self.runs),
                 "order": {norm: self.order(norm) for norm in ("l1", "l2", "linf")}}
 
 
 class PendingSweep:
     """A sweep whose runs are submitted; :meth:`result` collects, measures and stores them."""
 
-    def __init__(self, scene: Scene, overrides, method: str, resolutions, store, executor,
-                 reference=None, progress: bool = False):
-        self.scene, self.method, self.store = scene, method, store
+    def __init__(self, scene: Scene, overrides, method: str, options, resolutions, store,
+                 executor, reference=None, progress: bool = False):
+        self.scene, self.method, self.options, self.store = scene, method, options, store
         self.resolutions = resolutions
         self.records: dict[int, dict] = {}
         self.pending: dict[int, tuple[str, Any]] = {}
         for n in resolutions:
-            key = run_key(scene.name, method, n, scene.params)
+            key = run_key(scene.name, method, n, scene.params, options)
             stored = store.get(key) if store is not None else None
             if stored is not None:
                 self.records[n] = stored
             else:
-                job = (scene.name, dict(overrides), method, n)
+                job = (scene.name, dict(overrides), method, n, dict(options))
                 self.pending[n] = (key, submit(executor, _solve_job, job))
         if self.pending and scene.exact is None and reference is None:
             reference = submit(executor, reference_job, scene.name, dict(overrides))
@@ -157,32 +162,33 @@ class PendingSweep:
         bar.close()
         self.pending = {}
         return Sweep(scene=self.scene.name, method=self.method,
-                     runs=tuple(self.records[n] for n in self.resolutions))
+                     runs=tuple(self.records[n] for n in self.resolutions),
+                     options=dict(self.options))
 
 
 def start_sweep(name: str, method: str, resolutions, overrides: Mapping[str, Any] | None = None,
-                *, store: ResultStore | None = None, executor: Executor | None = None,
-                reference=None, progress: bool = False) -> PendingSweep:
+                options: Mapping[str, Any] | None = None, *, store: ResultStore | None = None,
+                executor: Executor | None = None, reference=None,
+                progress: bool = False) -> PendingSweep:
     """Validate and submit a sweep's missing runs; collect them with ``.result()``.
 
     ``reference`` (a future of the reference run) lets many sweeps of one scene share it.
     """
     overrides = dict(overrides or {})
     scene = make_scene(name, overrides)
-    if method not in scene.methods:
-        raise ValueError(f"method {method!r} does not apply to scene {name!r}; "
-                         f"its methods are: {', '.join(scene.methods)}")
+    resolved = resolve_options(scene, method, options)
     resolutions = sorted(set(int(n) for n in resolutions))
     if not resolutions or resolutions[0] < 2:
         raise ValueError(f"resolutions must be integers >= 2, got {resolutions}")
-    return PendingSweep(scene, overrides, method, resolutions, store, executor, reference,
-                        progress)
+    return PendingSweep(scene, overrides, method, resolved, resolutions, store, executor,
+                        reference, progress)
 
 
-def sweep(name: str, method: str, resolutions, overrides: Mapping[str, Any] | None = None, *,
-          store: ResultStore | None = None, workers: int = 1, progress: bool = True,
-          executor: Executor | None = None) -> Sweep:
-    """Run scene ``name`` (with ``overrides``) by ``method`` at each resolution.
+def sweep(name: str, method: str, resolutions, overrides: Mapping[str, Any] | None = None,
+          options: Mapping[str, Any] | None = None, *, store: ResultStore | None = None,
+          workers: int = 1, progress: bool = True, executor: Executor | None = None) -> Sweep:
+    """Run scene ``name`` (with ``overrides``) by ``method`` (with ``options``) at each
+    resolution.
 
     Stored runs are reused; new ones are stored as each finishes, so an interrupted sweep
     loses nothing. ``workers > 1`` runs them in a local process pool; ``executor`` (any
@@ -191,7 +197,7 @@ def sweep(name: str, method: str, resolutions, overrides: Mapping[str, Any] | No
     """
     if executor is None and workers > 1:
         with ProcessPoolExecutor(max_workers=workers) as pool:
-            return start_sweep(name, method, resolutions, overrides, store=store,
+            return start_sweep(name, method, resolutions, overrides, options, store=store,
                                executor=pool, progress=progress).result()
-    return start_sweep(name, method, resolutions, overrides, store=store, executor=executor,
-                       progress=progress).result()
+    return start_sweep(name, method, resolutions, overrides, options, store=store,
+                       executor=executor, progress=progress).result()

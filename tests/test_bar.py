@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from sphverify.methods import solve
+from sphverify.methods import resolve_options, solve
 from sphverify.scene import make_scene
 from sphverify.sph.kernels import get_kernel
 from sphverify.verify import errors_against, fit_order
@@ -14,10 +14,12 @@ from sphverify.verify import errors_against, fit_order
 UNIFORM_N = [25, 50, 100, 200, 400]
 
 
-def l2_error(overrides, n):
-    scene = make_scene("bar-steady", overrides)
-    solution = solve(scene, "sph", n)
-    return errors_against(solution, exact=scene.exact)["l2"], solution
+BAR = make_scene("bar-steady")
+
+
+def l2_error(options, n):
+    solution = solve(BAR, "sph", n, options)
+    return errors_against(solution, exact=BAR.exact)["l2"], solution
 
 
 @pytest.mark.parametrize("kernel", ["cubic", "wendland-c2", "wendland-c4", "gaussian"])
@@ -60,17 +62,21 @@ def test_wider_kernel_shrinks_the_disorder_error():
     assert all(w < 0.5 * s for w, s in zip(wide, narrow))
 
 
-def marched(overrides, n):
-    scene = make_scene("bar-steady", {"t_end": 0.01, **overrides})
-    return solve(scene, "sph", n)
+def marched(options, n):
+    return solve(BAR, "sph", n, {"t_march": 0.01, **options})
 
 
-@pytest.mark.parametrize("placement", ["uniform", "frac"])
-def test_brookshaw_slowest_mode_decays_at_pi_squared(placement):
+@pytest.mark.parametrize("placement,tolerance", [
+    # measured 2.1%: the lattice defect of the kernel's second moment (rho/M - 1 = 1.7% for
+    # the cubic at h = 1.5 spacings, as for the direct source) plus the walls' O(h^2)
+    ("uniform", 0.025),
+    # measured 7.8%: disorder shifts the discrete rate by the operator's local error
+    ("frac", 0.1),
+])
+def test_brookshaw_slowest_mode_decays_at_pi_squared(placement, tolerance):
     solution = marched({"placement": placement, "integrator": "euler"}, 100)
-    # the bar's slowest mode sin(pi x) decays at k pi^2 / (rho c_v) = pi^2; disorder shifts
-    # the discrete rate by the operator's local error (measured 8% on fractional particles)
-    assert solution.meta["max_real_eigenvalue"] == pytest.approx(-math.pi**2, rel=0.1)
+    # the bar's slowest mode sin(pi x) decays at k pi^2 / (rho c_v) = pi^2
+    assert solution.meta["max_real_eigenvalue"] == pytest.approx(-math.pi**2, rel=tolerance)
 
 
 def test_double_summation_has_a_zero_mode_on_a_lattice():
@@ -96,8 +102,8 @@ def test_double_summation_marched_misses_the_steady_state():
 
 
 def test_marched_brookshaw_reaches_the_direct_steady_solution():
-    steady = solve(make_scene("bar-steady"), "sph", 50)
-    run = solve(make_scene("bar-steady", {"integrator": "modified-euler"}), "sph", 50)
+    steady = solve(BAR, "sph", 50)
+    run = solve(BAR, "sph", 50, {"integrator": "modified-euler"})
     # On uniform particles the operator is symmetric, so the distance to the steady state
     # (initially |T_steady|) decays at least as fast as its slowest mode, exp(lambda t);
     # Heun's factor per step differs from exp(lambda dt) by O((lambda dt)^3), a 1e-9 effect.
@@ -112,11 +118,16 @@ def test_marched_brookshaw_reaches_the_direct_steady_solution():
     ("integrator", "rk45", "integrator"),
     ("cfl", 0.0, "cfl"),
 ])
-def test_bad_parameters_are_named(key, value, message):
+def test_bad_options_are_named(key, value, message):
     with pytest.raises(ValueError, match=message):
-        make_scene("bar-steady", {key: value})
+        resolve_options(BAR, "sph", {key: value})
 
 
 def test_double_summation_cannot_be_solved_steady():
     with pytest.raises(ValueError, match="time-marched"):
-        make_scene("bar-steady", {"operator": "double-sum", "integrator": "steady"})
+        resolve_options(BAR, "sph", {"operator": "double-sum", "integrator": "steady"})
+
+
+def test_bad_scene_parameter_is_named():
+    with pytest.raises(ValueError, match="'S' must be positive"):
+        make_scene("bar-steady", {"S": -1.0})

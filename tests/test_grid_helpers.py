@@ -1,29 +1,27 @@
-"""Shared helpers of the grid tests (norms, reference interpolation, fits)."""
+"""Shared helpers of the grid tests: runs by scene name, and references as functions."""
 
-import numpy as np
 from scipy.interpolate import CubicSpline
 
 from sphverify.methods import solve
 from sphverify.scene import make_scene
+from sphverify.verify import errors_against, fit_order
 
 
 def relative_l2(solution, reference) -> float:
-    """Volume-weighted relative L2 difference of ``solution.T`` and ``reference(x)``."""
-    ref = reference(solution.x)
-    w = solution.weights
-    return float(np.sqrt(np.sum(w * (solution.T - ref) ** 2) / np.sum(w * ref**2)))
+    """Volume-weighted relative L2 error of ``solution.T`` against ``reference(x)``."""
+    return errors_against(solution, exact=lambda x, t: reference(x))["l2"]
 
 
 def as_function(solution):
     """A reference solution as a function of x: a cubic spline through its samples, whose
     interpolation error (h^4 of a run 8 or more times finer) is far below the errors tested."""
     spline = CubicSpline(solution.x, solution.T)
-    return lambda x: spline(np.clip(x, solution.x[0], solution.x[-1]))
+    return lambda x: spline(x.clip(solution.x[0], solution.x[-1]))
 
 
 def observed_order(resolutions, errors) -> float:
-    """Slope of log(error) against log(1/resolution), by least squares."""
-    return float(-np.polyfit(np.log(resolutions), np.log(errors), 1)[0])
+    """The least-squares observed order of ``errors`` against ``resolutions``."""
+    return fit_order(resolutions, errors).order
 
 
 def run(scene_name, method, resolution, **overrides):

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from sphverify.methods import solve
+from sphverify.methods import resolve_options, solve
 from sphverify.scene import make_scene
 from sphverify.stellar import (
     StructureError,
@@ -317,17 +317,21 @@ def test_ode_method_against_scene_exact(n):
     assert np.all(sol.weights > 0)
 
 
-@pytest.mark.parametrize("name, overrides", [("lane-emden", {"n": 3.0}),
-                                             ("radiative-star", {"route": "bvp"})])
-def test_ode_method_is_steady_with_primary_field(name, overrides):
+@pytest.mark.parametrize("name, overrides, options", [("lane-emden", {"n": 3.0}, {}),
+                                                      ("radiative-star", {}, {"route": "bvp"})])
+def test_ode_method_is_steady_with_primary_field(name, overrides, options):
     scene = make_scene(name, overrides)
-    sol = solve(scene, "ode", 8)
+    sol = solve(scene, "ode", 8, options)
     assert math.isinf(sol.t) and scene.field in sol.fields and sol.cost.steps > 0
 
 
 @pytest.mark.parametrize("name, overrides", [("lane-emden", {"n": 6.0}),
-                                             ("radiative-star", {"M": -1.0}),
-                                             ("radiative-star", {"route": "relax"})])
+                                             ("radiative-star", {"M": -1.0})])
 def test_bad_scene_parameters(name, overrides):
     with pytest.raises(ValueError, match=next(iter(overrides))):
         make_scene(name, overrides)
+
+
+def test_bad_route_is_named():
+    with pytest.raises(ValueError, match="'relax'"):
+        resolve_options(make_scene("radiative-star"), "ode", {"route": "relax"})

@@ -8,10 +8,9 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from sphverify.methods import solve
+from sphverify.methods import resolve_options, solve
 from sphverify.scene import make_scene
-from sphverify.stellar import lane_emden, radiative_star, structure_residuals
-from sphverify.stellar import eddington_beta
+from sphverify.stellar import eddington_beta, lane_emden, radiative_star, structure_residuals
 from sphverify.stellar.structure import adiabatic_gradient
 
 A_RAD = 1e-3      # 1 - beta ~ 1e-5 to 6e-5 in the default star: a small but resolved effect
@@ -232,12 +231,16 @@ def test_unknown_surface_rejected():
 # ---- the radiative-star scene -----------------------------------------------------------------
 
 @pytest.mark.parametrize("overrides, word", [({"a_rad": -1.0}, "a_rad"),
-                                             ({"surface": "grey"}, "surface"),
-                                             ({"surface": "photosphere", "route": "bvp"},
-                                              "surface")])
+                                             ({"surface": "grey"}, "surface")])
 def test_bad_scene_options(overrides, word):
     with pytest.raises(ValueError, match=word):
         make_scene("radiative-star", overrides)
+
+
+def test_photosphere_needs_the_shooting_route():
+    scene = make_scene("radiative-star", {"surface": "photosphere"})
+    with pytest.raises(ValueError, match="photosphere"):
+        resolve_options(scene, "ode", {"route": "bvp"})
 
 
 def test_scene_with_photosphere_solves():

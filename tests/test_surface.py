@@ -2,20 +2,19 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
 
+from sphverify.methods import solve
 from sphverify.scene import make_scene
+from sphverify.sph.bodies import ball_lattice
 from sphverify.sph.kernels import kernel_names
-from sphverify.sph.radiating import SPH_SURFACE_DEFAULTS, ball_lattice, solve_slab
 from sphverify.sph.surface import (DEFAULT_H_FACTOR, SURFACE_FORMS, SurfaceTerm,
                                    ball_luminosity_factor, calibration_constant,
                                    flat_lattice_column, half_space_profile, lattice_flux,
                                    outward_normals, projected_kernel, renormalisation_matrix,
                                    second_moment, surface_vector)
-from sphverify.sph.surface_checks import solve_ball_luminosity, solve_contact
+from sphverify.verify import fit_order
 
 KERNELS = kernel_names()
 FORMS = list(SURFACE_FORMS)
@@ -32,12 +31,6 @@ def _raise_on_float_warnings():
 @pytest.fixture
 def rng():
     return np.random.default_rng(20260613)
-
-
-def _scene(name, **overrides):
-    scene = make_scene(name)
-    return dataclasses.replace(scene, params={**SPH_SURFACE_DEFAULTS, **scene.params,
-                                              **overrides})
 
 
 # -- calibration -----------------------------------------------------------------------------
@@ -183,9 +176,10 @@ RES_BALL = (6, 8, 12, 16)
 
 @pytest.mark.parametrize("form", FORMS)
 def test_paper_ball_luminosity_converges_at_first_order(form):
-    scene = _scene("surface-luminosity-ball", form=form)
-    defects = [1.0 - solve_ball_luminosity(scene, n).meta["ratio_paper"] for n in RES_BALL]
-    slope = np.polyfit(np.log(1.0 / np.array(RES_BALL)), np.log(defects), 1)[0]
+    scene = make_scene("surface-luminosity-ball")
+    defects = [1.0 - solve(scene, "sph", n, {"form": form}).meta["ratio_paper"]
+               for n in RES_BALL]
+    slope = fit_order(RES_BALL, defects).order
     # the flat calibration's curvature bias is first order in h/R (continuum -0.43 h/R, cubic);
     # the cut lattice's roughness adds about +-1% that does not shrink smoothly (measured
     # slopes 1.36 first moment, 1.42 colour gradient over n = 6..16; the band of 0.5 is only 1.2
@@ -198,9 +192,8 @@ def test_paper_ball_luminosity_converges_at_first_order(form):
 def test_ball_luminosity_at_the_papers_particle_number(placement):
     # n = 9.46 per radius is 3544 particles; the lattice at n = 9.5 has 3544 +- a few: the
     # curvature-corrected, lattice-calibrated term is within 5% (the bound)
-    scene = _scene("surface-luminosity-ball", placement=placement)
     n = 10 if placement == "glass" else 9
-    sol = solve_ball_luminosity(scene, n)
+    sol = solve(make_scene("surface-luminosity-ball"), "sph", n, {"placement": placement})
     assert abs(sol.fields["luminosity_ratio"][0] - 1.0) < 0.05
 
 
@@ -208,7 +201,7 @@ def test_ball_luminosity_at_the_papers_particle_number(placement):
 
 @pytest.fixture(scope="module")
 def contact():
-    return solve_contact(_scene("surface-contact"), 12).meta
+    return solve(make_scene("surface-contact"), "sph", 12).meta
 
 
 def test_papers_vectors_mistake_the_contact_for_a_surface(contact):
@@ -217,9 +210,8 @@ def test_papers_vectors_mistake_the_contact_for_a_surface(contact):
     assert contact["false_positives_first_moment"] >= 2 * 12**2
 
 
-def test_eigenvalue_detector_has_no_false_positive_at_the_contact():
-    sol = solve_contact(_scene("surface-contact"), 12)
-    assert sol.fields["false_positives"][0] == 0
+def test_eigenvalue_detector_has_no_false_positive_at_the_contact(contact):
+    assert contact["false_positives"] == 0
 
 
 def test_eigenvalue_detector_finds_the_true_ball_surface(contact):
@@ -239,8 +231,7 @@ def test_renormalisation_matrix_is_identity_inside():
 
 @pytest.mark.parametrize("law", ["slab-radiative", "slab-robin"])
 def test_slab_energy_budget_closes(law):
-    # t_end is a field of the scene (a t_end among the params is not read)
-    sol = solve_slab(dataclasses.replace(_scene(law), t_end=0.05), 30)
+    sol = solve(make_scene(law, {"t_end": 0.05}), "sph", 30)
     # the pair term is antisymmetric and the radiated energy is marched with the same stage
     # weights: the budget closes to round-off (the bound is 1e-10). Measured here
     # 4.9e-17 (radiative) and 0 (Robin), at most 4.4e-16 = 2 ulp over n = 20..60 and
@@ -249,13 +240,22 @@ def test_slab_energy_budget_closes(law):
 
 
 def test_negative_ambient_temperature_is_rejected():
+    x = (np.arange(20) + 0.5)[:, None]
     with pytest.raises(ValueError, match="T_ext = -0.5"):
-        solve_slab(_scene("slab-radiative", T_ext=-0.5), 20)
+        SurfaceTerm.build(x, 1.0, 1.5, T_ext=-0.5)
 
 
 def test_negative_robin_coefficient_is_rejected():
+    x = (np.arange(20) + 0.5)[:, None]
     with pytest.raises(ValueError, match="H = -1.0"):
-        solve_slab(_scene("slab-robin", H=-1.0), 20)
+        SurfaceTerm.build(x, 1.0, 1.5, law="robin", coefficient=-1.0)
+
+
+@pytest.mark.parametrize("name,key,value", [("slab-radiative", "T_ext", -0.5),
+                                            ("slab-robin", "H", -1.0)])
+def test_bad_scene_values_are_rejected_before_any_run(name, key, value):
+    with pytest.raises(ValueError, match=f"'{key}' must be non-negative"):
+        make_scene(name, {key: value})
 
 
 def test_negative_sigma_is_rejected():

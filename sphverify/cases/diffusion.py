@@ -3,23 +3,24 @@ Kramers-opacity sphere, Zel'dovich heat waves and lumped radiative cooling.
 
 Units are dimensionless (:math:`\\rho = c_v = k = \\sigma = 1` by default), so a slab or sphere
 of size 1 has a diffusion time of order 1. Every scene has ``L`` (slab, planar) or ``R``
-(sphere, spherical, lumped) for :func:`sphverify.exact.solver.sample_points`.
+(sphere, spherical, lumped) for :func:`sphverify.methods.exact.sample_points`.
 
 Time error: the convergence sweeps fit the error against the number of cells with the default
 ``n_steps``, so those are chosen to keep the Crank–Nicolson time error two orders of magnitude
-below the finest spatial error of the least accurate method that is fitted (measured with
-``tests/test_grid_time.py``).
+below the finest spatial error of the least accurate method that is fitted (measured by
+``tests/test_grid_convergence.py``'s time-order tests).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from functools import partial
+from typing import Callable
 
 from sphverify.exact.eigen import slab_robin, sphere_robin
 from sphverify.exact.lumped import lumped_temperature
 from sphverify.exact.zeldovich import front_radius, zeldovich_temperature
 from sphverify.scene import Band, Scene, choice, non_negative, positive, register_scene
-from sphverify.sph.radiating import SPH_SURFACE_DEFAULTS
 
 import numpy as np
 
@@ -79,124 +80,85 @@ _SPH_SPHERE_REASON = ("first order at best, as for the slab; the staircase surfa
                       "lattice cut to a ball adds noise and the observed order flattens")
 
 
-def _with_sph(bands: dict, band: Band) -> dict:
-    return {**bands, "sph": band}
-
-
 _NAIVE = ("FiPy's face value at the boundary is the boundary cell's value, half a cell "
           "inside: an O(dr) error in the boundary flux, first order")
-
-
-# -- linear Robin -----------------------------------------------------------------------------
-
-@register_scene("slab-robin", defaults={
-    **_COMMON, **SPH_SURFACE_DEFAULTS, "L": 1.0, "k": 1.0, "H": 2.0, "t_end": 0.2, "n_steps": 200, "n_steps_p2": 3200})
-def slab_robin_scene(params) -> Scene:
-    """Slab insulated at x = 0, Newton cooling -k dT/dx = H (T - T_ext) at x = L; eigen-series."""
-    _validate(params, "L")
-    exact = partial(slab_robin, L=params["L"], k=params["k"], rho=params["rho"],
-                    c_v=params["c_v"], H=params["H"], T0=params["T0"], T_ext=params["T_ext"])
-    return Scene(
-        name="slab-robin", kind="slab", params=params, terms=("conduction", "robin-boundary"),
-        t_end=params["t_end"], exact=lambda x, t: exact(x, t),
-        methods=GRID_METHODS + ("exact", "sph"),
-        bands=_with_sph(_bands(_NAIVE, {"fipy": 1e-4, "fipy-naive": 1e-2, "skfem": 1e-4,
-                                        "skfem-p2": 1e-5}),
-                        Band(1.0, 0.2, 3.5e-3, "l2", _SPH_SLAB_REASON)),
-        resolutions=RESOLUTIONS, quick_resolutions=QUICK,
-        method_resolutions={"sph": SPH_SLAB_RESOLUTIONS}, quick_params=QUICK_PARAMS,
-        reference="exact",
-        description=f"slab, Bi = {params['H'] * params['L'] / params['k']:g}, Robin cooling",
-    )
-
-
-@register_scene("sphere-robin", defaults={
-    **_COMMON, **SPH_SURFACE_DEFAULTS, "R": 1.0, "k": 1.0, "H": 2.0, "t_end": 0.1,
-    "n_steps": 200, "n_steps_p2": 3200})
-def sphere_robin_scene(params) -> Scene:
-    """Sphere with Newton cooling -k dT/dr = H (T - T_ext) at r = R; eigen-series."""
-    _validate(params, "R")
-    exact = partial(sphere_robin, R=params["R"], k=params["k"], rho=params["rho"],
-                    c_v=params["c_v"], H=params["H"], T0=params["T0"], T_ext=params["T_ext"])
-    return Scene(
-        name="sphere-robin", kind="sphere", params=params,
-        terms=("conduction", "robin-boundary"), t_end=params["t_end"],
-        exact=lambda x, t: exact(x, t), methods=GRID_METHODS + ("exact", "sph"),
-        bands=_with_sph(_bands(_NAIVE, {"fipy": 1e-4, "fipy-naive": 1e-2, "skfem": 1e-4,
-                                        "skfem-p2": 1e-5}),
-                        Band(0.8, 0.4, 4.5e-2, "l2", _SPH_SPHERE_REASON)),
-        resolutions=RESOLUTIONS, quick_resolutions=QUICK,
-        method_resolutions={"sph": SPH_SPHERE_RESOLUTIONS}, quick_params=QUICK_PARAMS,
-        reference="exact",
-        description=f"sphere, Bi = {params['H'] * params['R'] / params['k']:g}, Robin cooling",
-    )
-
-
-# -- radiative boundary, constant conductivity ------------------------------------------------
-
-_RADIATIVE = {**_COMMON, **SPH_SURFACE_DEFAULTS, "k": 1.0, "sigma": 1.0, "n_steps": 200,
-              "n_steps_p2": 3200}
 _NO_CLOSED_FORM = ("no closed form: the reference is skfem-p2 at the finest resolution; "
-                   "fipy and skfem agree within the GCI of the finer (tests/test_grid_agreement)")
+                   "fipy and skfem agree within the GCI of the finer")
+#: finest-error caps of the grid methods on the constant-k surface scenes
+_FINEST = {"fipy": 1e-4, "fipy-naive": 1e-2, "skfem": 1e-4, "skfem-p2": 1e-5}
 
 
-@register_scene("slab-radiative", defaults={**_RADIATIVE, "L": 1.0, "t_end": 0.2})
-def slab_radiative_scene(params) -> Scene:
-    """Slab insulated at x = 0 radiating -k dT/dx = sigma (T^4 - T_ext^4) at x = L."""
-    _validate(params, "L")
-    return Scene(
-        name="slab-radiative", kind="slab", params=params,
-        terms=("conduction", "radiative-boundary"), t_end=params["t_end"], exact=None,
-        methods=GRID_METHODS + ("sph",),
-        bands=_with_sph(_bands(_NAIVE, {"fipy": 1e-4, "fipy-naive": 1e-2, "skfem": 1e-4,
-                                        "skfem-p2": 1e-5}),
-                        Band(1.0, 0.2, 1.5e-3, "l2", _SPH_SLAB_REASON)),
-        resolutions=RESOLUTIONS, quick_resolutions=QUICK,
-        method_resolutions={"sph": SPH_SLAB_RESOLUTIONS}, quick_params=QUICK_PARAMS,
-        reference="skfem-p2",
-        description="slab cooling by black-body radiation; " + _NO_CLOSED_FORM,
-    )
+@dataclass(frozen=True)
+class CoolingCase:
+    """One cooling slab or sphere: its defaults, kind, boundary term, closed form (or the
+    reference method), grid finest-error caps and SPH band."""
+
+    name: str
+    defaults: dict
+    kind: str
+    boundary: str
+    exact: Callable | None
+    finest: dict
+    sph_cap: float
+    description: Callable[[dict], str]
+
+    @property
+    def size_key(self) -> str:
+        return "L" if self.kind == "slab" else "R"
+
+    def build(self, params) -> Scene:
+        _validate(params, self.size_key)
+        if "kappa0" in params:
+            positive(params, "kappa0")
+            choice(params, "conductivity", ("kramers",))
+        exact = None
+        if self.exact is not None:
+            exact = partial(self.exact, **{self.size_key: params[self.size_key]},
+                            k=params["k"], rho=params["rho"], c_v=params["c_v"],
+                            H=params["H"], T0=params["T0"], T_ext=params["T_ext"])
+        sph = (Band(1.0, 0.2, self.sph_cap, "l2", _SPH_SLAB_REASON) if self.kind == "slab"
+               else Band(0.8, 0.4, self.sph_cap, "l2", _SPH_SPHERE_REASON))
+        return Scene(
+            name=self.name, kind=self.kind, params=params, terms=("conduction", self.boundary),
+            t_end=params["t_end"], exact=None if exact is None else (lambda x, t: exact(x, t)),
+            methods=GRID_METHODS + (("exact",) if exact is not None else ()) + ("sph",),
+            bands={**_bands(_NAIVE, self.finest), "sph": sph},
+            resolutions=RESOLUTIONS, quick_resolutions=QUICK,
+            method_resolutions={"sph": SPH_SLAB_RESOLUTIONS if self.kind == "slab"
+                                else SPH_SPHERE_RESOLUTIONS},
+            quick_params=QUICK_PARAMS, reference="exact" if exact is not None else "skfem-p2",
+            description=self.description(params),
+        )
 
 
-@register_scene("sphere-radiative", defaults={**_RADIATIVE, "R": 1.0, "t_end": 0.1})
-def sphere_radiative_scene(params) -> Scene:
-    """Sphere radiating -k dT/dr = sigma (T^4 - T_ext^4) at r = R."""
-    _validate(params, "R")
-    return Scene(
-        name="sphere-radiative", kind="sphere", params=params,
-        terms=("conduction", "radiative-boundary"), t_end=params["t_end"], exact=None,
-        methods=GRID_METHODS + ("sph",),
-        bands=_with_sph(_bands(_NAIVE, {"fipy": 1e-4, "fipy-naive": 1e-2, "skfem": 1e-4,
-                                        "skfem-p2": 1e-5}),
-                        Band(0.8, 0.4, 2e-2, "l2", _SPH_SPHERE_REASON)),
-        resolutions=RESOLUTIONS, quick_resolutions=QUICK,
-        method_resolutions={"sph": SPH_SPHERE_RESOLUTIONS}, quick_params=QUICK_PARAMS,
-        reference="skfem-p2",
-        description="sphere cooling by black-body radiation; " + _NO_CLOSED_FORM,
-    )
+_STEPS = {"n_steps": 200, "n_steps_p2": 3200}
+_ROBIN = {**_COMMON, **_STEPS, "k": 1.0, "H": 2.0}
+_RADIATIVE = {**_COMMON, **_STEPS, "k": 1.0, "sigma": 1.0}
 
+COOLING_CASES = (
+    CoolingCase("slab-robin", {**_ROBIN, "L": 1.0, "t_end": 0.2}, "slab", "robin-boundary",
+                slab_robin, _FINEST, 3.5e-3,
+                lambda p: f"slab, Bi = {p['H'] * p['L'] / p['k']:g}, Robin cooling"),
+    CoolingCase("sphere-robin", {**_ROBIN, "R": 1.0, "t_end": 0.1}, "sphere", "robin-boundary",
+                sphere_robin, _FINEST, 4.5e-2,
+                lambda p: f"sphere, Bi = {p['H'] * p['R'] / p['k']:g}, Robin cooling"),
+    CoolingCase("slab-radiative", {**_RADIATIVE, "L": 1.0, "t_end": 0.2}, "slab",
+                "radiative-boundary", None, _FINEST, 1.5e-3,
+                lambda p: "slab cooling by black-body radiation; " + _NO_CLOSED_FORM),
+    CoolingCase("sphere-radiative", {**_RADIATIVE, "R": 1.0, "t_end": 0.1}, "sphere",
+                "radiative-boundary", None, _FINEST, 2e-2,
+                lambda p: "sphere cooling by black-body radiation; " + _NO_CLOSED_FORM),
+    CoolingCase("sphere-kramers",
+                {**_COMMON, **_STEPS, "R": 1.0, "sigma": 1.0, "kappa0": 16.0 / 3.0,
+                 "T_ext": 0.5, "conductivity": "kramers", "t_end": 0.1},
+                "sphere", "radiative-boundary", None,
+                {"fipy": 1e-3, "fipy-naive": 3e-2, "skfem": 1e-3, "skfem-p2": 1e-4}, 4.5e-2,
+                lambda p: "Kramers-opacity sphere, k ~ T^6.5, radiating; " + _NO_CLOSED_FORM),
+)
 
-@register_scene("sphere-kramers", defaults={
-    **_COMMON, **SPH_SURFACE_DEFAULTS, "R": 1.0, "sigma": 1.0, "kappa0": 16.0 / 3.0, "T_ext": 0.5,
-    "conductivity": "kramers", "t_end": 0.1, "n_steps": 200, "n_steps_p2": 3200})
-def sphere_kramers_scene(params) -> Scene:
-    """Sphere with radiative conductivity 16 sigma T^3/(3 kappa rho), Kramers opacity
-    kappa0 rho T^-3.5, radiating at r = R."""
-    _validate(params, "R")
-    positive(params, "kappa0")
-    choice(params, "conductivity", ("kramers",))
-    return Scene(
-        name="sphere-kramers", kind="sphere", params=params,
-        terms=("conduction", "radiative-boundary"), t_end=params["t_end"], exact=None,
-        methods=GRID_METHODS + ("sph",),
-        bands=_with_sph(_bands(_NAIVE, {"fipy": 1e-3, "fipy-naive": 3e-2, "skfem": 1e-3,
-                              "skfem-p2": 1e-4}),
-                        Band(0.8, 0.4, 4.5e-2, "l2", _SPH_SPHERE_REASON)),
-        resolutions=RESOLUTIONS, quick_resolutions=QUICK,
-        method_resolutions={"sph": SPH_SPHERE_RESOLUTIONS}, quick_params=QUICK_PARAMS,
-        reference="skfem-p2",
-        description="Kramers-opacity sphere, k ~ T^6.5, radiating; " + _NO_CLOSED_FORM,
-    )
+for _case in COOLING_CASES:
+    register_scene(_case.name, _case.defaults,
+                   description=_case.description(_case.defaults))(_case.build)
 
 
 # -- Zel'dovich heat waves --------------------------------------------------------------------

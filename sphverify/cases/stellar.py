@@ -1,4 +1,4 @@
-"""Stellar reference scenes: Lane-Emden polytropes and the radiative star (DESIGN.md 2.4)."""
+"""Stellar reference scenes: Lane-Emden polytropes and the radiative star (Brookshaw 1994, figures 4 and 5)."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ import math
 from typing import Any, Mapping
 
 from sphverify.scene import Band, Scene, choice, positive, register_scene
+from sphverify.stellar import DEFAULT_STAR, SURFACES, validate_star
 from sphverify.stellar.lane_emden import CLOSED_FORM_INDICES, closed_form
-from sphverify.stellar import DEFAULT_STAR, SURFACES
 
 #: resolution k means integrator rtol = 10^-k (see sphverify.stellar.solver)
 LE_RESOLUTIONS = (4, 6, 8, 10, 12)
@@ -48,27 +48,20 @@ def build_lane_emden(params: Mapping[str, Any]) -> Scene:
     )
 
 
-@register_scene("radiative-star", defaults={**DEFAULT_STAR, "route": "shooting",
-                                           "surface": "zero"},
+def _star_resolutions(options):
+    # resolution is the tolerance exponent; the collocation route reaches 1e-9 at most
+    if options.get("route", "shooting") == "shooting":
+        return (4, 6, 8, 10, 12), (4, 8, 12)
+    return (4, 5, 6, 7, 8), (4, 6, 8)
+
+
+@register_scene("radiative-star", defaults={**DEFAULT_STAR, "surface": "zero"},
                 description="Radiative star: ideal gas, Kramers opacity, eps0 rho^lam T^nu")
 def build_radiative_star(params: Mapping[str, Any]) -> Scene:
-    """Radiative star in units G = M = R = 1 solved as a two-point eigenvalue problem."""
-    positive(params, "M", "R", "G", "mu", "gas_constant", "sigma", "kappa0")
-    route = choice(params, "route", ("shooting", "bvp"))
-    surface = choice(params, "surface", SURFACES)
-    if surface == "photosphere" and route != "shooting":
-        raise ValueError(f"parameter 'surface' = 'photosphere' needs route 'shooting' (the "
-                         f"collocation route offers the zero surface only), got {route!r}")
-    if not (params["a_rad"] >= 0) or not math.isfinite(params["a_rad"]):
-        raise ValueError(f"parameter 'a_rad' must be >= 0 and finite (0 = no radiation "
-                         f"pressure), got {params['a_rad']!r}")
-    for key in ("a", "b", "lam", "nu"):
-        if not math.isfinite(params[key]):
-            raise ValueError(f"parameter {key!r} must be finite, got {params[key]!r}")
-    # the reference is one tolerance step beyond the sweep's finest, never the finest itself
-    resolutions = (4, 6, 8, 10, 12) if route == "shooting" else (4, 5, 6, 7, 8)
-    quick = (4, 8, 12) if route == "shooting" else (4, 6, 8)
-    reference = 13 if route == "shooting" else 9
+    """Radiative star in units G = M = R = 1 solved as a two-point eigenvalue problem; how
+    (shooting or collocation) is the ``ode`` method's option ``route``."""
+    choice(params, "surface", SURFACES)
+    validate_star(params)
     return Scene(
         name="radiative-star", kind="radiative-star", params=params,
         terms=("gravity", "radiative-diffusion", "energy-generation"), t_end=math.inf,
@@ -77,7 +70,9 @@ def build_radiative_star(params: Mapping[str, Any]) -> Scene:
                            reason="resolution is the tolerance exponent; the two routes "
                                   "agree to 1e-10, so 1e-6 leaves room for the coarse "
                                   "tolerances")},
-        resolutions=resolutions, quick_resolutions=quick, reference="ode", field="T",
-        reference_resolution=reference,
-        description=f"radiative star, nu = {params['nu']:g}, route {route}",
+        method_resolutions={"ode": _star_resolutions}, reference="ode", field="T",
+        # the reference, shooting at rtol 1e-13: a step beyond either route's finest, and for
+        # the collocation route an independent solution
+        reference_resolution=13,
+        description=f"radiative star, nu = {params['nu']:g}, {params['surface']} surface",
     )

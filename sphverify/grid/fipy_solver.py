@@ -34,7 +34,6 @@ linear, :math:`q = H (T_N - T_{ext})/(1 + H \\Delta r/(2k))`, and one solve per 
 
 from __future__ import annotations
 
-import time
 import warnings
 
 import numpy as np
@@ -44,9 +43,8 @@ with warnings.catch_warnings():
     warnings.simplefilter("ignore", DeprecationWarning)
     import fipy
 
-from sphverify.grid.problem import DiffusionProblem
+from sphverify.grid.problem import DiffusionProblem, GridRun
 from sphverify.grid.timestepping import march
-from sphverify.solution import Cost, Solution
 
 __all__ = ["solve_fipy", "FACE_RULES", "half_cell_face_value", "shell_volumes"]
 
@@ -106,10 +104,8 @@ def _face_temperature(T: np.ndarray) -> np.ndarray:
     return np.concatenate(([T[0]], 0.5 * (T[1:] + T[:-1]), [T[-1]]))
 
 
-def solve_fipy(scene, resolution: int, problem: DiffusionProblem, face_rule: str,
-               method: str) -> Solution:
+def solve_fipy(problem: DiffusionProblem, resolution: int, face_rule: str) -> GridRun:
     """Solve ``problem`` on ``resolution`` cells (see module)."""
-    start = time.perf_counter()
     n = resolution
     if face_rule not in FACE_RULES:
         raise ValueError(f"face_rule must be one of {FACE_RULES}, got {face_rule!r}")
@@ -194,18 +190,14 @@ def solve_fipy(scene, resolution: int, problem: DiffusionProblem, face_rule: str
             current = new
             if linear or change <= problem.tol * scale:
                 return current, sweep
-        raise RuntimeError(f"{method}: sweeps did not converge in {problem.max_iter} "
+        raise RuntimeError(f"fipy ({face_rule} face): sweeps did not converge in {problem.max_iter} "
                            f"iterations (last change {change:.3e})")
 
     result = march(problem, np.array(T.value, dtype=float), step, luminosity, energy)
-    return Solution(
-        scene=scene.name, method=method, resolution=n, params=dict(scene.params),
-        x=centres, fields={"T": result.T}, weights=solid * shells, t=problem.t_end,
-        cost=Cost(wall_s=time.perf_counter() - start, steps=result.steps, dof=n),
-        luminosity=(result.times, result.luminosity) if problem.flux is not None else None,
-        energy_error=result.energy_error,
+    return GridRun(
+        x=centres, T=result.T, weights=solid * shells, dof=n, march=result,
         meta={"time_scheme": problem.scheme, "n_steps": problem.n_steps,
               "dt": (problem.t_end - problem.t0) / problem.n_steps,
-              "sweeps": result.iterations, "boundary_face": face_rule,
+              "sweeps": result.evaluations, "boundary_face": face_rule,
               "points": "cell centres", "linear_solver": "LinearLUSolver(tol=1e-14)"},
     )

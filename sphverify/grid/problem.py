@@ -11,8 +11,8 @@ Both reference solvers (FiPy finite volumes, scikit-fem finite elements) discret
 with :math:`m = 0` (slab, planar) or :math:`m = 2` (sphere, spherical), symmetry
 :math:`\\partial_r T = 0` at :math:`r = 0`, and at :math:`r = \\ell` either no flux or the
 outward flux :math:`-k\\,\\partial_r T = q(T)` of a Robin or radiative law
-(:mod:`sphverify.physics`). :class:`DiffusionProblem` holds those laws as closures over the
-scene's parameters so the solvers never read parameter names themselves.
+(:mod:`sphverify.physics`). :class:`DiffusionProblem` holds those laws as functions of T, so
+the solvers read no parameter names; each solver returns a :class:`GridRun`.
 """
 
 from __future__ import annotations
@@ -23,10 +23,9 @@ from typing import Callable
 
 import numpy as np
 
-from sphverify import physics
-from sphverify.scene import Scene
+from sphverify.march import March
 
-__all__ = ["DiffusionProblem", "problem_from_scene", "time_levels", "THETA"]
+__all__ = ["DiffusionProblem", "GridRun", "time_levels", "THETA"]
 
 #: weight of the new time level in the theta scheme
 THETA = {"backward-euler": 1.0, "crank-nicolson": 0.5}
@@ -87,79 +86,17 @@ class DiffusionProblem:
         return 4.0 * math.pi * self.extent**2 if self.radial else 1.0
 
 
-def _cold_clipped(law: Law) -> Law:
-    # Finite elements undershoot slightly ahead of a heat front; a temperature a round-off
-    # below zero is cold material, so the law is evaluated at max(T, 0) there.
-    def clipped(T):
-        return law(np.maximum(T, 0.0))
+@dataclass(frozen=True)
+class GridRun:
+    """A grid solver's answer: temperatures ``T`` at the sample points ``x`` with the volume
+    ``weights`` each stands for, the degrees of freedom, the march and solver facts."""
 
-    return clipped
-
-
-def _conductivity_laws(params) -> tuple[Law, Law, bool]:
-    law = params.get("conductivity", "constant")
-    if law == "constant":
-        k = params["k"]
-        return (lambda T: physics.constant_conductivity(T, k),
-                lambda T: physics.constant_conductivity_dT(T, k), True)
-    if law == "power-law":
-        k0, n, rho = params["k0"], params["n"], params["rho"]
-        return (_cold_clipped(lambda T: physics.power_law_conductivity(T, k0, n, rho, 0.0)),
-                _cold_clipped(lambda T: physics.power_law_conductivity_dT(T, k0, n, rho, 0.0)),
-                n == 0)
-    if law == "kramers":
-        rho, sigma, kappa0 = params["rho"], params["sigma"], params["kappa0"]
-        return (_cold_clipped(lambda T: physics.kramers_conductivity(T, rho, sigma, kappa0)),
-                _cold_clipped(lambda T: physics.kramers_conductivity_dT(T, rho, sigma, kappa0)),
-                False)
-    raise ValueError(f"unknown conductivity law {law!r}")
-
-
-def _boundary_laws(scene: Scene) -> tuple[Law | None, Law | None]:
-    p = scene.params
-    if scene.has("robin-boundary"):
-        return (lambda T: physics.robin_flux(T, p["H"], p["T_ext"]),
-                lambda T: physics.robin_flux_dT(T, p["H"], p["T_ext"]))
-    if scene.has("radiative-boundary"):
-        return (lambda T: physics.radiative_flux(T, p["sigma"], p["T_ext"]),
-                lambda T: physics.radiative_flux_dT(T, p["sigma"], p["T_ext"]))
-    return None, None
-
-
-def problem_from_scene(scene: Scene) -> DiffusionProblem:
-    """Read a diffusion scene (kinds slab, sphere, planar, spherical, lumped)."""
-    p = scene.params
-    if scene.kind not in ("slab", "sphere", "planar", "spherical", "lumped"):
-        raise ValueError(f"grid solvers do not handle scene kind {scene.kind!r}")
-    radial = scene.kind in ("sphere", "spherical", "lumped")
-    conductivity, conductivity_dT, constant = _conductivity_laws(p)
-    flux, flux_dT = _boundary_laws(scene)
-    scheme = p["time_scheme"]
-    if scheme not in THETA:
-        raise ValueError(f"time_scheme must be one of {tuple(THETA)}, got {scheme!r}")
-    exact = scene.exact
-    t0 = float(p.get("t0", 0.0))
-    if t0 > 0:
-        if exact is None:
-            raise ValueError(f"scene {scene.name!r} starts at t0 > 0 without an exact solution")
-
-        def initial(x):
-            return np.asarray(exact(x, t0), dtype=float)
-    else:
-        T0 = p["T0"]
-
-        def initial(x):
-            return np.full(np.shape(x), T0, dtype=float)
-
-    return DiffusionProblem(
-        radial=radial, extent=p["R"] if radial else p["L"],
-        heat_capacity=p["rho"] * p["c_v"], conductivity=conductivity,
-        conductivity_dT=conductivity_dT, constant_conductivity=constant,
-        flux=flux, flux_dT=flux_dT, linear_flux=not scene.has("radiative-boundary"),
-        initial=initial, t0=t0, t_end=scene.t_end,
-        n_steps=p["n_steps"], scheme=scheme, grading=p.get("time_grading", 1.0), tol=p.get("nonlinear_tol", 1e-12),
-        max_iter=p.get("max_iter", 50),
-    )
+    x: np.ndarray
+    T: np.ndarray
+    weights: np.ndarray
+    dof: int
+    march: March
+    meta: dict
 
 
 def time_levels(problem: DiffusionProblem) -> list[tuple[float, float]]:

@@ -24,8 +24,6 @@ superconvergence at element ends (:math:`O(h^4)` for P2) instead of the :math:`L
 from __future__ import annotations
 
 import math
-import time
-from dataclasses import replace
 
 import numpy as np
 from scipy.sparse.linalg import splu
@@ -33,9 +31,8 @@ from skfem import (Basis, BilinearForm, ElementLineP1, ElementLineP2, FacetBasis
                    MeshLine, asm)
 from skfem.helpers import dot, grad
 
-from sphverify.grid.problem import DiffusionProblem
+from sphverify.grid.problem import DiffusionProblem, GridRun
 from sphverify.grid.timestepping import march
-from sphverify.solution import Cost, Solution
 
 __all__ = ["solve_skfem", "ELEMENTS"]
 
@@ -62,10 +59,8 @@ def _gauss_samples(problem: DiffusionProblem, n: int, order: int):
     return x, weights
 
 
-def solve_skfem(scene, resolution: int, problem: DiffusionProblem, order: int,
-                method: str) -> Solution:
+def solve_skfem(problem: DiffusionProblem, resolution: int, order: int) -> GridRun:
     """Solve ``problem`` on ``resolution`` elements of degree ``order`` (see module)."""
-    start = time.perf_counter()
     n = resolution
     extent = problem.extent
     mesh = MeshLine(np.linspace(0.0, extent, n + 1)).with_boundaries({
@@ -146,24 +141,17 @@ def solve_skfem(scene, resolution: int, problem: DiffusionProblem, order: int,
             # with constant k and a linear flux the first Newton step is the exact solve
             if linear or change <= problem.tol * scale:
                 return T, iteration
-        raise RuntimeError(f"{method}: Newton did not converge in {problem.max_iter} "
+        raise RuntimeError(f"skfem P{order}: Newton did not converge in {problem.max_iter} "
                            f"iterations (last update {change:.3e})")
 
-    if order == 2:
-        # the O(h^3) error of P2 needs a finer time resolution to stay above the O(dt^2) one
-        problem = replace(problem, n_steps=scene.params.get("n_steps_p2", problem.n_steps))
     T_init = problem.initial(basis.doflocs[0])
     result = march(problem, T_init, step, luminosity, energy)
     x, weights = _gauss_samples(problem, n, order)
     T_samples = basis.probes(x[None, :]) @ result.T
-    return Solution(
-        scene=scene.name, method=method, resolution=n, params=dict(scene.params),
-        x=x, fields={"T": T_samples}, weights=weights, t=problem.t_end,
-        cost=Cost(wall_s=time.perf_counter() - start, steps=result.steps, dof=basis.N),
-        luminosity=(result.times, result.luminosity) if problem.flux is not None else None,
-        energy_error=result.energy_error,
+    return GridRun(
+        x=x, T=T_samples, weights=weights, dof=basis.N, march=result,
         meta={"time_scheme": problem.scheme, "n_steps": problem.n_steps,
               "dt": (problem.t_end - problem.t0) / problem.n_steps,
-              "newton_iterations": result.iterations, "element": f"P{order}",
+              "newton_iterations": result.evaluations, "element": f"P{order}",
               "points": f"{_SAMPLE_POINTS[order]} Gauss points per element"},
     )

@@ -21,23 +21,12 @@ up to the nonlinear-solver tolerance: the luminosity integral uses the scheme's 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from sphverify.grid.problem import DiffusionProblem, time_levels
+from sphverify.march import March
 
-__all__ = ["March", "march"]
-
-
-@dataclass(frozen=True)
-class March:
-    T: np.ndarray
-    times: np.ndarray
-    luminosity: np.ndarray
-    energy_error: float
-    steps: int
-    iterations: int
+__all__ = ["march"]
 
 
 def march(problem: DiffusionProblem, T: np.ndarray, step, luminosity, energy) -> March:
@@ -56,5 +45,6 @@ def march(problem: DiffusionProblem, T: np.ndarray, step, luminosity, energy) ->
         lum.append(luminosity(T))
         radiated += dt * (theta * lum[-1] + (1.0 - theta) * lum[-2])
     energy_error = abs(energy(T) - energy0 + radiated) / abs(energy0)
-    return March(T=T, times=np.array(times), luminosity=np.array(lum),
-                 energy_error=float(energy_error), steps=len(levels), iterations=iterations)
+    return March(T=T, t=t, steps=len(levels), evaluations=iterations, times=np.array(times),
+                 luminosity=np.array(lum), energy_error=float(energy_error),
+                 radiated=float(radiated))

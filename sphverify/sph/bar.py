@@ -1,6 +1,6 @@
 """SPH on Brookshaw's 1D bar: :math:`T'' = -S` on [0, 1], :math:`T(0) = T(1) = 0`.
 
-Particles of equal mass on [0, 1] (uniform, fractional-part or jittered placement), mirror
+Particles of equal mass on [0, 1] (any placement, :mod:`sphverify.sph.particles`), mirror
 particles beyond both ends carrying :math:`-T` (Dirichlet, :math:`T_b = 0`), summation
 density, unit conductivity, density scale and heat capacity, so :math:`dT/dt = [\\nabla\\cdot
 \\nabla T]_{SPH} + S`. The steady state is solved directly from the sparse operator, or
@@ -10,33 +10,40 @@ growth can be seen).
 
 from __future__ import annotations
 
-import time
+from dataclasses import dataclass
 
 import numpy as np
 from scipy import sparse
 from scipy.sparse import linalg as splinalg
 
-from sphverify.scene import Scene
-from sphverify.solution import Cost, Solution
 from sphverify.sph.boundary import MirrorSet, Wall, mirror
 from sphverify.sph.conduction import ConductionOperator
 from sphverify.sph.density import summation_density
 from sphverify.sph.integrate import march
 from sphverify.sph.kernels import get_kernel
 from sphverify.sph.neighbours import find_neighbours
-from sphverify.sph.particles import place_on_interval
 from sphverify.sph.sources import smoothed_source
 
-__all__ = ["solve_bar", "reduced_operator", "spectrum"]
+__all__ = ["BarRun", "solve_bar", "reduced_operator", "spectrum", "BAR_INTEGRATORS"]
+
+#: "steady" solves the sparse system; the others march from T = 0
+BAR_INTEGRATORS = ("steady", "euler", "modified-euler")
 
 # Dense eigenvalues are cheap up to here and tell whether an operator can grow at all.
 _SPECTRUM_MAX_N = 800
 
 
-def _placement(params, n):
-    if params["placement"] == "jitter":
-        return place_on_interval("jitter", n, amplitude=params["jitter"], seed=params["seed"])
-    return place_on_interval(params["placement"], n)
+@dataclass(frozen=True)
+class BarRun:
+    """The bar's answer: temperatures ``T`` at the particles, their volumes ``weights``
+    (:math:`m/\\rho`), the time reached (inf when solved for the steady state), the steps
+    taken and facts of the run (``meta``)."""
+
+    T: np.ndarray
+    weights: np.ndarray
+    t: float
+    steps: int
+    meta: dict
 
 
 def reduced_operator(op: ConductionOperator, mirrors: MirrorSet, k, rho):
@@ -69,41 +76,65 @@ def spectrum(rate_linear, n: int) -> np.ndarray:
     return np.linalg.eigvals(M)
 
 
-def solve_bar(scene: Scene, n: int) -> Solution:
-    p = scene.params
-    start = time.perf_counter()
-    kernel = get_kernel(p["kernel"])
-    x = _placement(p, n)[:, None]
-    h = p["h_factor"] / n
-    marching = p["integrator"] != "steady"
-    layers = 2 if p["operator"] == "double-sum" else 1  # the double sum's flux needs 2 supports
+def solve_bar(x: np.ndarray, *, S: float = 1.0, h_factor: float = 1.5, kernel: str = "cubic",
+              mean: str = "arithmetic", operator: str = "brookshaw", source: str = "smoothed",
+              integrator: str = "steady", cfl: float = 0.5, t_end: float = 1.5) -> BarRun:
+    """Solve the bar on particles at ``x`` (n,) in [0, 1], of equal mass 1/n.
+
+    Parameters
+    ----------
+    x : particle positions in [0, 1].
+    S : source of :math:`T'' = -S`.
+    h_factor : h times the number of particles (h / mean spacing).
+    kernel, mean : kernel name; mean of k in the pair term (arithmetic | harmonic).
+    operator : ``"brookshaw"`` or ``"double-sum"`` (SPH gradient, then divergence).
+    source : ``"direct"`` (S on each particle) or ``"smoothed"`` (with the operator's weights).
+    integrator : ``"steady"`` (a sparse solve, Brookshaw's operator only), ``"euler"`` or
+        ``"modified-euler"`` (marched from T = 0 to ``t_end`` with ``cfl`` of the step limit).
+    """
+    if operator not in ("brookshaw", "double-sum"):
+        raise ValueError(f"operator must be 'brookshaw' or 'double-sum', got {operator!r}")
+    if source not in ("direct", "smoothed"):
+        raise ValueError(f"source must be 'direct' or 'smoothed', got {source!r}")
+    if integrator not in BAR_INTEGRATORS:
+        raise ValueError(f"integrator must be one of {BAR_INTEGRATORS}, got {integrator!r}")
+    if operator == "double-sum" and integrator == "steady":
+        raise ValueError("operator 'double-sum' is time-marched: use integrator 'euler' or "
+                         "'modified-euler', not 'steady'")
+    x = np.asarray(x, dtype=float)
+    n = len(x)
+    kern = get_kernel(kernel)
+    x = x[:, None]
+    h = h_factor / n
+    marching = integrator != "steady"
+    layers = 2 if operator == "double-sum" else 1  # the double sum's flux needs 2 supports
     mirrors = mirror(x, [Wall(0, 0.0, "dirichlet"), Wall(0, 1.0, "dirichlet")],
-                     width=layers * kernel.support * h)
+                     width=layers * kern.support * h)
     x_all = np.concatenate([x, mirrors.x])
     m_all = np.full(len(x_all), 1.0 / n)
-    neighbours = find_neighbours(x_all, h, kernel=kernel.name)
-    rho_all = summation_density(x_all, m_all, h, kernel=kernel.name, neighbours=neighbours)
+    neighbours = find_neighbours(x_all, h, kernel=kern.name)
+    rho_all = summation_density(x_all, m_all, h, kernel=kern.name, neighbours=neighbours)
     rho_all[n:] = rho_all[mirrors.source]  # ghosts far from the wall lack half their neighbours
     k_all = np.ones(len(x_all))
     # a ghost obeys the mirrored equation, whose source is the mirror's sign times S
-    S_all = np.concatenate([np.full(n, p["S"]), p["S"] * mirrors.sign])
+    S_all = np.concatenate([np.full(n, S), S * mirrors.sign])
     # S is a heating rate per unit volume (k T'' + S = 0); per unit mass it is S / rho
-    if p["source"] == "smoothed":
-        source = smoothed_source(x_all, m_all, rho_all, S_all, neighbours)[:n] / rho_all[:n]
+    if source == "smoothed":
+        heating = smoothed_source(x_all, m_all, rho_all, S_all, neighbours)[:n] / rho_all[:n]
     else:
-        source = S_all[:n] / rho_all[:n]
-    brookshaw = ConductionOperator(x_all, m_all, h, kernel=kernel.name, mean=p["mean"],
+        heating = S_all[:n] / rho_all[:n]
+    brookshaw = ConductionOperator(x_all, m_all, h, kernel=kern.name, mean=mean,
                                    neighbours=neighbours)
     A, b = reduced_operator(brookshaw, mirrors, k_all, rho_all)
     meta = {"h": h, "neighbours": neighbours.mean_neighbours, "ghosts": mirrors.n_ghost,
-            "operator": p["operator"], "integrator": p["integrator"]}
+            "operator": operator, "integrator": integrator}
 
     if not marching:
-        T = splinalg.spsolve(A.tocsc(), b + source)
+        T = splinalg.spsolve(A.tocsc(), b + heating)
         steps, t = 0, np.inf
     else:
-        op = brookshaw if p["operator"] == "brookshaw" else ConductionOperator(
-            x_all, m_all, h, kernel=kernel.name, operator="double-sum", neighbours=neighbours)
+        op = brookshaw if operator == "brookshaw" else ConductionOperator(
+            x_all, m_all, h, kernel=kern.name, operator="double-sum", neighbours=neighbours)
 
         conduction = op.rate_function(k_all, rho_all)
 
@@ -111,22 +142,19 @@ def solve_bar(scene: Scene, n: int) -> Solution:
             return conduction(np.concatenate([T, mirrors.sign * T[mirrors.source]]))[:n]
 
         def rate(T):
-            return conduction(mirrors.extend_temperature(T))[:n] + source
+            return conduction(mirrors.extend_temperature(T))[:n] + heating
 
         # forward Euler and Heun are stable for dt |lambda|max <= 2; Gershgorin bounds
         # Brookshaw's |lambda|max by 2 max_i A_ii, so dt = cfl / max A_ii
-        dt = p["cfl"] / float(A.diagonal().max())
+        dt = cfl / float(A.diagonal().max())
         if n <= _SPECTRUM_MAX_N:
             eig = spectrum(rate_linear, n)
             meta["max_real_eigenvalue"] = float(eig.real.max())
             meta["spectral_radius"] = float(np.abs(eig).max())
-            dt = min(dt, 2.0 * p["cfl"] / meta["spectral_radius"])
-        result = march(rate, np.zeros(n), p["t_end"], dt, integrator=p["integrator"],
-                       bound=p["S"] / 8.0)
+            dt = min(dt, 2.0 * cfl / meta["spectral_radius"])
+        result = march(rate, np.zeros(n), t_end, dt, integrator=integrator,
+                       bound=S / 8.0)
         T, steps, t = result.T, result.steps, result.t
         meta.update(dt=dt, diverged=result.diverged,
                     growth=[list(s) for s in result.growth_history])
-    wall = time.perf_counter() - start
-    return Solution(scene=scene.name, method="sph", resolution=n, params=dict(p), x=x[:, 0],
-                    fields={"T": T}, weights=(m_all / rho_all)[:n], t=t,
-                    cost=Cost(wall_s=wall, steps=steps, dof=n), meta=meta)
+    return BarRun(T=T, weights=(m_all / rho_all)[:n], t=t, steps=steps, meta=meta)

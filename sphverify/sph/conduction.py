@@ -1,6 +1,6 @@
 """SPH conduction operators: Brookshaw's (1985, 1994) and the double summation.
 
-Brookshaw's operator (Brookshaw 1994, eq. 11; DESIGN.md section 2.1):
+Brookshaw's operator (Brookshaw 1994, eq. 11):
 
 .. math::
 

@@ -7,12 +7,13 @@ Both are stable for linear diffusion when :math:`\\Delta t\\,|\\lambda|_{max} \\
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
 
-__all__ = ["INTEGRATORS", "register_integrator", "March", "march"]
+from sphverify.march import March
+
+__all__ = ["INTEGRATORS", "register_integrator", "march"]
 
 Rate = Callable[[np.ndarray], np.ndarray]
 INTEGRATORS: dict[str, Callable[[Rate, np.ndarray, float], tuple[np.ndarray, int]]] = {}
@@ -37,19 +38,6 @@ def modified_euler_step(rate: Rate, T: np.ndarray, dt: float) -> tuple[np.ndarra
     f0 = rate(T)
     f1 = rate(T + dt * f0)
     return T + 0.5 * dt * (f0 + f1), 2
-
-
-@dataclass(frozen=True)
-class March:
-    """Outcome of a time march: final state, time reached, steps, rate evaluations, and
-    whether the state grew beyond ``blowup`` times its bound (an unstable run stops there)."""
-
-    T: np.ndarray
-    t: float
-    steps: int
-    evaluations: int
-    diverged: bool
-    growth_history: tuple[tuple[float, float], ...]
 
 
 def march(rate: Rate, T0: np.ndarray, t_end: float, dt: float, *, integrator: str = "euler",
@@ -79,5 +67,6 @@ def march(rate: Rate, T0: np.ndarray, t_end: float, dt: float, *, integrator: st
             history.append((n * dt, size))
         if not size <= limit:  # also catches NaN
             history.append((n * dt, size))
-            return March(T, n * dt, n, evaluations, True, tuple(history))
-    return March(T, t_end, n_steps, evaluations, False, tuple(history))
+            return March(T, n * dt, n, evaluations, diverged=True,
+                         growth_history=tuple(history))
+    return March(T, t_end, n_steps, evaluations, growth_history=tuple(history))

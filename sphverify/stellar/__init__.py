@@ -30,6 +30,7 @@ from sphverify.stellar.eddington import eddington_beta
 from sphverify.stellar.lane_emden import Polytrope, PolytropicStar, lane_emden
 from sphverify.stellar.radiative import radiative_star, solve_radiative_star
 from sphverify.stellar.star import DEFAULT_STAR, SURFACES, RadiativeStar, StructureError
+from sphverify.stellar.star import validate as validate_star
 from sphverify.stellar.structure import polytropic_structure
 
 __all__ = [
@@ -46,4 +47,5 @@ __all__ = [
     "solve_radiative_star",
     "structure_residuals",
     "unit_conversions",
+    "validate_star",
 ]

@@ -18,8 +18,8 @@ def relative_errors(values, reference, weights) -> dict[str, float]:
         e_2 = \\sqrt{\\frac{\\sum_i V_i (u_i - u^*_i)^2}{\\sum_i V_i (u^*_i)^2}},\\quad
         e_\\infty = \\frac{\\max_i |u_i - u^*_i|}{\\max_i |u^*_i|}
 
-    >>> relative_errors([1.1, 2.0], [1.0, 2.0], [1.0, 1.0])["linf"]
-    0.05000000000000004
+    >>> round(relative_errors([1.1, 2.0], [1.0, 2.0], [1.0, 1.0])["linf"], 12)
+    0.05
     """
     u = np.asarray(values, dtype=float)
     ref = np.asarray(reference, dtype=float)

@@ -9,23 +9,21 @@ references on the slab and sphere scenes.
 
 from __future__ import annotations
 
-import dataclasses
 import pathlib
 import time
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from sphverify.scene import make_scene  # noqa: E402
-from sphverify.sph.kernels import kernel_names  # noqa: E402
-from sphverify.sph.radiating import SPH_SURFACE_DEFAULTS, ball_lattice  # noqa: E402
-from sphverify.sph.surface import (DEFAULT_H_FACTOR, SURFACE_FORMS, calibration_constant,  # noqa: E402
+from sphverify.methods import solve
+from sphverify.report.figures import plt
+from sphverify.report.render import table
+from sphverify.scene import make_scene
+from sphverify.sph.bodies import ball_lattice
+from sphverify.sph.kernels import kernel_names
+from sphverify.sph.surface import (DEFAULT_H_FACTOR, SURFACE_FORMS, calibration_constant,
                                    lattice_flux, outward_normals, second_moment,
                                    surface_function, surface_vector)
-from sphverify.sph.surface_checks import solve_ball_luminosity, solve_contact  # noqa: E402
+from sphverify.verify import errors_against, fit_order
 
 __all__ = ["surface_section", "PROFILE_SCENES"]
 
@@ -33,25 +31,6 @@ __all__ = ["surface_section", "PROFILE_SCENES"]
 PROFILE_SCENES = {"slab-radiative": "skfem-p2", "slab-robin": "exact",
                   "sphere-radiative": "skfem-p2", "sphere-robin": "exact",
                   "sphere-kramers": "skfem-p2"}
-
-
-def _table(header, rows):
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
-    return "\n".join(lines)
-
-
-def _order(n, err):
-    n, err = np.asarray(n, float), np.asarray(err, float)
-    if len(n) < 2 or np.any(err <= 0):
-        return float("nan")
-    return float(np.polyfit(np.log(1.0 / n), np.log(err), 1)[0])
-
-
-def _scene(name, **overrides):
-    scene = make_scene(name)
-    return dataclasses.replace(scene, params={**SPH_SURFACE_DEFAULTS, **scene.params,
-                                              **overrides})
 
 
 def _normals_figure(outdir, n):
@@ -86,8 +65,8 @@ def _luminosity_figure(outdir, resolutions):
     rows, fig = [], plt.figure(figsize=(5, 4))
     ax = fig.gca()
     for form in SURFACE_FORMS:
-        scene = _scene("surface-luminosity-ball", form=form)
-        sols = [solve_ball_luminosity(scene, n) for n in resolutions]
+        scene = make_scene("surface-luminosity-ball")
+        sols = [solve(scene, "sph", n, {"form": form}) for n in resolutions]
         paper = [abs(1 - s.meta["ratio_paper"]) for s in sols]
         corrected = [abs(1 - s.fields["luminosity_ratio"][0]) for s in sols]
         ax.loglog(resolutions, paper, "o-", label=f"{form}, paper's calibration")
@@ -95,8 +74,8 @@ def _luminosity_figure(outdir, resolutions):
         for n, s in zip(resolutions, sols):
             rows.append((form, n, s.meta["particles"], f"{s.meta['ratio_paper']:.4f}",
                          f"{s.fields['luminosity_ratio'][0]:.4f}"))
-        rows.append((form, "order", "", f"{_order(resolutions, paper):.2f}",
-                     f"{_order(resolutions, corrected):.2f}"))
+        rows.append((form, "order", "", f"{fit_order(resolutions, paper).order:.2f}",
+                     f"{fit_order(resolutions, corrected).order:.2f}"))
     n = np.asarray(resolutions, float)
     ax.loglog(n, 0.6 / n, "k:", label="slope -1")
     ax.set_xlabel("particles per radius n")
@@ -109,30 +88,23 @@ def _luminosity_figure(outdir, resolutions):
 
 
 def _profiles(outdir, quick):
-    from sphverify.methods import solve
     rows = []
     fig, axes = plt.subplots(1, len(PROFILE_SCENES), figsize=(4 * len(PROFILE_SCENES), 3.4))
     for ax, (name, ref_method) in zip(axes, PROFILE_SCENES.items()):
-        scene = _scene(name)
+        scene = make_scene(name)
         slab = scene.kind == "slab"
         res = ((25, 50) if quick else (25, 50, 100)) if slab else ((5, 7) if quick else (6, 8, 10))
         if quick and ref_method == "skfem-p2":
             ref_method = "skfem"  # P1 at 128 elements: O(1e-5), far below the SPH errors
-        try:
-            ref = solve(scene, ref_method, 128)
-        except Exception as err:  # a reference not yet available: say so, keep the section
-            rows.append((name, "-", f"reference unavailable: {err}", "", "", ""))
-            continue
+        ref = solve(scene, ref_method, 128)
         errors = []
         for n in res:
-            sol = SPH_SOLVERS[scene.kind](scene, n)
-            T_ref = np.interp(sol.x, ref.x, ref.T)
-            err = float(np.sqrt(np.sum(sol.weights * (sol.T - T_ref) ** 2)
-                                / np.sum(sol.weights * T_ref**2)))
+            sol = solve(scene, "sph", n)
+            err = errors_against(sol, reference=ref)["l2"]
             errors.append(err)
             rows.append((name, n, sol.cost.dof, f"{err:.3e}", f"{sol.energy_error:.1e}",
                          f"{sol.cost.wall_s:.2f}"))
-        rows.append((name, "order", "", f"{_order(res, errors):.2f}", "", ""))
+        rows.append((name, "order", "", f"{fit_order(res, errors).order:.2f}", "", ""))
         ax.plot(sol.x, sol.T, ".", ms=2, label=f"sph n={res[-1]}")
         ax.plot(ref.x, ref.T, "k-", lw=1, label=ref_method)
         ax.set_title(name, fontsize=9)
@@ -142,14 +114,6 @@ def _profiles(outdir, quick):
     fig.savefig(path, dpi=100, bbox_inches="tight")
     plt.close(fig)
     return path.name, rows
-
-
-def _solvers():
-    from sphverify.sph.radiating import solve_slab, solve_sphere
-    return {"slab": solve_slab, "sphere": solve_sphere}
-
-
-SPH_SOLVERS = _solvers()
 
 
 def surface_section(outdir: pathlib.Path, quick: bool) -> str:
@@ -167,7 +131,7 @@ def surface_section(outdir: pathlib.Path, quick: bool) -> str:
         rows.append((kernel, *[f"{calibration_constant(kernel, d):.5f}" for d in (1, 2, 3)],
                      *[f"{2 / second_moment(kernel, d):.5f}" for d in (1, 2, 3)]))
     md += ["### Calibration constants (first moment)", "",
-           _table(["kernel", "C 1D", "C 2D", "C 3D", "2/mu2 1D", "2/mu2 2D", "2/mu2 3D"], rows),
+           table(["kernel", "C 1D", "C 2D", "C 3D", "2/mu2 1D", "2/mu2 2D", "2/mu2 3D"], rows),
            ""]
 
     ratios = (1.2, 1.5, 1.8) if quick else (1.0, 1.1, 1.2, 1.3, 1.5, 1.8, 2.0)
@@ -179,7 +143,7 @@ def surface_section(outdir: pathlib.Path, quick: bool) -> str:
                                                   for r in ratios]))
     md += ["### Flat lattice surface: flux error (%) against h/spacing", "",
            f"Defaults h/spacing: {DEFAULT_H_FACTOR}.", "",
-           _table(["kernel", "form", "d", *[f"h/dx={r}" for r in ratios]], rows), ""]
+           table(["kernel", "form", "d", *[f"h/dx={r}" for r in ratios]], rows), ""]
 
     md += ["### Surface vectors on a slice of a ball (the paper's figure 3)", "",
            f"![normals]({_normals_figure(outdir, 8 if quick else 12)})", ""]
@@ -192,7 +156,7 @@ def surface_section(outdir: pathlib.Path, quick: bool) -> str:
            "flux at the same h/spacing and by the continuum ball factor at h/R (R from the "
            "particles' total volume). n = 9.46 per radius is the paper's 3544 particles.", "",
            f"![luminosity]({name})", "",
-           _table(["form", "n", "N", "paper ratio", "corrected ratio"], rows), ""]
+           table(["form", "n", "N", "paper ratio", "corrected ratio"], rows), ""]
 
     rows = []
     for kernel in kernel_names():
@@ -200,16 +164,15 @@ def surface_section(outdir: pathlib.Path, quick: bool) -> str:
             rows.append((kernel, form, *[f"{_normal_angles(kernel, form, n):.1f}"
                                          for n in ((6, 10) if quick else (6, 10, 14))]))
     md += ["### Normals on a ball: median angle error (degrees), outer layer", "",
-           _table(["kernel", "form", *[f"n={n}" for n in ((6, 10) if quick else (6, 10, 14))]],
+           table(["kernel", "form", *[f"n={n}" for n in ((6, 10) if quick else (6, 10, 14))]],
                   rows), ""]
 
     rows = []
     for n in ((12,) if quick else (12, 16)):
-        sol = solve_contact(_scene("surface-contact"), n)
-        meta = sol.meta
+        meta = solve(make_scene("surface-contact"), "sph", n).meta
         rows.append((n, meta["contact_particles"], meta["false_positives_first_moment"],
                      meta["false_positives_colour_gradient"],
-                     int(sol.fields["false_positives"][0]), f"{meta['lambda_min_contact']:.3f}",
+                     meta["false_positives"], f"{meta['lambda_min_contact']:.3f}",
                      f"{100 * meta['ball_recall_eigenvalue']:.1f}",
                      f"{100 * meta['ball_recall_first_moment']:.1f}"))
     md += ["### False surface detections at a 10:1 density contact", "",
@@ -217,7 +180,7 @@ def surface_section(outdir: pathlib.Path, quick: bool) -> str:
            "V = m/rho with summation density; the eigenvalue detector (Marrone et al. 2010) "
            "uses number-density volumes and lambda_min < 0.75. Recall on a ball of 10 per "
            "radius: detected / particles within one spacing of the surface.", "",
-           _table(["n", "particles", "FP first moment", "FP colour gradient",
+           table(["n", "particles", "FP first moment", "FP colour gradient",
                    "FP eigenvalue", "lambda_min", "ball recall eig %",
                    "ball recall first moment %"], rows), ""]
 
@@ -226,6 +189,6 @@ def surface_section(outdir: pathlib.Path, quick: bool) -> str:
            "Relative volume-weighted L2 error of T at t_end (reference interpolated at the "
            "particle radii), energy budget |E(t) - E(0) + int L dt| / E(0), wall time.", "",
            f"![profiles]({name})", "",
-           _table(["scene", "n", "particles", "L2 error", "energy error", "wall s"], rows), "",
+           table(["scene", "n", "particles", "L2 error", "energy error", "wall s"], rows), "",
            f"_Section built in {time.perf_counter() - start:.1f} s._", ""]
     return "\n".join(md)

@@ -4,30 +4,23 @@ from __future__ import annotations
 
 import csv
 import math
+from importlib.resources import files
 from pathlib import Path
 
 import numpy as np
 
-from sphverify.stellar.lane_emden import lane_emden
+from sphverify.report.figures import plt
 from sphverify.stellar import DEFAULT_STAR, radiative_star, structure_residuals
+from sphverify.stellar.lane_emden import lane_emden
 
 __all__ = ["stellar_section"]
 
-TABLE = Path(__file__).resolve().parents[2] / "references" / "lane_emden_constants.csv"
+TABLE = files("sphverify.references") / "lane_emden_constants.csv"
 HIGH_NU = 18.0
 
 
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
 def _table_rows():
-    with open(TABLE) as f:
+    with TABLE.open() as f:
         return list(csv.DictReader(line for line in f if not line.startswith("#")))
 
 
@@ -126,7 +119,6 @@ def stellar_section(outdir: Path) -> str:
     """Write the stellar figures into ``outdir`` and return the markdown section."""
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
-    plt = _pyplot()
     stars = {"default": radiative_star(), f"nu = {HIGH_NU:g}": radiative_star(nu=HIGH_NU)}
     bvp = radiative_star(route="bvp")
     le_png = _lane_emden_figure(outdir, plt)
@@ -141,7 +133,7 @@ def stellar_section(outdir: Path) -> str:
     params = ", ".join(f"{k} = {v:g}" for k, v in DEFAULT_STAR.items())
     return f"""## Stellar references: Lane-Emden polytropes and the radiative star
 
-The ODE references the SPH radiating star is compared with (DESIGN.md 2.4). Lane-Emden is
+The ODE references the SPH radiating star is compared with (Brookshaw 1994, figures 4 and 5). Lane-Emden is
 integrated by DOP853 from the central series at xi = 0.01, with theta as the independent
 variable for the last stretch to the surface; published constants from Chandrasekhar (1939)
 Table 4 (`references/lane_emden_constants.csv`).

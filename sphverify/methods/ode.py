@@ -17,8 +17,8 @@ import numpy as np
 from sphverify.methods import register_method
 from sphverify.scene import Scene
 from sphverify.solution import Cost, Solution
-from sphverify.stellar.lane_emden import lane_emden
 from sphverify.stellar import radiative_star
+from sphverify.stellar.lane_emden import lane_emden
 
 __all__ = ["solve_ode", "N_POINTS", "tolerance", "cell_centres"]
 
@@ -40,7 +40,7 @@ def cell_centres(extent: float, n: int) -> tuple[np.ndarray, np.ndarray]:
     return 0.5 * (edges[1:] + edges[:-1]), 4.0 * np.pi / 3.0 * np.diff(edges**3)
 
 
-def _lane_emden(scene: Scene, resolution: int):
+def _lane_emden(scene: Scene, resolution: int, options):
     rtol = tolerance(resolution)
     poly = lane_emden(scene.params["n"], rtol=rtol, xi_max=scene.params["xi_max"])
     xi, weights = cell_centres(poly.xi_max, N_POINTS)
@@ -50,9 +50,9 @@ def _lane_emden(scene: Scene, resolution: int):
     return xi, weights, fields, poly.nfev, meta
 
 
-def _radiative_star(scene: Scene, resolution: int):
+def _radiative_star(scene: Scene, resolution: int, options):
     p = scene.params
-    route = p["route"]
+    route = options["route"]
     rtol = tolerance(resolution, *((13, 2) if route == "shooting" else (9, 3)))
     star = radiative_star(p["M"], p["R"], route=route, rtol=rtol,
                           surface=p["surface"], **{key: p[key] for key in LAW_KEYS})
@@ -68,8 +68,24 @@ def _radiative_star(scene: Scene, resolution: int):
 _KINDS = {"lane-emden": _lane_emden, "radiative-star": _radiative_star}
 
 
-@register_method("ode")
-def solve_ode(scene: Scene, resolution: int) -> Solution:
+def _options(scene: Scene):
+    # the radiative star's two routes: shooting from both ends, or scipy's collocation
+    return {"route": "shooting"} if scene.kind == "radiative-star" else {}
+
+
+def _check(scene: Scene, options: dict) -> dict:
+    if "route" in options:
+        if options["route"] not in ("shooting", "bvp"):
+            raise ValueError(f"ode option 'route' must be 'shooting' or 'bvp', "
+                             f"got {options['route']!r}")
+        if scene.params["surface"] == "photosphere" and options["route"] != "shooting":
+            raise ValueError("surface 'photosphere' needs route 'shooting' (the collocation "
+                             f"route offers the zero surface only), got {options['route']!r}")
+    return options
+
+
+@register_method("ode", defaults=_options, check=_check)
+def solve_ode(scene: Scene, resolution: int, options) -> Solution:
     """Solve a ``lane-emden`` or ``radiative-star`` scene with integrator tolerance
     :math:`10^{-\\mathrm{resolution}}`.
 
@@ -81,7 +97,7 @@ def solve_ode(scene: Scene, resolution: int) -> Solution:
         raise ValueError(f"ode: cannot solve scenes of kind {scene.kind!r}; "
                          f"kinds: {', '.join(_KINDS)}")
     start = time.perf_counter()
-    x, weights, fields, nfev, meta = _KINDS[scene.kind](scene, resolution)
+    x, weights, fields, nfev, meta = _KINDS[scene.kind](scene, resolution, options)
     return Solution(scene=scene.name, method="ode", resolution=resolution,
                     params=dict(scene.params), x=x, fields=fields, weights=weights, t=math.inf,
                     cost=Cost(wall_s=time.perf_counter() - start, steps=int(nfev),

@@ -34,7 +34,8 @@ def sample_points(scene: Scene, n: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 @register_method("exact")
-def solve_exact(scene: Scene, resolution: int) -> Solution:
+def solve_exact(scene: Scene, resolution: int, options) -> Solution:
+    """The scene's closed form sampled at ``resolution`` cell-centred points."""
     if scene.exact is None:
         raise ValueError(f"scene {scene.name!r} has no exact solution")
     start = time.perf_counter()

@@ -1,0 +1,147 @@
+"""The methods: adapters from a Scene to the libraries, and their registry.
+
+A run is a scene, a method, the method's options and a resolution::
+
+    Scene -> solve(scene, method, resolution, options) -> Solution
+
+This package is the only place that knows both a :class:`~sphverify.scene.Scene` and a solver
+library (:mod:`sphverify.sph`, :mod:`sphverify.grid`, :mod:`sphverify.exact`,
+:mod:`sphverify.stellar`); the libraries take arrays and plain parameters. One module per method
+family registers its methods with :func:`register_method`. A method's options (an SPH kernel,
+h/spacing, integrator, ...) are the method's, not the scene's: the scene states physics.
+
+Adapter modules are imported on first use of one of their methods, so that solving a grid
+reference never imports numba; the table below is explicit, and a module missing from it
+fails loudly.
+
+Examples
+--------
+>>> from sphverify.scene import make_scene
+>>> from sphverify.methods import solve
+>>> sol = solve(make_scene("slab-robin"), "exact", 8)
+>>> sol.method, sol.resolution, sol.x.shape
+('exact', 8, (8,))
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass, replace
+from types import MappingProxyType
+from typing import Any, Callable, Mapping
+
+from sphverify.scene import Scene, coerce
+from sphverify.solution import Solution
+
+__all__ = ["Method", "METHODS", "register_method", "method_names", "get_method",
+           "resolve_options", "solve"]
+
+#: method name -> the adapter module that registers it (imported on first use)
+ADAPTERS = {
+    "exact": "sphverify.methods.exact",
+    "fipy": "sphverify.methods.grid",
+    "fipy-naive": "sphverify.methods.grid",
+    "skfem": "sphverify.methods.grid",
+    "skfem-p2": "sphverify.methods.grid",
+    "ode": "sphverify.methods.ode",
+    "sph": "sphverify.methods.sph",
+}
+
+Options = Mapping[str, Any]
+
+
+def _no_options(scene: Scene) -> Options:
+    return {}
+
+
+def _accept(scene: Scene, options: dict) -> dict:
+    return options
+
+
+@dataclass(frozen=True)
+class Method:
+    """A registered method.
+
+    Attributes
+    ----------
+    name : registered name.
+    solve : ``solve(scene, resolution, options) -> Solution``; ``options`` are resolved.
+    defaults : ``defaults(scene) -> options``, the method's options on that scene with their
+        defaults (which options apply can depend on the scene's kind).
+    check : ``check(scene, options) -> options``, validating typed options and resolving
+        derived ones (``"auto"`` choices); raises ``ValueError`` naming the bad value.
+    """
+
+    name: str
+    solve: Callable[[Scene, int, Options], Solution]
+    defaults: Callable[[Scene], Options] = _no_options
+    check: Callable[[Scene, dict], dict] = _accept
+
+
+METHODS: dict[str, Method] = {}
+
+
+def register_method(name: str, *, defaults: Callable[[Scene], Options] = _no_options,
+                    check: Callable[[Scene, dict], dict] = _accept):
+    """Decorator registering ``solve(scene, resolution, options) -> Solution`` as ``name``."""
+
+    def decorate(solver):
+        if name in METHODS:
+            raise ValueError(f"method {name!r} is registered twice")
+        METHODS[name] = Method(name, solver, defaults, check)
+        return solver
+
+    return decorate
+
+
+def method_names() -> list[str]:
+    return sorted(ADAPTERS)
+
+
+def get_method(name: str) -> Method:
+    """The registered method ``name``, importing its adapter module on first use."""
+    if name not in ADAPTERS:
+        raise ValueError(f"unknown method {name!r}; known methods: {', '.join(sorted(ADAPTERS))}")
+    if name not in METHODS:
+        importlib.import_module(ADAPTERS[name])
+        if name not in METHODS:
+            raise RuntimeError(f"{ADAPTERS[name]} did not register method {name!r}")
+    return METHODS[name]
+
+
+def _applies(scene: Scene, method: str) -> None:
+    if method not in scene.methods:
+        raise ValueError(
+            f"method {method!r} does not apply to scene {scene.name!r}; "
+            f"its methods are: {', '.join(scene.methods)}"
+        )
+
+
+def resolve_options(scene: Scene, method: str, options: Options | None = None) -> dict:
+    """``options`` merged into the method's defaults for ``scene``, typed and validated.
+
+    Unknown keys and ill-typed or out-of-range values raise ``ValueError`` naming them.
+    """
+    spec = get_method(method)
+    _applies(scene, method)
+    defaults = spec.defaults(scene)
+    resolved = dict(defaults)
+    for key, value in (options or {}).items():
+        if key not in defaults:
+            known = ", ".join(sorted(defaults)) or "none"
+            raise ValueError(f"method {method!r} has no option {key!r} on scene "
+                             f"{scene.name!r}; its options are: {known}")
+        resolved[key] = coerce(f"method {method!r}", key, value, defaults[key])
+    return spec.check(scene, resolved)
+
+
+def solve(scene: Scene, method: str, resolution: int, options: Options | None = None) -> Solution:
+    """Solve ``scene`` with ``method`` at ``resolution`` (particles, cells or elements)."""
+    spec = get_method(method)
+    resolved = resolve_options(scene, method, options)
+    if isinstance(resolution, bool) or not isinstance(resolution, int) or resolution < 2:
+        raise ValueError(f"resolution must be an integer >= 2, got {resolution!r}")
+    solution = spec.solve(scene, resolution, MappingProxyType(resolved))
+    if not isinstance(solution, Solution):
+        raise TypeError(f"method {method!r} returned {type(solution).__name__}, not a Solution")
+    return replace(solution, options=dict(resolved))

@@ -1,0 +1,136 @@
+"""The grid reference methods: ``fipy``, ``fipy-naive``, ``skfem``, ``skfem-p2``.
+
+Each reads a diffusion scene into a :class:`~sphverify.grid.problem.DiffusionProblem` (laws
+from :mod:`sphverify.physics`, boundary from the scene's terms) and solves it on
+``resolution`` cells or elements with :mod:`sphverify.grid.fipy_solver` or
+:mod:`sphverify.grid.skfem_solver`. The time discretisation (``time_scheme``, ``n_steps``,
+``n_steps_p2``, ``nonlinear_tol``, ``max_iter``) is read from the scene, which sets it per
+case so that the time error stays below the spatial one.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from sphverify import physics
+from sphverify.grid.fipy_solver import solve_fipy
+from sphverify.grid.problem import THETA, DiffusionProblem, GridRun
+from sphverify.grid.skfem_solver import solve_skfem
+from sphverify.methods import register_method
+from sphverify.scene import Scene
+from sphverify.solution import Cost, Solution
+
+__all__ = ["problem_from_scene"]
+
+GRID_KINDS = ("slab", "sphere", "planar", "spherical", "lumped")
+
+
+def _cold_clipped(law):
+    # Finite elements undershoot slightly ahead of a heat front; a temperature a round-off
+    # below zero is cold material, so the law is evaluated at max(T, 0) there.
+    def clipped(T):
+        return law(np.maximum(T, 0.0))
+
+    return clipped
+
+
+def _boundary_laws(scene: Scene):
+    p = scene.params
+    if scene.has("robin-boundary"):
+        return (lambda T: physics.robin_flux(T, p["H"], p["T_ext"]),
+                lambda T: physics.robin_flux_dT(T, p["H"], p["T_ext"]))
+    if scene.has("radiative-boundary"):
+        return (lambda T: physics.radiative_flux(T, p["sigma"], p["T_ext"]),
+                lambda T: physics.radiative_flux_dT(T, p["sigma"], p["T_ext"]))
+    return None, None
+
+
+def problem_from_scene(scene: Scene, n_steps_key: str = "n_steps") -> DiffusionProblem:
+    """Read a diffusion scene (kinds slab, sphere, planar, spherical, lumped)."""
+    p = scene.params
+    if scene.kind not in GRID_KINDS:
+        raise ValueError(f"grid solvers do not handle scene kind {scene.kind!r}")
+    radial = scene.kind in ("sphere", "spherical", "lumped")
+    law = physics.conductivity_law(p.get("conductivity", "constant"), p)
+    conductivity, conductivity_dT = law.k, law.k_dT
+    if not law.constant:
+        conductivity, conductivity_dT = _cold_clipped(law.k), _cold_clipped(law.k_dT)
+    flux, flux_dT = _boundary_laws(scene)
+    scheme = p["time_scheme"]
+    if scheme not in THETA:
+        raise ValueError(f"time_scheme must be one of {tuple(THETA)}, got {scheme!r}")
+    exact = scene.exact
+    t0 = float(p.get("t0", 0.0))
+    if t0 > 0:
+        if exact is None:
+            raise ValueError(f"scene {scene.name!r} starts at t0 > 0 without an exact solution")
+
+        def initial(x):
+            return np.asarray(exact(x, t0), dtype=float)
+    else:
+        T0 = p["T0"]
+
+        def initial(x):
+            return np.full(np.shape(x), T0, dtype=float)
+
+    return DiffusionProblem(
+        radial=radial, extent=p["R"] if radial else p["L"],
+        heat_capacity=p["rho"] * p["c_v"], conductivity=conductivity,
+        conductivity_dT=conductivity_dT, constant_conductivity=law.constant,
+        flux=flux, flux_dT=flux_dT, linear_flux=not scene.has("radiative-boundary"),
+        initial=initial, t0=t0, t_end=scene.t_end,
+        n_steps=p.get(n_steps_key, p["n_steps"]), scheme=scheme,
+        grading=p.get("time_grading", 1.0), tol=p.get("nonlinear_tol", 1e-12),
+        max_iter=p.get("max_iter", 50),
+    )
+
+
+def _solution(scene: Scene, method: str, n: int, run: GridRun, problem: DiffusionProblem,
+              start: float) -> Solution:
+    march = run.march
+    return Solution(
+        scene=scene.name, method=method, resolution=n, params=dict(scene.params),
+        x=run.x, fields={"T": run.T}, weights=run.weights, t=problem.t_end,
+        cost=Cost(wall_s=time.perf_counter() - start, steps=march.steps, dof=run.dof),
+        luminosity=(march.times, march.luminosity) if problem.flux is not None else None,
+        energy_error=march.energy_error, meta=run.meta)
+
+
+def _fipy(scene: Scene, n: int, face_rule: str, method: str) -> Solution:
+    start = time.perf_counter()
+    problem = problem_from_scene(scene)
+    return _solution(scene, method, n, solve_fipy(problem, n, face_rule), problem, start)
+
+
+def _skfem(scene: Scene, n: int, order: int, method: str) -> Solution:
+    start = time.perf_counter()
+    # the O(h^3) error of P2 needs a finer time resolution to stay above the O(dt^2) one
+    problem = problem_from_scene(scene, "n_steps_p2" if order == 2 else "n_steps")
+    return _solution(scene, method, n, solve_skfem(problem, n, order), problem, start)
+
+
+@register_method("fipy")
+def fipy_second_order(scene: Scene, resolution: int, options) -> Solution:
+    """FiPy finite volumes with the boundary face value from the half-cell balance
+    (second order)."""
+    return _fipy(scene, resolution, "half-cell", "fipy")
+
+
+@register_method("fipy-naive")
+def fipy_naive(scene: Scene, resolution: int, options) -> Solution:
+    """FiPy finite volumes with the boundary cell's value on the face (first order)."""
+    return _fipy(scene, resolution, "cell", "fipy-naive")
+
+
+@register_method("skfem")
+def skfem_p1(scene: Scene, resolution: int, options) -> Solution:
+    """scikit-fem P1 Galerkin with Newton per step."""
+    return _skfem(scene, resolution, 1, "skfem")
+
+
+@register_method("skfem-p2")
+def skfem_p2(scene: Scene, resolution: int, options) -> Solution:
+    """scikit-fem P2 Galerkin with Newton per step."""
+    return _skfem(scene, resolution, 2, "skfem-p2")

@@ -1,0 +1,315 @@
+"""The ``sph`` method: a scene, the SPH options and a resolution, turned into an SPH run.
+
+The SPH options (kernel, h/spacing, particle placement, surface form and calibration,
+integrator, ...) are the method's; which ones apply depends on the scene's kind
+(:data:`OPTIONS`). Resolution is particles across the bar or slab, particles per radius of a
+ball, :math:`10\\,h/\\Delta` for the flat-surface flux, or lattice sites per side of the contact
+box.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any, Mapping
+
+import numpy as np
+
+from sphverify import physics
+from sphverify.methods import register_method
+from sphverify.scene import Scene
+from sphverify.solution import Cost, Solution
+from sphverify.sph.bar import solve_bar
+from sphverify.sph.bodies import ball_glass, ball_lattice, mass_contact, true_surface
+from sphverify.sph.density import summation_density
+from sphverify.sph.integrate import INTEGRATORS
+from sphverify.sph.kernels import kernel_names
+from sphverify.sph.neighbours import find_neighbours
+from sphverify.sph.particles import place_on_interval
+from sphverify.sph.radiating import RadiatingBody, ball_body, march_cooling, slab_body
+from sphverify.sph.surface import (SURFACE_FORMS, SurfaceTerm, detect_surface, lattice_flux,
+                                   number_density_volume, renormalisation_eigenvalue)
+
+__all__ = ["OPTIONS", "sph_options", "check_options", "solve_sph"]
+
+_BODY = {
+    "kernel": "cubic",            # smoothing kernel
+    "h_factor": 1.5,              # h / particle spacing (the cubic's flux-table default)
+    "form": "first-moment",       # surface vector: first-moment (eq. 23) | colour-gradient
+    "law": "boundary",            # boundary (sigma T^4 or H T, from the scene) | paper
+    "mean": "arithmetic",         # mean of k in the pair term
+    "calibration": "lattice",     # continuum (quadrature C) | lattice (C / flat-lattice flux)
+    "integrator": "modified-euler",
+    "cfl": 0.4,                   # fraction of the explicit (Gershgorin) step limit
+}
+_BALL = {"placement": "lattice",  # lattice (cut to the ball) | glass (relaxed)
+         "seed": 0,               # glass seed
+         "curvature": "ball"}     # ball (O(h/R) curvature factor) | none
+
+#: scene kind -> the SPH options that apply and their defaults
+OPTIONS: dict[str, dict[str, Any]] = {
+    "bar": {
+        "placement": "uniform",   # uniform | frac | jitter
+        "jitter": 0.3,            # jitter amplitude in spacings (placement = jitter)
+        "seed": 0,                # jitter seed
+        "source": "smoothed",     # direct | smoothed (with the operator's weights)
+        "operator": "brookshaw",  # brookshaw | double-sum
+        "mean": "arithmetic",
+        "kernel": "cubic",
+        "h_factor": 1.5,
+        "integrator": "auto",     # auto | steady | euler | modified-euler
+        "cfl": 0.5,               # fraction of the explicit stability limit
+        "t_march": 1.5,           # marching end time: exp(-pi^2 t) ~ 4e-7 of the transient left
+    },
+    "slab": dict(_BODY),
+    "sphere": {**_BODY, **_BALL},
+    "surface-slab": {"kernel": "cubic", "form": "first-moment"},
+    "surface-ball": {"kernel": "cubic", "h_factor": 1.5, "form": "first-moment",
+                     "calibration": "lattice", **_BALL},
+    "surface-contact": {"kernel": "cubic", "h_factor": 1.5, "placement": "lattice", "seed": 0,
+                        "ball_resolution": 10},
+}
+
+#: the valid values of the options that are choices, per scene kind where they differ
+_CHOICES = {
+    "form": tuple(SURFACE_FORMS),
+    "law": ("boundary", "paper"),
+    "mean": ("arithmetic", "harmonic"),
+    "calibration": ("continuum", "lattice"),
+    "curvature": ("ball", "none"),
+    "source": ("direct", "smoothed"),
+    "operator": ("brookshaw", "double-sum"),
+}
+_PLACEMENTS = {"bar": ("uniform", "frac", "jitter")}
+
+
+def sph_options(scene: Scene) -> Mapping[str, Any]:
+    if scene.kind not in OPTIONS:
+        raise ValueError(f"no SPH set-up for scenes of kind {scene.kind!r} ({scene.name})")
+    return OPTIONS[scene.kind]
+
+
+def _choose(options, key, valid):
+    if key in options and options[key] not in valid:
+        raise ValueError(f"sph option {key!r} must be one of {tuple(valid)}, "
+                         f"got {options[key]!r}")
+
+
+def check_options(scene: Scene, options: dict) -> dict:
+    """Validate the SPH options; ``integrator = "auto"`` on the bar becomes ``"steady"`` for
+    Brookshaw's operator and ``"modified-euler"`` for the double summation (marched so that
+    its growth shows)."""
+    _choose(options, "kernel", kernel_names())
+    for key, valid in _CHOICES.items():
+        _choose(options, key, valid)
+    _choose(options, "placement", _PLACEMENTS.get(scene.kind, ("lattice", "glass")))
+    for key in ("h_factor", "cfl", "t_march"):
+        if key in options and not (options[key] > 0 and math.isfinite(options[key])):
+            raise ValueError(f"sph option {key!r} must be positive and finite, "
+                             f"got {options[key]!r}")
+    if "jitter" in options and not (0.0 <= options["jitter"] < 0.5):
+        raise ValueError(f"sph option 'jitter' must be in [0, 0.5) spacings, "
+                         f"got {options['jitter']!r}")
+    if "ball_resolution" in options and options["ball_resolution"] < 2:
+        raise ValueError(f"sph option 'ball_resolution' must be at least 2, "
+                         f"got {options['ball_resolution']!r}")
+    if scene.kind == "bar":
+        _choose(options, "integrator", ("auto", "steady", "euler", "modified-euler"))
+        if options["integrator"] == "auto":
+            marched = options["operator"] == "double-sum"
+            options["integrator"] = "modified-euler" if marched else "steady"
+        if options["operator"] == "double-sum" and options["integrator"] == "steady":
+            raise ValueError("operator 'double-sum' is time-marched: use integrator 'euler' or "
+                             "'modified-euler', not 'steady'")
+    elif "integrator" in options:
+        _choose(options, "integrator", tuple(INTEGRATORS))
+    if options.get("law") == "paper" and not scene.has("radiative-boundary"):
+        raise ValueError("sph option law = 'paper' (q k T/h^2) applies to radiative "
+                         "boundaries only")
+    return options
+
+
+def _solution(scene, n, start, x, fields, weights, t, steps, dof, **extra) -> Solution:
+    return Solution(scene=scene.name, method="sph", resolution=n, params=dict(scene.params),
+                    x=x, fields=fields, weights=weights, t=t,
+                    cost=Cost(wall_s=time.perf_counter() - start, steps=steps, dof=dof),
+                    **extra)
+
+
+# -- the bar ----------------------------------------------------------------------------------
+
+def _bar(scene: Scene, n: int, o) -> Solution:
+    start = time.perf_counter()
+    if o["placement"] == "jitter":
+        x = place_on_interval("jitter", n, amplitude=o["jitter"], seed=o["seed"])
+    else:
+        x = place_on_interval(o["placement"], n)
+    run = solve_bar(x, S=scene.params["S"], h_factor=o["h_factor"], kernel=o["kernel"],
+                    mean=o["mean"], operator=o["operator"], source=o["source"],
+                    integrator=o["integrator"], cfl=o["cfl"], t_end=o["t_march"])
+    return _solution(scene, n, start, x, {"T": run.T}, run.weights, run.t, run.steps, n,
+                     meta=run.meta)
+
+
+# -- cooling slabs and spheres ----------------------------------------------------------------
+
+def _surface_options(scene: Scene, o) -> dict:
+    p = scene.params
+    if scene.has("robin-boundary"):
+        law, coefficient = "robin", p["H"]
+    elif scene.has("radiative-boundary"):
+        law, coefficient = "radiative", p["sigma"]
+    else:
+        raise ValueError(f"scene {scene.name!r} names no surface law "
+                         f"(robin-boundary or radiative-boundary) in its terms {scene.terms}")
+    if o["law"] == "paper":
+        law = "paper"
+    options = dict(form=o["form"], law=law, coefficient=coefficient, T_ext=p["T_ext"])
+    if o["calibration"] == "lattice":
+        options["lattice_h_factor"] = o["h_factor"]
+    return options
+
+
+def _body(scene: Scene, n: int, o) -> RadiatingBody:
+    p = scene.params
+    law = physics.conductivity_law(p.get("conductivity", "constant"), p)
+    common = dict(h_factor=o["h_factor"], rho=p["rho"], c_v=p["c_v"], kernel=o["kernel"],
+                  mean=o["mean"], surface_options=_surface_options(scene, o),
+                  conductivity=law.k)
+    if scene.kind == "slab":
+        return slab_body(n, p["L"], **common)
+    if o["placement"] == "lattice":
+        x, d = ball_lattice(n, p["R"])
+    else:
+        x, d = ball_glass(n, p["R"], seed=o["seed"], kernel=o["kernel"], h_factor=o["h_factor"])
+    return ball_body(x, d, curvature=o["curvature"] == "ball", **common)
+
+
+def _cooling(scene: Scene, n: int, o) -> Solution:
+    p = scene.params
+    start = time.perf_counter()
+    body = _body(scene, n, o)
+    T0 = np.full(body.n, float(p["T0"]))
+    dt = body.stable_step(max(p["T0"], p["T_ext"]), o["cfl"])
+    run = march_cooling(body, T0, scene.t_end, dt, o["integrator"])
+    radial = scene.kind == "sphere"
+    meta = {"h": float(body.h), "particles": body.n, "dt": scene.t_end / run.steps,
+            "neighbours": body.neighbours.mean_neighbours,
+            "surface_particles": int(np.count_nonzero(body.surface.q > 1e-3)),
+            "radiated": run.radiated, "energy_change": body.energy(run.T) - body.energy(T0),
+            "resolution_meaning": "particles per radius (N ~ 4 pi n^3 / 3)" if radial
+            else "particles across L"}
+    x = np.linalg.norm(body.x, axis=1) if radial else body.x[:, 0]
+    return _solution(scene, n, start, x, {"T": run.T}, body.volume.copy(), scene.t_end,
+                     run.steps, body.n, luminosity=(run.times, run.luminosity),
+                     energy_error=run.energy_error, meta=meta)
+
+
+# -- uniform-temperature surface checks ---------------------------------------------------------
+
+def _scalar(scene, n, start, name, value, dof, meta) -> Solution:
+    return _solution(scene, n, start, np.zeros(1), {name: np.array([float(value)])},
+                     np.ones(1), math.inf, 0, dof, meta=meta)
+
+
+def _flat_flux(scene: Scene, n: int, o) -> Solution:
+    """Flux ratio of a flat lattice surface at :math:`h/\\Delta = n/10`."""
+    start = time.perf_counter()
+    ratio = lattice_flux(o["kernel"], scene.params["dim"], n / 10.0, o["form"])
+    return _scalar(scene, n, start, "flux_ratio", ratio, 0,
+                   {"h_factor": n / 10.0, "flux_error": ratio - 1.0})
+
+
+def _ball_particles(o, n, R):
+    if o["placement"] == "lattice":
+        return ball_lattice(n, R)
+    return ball_glass(n, R, seed=o["seed"], kernel=o["kernel"], h_factor=o["h_factor"])
+
+
+def _ball_ratio(x, d, p, o, calibration, curvature):
+    h = o["h_factor"] * d
+    volume = np.full(len(x), d**3)
+    options = {}
+    if calibration == "lattice":
+        options["lattice_h_factor"] = o["h_factor"]
+    if curvature == "ball":
+        options["curvature_radius"] = (3.0 * volume.sum() / (4.0 * np.pi)) ** (1 / 3)
+    term = SurfaceTerm.build(x, volume, h, kernel=o["kernel"], form=o["form"], law="radiative",
+                             coefficient=p["sigma"], T_ext=0.0, **options)
+    T = np.full(len(x), p["T"])
+    return term.luminosity(T) / (4.0 * np.pi * p["R"] ** 2 * p["sigma"] * p["T"] ** 4)
+
+
+def _ball_luminosity(scene: Scene, n: int, o) -> Solution:
+    """:math:`L/(4\\pi R^2\\sigma T^4)` of a uniform ball with ``n`` particles per radius.
+
+    The field is the ratio with the options' calibration and curvature; meta carries
+    ``ratio_paper`` (continuum calibration, no curvature factor: Brookshaw's term as is).
+    """
+    p = scene.params
+    start = time.perf_counter()
+    x, d = _ball_particles(o, n, p["R"])
+    ratio = _ball_ratio(x, d, p, o, o["calibration"], o["curvature"])
+    paper = _ball_ratio(x, d, p, o, "continuum", "none")
+    return _scalar(scene, n, start, "luminosity_ratio", ratio, len(x),
+                   {"particles": len(x), "ratio_paper": paper,
+                    "h_over_R": o["h_factor"] * d / p["R"]})
+
+
+def _contact(scene: Scene, n: int, o) -> Solution:
+    """Surface detections at the mass contact (every one false) and true-surface recall on a
+    ball.
+
+    The field ``clean_fraction`` is the fraction of contact particles the eigenvalue detector
+    leaves undetected (exact: 1), so its relative error is the false-positive fraction. Meta
+    has ``false_positives`` (that detector's count), ``false_positives_first_moment`` and
+    ``false_positives_colour_gradient`` (Brookshaw's vectors with summation-density volumes
+    :math:`m/\\rho`), ``contact_particles``, ``ball_recall_*`` (fraction of the true surface
+    found) and ``ball_deeper_*`` (detections deeper than one spacing) per detector, and
+    ``lambda_min_contact``.
+    """
+    start = time.perf_counter()
+    kernel, hf = o["kernel"], o["h_factor"]
+    x, m, n_real, h, d = mass_contact(n, scene.params["ratio"], hf, kernel)
+    nl = find_neighbours(x, h, kernel=kernel)
+    rho = summation_density(x, m, h, kernel=kernel, neighbours=nl)
+    volume = m / rho
+    meta = {"contact_particles": n_real}
+    for method in ("first-moment", "colour-gradient"):
+        det = detect_surface(x, h, volume=volume, method=method, kernel=kernel, spacing=d,
+                             neighbours=nl)[:n_real]
+        meta[f"false_positives_{method.replace('-', '_')}"] = int(det.sum())
+    eig = detect_surface(x, h, method="eigenvalue", kernel=kernel, neighbours=nl)[:n_real]
+    lam = renormalisation_eigenvalue(x, number_density_volume(x, h, kernel=kernel, neighbours=nl),
+                                     h, kernel=kernel, neighbours=nl)[:n_real]
+    meta["lambda_min_contact"] = float(lam.min())
+    meta["false_positives"] = int(eig.sum())
+    xb, db = _ball_particles(o, o["ball_resolution"], 1.0)
+    hb = hf * db
+    nlb = find_neighbours(xb, hb, kernel=kernel)
+    true = true_surface(xb, db, 1.0)
+    meta["ball_true_surface"] = int(true.sum())
+    for method in ("eigenvalue", "first-moment", "colour-gradient"):
+        det = detect_surface(xb, hb, volume=db**3, method=method, kernel=kernel, spacing=db,
+                             neighbours=nlb)
+        key = method.replace("-", "_")
+        meta[f"ball_recall_{key}"] = float(np.count_nonzero(det & true) / true.sum())
+        meta[f"ball_deeper_{key}"] = int(np.count_nonzero(det & ~true))
+    clean = 1.0 - meta["false_positives"] / n_real
+    return _scalar(scene, n, start, "clean_fraction", clean, n_real, meta)
+
+
+_SETUPS = {
+    "bar": _bar,
+    "slab": _cooling,
+    "sphere": _cooling,
+    "surface-slab": _flat_flux,
+    "surface-ball": _ball_luminosity,
+    "surface-contact": _contact,
+}
+
+
+@register_method("sph", defaults=sph_options, check=check_options)
+def solve_sph(scene: Scene, resolution: int, options) -> Solution:
+    """Solve ``scene`` with SPH at ``resolution`` (see module) with the SPH ``options``."""
+    return _SETUPS[scene.kind](scene, resolution, options)

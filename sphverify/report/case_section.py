@@ -1,0 +1,151 @@
+"""One case of the report: submit its sweeps, then render its tables, verdicts and figures."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sphverify.methods import resolve_options
+from sphverify.report.cases import ReportCase
+from sphverify.report.figures import convergence_figure, cost_figure, profile_figure
+from sphverify.report.render import table
+from sphverify.scene import make_scene
+from sphverify.sweep import Sweep, reference_job, start_sweep, submit
+from sphverify.verify import check_band, observed_orders
+
+__all__ = ["CaseResult", "StartedCase", "start_case", "finish_case"]
+
+
+@dataclass
+class CaseResult:
+    case: ReportCase
+    sweeps: list[Sweep]
+    markdown: str
+    summary: list[list[Any]]
+
+
+def _fmt(value, spec=".3e") -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, (int, np.integer)):
+        return str(value)
+    if isinstance(value, float):
+        return "nan" if math.isnan(value) else format(value, spec)
+    return str(value)
+
+
+def _dense_exact(scene, runs):
+    x_max = max(max(r["profile"]["x"]) for r in runs)
+    x = np.linspace(0.0, x_max, 400)
+    t = runs[0]["t"]
+    return x, scene.exact(x, math.inf if t is None else t)
+
+
+@dataclass
+class StartedCase:
+    case: ReportCase
+    scene: Any
+    overrides: dict
+    preview: bool
+    pending: list
+
+
+def start_case(case: ReportCase, quick: bool, store, executor) -> StartedCase:
+    """Submit every run of a case (and its one shared reference run) to the pool."""
+    overrides = dict(case.overrides)
+    preview = quick and bool(make_scene(case.scene, overrides).quick_params)
+    if preview:
+        overrides = {**make_scene(case.scene, overrides).quick_params, **overrides}
+    scene = make_scene(case.scene, overrides)
+    methods = case.methods or tuple(m for m in scene.methods if m != "exact")
+    reference = None
+    if scene.exact is None:
+        reference = submit(executor, reference_job, case.scene, overrides, quick)
+    pending = []
+    for m in methods:
+        options = resolve_options(scene, m, case.options if m == "sph" else None)
+        pending.append(start_sweep(case.scene, m, scene.sweep_resolutions(m, quick, options),
+                                   overrides, options, store=store, executor=executor,
+                                   reference=reference))
+    return StartedCase(case, scene, overrides, preview, pending)
+
+
+def finish_case(started: StartedCase, fig_dir: Path) -> CaseResult:
+    case, scene, overrides, preview = (started.case, started.scene, started.overrides,
+                                       started.preview)
+    sweeps = [p.result() for p in started.pending]
+    field_name = scene.field
+    lines = [f"### {case.title}", ""]
+    if scene.description and scene.description != case.title:
+        lines += [scene.description[0].upper() + scene.description[1:] + ".", ""]
+    if case.note:
+        lines += [f"*{case.note}*", ""]
+    changed = ", ".join(f"`{k} = {v}`" for k, v in overrides.items())
+    chosen = ", ".join(f"`{k} = {v}`" for k, v in case.options.items())
+    lines += [f"Scene `{case.scene}`" + (f" with {changed}" if changed else "")
+              + f"; terms: {', '.join(scene.terms)}"
+              + (f"; SPH options {chosen}" if chosen else "") + ".", ""]
+    if preview:
+        lines += ["*Quick preview: fewer time steps, so the time error is not negligible and "
+                  "the verdicts below are indicative; the full report judges.*", ""]
+    summary = []
+    for sw in sweeps:
+        band = scene.band(sw.method, sw.options)
+        errors_l2 = sw.errors(band.norm if band else "l2")
+        try:
+            local = [math.nan] + observed_orders(sw.resolutions, sw.errors("l2")).tolist()
+        except ValueError:
+            local = [math.nan] * len(sw.runs)
+        header = ["N", "L1", "L2", "Linf", "order (L2)", "wall s", "steps", "dof"]
+        header += list(case.meta_columns)
+        rows = []
+        for run, p in zip(sw.runs, local):
+            e = run["errors"]
+            row = [run["n"], _fmt(e["l1"]), _fmt(e["l2"]), _fmt(e["linf"]), _fmt(p, ".2f"),
+                   _fmt(run["wall_s"], ".3f"), run["steps"], run["dof"]]
+            row += [_fmt(run["meta"].get(c), ".3g") for c in case.meta_columns]
+            if run.get("energy_error") is not None:
+                row.append(_fmt(run["energy_error"], ".1e"))
+            rows.append(row)
+        if any(run.get("energy_error") is not None for run in sw.runs):
+            header.append("energy error")
+        lines += [f"Method `{sw.method}`:", "", table(header, rows), ""]
+        if band is not None:
+            verdict = check_band(band, sw.resolutions, errors_l2)
+            expected = "none expected" if band.order is None else f"{band.order:g} ± {band.tol:g}"
+            status = "PASS" if verdict.passed else "FAIL"
+            if preview:
+                status += " (preview)"
+            lines += [f"Fitted {band.norm.upper()} order {verdict.order:.2f} ± "
+                      f"{verdict.order_stderr:.2f} (expected {expected}); finest error "
+                      f"{verdict.finest_error:.2e} (bound {band.max_error:.1e}): **{status}** "
+                      f"({verdict.why}). {band.reason}", ""]
+            summary.append([case.title, sw.method, sw.resolutions[-1],
+                            _fmt(verdict.finest_error), f"{verdict.order:.2f}", expected, status])
+        else:
+            summary.append([case.title, sw.method, sw.resolutions[-1],
+                            _fmt(sw.errors("l2")[-1]), f"{sw.order('l2'):.2f}", "-", "-"])
+    stem = case.key
+    finest = [sw.runs[-1] for sw in sweeps]
+    curves = [(f"{sw.method} N={run['n']}", run["profile"]["x"], run["profile"][field_name])
+              for sw, run in zip(sweeps, finest)]
+    reference = None
+    if scene.exact is not None:
+        x, y = _dense_exact(scene, finest)
+        reference = ("exact", x, y)
+    profile_figure(fig_dir / f"{stem}-profile.png", case.title, curves, reference, field_name)
+    convergence_figure(fig_dir / f"{stem}-convergence.png", case.title,
+                       [(sw.method, sw.resolutions, sw.errors("l2")) for sw in sweeps])
+    cost_figure(fig_dir / f"{stem}-cost.png", case.title,
+                [(sw.method, [r["wall_s"] for r in sw.runs], sw.errors("l2")) for sw in sweeps])
+    lines += [f"![profile](fig/{stem}-profile.png) ![convergence](fig/{stem}-convergence.png) "
+              f"![cost](fig/{stem}-cost.png)", ""]
+    return CaseResult(case, sweeps, "\n".join(lines), summary)
+
+

@@ -1,0 +1,68 @@
+"""The report's catalogue of cases: the bar's variants (SPH options), then every other
+registered scene with all its methods."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from sphverify.scene import scene_names
+
+__all__ = ["ReportCase", "BAR_CASES", "report_cases"]
+
+
+@dataclass(frozen=True)
+class ReportCase:
+    """One section of the report: a scene with overrides, solved by some of its methods with
+    the given method options."""
+
+    key: str
+    title: str
+    scene: str
+    overrides: dict = field(default_factory=dict)
+    methods: tuple[str, ...] | None = None  # None: every method of the scene but "exact"
+    meta_columns: tuple[str, ...] = ()
+    note: str = ""
+    options: dict = field(default_factory=dict)
+
+
+BAR_CASES = (
+    ReportCase("bar-uniform", "Bar, uniform particles, smoothed source", "bar-steady"),
+    ReportCase("bar-uniform-direct", "Bar, uniform particles, direct source", "bar-steady",
+               options={"source": "direct"},
+               note="Expected to fail the band: with a direct source the lattice defect of the "
+                    "kernel's second moment (rho/M - 1, 1.67% for the cubic spline at h = 1.5 "
+                    "spacings) stays as an error that does not shrink at fixed h/spacing; the "
+                    "smoothed source cancels it."),
+    ReportCase("bar-frac", "Bar, fractional-part particles, smoothed source", "bar-steady",
+               options={"placement": "frac"}),
+    ReportCase("bar-frac-direct", "Bar, fractional-part particles, direct source", "bar-steady",
+               options={"placement": "frac", "source": "direct"}),
+    ReportCase("bar-frac-wide", "Bar, fractional-part particles, h = 3 spacings", "bar-steady",
+               options={"placement": "frac", "h_factor": 3.0}),
+    ReportCase("bar-jitter", "Bar, jittered lattice (30% of a spacing, seeded)", "bar-steady",
+               options={"placement": "jitter"}),
+    ReportCase("bar-brookshaw-marched", "Bar, Brookshaw's operator marched to steady state",
+               "bar-steady",
+               options={"integrator": "modified-euler"},
+               meta_columns=("max_real_eigenvalue", "diverged")),
+    ReportCase("bar-double-uniform", "Bar, double summation, uniform particles", "bar-steady",
+               options={"operator": "double-sum"}, meta_columns=("max_real_eigenvalue", "diverged"),
+               note="The double summation is judged by the band Brookshaw's operator meets; "
+                    "its failure is the paper's negative result."),
+    ReportCase("bar-double-frac", "Bar, double summation, fractional-part particles",
+               "bar-steady",
+               options={"operator": "double-sum", "placement": "frac"},
+               meta_columns=("max_real_eigenvalue", "diverged"),
+               note="The double summation is judged by the band Brookshaw's operator meets; "
+                    "its failure is the paper's negative result."),
+)
+
+
+def report_cases() -> list[ReportCase]:
+    """The bar's variants, then every other registered scene with all its methods."""
+    cases = list(BAR_CASES)
+    for name in scene_names():
+        if name == "bar-steady":
+            continue  # the bar has its variants above
+        cases.append(ReportCase(name, name, name))
+    return cases
