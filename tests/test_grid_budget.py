@@ -7,6 +7,7 @@ import pytest
 
 from sphverify.cases.diffusion import biot_number
 from sphverify.scene import make_scene
+from sphverify.verify import errors_against, richardson
 from tests.test_grid_helpers import run
 
 SLOW = pytest.mark.slow
@@ -40,20 +41,11 @@ def test_lumped_limit_error_scales_with_biot(method):
         solution = run("lumped-cooling", method, 8, k=k, n_steps=100)
         lumped = scene.exact(solution.x, scene.t_end)
         biots.append(biot_number(scene.params))
-        errors.append(float(np.sqrt(np.sum(solution.weights * (solution.T - lumped) ** 2)
-                                    / np.sum(solution.weights * lumped**2))))
+        errors.append(errors_against(solution, exact=lambda x, t: lumped)["l2"])
     slope = np.polyfit(np.log(biots), np.log(errors), 1)[0]
     assert abs(slope - 1.0) < 0.1, (slope, errors)
     # the error is a fraction of Bi, the bound the scene states
     assert errors[0] < biots[0]
-
-
-def _gci(fine, medium, coarse, ratio=2.0):
-    """Roache's GCI of the fine value, safety factor 1.25 for a three-grid study, with the
-    observed order p = ln((f3 - f2)/(f2 - f1))/ln r (Roache 1998, *Verification and
-    Validation in Computational Science and Engineering*, ch. 5)."""
-    p = math.log(abs((coarse - medium) / (medium - fine))) / math.log(ratio)
-    return 1.25 * abs((medium - fine) / fine) / (ratio**p - 1.0), p
 
 
 AGREEMENT = [pytest.param(s, marks=SLOW if s != "sphere-radiative" else ())
@@ -63,12 +55,19 @@ AGREEMENT = [pytest.param(s, marks=SLOW if s != "sphere-radiative" else ())
 @pytest.mark.parametrize("scene_name", AGREEMENT)
 def test_fipy_and_skfem_agree_within_gci(scene_name):
     """Luminosity at t_end from fipy and skfem (P1) on 32, 64, 128 cells with the same 40
-    steps: the fine values differ by less than the sum of their GCIs (bands overlap)."""
+    steps (Roache's three-grid study, safety factor 1.25): each method converges at least at
+    its design order 2 in the asymptotic range (GCI ratio within 5% of 1), so its GCI means what
+    it says, and the fine values differ by less than the sum of their GCIs (the bands
+    overlap)."""
     values = {}
     for method in ("fipy", "skfem"):
-        runs = [run(scene_name, method, n, n_steps=40).luminosity[1][-1] for n in (32, 64, 128)]
-        gci, _ = _gci(runs[2], runs[1], runs[0])
-        values[method] = (runs[2], gci)
+        coarse, medium, fine = (run(scene_name, method, n, n_steps=40).luminosity[1][-1]
+                                for n in (32, 64, 128))
+        study = richardson(fine, medium, coarse, 2.0)
+        # second order or better: P1's nodal boundary value superconverges (measured 2.9 on
+        # the slab); 0.3 below 2 leaves room for the time error at 40 steps
+        assert study.order > 1.7 and abs(study.asymptotic - 1.0) < 0.05, (method, study)
+        values[method] = (fine, study.gci_fine)
     (f_fipy, gci_fipy), (f_skfem, gci_skfem) = values["fipy"], values["skfem"]
     difference = abs(f_fipy - f_skfem) / abs(f_skfem)
     assert difference <= gci_fipy + gci_skfem, (difference, gci_fipy, gci_skfem)
