@@ -1,0 +1,65 @@
+"""Every registered scene with every one of its methods, through the public pipeline: solve at
+the scene's smallest quick resolution (with its quick parameters), measure against the exact
+solution or the scene's reference, store, and check the record."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sphverify.methods import method_names, resolve_options, solve
+from sphverify.scene import make_scene, scene_names
+from sphverify.store import ResultStore, run_key
+from sphverify.sweep import record_of, reference_for
+
+PAIRS = [(name, method) for name in scene_names() for method in make_scene(name).methods]
+
+
+def _quick(name):
+    return make_scene(name, dict(make_scene(name).quick_params))
+
+
+@pytest.mark.parametrize("name,method", PAIRS, ids=[f"{s}-{m}" for s, m in PAIRS])
+def test_every_scene_and_method_runs_and_is_measured(name, method, tmp_path):
+    scene = _quick(name)
+    options = resolve_options(scene, method)
+    n = scene.sweep_resolutions(method, quick=True, options=options)[0]
+    solution = solve(scene, method, n)
+    assert solution.method == method and solution.resolution == n
+    assert dict(solution.options) == options
+    values = solution.fields[scene.field]
+    assert values.shape == solution.x.shape == solution.weights.shape
+    assert np.all(solution.weights > 0)
+    record = record_of(solution, scene, reference_for(scene, quick=True))
+    # at the coarsest quick resolution every default method is within 10% of the answer
+    # (the largest, SPH on a 6-per-radius sphere, measures 6%): a wrong sign, unit or
+    # missing term is not
+    assert 0.0 <= record["errors"]["l2"] < 0.1
+    store = ResultStore(tmp_path / "runs.sqlite")
+    key = run_key(scene.name, method, n, scene.params, options)
+    store.put(key, record)
+    assert store.get(key)["errors"] == pytest.approx(record["errors"])
+
+
+@pytest.mark.parametrize("name", scene_names())
+def test_every_scene_names_a_band_and_a_reference(name):
+    scene = make_scene(name)
+    assert set(scene.methods) <= set(method_names())
+    assert scene.exact is not None or scene.reference in scene.methods
+    for method in scene.methods:
+        band = scene.band(method, resolve_options(scene, method))
+        if method != "exact":
+            assert band is not None, f"{name}: {method} has no band"
+        if band is not None:
+            assert band.reason and (band.order is not None or math.isfinite(band.max_error))
+
+
+@pytest.mark.parametrize("name", scene_names())
+def test_method_options_enter_the_store_key(name):
+    scene = make_scene(name)
+    method = scene.methods[0]
+    options = resolve_options(scene, method)
+    key = run_key(scene.name, method, 8, scene.params, options)
+    assert key != run_key(scene.name, method, 8, scene.params, {**options, "extra": 1})
