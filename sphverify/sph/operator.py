@@ -1,0 +1,519 @@
+"""Brookshaw's conduction operator on fixed particles as a precomputed sparse weighted sum.
+
+When particles do not move, the pair geometry of Brookshaw's operator (Brookshaw 1994,
+eq. 11) is constant, and the heating rate is a fixed weighted sum over the neighbour list:
+
+.. math::
+
+    \\dot u_i = \\sum_j c_{ij}\\, \\kappa(k_i, k_j)\\, (T_j - T_i), \\qquad
+    c_{ij} = -\\sigma_d \\frac{m_j}{\\rho_i \\rho_j}
+    \\frac{f'(r_{ij} / \\bar h_{ij})}{\\bar h_{ij}^{d+1}\\, r_{ij}} \\ge 0,
+
+with :math:`\\bar h_{ij} = (h_i + h_j)/2`, :math:`f` the kernel's shape function
+(:math:`W = \\sigma_d h^{-d} f(r/h)`, :math:`f' \\le 0`), and
+:math:`\\kappa(k_i, k_j) = k_i + k_j` (arithmetic mean, Brookshaw 1994) or
+:math:`4 k_i k_j / (k_i + k_j)` (harmonic mean, Cleary & Monaghan 1999). These are the numbers
+:func:`sphverify.sph.conduction_rate` computes with ``operator="brookshaw"``, which evaluates
+the kernel for every pair on every call; here :math:`c_{ij}` is computed once, stored as
+float64 in the neighbour list's space order beside the list's column indices as int32 (12 bytes
+per directed pair), and a call reads them back.
+
+A call gathers T (and a per-particle k) into space order and checks the gathered values, runs
+the row loop, and scatters the rows back to the caller's order; the particles' geometry is not
+checked again. Each of these exists as a serial and a parallel jitted function; the two row
+loops share one jitted row function, which sums a row in CSR order, so a row's sum is the same
+whatever the thread count. A numpy twin computes the same numbers. With a constant k the row
+sums :math:`\\sum_j c_{ij} (T_j - T_i)` and multiplies it by :math:`\\kappa(k, k) = 2k`.
+
+References
+----------
+Brookshaw, L. (1994), "Solving the heat diffusion equation in SPH", Memoirs of the
+Astronomical Society of Italy 65, 1033.
+Cleary, P. W. & Monaghan, J. J. (1999), "Conduction modelling using smoothed particle
+hydrodynamics", Journal of Computational Physics 148, 227.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+import scipy.sparse
+
+from sphverify.sph.conduction import MEANS
+from sphverify.sph.kernels import shape_derivative_scalar
+from sphverify.sph.neighbours import NeighbourList, neighbours_for
+from sphverify.sph.validate import as_particle_field
+
+__all__ = ["BrookshawOperator", "conduction_operator"]
+
+_INT32_MAX = np.iinfo(np.int32).max
+_NO_VALUES = np.empty(0)  # stands for k in the gather when k is a constant
+
+
+# -- jitted core: the weights ----------------------------------------------------------------
+
+@numba.njit(cache=True)
+def _weights_row(i, out, x, volume, rho, h, indptr, indices, kid, dim, sigma):
+    # the pair factor written as in conduction._brookshaw_row, so that the two agree to
+    # round-off: f'(r/hij) / (hij^(d+1) r) with 1/hij = 2/(h_i + h_j)
+    xi0 = x[i, 0]
+    xi1 = x[i, 1] if dim > 1 else 0.0
+    xi2 = x[i, 2] if dim > 2 else 0.0
+    hi = h[i]
+    scale = -sigma / rho[i]
+    for p in range(indptr[i], indptr[i + 1]):
+        j = indices[p]
+        d = xi0 - x[j, 0]
+        r2 = d * d
+        if dim > 1:
+            d = xi1 - x[j, 1]
+            r2 += d * d
+        if dim > 2:
+            d = xi2 - x[j, 2]
+            r2 += d * d
+        r = np.sqrt(r2)
+        hinv = 2.0 / (hi + h[j])
+        power = hinv
+        for _ in range(dim):
+            power *= hinv
+        factor = shape_derivative_scalar(r * hinv, kid, dim) * power / r
+        out[p] = scale * volume[j] * factor
+
+
+@numba.njit(cache=True, parallel=True)
+def _weights(x, m, rho, h, indptr, indices, kid, dim, sigma):
+    # each weight is computed on its own, with no sum across pairs: the same bits for any
+    # thread count
+    volume = m / rho
+    out = np.empty(indices.size)
+    for i in numba.prange(x.shape[0]):
+        _weights_row(i, out, x, volume, rho, h, indptr, indices, kid, dim, sigma)
+    return out
+
+
+# -- jitted core: gathering the fields into space order and scattering the result back ----
+# A separate pass each: fused into the row loop, the scattered stores would miss the cache,
+# evicted by the stream of weights (about 10 ms at N = 2e5 against 0.4 ms for the pass).
+
+@numba.njit(cache=True, inline="always")
+def _bad_temperature(t):
+    return not (t - t == 0.0)  # NaN and +-inf give NaN
+
+
+@numba.njit(cache=True, inline="always")
+def _bad_conductivity(kv):
+    return not (0.0 < kv < np.inf)
+
+
+@numba.njit(cache=True)
+def _gather_serial(T, k, order, Ts, ks):
+    """``Ts = T[order]`` (and ``ks = k[order]`` when k has values); the number of bad T and
+    bad k."""
+    with_k = k.size > 0
+    for a in range(order.size):
+        b = order[a]
+        Ts[a] = T[b]
+        if with_k:
+            ks[a] = k[b]
+    bad_t = 0
+    bad_k = 0
+    for a in range(order.size):
+        if _bad_temperature(Ts[a]):
+            bad_t += 1
+        if with_k and _bad_conductivity(ks[a]):
+            bad_k += 1
+    return bad_t, bad_k
+
+
+@numba.njit(cache=True, parallel=True)
+def _gather_parallel(T, k, order, Ts, ks):
+    with_k = k.size > 0
+    for a in numba.prange(order.size):
+        b = order[a]
+        Ts[a] = T[b]
+        if with_k:
+            ks[a] = k[b]
+    bad_t = 0
+    bad_k = 0
+    for a in numba.prange(order.size):
+        if _bad_temperature(Ts[a]):
+            bad_t += 1
+        if with_k and _bad_conductivity(ks[a]):
+            bad_k += 1
+    return bad_t, bad_k
+
+
+@numba.njit(cache=True)
+def _scatter_serial(values, order, out):
+    for a in range(order.size):
+        out[order[a]] = values[a]
+
+
+@numba.njit(cache=True, parallel=True)
+def _scatter_parallel(values, order, out):
+    for a in numba.prange(order.size):
+        out[order[a]] = values[a]
+
+
+# -- jitted core: the rows -------------------------------------------------------------------
+
+@numba.njit(cache=True)
+def _row_fixed(i, Ts, indptr, indices, w):
+    """:math:`\\sum_j w_{ij} (T_j - T_i)` over row i, in CSR order."""
+    ti = Ts[i]
+    acc = 0.0
+    for p in range(indptr[i], indptr[i + 1]):
+        acc += w[p] * (Ts[indices[p]] - ti)
+    return acc
+
+
+@numba.njit(cache=True)
+def _row_varying(i, Ts, ks, indptr, indices, c, harmonic):
+    """:math:`\\sum_j c_{ij} \\kappa(k_i, k_j) (T_j - T_i)` over row i, in CSR order."""
+    ti = Ts[i]
+    ki = ks[i]
+    acc = 0.0
+    if harmonic:
+        ki4 = 4.0 * ki
+        for p in range(indptr[i], indptr[i + 1]):
+            j = indices[p]
+            kj = ks[j]
+            acc += c[p] * (ki4 * kj / (ki + kj)) * (Ts[j] - ti)
+    else:
+        for p in range(indptr[i], indptr[i + 1]):
+            j = indices[p]
+            acc += c[p] * (ki + ks[j]) * (Ts[j] - ti)
+    return acc
+
+
+@numba.njit(cache=True)
+def _rows_fixed_serial(Ts, indptr, indices, w, scale, out):
+    for i in range(out.size):
+        out[i] = scale * _row_fixed(i, Ts, indptr, indices, w)
+
+
+@numba.njit(cache=True, parallel=True)
+def _rows_fixed_parallel(Ts, indptr, indices, w, scale, out):
+    for i in numba.prange(out.size):
+        out[i] = scale * _row_fixed(i, Ts, indptr, indices, w)
+
+
+@numba.njit(cache=True)
+def _rows_varying_serial(Ts, ks, indptr, indices, c, harmonic, out):
+    for i in range(out.size):
+        out[i] = _row_varying(i, Ts, ks, indptr, indices, c, harmonic)
+
+
+@numba.njit(cache=True, parallel=True)
+def _rows_varying_parallel(Ts, ks, indptr, indices, c, harmonic, out):
+    for i in numba.prange(out.size):
+        out[i] = _row_varying(i, Ts, ks, indptr, indices, c, harmonic)
+
+
+# -- numpy twins -----------------------------------------------------------------------------
+
+def _rows_of(indptr):
+    return np.repeat(np.arange(indptr.size - 1), np.diff(indptr))
+
+
+def _weights_numpy(x, m, rho, h, indptr, indices, kernel, dim):
+    i, j = _rows_of(indptr), indices
+    r = np.sqrt(np.sum((x[i] - x[j]) ** 2, axis=1))
+    hinv = 2.0 / (h[i] + h[j])
+    power = hinv.copy()
+    for _ in range(dim):
+        power *= hinv
+    factor = kernel.shape_derivative(r * hinv, dim) * power / r
+    return (-kernel.sigma(dim) / rho)[i] * (m / rho)[j] * factor
+
+
+def _kappa_numpy(ki, kj, harmonic):
+    return 4.0 * ki * kj / (ki + kj) if harmonic else ki + kj
+
+
+def _rate_numpy(Ts, ks, indptr, indices, c, harmonic):
+    """The rate in space order; ``ks`` a per-particle array or a float (constant k)."""
+    i, j = _rows_of(indptr), indices
+    if np.ndim(ks) == 0:
+        kappa = float(_kappa_numpy(ks, ks, harmonic))
+        terms = c * (Ts[j] - Ts[i])
+        return kappa * np.bincount(i, weights=terms, minlength=Ts.size)
+    terms = c * _kappa_numpy(ks[i], ks[j], harmonic) * (Ts[j] - Ts[i])
+    return np.bincount(i, weights=terms, minlength=Ts.size)
+
+
+# -- front end -------------------------------------------------------------------------------
+
+class BrookshawOperator:
+    """Brookshaw's conduction operator on fixed particles, with precomputed pair weights.
+
+    Build it with :func:`conduction_operator`. The weights :math:`c_{ij}` (without the
+    conductivity) are held in the neighbour list's space order; :meth:`rate`, :meth:`pairs`
+    and :meth:`matrix` take and return arrays in the caller's order.
+
+    Attributes
+    ----------
+    n, dim : int
+        Particle count and dimension.
+    n_pairs : int
+        Number of directed pairs :math:`(i, j)`.
+    kernel : Kernel
+        The smoothing kernel.
+    mean : str
+        ``"arithmetic"`` or ``"harmonic"`` mean of the conductivity.
+    backend : str
+        ``"numba"`` or ``"numpy"`` (the twin, same numbers).
+    """
+
+    def __init__(self, x, m, rho, h, *, kernel="cubic", mean="arithmetic",
+                 neighbours: NeighbourList | None = None, backend="numba"):
+        if mean not in MEANS:
+            raise ValueError(f"unknown mean {mean!r}; known means: {MEANS}")
+        if backend not in ("numba", "numpy"):
+            raise ValueError(f"unknown backend {backend!r}; use 'numba' or 'numpy'")
+        x, h, self.kernel, nl = neighbours_for(x, h, kernel, neighbours)
+        self.n, self.dim = x.shape
+        if self.n > _INT32_MAX:
+            raise ValueError(f"{self.n} particles: too many for int32 neighbour indices")
+        m = as_particle_field("mass m", m, self.n, positive=True)
+        rho = as_particle_field("density rho", rho, self.n, positive=True)
+        self.mean, self.backend = mean, backend
+        self._harmonic = mean == "harmonic"
+        self._order = np.ascontiguousarray(nl.order, dtype=np.int64)
+        self._indptr = np.ascontiguousarray(nl.indptr, dtype=np.int64)
+        self._indices = np.ascontiguousarray(nl.indices, dtype=np.int32)
+        self.n_pairs = int(self._indptr[-1])
+        order = self._order
+        xs, ms, rhos, hs = (np.ascontiguousarray(a[order]) for a in (x, m, rho, h))
+        if backend == "numba":
+            self._c = _weights(xs, ms, rhos, hs, self._indptr, self._indices, self.kernel.kid,
+                               self.dim, self.kernel.sigma(self.dim))
+        else:
+            self._c = _weights_numpy(xs, ms, rhos, hs, self._indptr, self._indices,
+                                     self.kernel, self.dim)
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes held: weights, indices, row pointers and the permutation."""
+        return sum(a.nbytes for a in (self._c, self._indices, self._indptr, self._order))
+
+    @property
+    def bytes_per_pair(self) -> float:
+        """Bytes read per directed pair by :meth:`rate`: one float64 weight, one int32 index."""
+        return (self._c.nbytes + self._indices.nbytes) / max(self.n_pairs, 1)
+
+    # -- checks --------------------------------------------------------------------------
+
+    def _temperature(self, T):
+        T = np.asarray(T, dtype=np.float64)
+        if T.ndim == 0:
+            T = np.full(self.n, float(T))
+        elif T.shape != (self.n,):
+            raise ValueError(f"temperature T must be a scalar or have shape ({self.n},), "
+                             f"got shape {T.shape}")
+        return T if T.flags.c_contiguous else np.ascontiguousarray(T)
+
+    def _conductivity(self, k):
+        """A positive finite float, or a per-particle array (checked when gathered)."""
+        k = np.asarray(k, dtype=np.float64)
+        if k.ndim == 0:
+            value = float(k)
+            if not 0.0 < value < np.inf:
+                raise ValueError(f"conductivity k must be positive and finite; got k = {value!r}")
+            return value
+        if k.shape != (self.n,):
+            raise ValueError(f"conductivity k must be a scalar or have shape ({self.n},), "
+                             f"got shape {k.shape}")
+        return k if k.flags.c_contiguous else np.ascontiguousarray(k)
+
+    def _kappa(self, k: float) -> float:
+        return 4.0 * k * k / (k + k) if self._harmonic else k + k
+
+    def _raise_bad(self, T, k):
+        # the slow path, only on bad input: name the first bad particle in the caller's order
+        bad = ~np.isfinite(T)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise ValueError(f"temperature T must be finite; particle {i} has "
+                             f"T = {float(T[i])!r}")
+        bad = ~((k > 0.0) & (k < np.inf))
+        i = int(np.argmax(bad))
+        raise ValueError(f"conductivity k must be positive and finite; particle {i} has "
+                         f"k = {float(k[i])!r}")
+
+    # -- evaluation ------------------------------------------------------------------------
+
+    def rate(self, T, k, parallel: bool = False) -> np.ndarray:
+        """Conduction heating rate :math:`\\dot u_i = [\\nabla\\cdot(k\\nabla T)/\\rho]_i`.
+
+        Parameters
+        ----------
+        T : array_like, shape (N,)
+            Temperatures in the caller's order (a scalar is broadcast); must be finite.
+        k : float or array_like, shape (N,)
+            Conductivity, constant or per particle; must be positive and finite.
+        parallel : bool
+            Run the parallel loop; the result has the same bits for any thread count.
+
+        Returns
+        -------
+        ndarray, shape (N,)
+            :math:`\\dot u_i = \\sum_j c_{ij}\\, \\kappa(k_i, k_j)\\, (T_j - T_i)`, in the
+            caller's order.
+
+        Raises
+        ------
+        ValueError
+            If T or k has the wrong shape, T is not finite or k is not positive and finite;
+            the message names the first bad particle and its value.
+        """
+        T = self._temperature(T)
+        k = self._conductivity(k)
+        if self.backend == "numpy":
+            return self._rate_numpy(T, k)
+        n = self.n
+        constant = isinstance(k, float)
+        Ts = np.empty(n)
+        ks = _NO_VALUES if constant else np.empty(n)
+        gather = _gather_parallel if parallel else _gather_serial
+        if gather(T, _NO_VALUES if constant else k, self._order, Ts, ks) != (0, 0):
+            self._raise_bad(T, k)
+        out = np.empty(n)
+        if constant:
+            rows = _rows_fixed_parallel if parallel else _rows_fixed_serial
+            rows(Ts, self._indptr, self._indices, self._c, self._kappa(k), out)
+        else:
+            rows = _rows_varying_parallel if parallel else _rows_varying_serial
+            rows(Ts, ks, self._indptr, self._indices, self._c, self._harmonic, out)
+        result = np.empty(n)
+        (_scatter_parallel if parallel else _scatter_serial)(out, self._order, result)
+        return result
+
+    def _rate_numpy(self, T, k):
+        order = self._order
+        scalar = isinstance(k, float)
+        if not np.isfinite(T).all() or not (scalar or ((k > 0.0) & (k < np.inf)).all()):
+            self._raise_bad(T, k)
+        out = np.empty(self.n)
+        out[order] = _rate_numpy(T[order], k if scalar else k[order], self._indptr,
+                                 self._indices, self._c, self._harmonic)
+        return out
+
+    def pairs(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Directed pairs and their geometric weights, in the caller's order.
+
+        Returns
+        -------
+        i, j : ndarray of int64, shape (P,)
+            Particle indices in the caller's order; every unordered pair appears twice.
+        c : ndarray of float64, shape (P,)
+            :math:`c_{ij} \\ge 0` without the conductivity:
+            :math:`\\dot u_i = \\sum_j c_{ij}\\, \\kappa(k_i, k_j)\\, (T_j - T_i)`.
+        """
+        rows = _rows_of(self._indptr)
+        return self._order[rows], self._order[self._indices], self._c.copy()
+
+    def matrix(self, k) -> scipy.sparse.csr_matrix:
+        """The operator as a sparse matrix A (caller's order), :math:`\\dot u = A T`.
+
+        Valid for a conductivity independent of T: :math:`A_{ij} = c_{ij}\\kappa(k_i, k_j)`
+        for :math:`j \\ne i` and :math:`A_{ii} = -\\sum_j A_{ij}`, so rows sum to zero.
+
+        Parameters
+        ----------
+        k : float or array_like, shape (N,)
+            Conductivity, constant or per particle; positive and finite.
+
+        Returns
+        -------
+        scipy.sparse.csr_matrix, shape (N, N)
+        """
+        k = self._conductivity(k)
+        rows = _rows_of(self._indptr)
+        if isinstance(k, float):
+            w = self._kappa(k) * self._c
+        else:
+            if not ((k > 0.0) & (k < np.inf)).all():
+                self._raise_bad(np.zeros(self.n), k)
+            ks = k[self._order]
+            w = self._c * _kappa_numpy(ks[rows], ks[self._indices], self._harmonic)
+        diagonal = -np.bincount(rows, weights=w, minlength=self.n)
+        space = np.arange(self.n)
+        data = np.concatenate([w, diagonal])
+        i = self._order[np.concatenate([rows, space])]
+        j = self._order[np.concatenate([self._indices, space])]
+        return scipy.sparse.csr_matrix((data, (i, j)), shape=(self.n, self.n))
+
+
+def conduction_operator(x, m, rho, h, *, kernel="cubic", mean="arithmetic",
+                        neighbours: NeighbourList | None = None,
+                        backend="numba") -> BrookshawOperator:
+    """Brookshaw's conduction operator for fixed particles, its pair weights computed once.
+
+    Validates the particles once and precomputes, for every directed pair of the neighbour
+    list, the weight
+
+    .. math::
+
+        c_{ij} = -\\frac{m_j}{\\rho_i \\rho_j} \\frac{W'(r_{ij}, \\bar h_{ij})}{r_{ij}} \\ge 0,
+        \\qquad \\bar h_{ij} = \\frac{h_i + h_j}{2},
+
+    so that :meth:`BrookshawOperator.rate` evaluates Brookshaw's (1994, eq. 11) operator
+
+    .. math::
+
+        \\dot u_i = \\sum_j c_{ij}\\, \\kappa(k_i, k_j)\\, (T_j - T_i)
+
+    as a sparse weighted sum, with :math:`\\kappa = k_i + k_j` (``mean="arithmetic"``) or
+    :math:`4 k_i k_j / (k_i + k_j)` (``mean="harmonic"``, Cleary & Monaghan 1999): the same
+    numbers, to round-off, as :func:`sphverify.sph.conduction_rate` with the same arguments.
+
+    Parameters
+    ----------
+    x : array_like, shape (N, d)
+        Positions, d in 1..3 (a 1D array is N points on a line).
+    m, rho : float or array_like, shape (N,)
+        Masses and densities, positive.
+    h : float or array_like, shape (N,)
+        Smoothing lengths, positive.
+    kernel : str
+        A name from :func:`sphverify.sph.kernel_names`.
+    mean : str
+        ``"arithmetic"`` or ``"harmonic"`` mean of the conductivity.
+    neighbours : NeighbourList, optional
+        A list from :func:`sphverify.sph.find_neighbours` for these x and h (built when None).
+    backend : str
+        ``"numba"`` (jitted loops) or ``"numpy"`` (the readable twin, same numbers).
+
+    Returns
+    -------
+    BrookshawOperator
+
+    Raises
+    ------
+    ValueError
+        On bad particles (shapes, non-finite or non-positive values), an unknown kernel, mean
+        or backend, or a neighbour list built for other particles.
+
+    References
+    ----------
+    Brookshaw, L. (1994), Mem. Soc. Astron. Ital. 65, 1033, eq. 11.
+    Cleary, P. W. & Monaghan, J. J. (1999), J. Comput. Phys. 148, 227.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> x = np.linspace(0.0, 1.0, 11)[:, None]
+    >>> op = conduction_operator(x, 0.1, 1.0, 0.1)
+    >>> rate = op.rate(x[:, 0] ** 2, 1.0)
+    >>> round(float(rate[5]), 6)   # d2(x^2)/dx2 = 2 in the interior
+    2.0
+    >>> i, j, c = op.pairs()
+    >>> bool((c >= 0).all())       # heat flows from hot to cold
+    True
+    >>> A = op.matrix(1.0)
+    >>> bool(np.allclose(A @ x[:, 0] ** 2, rate))
+    True
+    """
+    return BrookshawOperator(x, m, rho, h, kernel=kernel, mean=mean, neighbours=neighbours,
+                             backend=backend)
