@@ -39,8 +39,9 @@ _BODY = {
     "law": "boundary",            # boundary (sigma T^4 or H T, from the scene) | paper
     "mean": "arithmetic",         # mean of k in the pair term
     "calibration": "lattice",     # continuum (quadrature C) | lattice (C / flat-lattice flux)
-    "integrator": "modified-euler",
-    "cfl": 0.4,                   # fraction of the explicit (Gershgorin) step limit
+    "integrator": "modified-euler",  # euler | modified-euler | backward-euler | tr-bdf2
+    "cfl": 0.4,                   # explicit: fraction of the (Gershgorin) step limit
+    "steps": 64,                  # implicit: time steps to t_end
 }
 _BALL = {"placement": "lattice",  # lattice (cut to the ball) | glass (relaxed)
          "seed": 0,               # glass seed
@@ -110,6 +111,8 @@ def check_options(scene: Scene, options: dict) -> dict:
     if "jitter" in options and not (0.0 <= options["jitter"] < 0.5):
         raise ValueError(f"sph option 'jitter' must be in [0, 0.5) spacings, "
                          f"got {options['jitter']!r}")
+    if "steps" in options and options["steps"] < 1:
+        raise ValueError(f"sph option 'steps' must be at least 1, got {options['steps']!r}")
     if "ball_resolution" in options and options["ball_resolution"] < 2:
         raise ValueError(f"sph option 'ball_resolution' must be at least 2, "
                          f"got {options['ball_resolution']!r}")
@@ -175,7 +178,7 @@ def _body(scene: Scene, n: int, o) -> RadiatingBody:
     law = physics.conductivity_law(p.get("conductivity", "constant"), p)
     common = dict(h_factor=o["h_factor"], rho=p["rho"], c_v=p["c_v"], kernel=o["kernel"],
                   mean=o["mean"], surface_options=_surface_options(scene, o),
-                  conductivity=law.k)
+                  conductivity=law.k, conductivity_dT=None if law.constant else law.k_dT)
     if scene.kind == "slab":
         return slab_body(n, p["L"], **common)
     if o["placement"] == "lattice":
@@ -190,7 +193,10 @@ def _cooling(scene: Scene, n: int, o) -> Solution:
     start = time.perf_counter()
     body = _body(scene, n, o)
     T0 = np.full(body.n, float(p["T0"]))
-    dt = body.stable_step(max(p["T0"], p["T_ext"]), o["cfl"])
+    if INTEGRATORS[o["integrator"]].implicit:
+        dt = scene.t_end / o["steps"]
+    else:
+        dt = body.stable_step(max(p["T0"], p["T_ext"]), o["cfl"])
     run = march_cooling(body, T0, scene.t_end, dt, o["integrator"])
     radial = scene.kind == "sphere"
     meta = {"h": float(body.h), "particles": body.n, "dt": scene.t_end / run.steps,

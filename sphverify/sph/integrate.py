@@ -1,27 +1,50 @@
-"""Explicit time integrators for :math:`dT/dt = f(T)`, registered by name.
+"""Time integrators for :math:`dT/dt = f(T)`, registered by name.
 
-``euler``: forward Euler. ``modified-euler``: Brookshaw's predictor-corrector (Heun),
-:math:`T^* = T^n + \\Delta t f(T^n)`, :math:`T^{n+1} = T^n + \\tfrac{\\Delta t}{2}(f(T^n) + f(T^*))`.
+Explicit, ``step(rate, T, dt)``:
+
+- ``euler``: forward Euler.
+- ``modified-euler``: Brookshaw's predictor-corrector (Heun),
+  :math:`T^* = T^n + \\Delta t f(T^n)`, :math:`T^{n+1} = T^n + \\tfrac{\\Delta t}{2}(f(T^n) + f(T^*))`.
+
 Both are stable for linear diffusion when :math:`\\Delta t\\,|\\lambda|_{max} \\le 2`.
+
+Implicit, ``step(newton, T, dt)`` with a :class:`~sphverify.sph.implicit.Newton` solver of the
+stage equations :math:`X - a\\Delta t\\, f(X) = b` (:mod:`sphverify.sph.implicit`):
+``backward-euler`` and ``tr-bdf2``.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
 
 from sphverify.march import March
 
-__all__ = ["INTEGRATORS", "register_integrator", "march"]
+__all__ = ["Integrator", "INTEGRATORS", "register_integrator", "march"]
 
 Rate = Callable[[np.ndarray], np.ndarray]
-INTEGRATORS: dict[str, Callable[[Rate, np.ndarray, float], tuple[np.ndarray, int]]] = {}
 
 
-def register_integrator(name: str):
+@dataclass(frozen=True)
+class Integrator:
+    """A registered time integrator: its step, whether it is implicit, its order in time."""
+
+    name: str
+    step: Callable
+    implicit: bool
+    order: int
+
+
+INTEGRATORS: dict[str, Integrator] = {}
+
+
+def register_integrator(name: str, *, implicit: bool = False, order: int = 1):
     def decorate(step):
-        INTEGRATORS[name] = step
+        if name in INTEGRATORS:
+            raise ValueError(f"integrator {name!r} is registered twice")
+        INTEGRATORS[name] = Integrator(name, step, implicit, order)
         return step
     return decorate
 
@@ -32,7 +55,7 @@ def euler_step(rate: Rate, T: np.ndarray, dt: float) -> tuple[np.ndarray, int]:
     return T + dt * rate(T), 1
 
 
-@register_integrator("modified-euler")
+@register_integrator("modified-euler", order=2)
 def modified_euler_step(rate: Rate, T: np.ndarray, dt: float) -> tuple[np.ndarray, int]:
     """One predictor-corrector step (Brookshaw 1994's modified Euler)."""
     f0 = rate(T)
@@ -47,13 +70,15 @@ def march(rate: Rate, T0: np.ndarray, t_end: float, dt: float, *, integrator: st
     A run whose max |T| exceeds ``blowup * bound`` is stopped and marked diverged (before the
     numbers overflow); ``growth_history`` samples (t, max|T|) about ``samples`` times.
     """
-    if integrator not in INTEGRATORS:
-        raise ValueError(f"unknown integrator {integrator!r}; known: {', '.join(INTEGRATORS)}")
+    if integrator not in INTEGRATORS or INTEGRATORS[integrator].implicit:
+        explicit = [name for name, spec in INTEGRATORS.items() if not spec.implicit]
+        raise ValueError(f"unknown explicit integrator {integrator!r}; known: "
+                         f"{', '.join(explicit)}")
     if not (dt > 0 and np.isfinite(dt)):
         raise ValueError(f"time step must be positive and finite, got {dt!r}")
     if not (t_end > 0 and np.isfinite(t_end)):
         raise ValueError(f"end time must be positive and finite, got {t_end!r}")
-    step = INTEGRATORS[integrator]
+    step = INTEGRATORS[integrator].step
     n_steps = int(np.ceil(t_end / dt * (1.0 - 1e-12)))
     dt = t_end / n_steps
     every = max(1, n_steps // samples)
@@ -70,3 +95,7 @@ def march(rate: Rate, T0: np.ndarray, t_end: float, dt: float, *, integrator: st
             return March(T, n * dt, n, evaluations, diverged=True,
                          growth_history=tuple(history))
     return March(T, t_end, n_steps, evaluations, growth_history=tuple(history))
+
+
+# the implicit steps register themselves into INTEGRATORS: import them so the registry is whole
+from sphverify.sph import implicit as _implicit  # noqa: E402,F401

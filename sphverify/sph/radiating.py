@@ -24,10 +24,12 @@ stage weights to both; the pair term conserves :math:`\\sum m c_v T` exactly, so
 from __future__ import annotations
 
 import numpy as np
+from scipy import sparse
 
 from sphverify.march import March
 from sphverify.sph.boundary import Wall, mirror
 from sphverify.sph.conduction import ConductionOperator
+from sphverify.sph.implicit import Newton
 from sphverify.sph.integrate import INTEGRATORS
 from sphverify.sph.kernels import get_kernel
 from sphverify.sph.neighbours import find_neighbours
@@ -54,15 +56,18 @@ class RadiatingBody:
     surface_options : keyword arguments of :meth:`SurfaceTerm.build` (form, law, ...).
     conductivity : ``k(T)`` (array in, array out).
     ghost_source : ghost -> real index for insulated mirrors, or None.
+    conductivity_dT : ``dk/dT`` (array in, array out), or None when k does not depend on T.
     """
 
     def __init__(self, x_all, n_real, volume_all, h, rho, c_v, kernel, mean, surface_options,
-                 conductivity, ghost_source=None):
+                 conductivity, ghost_source=None, conductivity_dT=None):
         self.n = n_real
         self.h = h
         self.x = x_all[:n_real]
         self.rho, self.c_v = rho, c_v
         self.conductivity = conductivity          # T -> k (array)
+        self.conductivity_dT = conductivity_dT    # T -> dk/dT, None for constant k
+        self.mean = mean
         self.ghost_source = ghost_source          # ghost -> real index (insulated mirrors)
         neighbours = find_neighbours(x_all, h, kernel=kernel)
         self.neighbours = neighbours
@@ -96,6 +101,61 @@ class RadiatingBody:
     def energy(self, T) -> float:
         return float(np.sum(self.mass * self.c_v * T))
 
+    @property
+    def linear(self) -> bool:
+        """Whether ``rate`` is linear in T (constant k and a linear cooling law)."""
+        return self.conductivity_dT is None and self.surface.law == "robin"
+
+    @property
+    def symmetric(self) -> bool:
+        """Whether the Jacobian is symmetric: equal pair weights both ways (no mirrors folded
+        into columns, uniform masses and density) and k independent of T."""
+        return self.ghost_source is None and self.conductivity_dT is None
+
+    def _pair_geometry(self):
+        """Real rows i, their neighbours' real columns j (a ghost maps to its source) and the
+        geometric weights :math:`g_{ij}` of :math:`\\dot u_i = \\sum_j g_{ij}\\kappa_{ij}
+        (T_j - T_i)`, computed once."""
+        if not hasattr(self, "_geometry"):
+            n_all = self.op.n
+            # kappa(1, 1) = 2 for either mean, so unit conductivities give 2 g_ij
+            i, j, c = self.op.brookshaw_coefficients(np.ones(n_all), self._rho_all)
+            real = i < self.n
+            i, j, g = i[real], j[real], 0.5 * c[real]
+            if self.ghost_source is not None:
+                j = np.where(j < self.n, j, self.ghost_source[np.maximum(j - self.n, 0)])
+            self._geometry = (i, j, g)
+        return self._geometry
+
+    def jacobian(self, T) -> sparse.csr_matrix:
+        """:math:`\\partial\\dot T_i/\\partial T_j` of :meth:`rate` (sparse, n x n): the pair
+        weights with the mean's derivative through :math:`k(T)`, and the surface term's own
+        stiffness on the diagonal (the paper's law differentiated at fixed k)."""
+        i, j, g = self._pair_geometry()
+        k = self.conductivity(T)
+        ki, kj = k[i], k[j]
+        if self.mean == "harmonic":
+            kappa = 4.0 * ki * kj / (ki + kj)
+            dkappa_i, dkappa_j = 4.0 * kj**2 / (ki + kj) ** 2, 4.0 * ki**2 / (ki + kj) ** 2
+        else:
+            kappa, dkappa_i, dkappa_j = ki + kj, 1.0, 1.0
+        off = g * kappa
+        diag = -np.bincount(i, weights=off, minlength=self.n)
+        if self.conductivity_dT is not None:
+            dk = self.conductivity_dT(T)
+            dT = T[j] - T[i]
+            off = off + g * dkappa_j * dk[j] * dT
+            diag = diag + np.bincount(i, weights=g * dkappa_i * dk[i] * dT, minlength=self.n)
+        k_surface = k if self.surface.law == "paper" else None
+        diag = diag - self.surface.rate_dT(T, k_surface) / self.rho
+        J = sparse.coo_matrix((off, (i, j)), shape=(self.n, self.n)) + sparse.diags(diag)
+        return (J / self.c_v).tocsr()
+
+    def luminosity_dT(self, T) -> np.ndarray:
+        """:math:`\\partial L/\\partial T_i = V_i\\,\\partial\\Lambda_i/\\partial T_i`."""
+        k = self.conductivity(T) if self.surface.law == "paper" else None
+        return self.volume * self.surface.rate_dT(T, k)
+
     def stable_step(self, T_max: float, cfl: float) -> float:
         """:math:`\\Delta t = 2\\,\\mathrm{cfl} / \\max_i (2 A_{ii} + s_i)`: Gershgorin's bound on
         the Jacobian (pair diagonal :math:`A_{ii}` at the hottest k, surface stiffness
@@ -111,7 +171,8 @@ class RadiatingBody:
 
 
 def slab_body(n: int, L: float, *, h_factor: float, rho: float, c_v: float, kernel: str,
-              mean: str, surface_options: dict, conductivity) -> RadiatingBody:
+              mean: str, surface_options: dict, conductivity,
+              conductivity_dT=None) -> RadiatingBody:
     """A slab of ``n`` lattice particles across :math:`[0, L]`, insulated mirrors at 0 and the
     free surface at L; positions of the real particles are ``body.x``."""
     dx = L / n
@@ -120,13 +181,14 @@ def slab_body(n: int, L: float, *, h_factor: float, rho: float, c_v: float, kern
     mirrors = mirror(x, [Wall(0, 0.0, "insulated")], width=get_kernel(kernel).support * h)
     x_all = np.concatenate([x, mirrors.x])
     body = RadiatingBody(x_all, n, np.full(len(x_all), dx), h, rho, c_v, kernel, mean,
-                         surface_options, conductivity, ghost_source=mirrors.source)
+                         surface_options, conductivity, ghost_source=mirrors.source,
+                         conductivity_dT=conductivity_dT)
     return body
 
 
 def ball_body(x: np.ndarray, spacing: float, *, h_factor: float, rho: float, c_v: float,
               kernel: str, mean: str, surface_options: dict, conductivity,
-              curvature: bool = True) -> RadiatingBody:
+              conductivity_dT=None, curvature: bool = True) -> RadiatingBody:
     """A ball of particles ``x`` (N, 3) of volume ``spacing**3`` each; with ``curvature`` the
     surface term is corrected for the body's radius (the sphere of the particles' volume)."""
     volume = np.full(len(x), spacing**3)
@@ -134,19 +196,33 @@ def ball_body(x: np.ndarray, spacing: float, *, h_factor: float, rho: float, c_v
     if curvature:
         options["curvature_radius"] = (3.0 * volume.sum() / (4.0 * np.pi)) ** (1 / 3)
     body = RadiatingBody(x, len(x), volume, h_factor * spacing, rho, c_v, kernel, mean,
-                         options, conductivity)
+                         options, conductivity, conductivity_dT=conductivity_dT)
     return body
+
+
+def _state_jacobian(system: RadiatingBody):
+    """``state -> (J, dL/dT)``: the Jacobian of T's rate and the radiated energy's row."""
+
+    def jacobian(state):
+        T = state[:system.n]
+        return system.jacobian(T), system.luminosity_dT(T)[None, :]
+
+    return jacobian
 
 
 def march_cooling(system: RadiatingBody, T0: np.ndarray, t_end: float, dt: float,
                   integrator: str = "modified-euler"):
     """March :math:`(T, E_{rad})` to ``t_end`` with steps of at most ``dt``.
 
-    Returns a :class:`~sphverify.march.March` with the luminosity history and the energy
-    budget :math:`|E(t) - E(0) + E_{rad}(t)| / E(0)`.
+    Explicit integrators need ``dt`` below the stability limit (:meth:`RadiatingBody.stable_step`);
+    implicit ones (:mod:`sphverify.sph.implicit`) take any ``dt`` and solve each stage by
+    Newton's method on :meth:`RadiatingBody.jacobian`. Returns a :class:`~sphverify.march.March`
+    with the luminosity history and the energy budget :math:`|E(t) - E(0) + E_{rad}(t)| / E(0)`.
 
     Raises ``FloatingPointError`` if T leaves the range it must stay in by the maximum
-    principle (a step above the stability limit), instead of returning NaN.
+    principle (a step above the stability limit), instead of returning NaN, and
+    :class:`~sphverify.sph.implicit.ImplicitSolveError` (naming the step and the residual) if
+    Newton's method fails.
     """
     n = system.n
     if not (dt > 0 and np.isfinite(dt)):
@@ -160,13 +236,25 @@ def march_cooling(system: RadiatingBody, T0: np.ndarray, t_end: float, dt: float
         T = state[:n]
         return np.concatenate([system.rate(T), [system.luminosity(T)]])
 
-    step = INTEGRATORS[integrator]
+    spec = INTEGRATORS[integrator]
+    if spec.implicit:
+        jacobian = _state_jacobian(system)
+        newton = Newton(rate, jacobian(np.concatenate([T0, [0.0]])) if system.linear
+                        else jacobian, integrated=1, symmetric=system.symmetric)
+
+        def step(state, dt):
+            return spec.step(newton, state, dt)
+    else:
+        def step(state, dt):
+            return spec.step(rate, state, dt)
+
     evaluations = 0
     state = np.concatenate([T0, [0.0]])
     bound = 2.0 * max(float(np.max(np.abs(T0))), system.surface.T_ext, 1e-300)
     times, lum, radiated = [0.0], [system.luminosity(T0)], [0.0]
     for k in range(1, n_steps + 1):
-        state, evaluations = step(rate, state, dt)
+        state, used = step(state, dt)
+        evaluations += used
         T = state[:n]
         if not np.all(np.abs(T) <= bound):  # also catches NaN
             raise FloatingPointError(f"temperature left [-{bound:g}, {bound:g}] at step {k} "
@@ -175,7 +263,8 @@ def march_cooling(system: RadiatingBody, T0: np.ndarray, t_end: float, dt: float
         lum.append(system.luminosity(T))
         radiated.append(state[n])
     E0, E1 = system.energy(T0), system.energy(state[:n])
-    return March(T=state[:n], t=t_end, steps=n_steps, evaluations=n_steps * evaluations,
+    return March(T=state[:n], t=t_end, steps=n_steps,
+                 evaluations=newton.iterations if spec.implicit else evaluations,
                  times=np.array(times), luminosity=np.array(lum),
                  energy_error=float(abs(E1 - E0 + radiated[-1]) / abs(E0)),
                  radiated=float(radiated[-1]))

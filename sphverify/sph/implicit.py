@@ -1,0 +1,157 @@
+"""Implicit time stepping: Newton's method on the stage equations, backward Euler and TR-BDF2.
+
+Every implicit stage solves
+
+.. math::
+
+    X - a\\,\\Delta t\\, f(X) = b
+
+for :math:`X`, by Newton's method with the sparse Jacobian :math:`J = \\partial f/\\partial X`:
+:math:`(I - a\\Delta t J)\\,\\delta = -(X - a\\Delta t f(X) - b)`.
+
+- ``backward-euler``: :math:`a = 1`, :math:`b = T^n`. First order and L-stable; where the
+  operator's weights are positive (Brookshaw's pair weights :math:`c_{ij} \\ge 0`, a cooling
+  term increasing in T), :math:`I - \\Delta t J` is an M-matrix, so the step keeps T positive
+  and within the bounds of the initial and ambient temperatures (the discrete maximum
+  principle) for any :math:`\\Delta t`.
+- ``tr-bdf2``: a trapezoidal stage to :math:`t_n + \\gamma\\Delta t`, then BDF2 over the whole
+  step, :math:`\\gamma = 2 - \\sqrt 2` (Bank et al. 1985, *IEEE Trans. CAD* 4, 436; Hosea &
+  Shampine 1996, *Appl. Numer. Math.* 20, 21). Second order, L-stable, one step (no start-up
+  history), and both stages have the same :math:`a = \\gamma/2`, so a linear problem is
+  factorised once for the whole march. Chosen over BDF2 (needs a start-up step and a history)
+  and over SDIRK2 (two different stage matrices for the same order).
+
+Linear systems: a sparse LU (SuperLU) for narrow-banded (1D) systems up to :data:`DIRECT_MAX`
+unknowns; otherwise conjugate gradients (symmetric Jacobians) or GMRES with a Jacobi
+preconditioner, whose cost grows linearly with the number of pairs (a 3D LU fills in almost
+densely: 50 ms for 900 particles, measured).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Callable
+
+import numpy as np
+from scipy import sparse
+from scipy.sparse import linalg as splinalg
+
+from sphverify.sph.integrate import register_integrator
+
+__all__ = ["Newton", "ImplicitSolveError", "DIRECT_MAX", "GAMMA"]
+
+#: unknowns up to which stage matrices are factorised by a sparse LU
+DIRECT_MAX = 40_000
+#: TR-BDF2's stage fraction, 2 - sqrt(2): both stages then share a = gamma / 2
+GAMMA = 2.0 - math.sqrt(2.0)
+
+
+class ImplicitSolveError(FloatingPointError):
+    """Newton's method (or its linear solver) did not converge in an implicit step."""
+
+
+class Newton:
+    """Solver of the stage equations :math:`X - a\\Delta t f(X) = b`.
+
+    The state is :math:`X = (T, Q)`: ``n`` unknowns T and trailing ``integrated`` quantities Q
+    (the radiated energy, say) whose rates depend on T but feed nothing back, so that
+    :math:`J = [[J_T, 0], [G, 0]]` and each Newton step solves only
+    :math:`(I - a\\Delta t J_T)\\,\\delta T = r_T`, then :math:`\\delta Q = r_Q + a\\Delta t\\, G\\,\\delta T`.
+
+    Parameters
+    ----------
+    rate : :math:`f(X)`.
+    jacobian : ``X -> (J_T, G)`` (sparse, and an array of shape (integrated, n)), or that pair
+        itself when :math:`f` is linear (then each stage takes one solve, and the stage
+        matrix's factorisation is kept for equal :math:`a\\Delta t`).
+    integrated : number of trailing integrated quantities.
+    symmetric : whether :math:`J_T` is symmetric (conjugate gradients for large systems).
+    tol : Newton stops when :math:`\\max|\\delta T| \\le` ``tol`` times :math:`\\max(1, \\max|T|)`.
+    max_iter : iterations before :class:`ImplicitSolveError`.
+    """
+
+    def __init__(self, rate: Callable[[np.ndarray], np.ndarray], jacobian, *,
+                 integrated: int = 0, symmetric: bool = False, tol: float = 1e-10,
+                 max_iter: int = 25):
+        self.rate = rate
+        self.linear = not callable(jacobian)
+        self.jacobian = jacobian
+        self.integrated = integrated
+        self.symmetric = symmetric
+        self.tol, self.max_iter = tol, max_iter
+        self.iterations = 0
+        self.step_index = 0
+        self._cached = None  # (a_dt, solve) of the linear case
+
+    def _solver(self, J, a_dt: float):
+        """``r -> (I - a_dt J)^{-1} r``: a sparse LU for narrow-banded (1D) or small systems,
+        preconditioned Krylov otherwise (a 3D LU fills in almost densely)."""
+        n = J.shape[0]
+        M = (sparse.identity(n, format="csr") - a_dt * J).tocsr()
+        if n <= DIRECT_MAX and (M.nnz <= 16 * n or n <= 300):
+            return splinalg.splu(M.tocsc()).solve
+        diagonal = M.diagonal()
+        preconditioner = splinalg.LinearOperator(M.shape, matvec=lambda v: v / diagonal)
+        method = splinalg.cg if self.symmetric else splinalg.gmres
+
+        def solve(b):
+            x, info = method(M, b, rtol=1e-13, atol=0.0, M=preconditioner, maxiter=5000)
+            if info != 0:
+                raise ImplicitSolveError(
+                    f"implicit step {self.step_index}: the linear solver did not converge "
+                    f"(info {info}, residual {np.linalg.norm(M @ x - b):.3e})")
+            return x
+
+        return solve
+
+    def _delta(self, solve, G, residual, a_dt):
+        m = self.integrated
+        if m == 0:
+            return solve(-residual)
+        dT = solve(-residual[:-m])
+        return np.concatenate([dT, -residual[-m:] + a_dt * (G @ dT)])
+
+    def solve(self, b: np.ndarray, a_dt: float, guess: np.ndarray) -> np.ndarray:
+        """:math:`X` with :math:`X - a\\Delta t f(X) = b`, from ``guess``."""
+        if self.linear:
+            J, G = self.jacobian
+            if self._cached is None or self._cached[0] != a_dt:
+                self._cached = (a_dt, self._solver(J, a_dt))
+            residual = guess - a_dt * self.rate(guess) - b
+            self.iterations += 1
+            return guess + self._delta(self._cached[1], G, residual, a_dt)
+        X = np.array(guess, dtype=float)
+        n = len(X) - self.integrated
+        change = math.inf
+        for _ in range(self.max_iter):
+            residual = X - a_dt * self.rate(X) - b
+            J, G = self.jacobian(X)
+            delta = self._delta(self._solver(J, a_dt), G, residual, a_dt)
+            X = X + delta
+            self.iterations += 1
+            change = float(np.max(np.abs(delta[:n])))
+            if not math.isfinite(change):
+                break
+            if change <= self.tol * max(1.0, float(np.max(np.abs(X[:n])))):
+                return X
+        raise ImplicitSolveError(
+            f"implicit step {self.step_index}: Newton did not converge in {self.max_iter} "
+            f"iterations (last update {change:.3e}, residual "
+            f"{float(np.max(np.abs(residual))):.3e})")
+
+
+@register_integrator("backward-euler", implicit=True, order=1)
+def backward_euler_step(newton: Newton, T: np.ndarray, dt: float) -> tuple[np.ndarray, int]:
+    """One backward-Euler step, :math:`T^{n+1} - \\Delta t f(T^{n+1}) = T^n`."""
+    newton.step_index += 1
+    return newton.solve(T, dt, T), 1
+
+
+@register_integrator("tr-bdf2", implicit=True, order=2)
+def tr_bdf2_step(newton: Newton, T: np.ndarray, dt: float) -> tuple[np.ndarray, int]:
+    """One TR-BDF2 step (see module): trapezoid to :math:`\\gamma\\Delta t`, then BDF2."""
+    newton.step_index += 1
+    a_dt = 0.5 * GAMMA * dt
+    stage = newton.solve(T + a_dt * newton.rate(T), a_dt, T)
+    b = (stage - (1.0 - GAMMA) ** 2 * T) / (GAMMA * (2.0 - GAMMA))
+    return newton.solve(b, a_dt, stage), 3

@@ -1,0 +1,102 @@
+"""Implicit SPH time stepping: orders in time, agreement with the explicit march, the energy
+budget, positivity and the discrete maximum principle far beyond the explicit limit, and
+Newton failures that say where."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy import sparse
+
+from sphverify.methods import solve
+from sphverify.scene import make_scene
+from sphverify.sph.bodies import ball_glass, ball_lattice
+from sphverify.sph.implicit import ImplicitSolveError, Newton, backward_euler_step
+from sphverify.sph.radiating import ball_body, march_cooling
+from sphverify.verify import fit_order, relative_errors
+
+
+def _difference(run, reference):
+    return relative_errors(run.T, reference.T, run.weights)["l2"]
+
+
+@pytest.mark.parametrize("integrator,order", [("backward-euler", 1), ("tr-bdf2", 2)])
+def test_order_in_time(integrator, order):
+    # slab-radiative (T^4 surface: Newton at every stage), 50 particles; the reference is the
+    # same scheme at 1024 steps, whose own time error is 64^p times below the coarsest run's
+    scene = make_scene("slab-radiative")
+    reference = solve(scene, "sph", 50, {"integrator": integrator, "steps": 1024})
+    steps = [4, 8, 16]
+    errors = [_difference(solve(scene, "sph", 50, {"integrator": integrator, "steps": s}),
+                          reference) for s in steps]
+    # the start is not smooth (a uniform T0 against a cooling surface), so the coarsest
+    # step is not yet asymptotic: 0.15 of slack on the fitted order
+    assert abs(fit_order(steps, errors).order - order) < 0.15, errors
+
+
+@pytest.mark.parametrize("name", ["sphere-robin", "sphere-radiative", "sphere-kramers"])
+def test_tr_bdf2_agrees_with_the_explicit_march(name):
+    scene = make_scene(name)
+    explicit = solve(scene, "sph", 6, {"cfl": 0.05})
+    implicit = solve(scene, "sph", 6, {"integrator": "tr-bdf2", "steps": 128})
+    # two time errors: TR-BDF2's at 128 steps (6.4e-7 against 512 steps on sphere-radiative)
+    # and Heun's at 1/8 of the default step (178 steps); their difference measures 8.5e-7
+    # (Heun at the default cfl 0.4, 23 steps, is 5e-5 off: its own time error, still far
+    # below the spatial error of 1e-2)
+    assert _difference(implicit, explicit) < 1e-5
+
+
+@pytest.mark.parametrize("integrator", ["backward-euler", "tr-bdf2"])
+@pytest.mark.parametrize("name", ["slab-robin", "sphere-radiative", "sphere-kramers"])
+def test_energy_budget_closes(name, integrator):
+    scene = make_scene(name, {"t_end": 0.02})
+    sol = solve(scene, "sph", 20 if scene.kind == "slab" else 5,
+                {"integrator": integrator, "steps": 8})
+    # conduction conserves energy exactly and the radiated energy is integrated with the
+    # scheme's own stages; what is left is Newton's tolerance (1e-10 on the update) times the
+    # few steps, measured below 1e-14
+    assert sol.energy_error < 1e-12
+
+
+def _ball(placement, law, n=6, T_ext=0.1):
+    x, d = ball_lattice(n) if placement == "lattice" else ball_glass(n, seed=3)
+    coefficient = 1.0 if law == "radiative" else 2.0
+    return ball_body(x, d, h_factor=1.5, rho=1.0, c_v=1.0, kernel="cubic", mean="arithmetic",
+                     surface_options=dict(form="first-moment", law=law, coefficient=coefficient,
+                                          T_ext=T_ext, lattice_h_factor=1.5),
+                     conductivity=lambda T: np.ones_like(T))
+
+
+@pytest.mark.parametrize("law", ["robin", "radiative"])
+@pytest.mark.parametrize("placement", ["lattice", "glass"])
+def test_backward_euler_keeps_the_maximum_principle_at_1000x_the_explicit_limit(
+        placement, law, rng):
+    body = _ball(placement, law)
+    T0 = rng.uniform(0.5, 1.0, body.n)
+    dt = 1000.0 * body.stable_step(1.0, 1.0)
+    run = march_cooling(body, T0, 5 * dt, dt, "backward-euler")
+    # positive pair weights and a cooling law increasing in T make I - dt J an M-matrix:
+    # every step stays between the coldest of (T, T_ext) and the hottest, for any dt
+    assert np.all(run.T >= 0.1 - 1e-12) and np.all(run.T <= T0.max() + 1e-12)
+    assert run.steps == 5
+
+
+def test_newton_failure_names_the_step_and_the_residual():
+    # X + 10 X^3 = 1 from X = 1: one Newton iteration is not enough
+    def rate(X):
+        return -10.0 * X**3
+
+    def jacobian(X):
+        return sparse.diags(-30.0 * X**2).tocsr(), np.zeros((0, len(X)))
+
+    newton = Newton(rate, jacobian, max_iter=1)
+    with pytest.raises(ImplicitSolveError, match=r"step 1: Newton did not converge.*residual"):
+        backward_euler_step(newton, np.ones(3), 1.0)
+
+
+def test_newton_converges_on_the_same_problem():
+    newton = Newton(lambda X: -10.0 * X**3,
+                    lambda X: (sparse.diags(-30.0 * X**2).tocsr(), np.zeros((0, len(X)))))
+    X, _ = backward_euler_step(newton, np.ones(3), 1.0)
+    # the real root of 10 X^3 + X - 1 = 0, to Newton's tolerance 1e-10
+    np.testing.assert_allclose(10.0 * X**3 + X, 1.0, atol=1e-9)
