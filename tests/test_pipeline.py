@@ -108,6 +108,9 @@ def test_cli_sweep_json(capsys):
     (["run", "bar-steady", "--n", "10", "--set", "oops"], "key=value"),
     (["run", "bar-steady", "--n", "1"], "resolution"),
     (["run", "bar-steady", "--method", "fipy", "--n", "10"], "does not apply"),
+    # refused before any allocation, with the particles and bytes it would need
+    (["run", "sphere-robin", "--n", "1000"], "4.19e+09 particles"),
+    (["run", "surface-luminosity-ball", "--n", "1000"], "GiB"),
 ])
 def test_cli_bad_input_is_one_line(capsys, args, message):
     assert main(args) == 2

@@ -10,6 +10,7 @@ box.
 from __future__ import annotations
 
 import math
+import os
 import time
 from typing import Any, Mapping
 
@@ -156,6 +157,35 @@ def _bar(scene: Scene, n: int, o) -> Solution:
 
 # -- cooling slabs and spheres ----------------------------------------------------------------
 
+#: peak bytes per directed neighbour pair of a fixed-particle run (the CSR list, the operators'
+#: pair weights, and the pair arrays of one Jacobian or coefficient assembly)
+BYTES_PER_PAIR = 64
+
+
+def _available_bytes() -> int:
+    """Memory available to a new allocation (Linux ``MemAvailable``; physical memory else)."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+
+
+def check_memory(particles: float, h_factor: float, dim: int) -> None:
+    """Refuse, before any allocation, a run whose pair data would not fit in memory."""
+    support = 2.0 * h_factor  # in spacings: the support radius of a 2h kernel
+    pairs_each = {1: 2.0 * support, 2: math.pi * support**2,
+                  3: 4.0 / 3.0 * math.pi * support**3}[dim]
+    need = particles * pairs_each * BYTES_PER_PAIR
+    have = _available_bytes()
+    if need > have:
+        raise ValueError(f"{particles:.3g} particles with about {pairs_each:.0f} neighbours "
+                         f"each need about {need / 2**30:.3g} GiB; {have / 2**30:.3g} GiB "
+                         f"are available")
+
 def _surface_options(scene: Scene, o) -> dict:
     p = scene.params
     if scene.has("robin-boundary"):
@@ -175,6 +205,8 @@ def _surface_options(scene: Scene, o) -> dict:
 
 def _body(scene: Scene, n: int, o) -> RadiatingBody:
     p = scene.params
+    if scene.kind == "sphere":
+        check_memory(4.0 / 3.0 * math.pi * n**3, o["h_factor"], 3)
     law = physics.conductivity_law(p.get("conductivity", "constant"), p)
     common = dict(h_factor=o["h_factor"], rho=p["rho"], c_v=p["c_v"], kernel=o["kernel"],
                   mean=o["mean"], surface_options=_surface_options(scene, o),
@@ -227,6 +259,7 @@ def _flat_flux(scene: Scene, n: int, o) -> Solution:
 
 
 def _ball_particles(o, n, R):
+    check_memory(4.0 / 3.0 * math.pi * n**3, o["h_factor"], 3)
     if o["placement"] == "lattice":
         return ball_lattice(n, R)
     return ball_glass(n, R, seed=o["seed"], kernel=o["kernel"], h_factor=o["h_factor"])
