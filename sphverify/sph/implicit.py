@@ -36,9 +36,8 @@ import numpy as np
 from scipy import sparse
 from scipy.sparse import linalg as splinalg
 
-from sphverify.sph.integrate import register_integrator
-
-__all__ = ["Newton", "ImplicitSolveError", "DIRECT_MAX", "GAMMA"]
+__all__ = ["Newton", "ImplicitSolveError", "backward_euler_step", "tr_bdf2_step", "DIRECT_MAX",
+           "GAMMA"]
 
 #: unknowns up to which stage matrices are factorised by a sparse LU
 DIRECT_MAX = 40_000
@@ -140,14 +139,12 @@ class Newton:
             f"{float(np.max(np.abs(residual))):.3e})")
 
 
-@register_integrator("backward-euler", implicit=True, order=1)
 def backward_euler_step(newton: Newton, T: np.ndarray, dt: float) -> tuple[np.ndarray, int]:
     """One backward-Euler step, :math:`T^{n+1} - \\Delta t f(T^{n+1}) = T^n`."""
     newton.step_index += 1
     return newton.solve(T, dt, T), 1
 
 
-@register_integrator("tr-bdf2", implicit=True, order=2)
 def tr_bdf2_step(newton: Newton, T: np.ndarray, dt: float) -> tuple[np.ndarray, int]:
     """One TR-BDF2 step (see module): trapezoid to :math:`\\gamma\\Delta t`, then BDF2."""
     newton.step_index += 1

@@ -21,6 +21,7 @@ from typing import Callable
 import numpy as np
 
 from sphverify.march import March
+from sphverify.sph.implicit import backward_euler_step, tr_bdf2_step
 
 __all__ = ["Integrator", "INTEGRATORS", "register_integrator", "march"]
 
@@ -97,5 +98,5 @@ def march(rate: Rate, T0: np.ndarray, t_end: float, dt: float, *, integrator: st
     return March(T, t_end, n_steps, evaluations, growth_history=tuple(history))
 
 
-# the implicit steps register themselves into INTEGRATORS: import them so the registry is whole
-from sphverify.sph import implicit as _implicit  # noqa: E402,F401
+register_integrator("backward-euler", implicit=True, order=1)(backward_euler_step)
+register_integrator("tr-bdf2", implicit=True, order=2)(tr_bdf2_step)
