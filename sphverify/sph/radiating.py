@@ -131,6 +131,17 @@ class RadiatingBody:
         """:math:`\\partial\\dot T_i/\\partial T_j` of :meth:`rate` (sparse, n x n): the pair
         weights with the mean's derivative through :math:`k(T)`, and the surface term's own
         stiffness on the diagonal (the paper's law differentiated at fixed k)."""
+        k_surface = self.conductivity(T) if self.surface.law == "paper" else None
+        surface = sparse.diags(-self.surface.rate_dT(T, k_surface) / (self.rho * self.c_v))
+        if self.conductivity_dT is None:
+            # constant k: the pair part is one matrix for the whole run
+            if not hasattr(self, "_conduction_matrix"):
+                self._conduction_matrix = self._pair_jacobian(T)
+            return (self._conduction_matrix + surface).tocsr()
+        return (self._pair_jacobian(T) + surface).tocsr()
+
+    def _pair_jacobian(self, T) -> sparse.csr_matrix:
+        """The conduction part of :meth:`jacobian`, divided by :math:`c_v`."""
         i, j, g = self._pair_geometry()
         k = self.conductivity(T)
         ki, kj = k[i], k[j]
@@ -146,8 +157,6 @@ class RadiatingBody:
             dT = T[j] - T[i]
             off = off + g * dkappa_j * dk[j] * dT
             diag = diag + np.bincount(i, weights=g * dkappa_i * dk[i] * dT, minlength=self.n)
-        k_surface = k if self.surface.law == "paper" else None
-        diag = diag - self.surface.rate_dT(T, k_surface) / self.rho
         J = sparse.coo_matrix((off, (i, j)), shape=(self.n, self.n)) + sparse.diags(diag)
         return (J / self.c_v).tocsr()
 
