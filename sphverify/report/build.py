@@ -20,6 +20,7 @@ from sphverify.report.case_section import CaseResult, finish_case, start_case
 from sphverify.report.cases import ReportCase, report_cases
 from sphverify.report.claims import bar_findings
 from sphverify.report.render import table, to_html
+from sphverify.report.sphere import finish_sphere_study, start_sphere_study
 from sphverify.report.stellar import stellar_section
 from sphverify.report.surface import surface_section
 from sphverify.store import ResultStore, software_versions
@@ -65,8 +66,12 @@ def _header(quick: bool, elapsed: float) -> str:
 
 
 def write_report(out: Path, *, quick: bool = False, store: ResultStore | None = None,
-                 workers: int = 2, cases: list[ReportCase] | None = None) -> list[Path]:
+                 workers: int = 2, cases: list[ReportCase] | None = None,
+                 sphere_study: bool = True) -> list[Path]:
     """Run every case (reusing stored runs) and write ``out/README.md`` and ``out/index.html``.
+
+    ``cases`` replaces the catalogue; ``sphere_study`` adds the SPH sphere's convergence
+    section (:mod:`sphverify.report.sphere`).
 
     A case that raises is shown in the report with its error, and the call then raises
     ``RuntimeError`` after writing, so a broken case is never silent.
@@ -85,6 +90,8 @@ def write_report(out: Path, *, quick: bool = False, store: ResultStore | None = 
         # the stellar and surface sections run in the pool while the sweeps go on
         pending = [(name, submit(executor, section, fig_dir, quick))
                    for name, section in SECTIONS]
+        # the sphere study's largest runs go to the pool first: they take longest
+        study = start_sphere_study(quick, store, executor) if sphere_study else None
         started = []
         for case in cases or report_cases():
             try:
@@ -102,6 +109,12 @@ def write_report(out: Path, *, quick: bool = False, store: ResultStore | None = 
             results[item.case.key] = result
             sections.append(result.markdown)
         extra = []
+        if study is not None:
+            try:
+                extra.append(finish_sphere_study(study, fig_dir))
+            except Exception as err:
+                broken.append(f"SPH sphere study: {type(err).__name__}: {err}")
+                extra.append(_error_section("The SPH sphere", err))
         for name, future in pending:
             try:
                 section = future.result()

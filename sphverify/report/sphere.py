@@ -1,0 +1,120 @@
+"""The SPH sphere's convergence: implicit sweeps far beyond the explicit ones, the time error
+beside the spatial error, and error against wall time for every method.
+
+For each sphere scene (sphere-robin, sphere-radiative, sphere-kramers) the section sweeps SPH
+with TR-BDF2 (:data:`IMPLICIT`) to :data:`RESOLUTIONS` particles per radius, SPH explicit (the
+scene's own sweep), FiPy and scikit-fem (P1); it estimates TR-BDF2's time error by Richardson
+extrapolation in time (the same run at twice the steps) at :data:`TIME_CHECK` particles per
+radius, and fits the observed order in h. Runs go through the sweeps, so they are stored and
+reused like every other run of the report.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from sphverify.methods import resolve_options
+from sphverify.report.figures import convergence_figure, cost_figure
+from sphverify.report.render import table
+from sphverify.scene import make_scene
+from sphverify.sweep import reference_job, start_sweep, submit
+from sphverify.verify import fit_order
+
+__all__ = ["SPHERE_SCENES", "RESOLUTIONS", "IMPLICIT", "start_sphere_study",
+           "finish_sphere_study"]
+
+SPHERE_SCENES = ("sphere-robin", "sphere-radiative", "sphere-kramers")
+#: particles per radius of the implicit sweep (n = 40 is 2.7e5 particles), full and quick
+RESOLUTIONS = ((6, 8, 12, 16, 24, 32, 40), (6, 8))
+#: TR-BDF2 with 16 steps to t_end: its time error (measured below) is far below the spatial one
+IMPLICIT = {"integrator": "tr-bdf2", "steps": 16}
+#: where the time error is measured (the same run at twice the steps)
+TIME_CHECK = (8, 24)
+GRID = ("fipy", "skfem")
+
+
+@dataclass
+class _Started:
+    scene: str
+    sweeps: dict  # label -> PendingSweep
+    doubled: object  # PendingSweep of the implicit runs at twice the steps
+
+
+def start_sphere_study(quick: bool, store, executor) -> list[_Started]:
+    """Submit every run of the section to ``executor`` (stored runs are reused)."""
+    resolutions = RESOLUTIONS[1] if quick else RESOLUTIONS[0]
+    checks = tuple(n for n in TIME_CHECK if n <= max(resolutions))
+    started = []
+    for name in SPHERE_SCENES:
+        scene = make_scene(name)
+        reference = None if scene.exact is not None else submit(executor, reference_job,
+                                                                  name, {}, quick)
+        sweeps = {"sph implicit (TR-BDF2)": start_sweep(name, "sph", resolutions, options=IMPLICIT,
+                                                        store=store, executor=executor,
+                                                        reference=reference),
+                  "sph explicit (Heun)": start_sweep(
+                      name, "sph", scene.sweep_resolutions("sph", quick), store=store,
+                      executor=executor, reference=reference)}
+        for method in GRID:
+            options = resolve_options(scene, method)
+            sweeps[method] = start_sweep(name, method, scene.sweep_resolutions(method, quick),
+                                         options=options, store=store, executor=executor,
+                                         reference=reference)
+        doubled = start_sweep(name, "sph", checks,
+                              options={**IMPLICIT, "steps": 2 * IMPLICIT["steps"]},
+                              store=store, executor=executor, reference=reference)
+        started.append(_Started(name, sweeps, doubled))
+    return started
+
+
+def _time_errors(implicit, doubled) -> dict[int, float]:
+    """Richardson in time: :math:`|T_{\\Delta t} - T_{\\Delta t/2}|/(2^2 - 1)`, relative L2,
+    from the stored profiles (both runs sample the same particles)."""
+    import numpy as np
+
+    runs = {r["n"]: r for r in implicit.runs}
+    out = {}
+    for fine in doubled.runs:
+        coarse = runs[fine["n"]]
+        T1, T2 = np.asarray(coarse["profile"]["T"]), np.asarray(fine["profile"]["T"])
+        out[fine["n"]] = float(np.linalg.norm(T1 - T2) / np.linalg.norm(T2) / 3.0)
+    return out
+
+
+def finish_sphere_study(started: list[_Started], fig_dir: Path) -> str:
+    """Collect the runs, draw the figures and return the markdown section."""
+    lines = ["## The SPH sphere: convergence out to 2.7e5 particles", "",
+             f"SPH with TR-BDF2 ({IMPLICIT['steps']} steps to t_end, Newton on the sparse "
+             "Jacobian) beside the explicit sweep (Heun at 0.4 of the Gershgorin step limit), "
+             "FiPy and scikit-fem P1. Errors are relative L2 against the eigen-series "
+             "(sphere-robin) or the scene's reference run; the time error of TR-BDF2 is "
+             "estimated by Richardson extrapolation in time from the same run at twice the "
+             "steps.", ""]
+    for item in started:
+        sweeps = {label: pending.result() for label, pending in item.sweeps.items()}
+        implicit = sweeps["sph implicit (TR-BDF2)"]
+        time_errors = _time_errors(implicit, item.doubled.result())
+        rows = []
+        for run in implicit.runs:
+            rows.append([run["n"], run["dof"], f"{run['errors']['l2']:.3e}",
+                         f"{time_errors[run['n']]:.1e}" if run["n"] in time_errors else "-",
+                         f"{run['wall_s']:.1f}", run["steps"]])
+        fit = fit_order(implicit.resolutions, implicit.errors("l2"))
+        tail = fit_order(implicit.resolutions[-4:], implicit.errors("l2")[-4:])
+        lines += [f"### {item.scene}", "",
+                  table(["n per radius", "particles", "L2 error", "time error", "wall s",
+                         "steps"], rows), "",
+                  f"Observed order in h: {fit.order:.2f} ± {fit.stderr:.2f} over all n, "
+                  f"{tail.order:.2f} ± {tail.stderr:.2f} over the finest four.", ""]
+        stem = f"sphere-study-{item.scene}"
+        convergence_figure(fig_dir / f"{stem}-convergence.png", f"{item.scene}: SPH",
+                           [(label, sw.resolutions, sw.errors("l2"))
+                            for label, sw in sweeps.items() if label.startswith("sph")],
+                           slopes=(1, 2))
+        cost_figure(fig_dir / f"{stem}-cost.png", f"{item.scene}: error against wall time",
+                    [(label, [r["wall_s"] for r in sw.runs], sw.errors("l2"))
+                     for label, sw in sweeps.items()])
+        lines += [f"![convergence](fig/{stem}-convergence.png) ![cost](fig/{stem}-cost.png)",
+                  ""]
+    return "\n".join(lines)
