@@ -1,6 +1,6 @@
 """The fixed-particle Brookshaw operator (precomputed pair weights): agreement with
-conduction_rate, the numpy twin, thread count, the sparse matrix, conservation, the sign of the
-weights, bad input."""
+conduction_rate, the numpy twin, thread count, the premultiplied rate function, the sparse
+matrix, conservation, the sign of the weights, bad input."""
 
 import numba
 import numpy as np
@@ -86,6 +86,21 @@ def test_results_do_not_depend_on_thread_count(rng, mean, k_field):
     # bits for any thread count, and the same as the serial loop
     np.testing.assert_array_equal(one, two)
     np.testing.assert_array_equal(one, op.rate(T, k))
+
+
+@pytest.mark.parametrize("parallel", [False, True], ids=["serial", "parallel"])
+@pytest.mark.parametrize("k_field", K_FIELDS)
+@pytest.mark.parametrize("mean", MEANS)
+def test_rate_function_gives_the_bits_of_rate(rng, mean, k_field, parallel):
+    x, m, rho, h, T, k = random_particles(rng, 1000, 3)
+    k = conductivity(k, k_field)
+    op = conduction_operator(x, m, rho, h, mean=mean)
+    rate = op.rate_function(k, parallel=parallel)
+    # the weights multiplied by kappa_ij with the row's own arithmetic, the products then
+    # summed in the same order: the same bits
+    np.testing.assert_array_equal(rate(T), op.rate(T, k))
+    with pytest.raises(ValueError, match=r"temperature T .* particle 3 .* nan"):
+        rate(np.where(np.arange(op.n) == 3, np.nan, T))
 
 
 @pytest.mark.parametrize("k_field", K_FIELDS)
@@ -211,6 +226,15 @@ def test_bad_rate_input_is_named(T, k, message, backend, parallel):
     op = conduction_operator(x, 1.0, 1.0, 0.3, backend=backend)
     with pytest.raises(ValueError, match=message):
         op.rate(T, k, parallel=parallel)
+
+
+def test_rate_function_refuses_bad_conductivity():
+    x = np.random.default_rng(1).random((30, 2))
+    op = conduction_operator(x, 1.0, 1.0, 0.3)
+    with pytest.raises(ValueError, match=r"conductivity k .* particle 7 .* -2\.0"):
+        op.rate_function(bad_conductivity(30, -2.0))
+    with pytest.raises(ValueError, match=r"conductivity k .* got shape \(3,\)"):
+        op.rate_function(np.ones(3))
 
 
 @pytest.mark.parametrize("change,message", [

@@ -23,7 +23,9 @@ the row loop, and scatters the rows back to the caller's order; the particles' g
 checked again. Each of these exists as a serial and a parallel jitted function; the two row
 loops share one jitted row function, which sums a row in CSR order, so a row's sum is the same
 whatever the thread count. A numpy twin computes the same numbers. With a constant k the row
-sums :math:`\\sum_j c_{ij} (T_j - T_i)` and multiplies it by :math:`\\kappa(k, k) = 2k`.
+sums :math:`\\sum_j c_{ij} (T_j - T_i)` and multiplies it by :math:`\\kappa(k, k) = 2k`; for a
+per-particle k fixed between calls, :meth:`BrookshawOperator.rate_function` multiplies the
+weights by :math:`\\kappa(k_i, k_j)` once and then runs that same row.
 
 References
 ----------
@@ -156,6 +158,8 @@ def _scatter_parallel(values, order, out):
 
 
 # -- jitted core: the rows -------------------------------------------------------------------
+# The column index is read as unsigned: numba then omits its wrap-around of negative indices,
+# which takes about a third of the time of a pair when the data are in cache.
 
 @numba.njit(cache=True)
 def _row_fixed(i, Ts, indptr, indices, w):
@@ -163,28 +167,39 @@ def _row_fixed(i, Ts, indptr, indices, w):
     ti = Ts[i]
     acc = 0.0
     for p in range(indptr[i], indptr[i + 1]):
-        acc += w[p] * (Ts[indices[p]] - ti)
+        acc += w[p] * (Ts[np.uint32(indices[p])] - ti)
     return acc
 
 
 @numba.njit(cache=True)
-def _row_varying(i, Ts, ks, indptr, indices, c, harmonic):
-    """:math:`\\sum_j c_{ij} \\kappa(k_i, k_j) (T_j - T_i)` over row i, in CSR order."""
+def _row_arithmetic(i, Ts, ks, indptr, indices, c):
+    """:math:`\\sum_j c_{ij} (k_i + k_j) (T_j - T_i)` over row i, in CSR order."""
     ti = Ts[i]
     ki = ks[i]
     acc = 0.0
-    if harmonic:
-        ki4 = 4.0 * ki
-        for p in range(indptr[i], indptr[i + 1]):
-            j = indices[p]
-            kj = ks[j]
-            acc += c[p] * (ki4 * kj / (ki + kj)) * (Ts[j] - ti)
-    else:
-        for p in range(indptr[i], indptr[i + 1]):
-            j = indices[p]
-            acc += c[p] * (ki + ks[j]) * (Ts[j] - ti)
+    for p in range(indptr[i], indptr[i + 1]):
+        j = np.uint32(indices[p])
+        acc += c[p] * (ki + ks[j]) * (Ts[j] - ti)
     return acc
 
+
+@numba.njit(cache=True)
+def _row_harmonic(i, Ts, ks, indptr, indices, c):
+    """:math:`\\sum_j c_{ij} \\frac{4 k_i k_j}{k_i + k_j} (T_j - T_i)` over row i, in CSR
+    order."""
+    ti = Ts[i]
+    ki = ks[i]
+    ki4 = 4.0 * ki
+    acc = 0.0
+    for p in range(indptr[i], indptr[i + 1]):
+        j = np.uint32(indices[p])
+        kj = ks[j]
+        acc += c[p] * (ki4 * kj / (ki + kj)) * (Ts[j] - ti)
+    return acc
+
+
+# The choice of mean is made outside the row loop: with the flag passed into one row function,
+# the row was compiled as a call per row and ran at half the speed.
 
 @numba.njit(cache=True)
 def _rows_fixed_serial(Ts, indptr, indices, w, scale, out):
@@ -200,14 +215,37 @@ def _rows_fixed_parallel(Ts, indptr, indices, w, scale, out):
 
 @numba.njit(cache=True)
 def _rows_varying_serial(Ts, ks, indptr, indices, c, harmonic, out):
-    for i in range(out.size):
-        out[i] = _row_varying(i, Ts, ks, indptr, indices, c, harmonic)
+    if harmonic:
+        for i in range(out.size):
+            out[i] = _row_harmonic(i, Ts, ks, indptr, indices, c)
+    else:
+        for i in range(out.size):
+            out[i] = _row_arithmetic(i, Ts, ks, indptr, indices, c)
 
 
 @numba.njit(cache=True, parallel=True)
 def _rows_varying_parallel(Ts, ks, indptr, indices, c, harmonic, out):
-    for i in numba.prange(out.size):
-        out[i] = _row_varying(i, Ts, ks, indptr, indices, c, harmonic)
+    if harmonic:
+        for i in numba.prange(out.size):
+            out[i] = _row_harmonic(i, Ts, ks, indptr, indices, c)
+    else:
+        for i in numba.prange(out.size):
+            out[i] = _row_arithmetic(i, Ts, ks, indptr, indices, c)
+
+
+@numba.njit(cache=True, parallel=True)
+def _premultiplied(ks, indptr, indices, c, harmonic):
+    """:math:`w_{ij} = c_{ij} \\kappa(k_i, k_j)` with the row functions' arithmetic, so that
+    the fixed row over w gives the bits of the varying row over c. One weight at a time, no
+    sum: the same bits for any thread count."""
+    w = np.empty(c.size)
+    for i in numba.prange(ks.size):
+        ki = ks[i]
+        ki4 = 4.0 * ki
+        for p in range(indptr[i], indptr[i + 1]):
+            kj = ks[np.uint32(indices[p])]
+            w[p] = c[p] * (ki4 * kj / (ki + kj)) if harmonic else c[p] * (ki + kj)
+    return w
 
 
 # -- numpy twins -----------------------------------------------------------------------------
@@ -248,8 +286,9 @@ class BrookshawOperator:
     """Brookshaw's conduction operator on fixed particles, with precomputed pair weights.
 
     Build it with :func:`conduction_operator`. The weights :math:`c_{ij}` (without the
-    conductivity) are held in the neighbour list's space order; :meth:`rate`, :meth:`pairs`
-    and :meth:`matrix` take and return arrays in the caller's order.
+    conductivity) are held in the neighbour list's space order; :meth:`rate`,
+    :meth:`rate_function`, :meth:`pairs` and :meth:`matrix` take and return arrays in the
+    caller's order.
 
     Attributes
     ----------
@@ -336,10 +375,12 @@ class BrookshawOperator:
             i = int(np.argmax(bad))
             raise ValueError(f"temperature T must be finite; particle {i} has "
                              f"T = {float(T[i])!r}")
-        bad = ~((k > 0.0) & (k < np.inf))
-        i = int(np.argmax(bad))
-        raise ValueError(f"conductivity k must be positive and finite; particle {i} has "
-                         f"k = {float(k[i])!r}")
+        bad = ~((np.asarray(k) > 0.0) & (np.asarray(k) < np.inf))
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise ValueError(f"conductivity k must be positive and finite; particle {i} has "
+                             f"k = {float(k[i])!r}")
+        raise AssertionError("a bad value was counted but not found")
 
     # -- evaluation ------------------------------------------------------------------------
 
@@ -371,23 +412,64 @@ class BrookshawOperator:
         k = self._conductivity(k)
         if self.backend == "numpy":
             return self._rate_numpy(T, k)
+        if isinstance(k, float):
+            return self._rate_fixed(T, k, self._c, self._kappa(k), parallel)
         n = self.n
-        constant = isinstance(k, float)
         Ts = np.empty(n)
-        ks = _NO_VALUES if constant else np.empty(n)
+        ks = np.empty(n)
         gather = _gather_parallel if parallel else _gather_serial
-        if gather(T, _NO_VALUES if constant else k, self._order, Ts, ks) != (0, 0):
+        if gather(T, k, self._order, Ts, ks) != (0, 0):
             self._raise_bad(T, k)
         out = np.empty(n)
-        if constant:
-            rows = _rows_fixed_parallel if parallel else _rows_fixed_serial
-            rows(Ts, self._indptr, self._indices, self._c, self._kappa(k), out)
-        else:
-            rows = _rows_varying_parallel if parallel else _rows_varying_serial
-            rows(Ts, ks, self._indptr, self._indices, self._c, self._harmonic, out)
-        result = np.empty(n)
+        rows = _rows_varying_parallel if parallel else _rows_varying_serial
+        rows(Ts, ks, self._indptr, self._indices, self._c, self._harmonic, out)
+        return self._scatter(out, parallel)
+
+    def _rate_fixed(self, T, k, w, scale, parallel):
+        """:math:`s \\sum_j w_{ij} (T_j - T_i)`: constant k (w = c, s = kappa) or weights
+        already multiplied by kappa (s = 1)."""
+        Ts = np.empty(self.n)
+        gather = _gather_parallel if parallel else _gather_serial
+        if gather(T, _NO_VALUES, self._order, Ts, _NO_VALUES) != (0, 0):
+            self._raise_bad(T, k)
+        out = np.empty(self.n)
+        rows = _rows_fixed_parallel if parallel else _rows_fixed_serial
+        rows(Ts, self._indptr, self._indices, w, scale, out)
+        return self._scatter(out, parallel)
+
+    def _scatter(self, out, parallel):
+        result = np.empty(self.n)
         (_scatter_parallel if parallel else _scatter_serial)(out, self._order, result)
         return result
+
+    def rate_function(self, k, parallel: bool = False):
+        """``T -> rate`` for a conductivity fixed between calls, checked once.
+
+        For a per-particle k the weights are multiplied by :math:`\\kappa(k_i, k_j)` here,
+        once (8 more bytes per pair, held by the returned function), so that a call reads one
+        weight and one index per pair and computes no mean: the harmonic mean's division per
+        pair goes. The result has the same bits as ``rate(T, k, parallel)``.
+
+        Parameters
+        ----------
+        k : float or array_like, shape (N,)
+            Conductivity, constant or per particle; positive and finite.
+        parallel : bool
+            Run the parallel loops (same bits for any thread count).
+
+        Returns
+        -------
+        callable
+            ``rate(T)``, T in the caller's order, checked finite as in :meth:`rate`.
+        """
+        k = self._conductivity(k)
+        if self.backend == "numpy" or isinstance(k, float):
+            return lambda T: self.rate(T, k, parallel)
+        if not ((k > 0.0) & (k < np.inf)).all():
+            self._raise_bad(np.zeros(self.n), k)
+        w = _premultiplied(np.ascontiguousarray(k[self._order]), self._indptr, self._indices,
+                           self._c, self._harmonic)
+        return lambda T: self._rate_fixed(self._temperature(T), k, w, 1.0, parallel)
 
     def _rate_numpy(self, T, k):
         order = self._order
@@ -513,6 +595,9 @@ def conduction_operator(x, m, rho, h, *, kernel="cubic", mean="arithmetic",
     True
     >>> A = op.matrix(1.0)
     >>> bool(np.allclose(A @ x[:, 0] ** 2, rate))
+    True
+    >>> fixed_k = op.rate_function(np.ones(11))   # k checked once, kappa_ij multiplied in
+    >>> bool(np.array_equal(fixed_k(x[:, 0] ** 2), op.rate(x[:, 0] ** 2, np.ones(11))))
     True
     """
     return BrookshawOperator(x, m, rho, h, kernel=kernel, mean=mean, neighbours=neighbours,
