@@ -1,21 +1,45 @@
 """Pair-interaction throughput of the Brookshaw conduction rate in 3D.
 
 Particles: a jittered cubic lattice (seeded), shuffled so that the caller's order is random,
-h = 1.15 spacing (about 48 neighbours with the cubic kernel's 2h support). The neighbour list
+h = 1.15 spacing (about 49 neighbours with the cubic kernel's 2h support). The neighbour list
 is built once (timed separately) and reused, as fixed-particle scenes do.
 
-    python benchmarks/bench_conduction.py [--n 20000 200000] [--repeat 5]
+Two tables. The first is the pair loop that evaluates the kernel for every pair
+(``ConductionOperator``): serial, parallel, and its numpy twin. The second sets, side by side,
+
+- (a) that loop on one thread (``ConductionOperator.rate_function``, its fast path),
+- (b) the fixed-particle operator with precomputed pair weights (``conduction_operator``),
+  ``op.rate`` on one thread,
+- (c) the same on two threads,
+
+for a per-particle k with the arithmetic and the harmonic mean, for a constant k, and for a
+per-particle k fixed between calls (``op.rate_function(k)``: the weights multiplied by kappa_ij
+once, 8 more bytes per pair held, the same bits as ``op.rate``). Beside them: the operator's
+build time, the bytes a call reads per pair (a float64 weight and an int32 index) and the rate
+at which (b) streams them, whether (b) and (c) give the same bits, and the time a call of (b)
+spends outside its row loop (argument checks, the gather of T and k into space order and their
+check, the scatter of the result back, allocation).
+
+A pair interaction is one directed (i, j) term; figures are pairs per second, the best of
+``--repeat`` calls; in the second table each round calls (a), (b), the bare row loop and (c)
+once in turn, so that a busy spell of the machine falls on all of them alike. Other jobs change
+the figures (two threads suffer most when a core is taken): the load average is printed before
+and after, with the bandwidth of a numpy copy for scale.
+
+    python benchmarks/bench_conduction.py [--n 20000 200000] [--repeat 9] [--no-numpy]
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import numba
 import numpy as np
 
-from sphverify.sph import ConductionOperator, find_neighbours
+from sphverify.sph import ConductionOperator, conduction_operator, find_neighbours
+from sphverify.sph import operator as fixed
 
 
 def lattice(n_target: int, rng) -> tuple[np.ndarray, float]:
@@ -35,38 +59,143 @@ def best_of(fn, repeat: int) -> float:
     return min(times)
 
 
+def interleaved(runs, repeat: int) -> list[float]:
+    """Best time of each ``(threads, fn)`` over ``repeat`` rounds, one call of each per round,
+    so that a busy spell of the machine falls on all of them alike."""
+    times = [[] for _ in runs]
+    for _ in range(repeat):
+        for (threads, fn), spent in zip(runs, times):
+            numba.set_num_threads(threads)
+            start = time.perf_counter()
+            fn()
+            spent.append(time.perf_counter() - start)
+    return [min(spent) for spent in times]
+
+
+def load_average() -> str:
+    return " ".join(f"{v:.2f}" for v in os.getloadavg())
+
+
+def copy_bandwidth(nbytes: int, repeat: int) -> float:
+    """Bytes read and written per second by a numpy copy of ``nbytes``."""
+    a = np.ones(nbytes // 8)
+    b = np.empty_like(a)
+    return 2 * a.nbytes / best_of(lambda: np.copyto(b, a), repeat)
+
+
+def kernel_loop_table(cases, repeat: int, with_numpy: bool, threads: int) -> None:
+    print("Pair loop evaluating the kernel per pair (ConductionOperator), cubic, arithmetic")
+    print(f"{'N':>8} {'neigh':>6} {'list s':>7} {'serial /s':>11} {'parallel /s':>12} "
+          f"{'speed-up':>8} {'numpy /s':>10}")
+    for case in cases:
+        x, m, rho, h, T, k, nl, list_time = case
+        serial = ConductionOperator(x, m, h, neighbours=nl)
+        parallel = ConductionOperator(x, m, h, neighbours=nl, parallel=True)
+        serial.rate(T, k, rho), parallel.rate(T, k, rho)  # compile / load from cache
+        numba.set_num_threads(1)
+        t_serial = best_of(lambda: serial.rate(T, k, rho), repeat)
+        numba.set_num_threads(threads)
+        t_parallel = best_of(lambda: parallel.rate(T, k, rho), repeat)
+        pairs = nl.n_pairs
+        numpy_rate = "-"
+        if with_numpy:
+            twin = ConductionOperator(x, m, h, neighbours=nl, backend="numpy")
+            numpy_rate = f"{pairs / best_of(lambda: twin.rate(T, k, rho), 1):.3e}"
+        print(f"{len(x):>8} {nl.mean_neighbours:>6.1f} {list_time:>7.3f} "
+              f"{pairs / t_serial:>11.3e} {pairs / t_parallel:>12.3e} "
+              f"{t_serial / t_parallel:>8.2f} {numpy_rate:>10}")
+
+
+def loop_only(op, T, k, premultiplied: bool) -> tuple:
+    """The serial row loop of a call and its arguments, T and k already in space order."""
+    order = op._order
+    Ts = np.ascontiguousarray(T[order])
+    out = np.empty(op.n)
+    if np.ndim(k) == 0:
+        args = (Ts, op._indptr, op._indices, op._c, op._kappa(float(k)), out)
+        return fixed._rows_fixed_serial, args
+    ks = np.ascontiguousarray(k[order])
+    if premultiplied:
+        w = fixed._premultiplied(ks, op._indptr, op._indices, op._c, op._harmonic)
+        return fixed._rows_fixed_serial, (Ts, op._indptr, op._indices, w, 1.0, out)
+    args = (Ts, ks, op._indptr, op._indices, op._c, op._harmonic, out)
+    return fixed._rows_varying_serial, args
+
+
+#: (k per particle or constant, mean, call): ``rate`` is ``op.rate(T, k)``, ``fixed k`` is
+#: ``op.rate_function(k)(T)``, with the weights multiplied by kappa_ij once
+VARIANTS = [("array", "arithmetic", "rate"), ("array", "harmonic", "rate"),
+            ("constant", "arithmetic", "rate"), ("array", "arithmetic", "fixed k"),
+            ("array", "harmonic", "fixed k")]
+
+
+def fixed_table(cases, repeat: int, threads: int) -> None:
+    print("(a) kernel per pair, 1 thread; (b) precomputed weights, 1 thread; (c) the same, "
+          f"{threads} threads")
+    print(f"{'N':>8} {'k':>8} {'mean':>10} {'call':>7} {'build s':>7} {'B/pair':>6} "
+          f"{'(a) /s':>9} {'(b) /s':>9} {'(c) /s':>9} {'b/a':>5} {'c/b':>5} {'b GB/s':>6} "
+          f"{'b==c':>5} {'outside ms':>10}")
+    for case in cases:
+        x, m, rho, h, T, k_array, nl, _ = case
+        pairs = nl.n_pairs
+        for kind, mean, call in VARIANTS:
+            k = 1.0 if kind == "constant" else k_array
+            kernel_loop = ConductionOperator(x, m, h, neighbours=nl, mean=mean).rate_function(
+                k, rho)
+            conduction_operator(x, m, rho, h, neighbours=nl, mean=mean)  # compile / load
+            build = best_of(lambda: conduction_operator(x, m, rho, h, neighbours=nl, mean=mean),
+                            3)
+            op = conduction_operator(x, m, rho, h, neighbours=nl, mean=mean)
+            if call == "rate":
+                serial = lambda: op.rate(T, k)  # noqa: E731
+                parallel = lambda: op.rate(T, k, parallel=True)  # noqa: E731
+            else:
+                serial_fn, parallel_fn = op.rate_function(k), op.rate_function(k, parallel=True)
+                serial = lambda: serial_fn(T)  # noqa: E731
+                parallel = lambda: parallel_fn(T)  # noqa: E731
+            loop, args = loop_only(op, T, k, call == "fixed k")
+            kernel_loop(T), serial(), parallel(), loop(*args)
+            t_a, t_b, t_loop, t_c = interleaved(
+                [(1, lambda: kernel_loop(T)), (1, serial), (1, lambda: loop(*args)),
+                 (threads, parallel)], repeat)
+            numba.set_num_threads(1)
+            one = serial()
+            numba.set_num_threads(threads)
+            same = np.array_equal(one, parallel())
+            print(f"{len(x):>8} {kind:>8} {mean:>10} {call:>7} {build:>7.3f} "
+                  f"{op.bytes_per_pair:>6.1f} {pairs / t_a:>9.2e} {pairs / t_b:>9.2e} "
+                  f"{pairs / t_c:>9.2e} {t_a / t_b:>5.2f} {t_b / t_c:>5.2f} "
+                  f"{op.bytes_per_pair * pairs / t_b / 1e9:>6.1f} {str(same):>5} "
+                  f"{(t_b - t_loop) * 1e3:>10.2f}")
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, nargs="+", default=[20_000, 200_000])
-    parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--repeat", type=int, default=9)
+    parser.add_argument("--no-numpy", action="store_true", help="skip the slow numpy twin")
     args = parser.parse_args(argv)
     rng = np.random.default_rng(12345)
-    threads = numba.config.NUMBA_NUM_THREADS
-    print(f"numba threads available: {threads}")
-    print(f"{'N':>8} {'neigh':>6} {'build s':>8} {'serial /s':>11} {'parallel /s':>12} "
-          f"{'speed-up':>8} {'numpy /s':>10}")
+    threads = min(2, numba.config.NUMBA_NUM_THREADS)
+    print(f"load average (1, 5, 15 min): {load_average()}; numba threads available: "
+          f"{numba.config.NUMBA_NUM_THREADS}, used: 1 and {threads}")
+    print(f"numpy copy of 80 MB: {copy_bandwidth(80_000_000, args.repeat) / 1e9:.1f} GB/s "
+          "(bytes read + written)")
+    cases = []
     for n_target in args.n:
         x, dx = lattice(n_target, rng)
         n = len(x)
         h = 1.15 * dx
-        m = np.full(n, dx**3)
-        rho = np.ones(n)
-        T = rng.random(n)
-        k = np.ones(n)
-        build = best_of(lambda: find_neighbours(x, h), 3)
+        list_time = best_of(lambda: find_neighbours(x, h), 3)
         nl = find_neighbours(x, h)
-        serial = ConductionOperator(x, m, h, neighbours=nl)
-        parallel = ConductionOperator(x, m, h, neighbours=nl, parallel=True)
-        twin = ConductionOperator(x, m, h, neighbours=nl, backend="numpy")
-        serial.rate(T, k, rho), parallel.rate(T, k, rho)  # compile / load from cache
-        numba.set_num_threads(1)
-        t_serial = best_of(lambda: serial.rate(T, k, rho), args.repeat)
-        numba.set_num_threads(threads)
-        t_parallel = best_of(lambda: parallel.rate(T, k, rho), args.repeat)
-        t_numpy = best_of(lambda: twin.rate(T, k, rho), 1)
-        pairs = nl.n_pairs
-        print(f"{n:>8} {nl.mean_neighbours:>6.1f} {build:>8.3f} {pairs / t_serial:>11.3e} "
-              f"{pairs / t_parallel:>12.3e} {t_serial / t_parallel:>8.2f} {pairs / t_numpy:>10.3e}")
+        cases.append((x, np.full(n, dx**3), np.ones(n), h, rng.random(n), 1.0 + rng.random(n),
+                      nl, list_time))
+    print()
+    kernel_loop_table(cases, args.repeat, not args.no_numpy, threads)
+    print()
+    fixed_table(cases, args.repeat, threads)
+    print(f"\nload average at the end: {load_average()}")
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
 
 
 if __name__ == "__main__":
