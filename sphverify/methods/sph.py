@@ -27,7 +27,8 @@ from sphverify.sph.integrate import INTEGRATORS
 from sphverify.sph.kernels import kernel_names
 from sphverify.sph.neighbours import find_neighbours
 from sphverify.sph.particles import place_on_interval
-from sphverify.sph.radiating import RadiatingBody, ball_body, march_cooling, slab_body
+from sphverify.sph.radiating import (FLUX_AT, RadiatingBody, ball_body, march_cooling,
+                                     slab_body)
 from sphverify.sph.surface import (SURFACE_FORMS, SurfaceTerm, detect_surface, lattice_flux,
                                    number_density_volume, renormalisation_eigenvalue)
 
@@ -40,6 +41,7 @@ _BODY = {
     "law": "boundary",            # boundary (sigma T^4 or H T, from the scene) | paper
     "mean": "arithmetic",         # mean of k in the pair term
     "calibration": "lattice",     # continuum (quadrature C) | lattice (C / flat-lattice flux)
+    "flux_at": "particle",        # particle (Brookshaw) | surface (law at the extrapolated T_s)
     "integrator": "modified-euler",  # euler | modified-euler | backward-euler | tr-bdf2
     "cfl": 0.4,                   # explicit: fraction of the (Gershgorin) step limit
     "steps": 64,                  # implicit: time steps to t_end
@@ -79,6 +81,7 @@ _CHOICES = {
     "mean": ("arithmetic", "harmonic"),
     "calibration": ("continuum", "lattice"),
     "curvature": ("ball", "none"),
+    "flux_at": FLUX_AT,
     "source": ("direct", "smoothed"),
     "operator": ("brookshaw", "double-sum"),
 }
@@ -127,6 +130,9 @@ def check_options(scene: Scene, options: dict) -> dict:
                              "'modified-euler', not 'steady'")
     elif "integrator" in options:
         _choose(options, "integrator", tuple(INTEGRATORS))
+    if options.get("law") == "paper" and options.get("flux_at") == "surface":
+        raise ValueError("sph option flux_at = 'surface' extrapolates with the boundary law; "
+                         "use law = 'boundary'")
     if options.get("law") == "paper" and not scene.has("radiative-boundary"):
         raise ValueError("sph option law = 'paper' (q k T/h^2) applies to radiative "
                          "boundaries only")
@@ -210,7 +216,8 @@ def _body(scene: Scene, n: int, o) -> RadiatingBody:
     law = physics.conductivity_law(p.get("conductivity", "constant"), p)
     common = dict(h_factor=o["h_factor"], rho=p["rho"], c_v=p["c_v"], kernel=o["kernel"],
                   mean=o["mean"], surface_options=_surface_options(scene, o),
-                  conductivity=law.k, conductivity_dT=None if law.constant else law.k_dT)
+                  conductivity=law.k, conductivity_dT=None if law.constant else law.k_dT,
+                  flux_at=o["flux_at"])
     if scene.kind == "slab":
         return slab_body(n, p["L"], **common)
     if o["placement"] == "lattice":

@@ -2,10 +2,12 @@
 beside the spatial error, and error against wall time for every method.
 
 For each sphere scene (sphere-robin, sphere-radiative, sphere-kramers) the section sweeps SPH
-with TR-BDF2 (:data:`IMPLICIT`) to :data:`RESOLUTIONS` particles per radius, SPH explicit (the
-scene's own sweep), FiPy and scikit-fem (P1); it estimates TR-BDF2's time error by Richardson
-extrapolation in time (the same run at twice the steps) at :data:`TIME_CHECK` particles per
-radius, and fits the observed order in h. Runs go through the sweeps, so they are stored and
+with TR-BDF2 (:data:`IMPLICIT`) in two variants of the surface term: Brookshaw's (the law at
+each particle's temperature) and the law at the surface temperature extrapolated over each
+particle's depth (``flux_at = "surface"``, :meth:`sphverify.sph.radiating.RadiatingBody.
+surface_temperature`), beside SPH explicit (the scene's own sweep), FiPy and scikit-fem (P1).
+It estimates TR-BDF2's time error by Richardson extrapolation in time (the same run at twice
+the steps) and fits the observed order in h. Runs go through the sweeps, so they are stored and
 reused like every other run of the report.
 """
 
@@ -25,12 +27,21 @@ __all__ = ["SPHERE_SCENES", "RESOLUTIONS", "IMPLICIT", "start_sphere_study",
            "finish_sphere_study"]
 
 SPHERE_SCENES = ("sphere-robin", "sphere-radiative", "sphere-kramers")
-#: particles per radius of the implicit sweep (n = 40 is 2.7e5 particles), full and quick
-RESOLUTIONS = ((6, 8, 12, 16, 24, 32, 40), (6, 8))
+#: particles per radius of the implicit sweeps (n = 40 is 2.7e5 particles), full and quick,
+#: per variant; the Kramers sphere's Jacobian is rebuilt at every Newton iteration, so its
+#: sweep stops at 32 to keep the report within its time budget
+RESOLUTIONS = {
+    "surface": {"sphere-robin": (6, 8, 12, 16, 24, 32, 40),
+                "sphere-radiative": (6, 8, 12, 16, 24, 32, 40),
+                "sphere-kramers": (6, 8, 12, 16, 24, 32)},
+    "particle": (6, 8, 12, 16, 24),
+}
+QUICK = (6, 8)
 #: TR-BDF2 with 16 steps to t_end: its time error (measured below) is far below the spatial one
 IMPLICIT = {"integrator": "tr-bdf2", "steps": 16}
 #: where the time error is measured (the same run at twice the steps)
-TIME_CHECK = (8, 24)
+TIME_CHECK = (8, 16)
+VARIANTS = {"surface": "sph implicit, flux at T_s", "particle": "sph implicit, Brookshaw"}
 GRID = ("fipy", "skfem")
 
 
@@ -43,26 +54,30 @@ class _Started:
 
 def start_sphere_study(quick: bool, store, executor) -> list[_Started]:
     """Submit every run of the section to ``executor`` (stored runs are reused)."""
-    resolutions = RESOLUTIONS[1] if quick else RESOLUTIONS[0]
-    checks = tuple(n for n in TIME_CHECK if n <= max(resolutions))
     started = []
     for name in SPHERE_SCENES:
         scene = make_scene(name)
         reference = None if scene.exact is not None else submit(executor, reference_job,
                                                                   name, {}, quick)
-        sweeps = {"sph implicit (TR-BDF2)": start_sweep(name, "sph", resolutions, options=IMPLICIT,
-                                                        store=store, executor=executor,
-                                                        reference=reference),
-                  "sph explicit (Heun)": start_sweep(
-                      name, "sph", scene.sweep_resolutions("sph", quick), store=store,
-                      executor=executor, reference=reference)}
+        sweeps = {}
+        for variant, label in VARIANTS.items():
+            plan = RESOLUTIONS[variant]
+            resolutions = QUICK if quick else plan.get(name) if isinstance(plan, dict) else plan
+            sweeps[label] = start_sweep(name, "sph", resolutions,
+                                        options={**IMPLICIT, "flux_at": variant},
+                                        store=store, executor=executor, reference=reference)
+        checks = tuple(n for n in TIME_CHECK if n <= max(QUICK if quick else TIME_CHECK))
+        sweeps["sph explicit (Heun)"] = start_sweep(
+            name, "sph", scene.sweep_resolutions("sph", quick), store=store, executor=executor,
+            reference=reference)
         for method in GRID:
             options = resolve_options(scene, method)
             sweeps[method] = start_sweep(name, method, scene.sweep_resolutions(method, quick),
                                          options=options, store=store, executor=executor,
                                          reference=reference)
         doubled = start_sweep(name, "sph", checks,
-                              options={**IMPLICIT, "steps": 2 * IMPLICIT["steps"]},
+                              options={**IMPLICIT, "steps": 2 * IMPLICIT["steps"],
+                                       "flux_at": "surface"},
                               store=store, executor=executor, reference=reference)
         started.append(_Started(name, sweeps, doubled))
     return started
@@ -90,23 +105,33 @@ def finish_sphere_study(started: list[_Started], fig_dir: Path) -> str:
              "FiPy and scikit-fem P1. Errors are relative L2 against the eigen-series "
              "(sphere-robin) or the scene's reference run; the time error of TR-BDF2 is "
              "estimated by Richardson extrapolation in time from the same run at twice the "
-             "steps.", ""]
+             "steps.", "",
+             "Two surface terms: *Brookshaw's* evaluates the boundary law at each layer "
+             "particle's own temperature; but T rises inwards from the surface with the "
+             "gradient F(T_s)/k, so a particle at depth z sees T_s + z F/k and the layer "
+             "over-cools by a factor 1 + H z/k (about 1 + 1.2/n for a lattice ball): a "
+             "first-order error with a large constant. *Flux at T_s* evaluates the law at "
+             "the surface temperature extrapolated over each particle's depth by the boundary "
+             "condition itself (T_s + z F(T_s)/k = T_i, solved per particle).", ""]
     for item in started:
         sweeps = {label: pending.result() for label, pending in item.sweeps.items()}
-        implicit = sweeps["sph implicit (TR-BDF2)"]
-        time_errors = _time_errors(implicit, item.doubled.result())
-        rows = []
-        for run in implicit.runs:
-            rows.append([run["n"], run["dof"], f"{run['errors']['l2']:.3e}",
-                         f"{time_errors[run['n']]:.1e}" if run["n"] in time_errors else "-",
-                         f"{run['wall_s']:.1f}", run["steps"]])
-        fit = fit_order(implicit.resolutions, implicit.errors("l2"))
-        tail = fit_order(implicit.resolutions[-4:], implicit.errors("l2")[-4:])
-        lines += [f"### {item.scene}", "",
-                  table(["n per radius", "particles", "L2 error", "time error", "wall s",
-                         "steps"], rows), "",
-                  f"Observed order in h: {fit.order:.2f} ± {fit.stderr:.2f} over all n, "
-                  f"{tail.order:.2f} ± {tail.stderr:.2f} over the finest four.", ""]
+        lines += [f"### {item.scene}", ""]
+        time_errors = _time_errors(sweeps[VARIANTS["surface"]], item.doubled.result())
+        for variant, label in VARIANTS.items():
+            implicit = sweeps[label]
+            rows = []
+            for run in implicit.runs:
+                checked = variant == "surface" and run["n"] in time_errors
+                rows.append([run["n"], run["dof"], f"{run['errors']['l2']:.3e}",
+                             f"{time_errors[run['n']]:.1e}" if checked else "-",
+                             f"{run['wall_s']:.1f}", run["steps"]])
+            fit = fit_order(implicit.resolutions, implicit.errors("l2"))
+            tail = fit_order(implicit.resolutions[-3:], implicit.errors("l2")[-3:])
+            lines += [f"*{label}:*", "",
+                      table(["n per radius", "particles", "L2 error", "time error", "wall s",
+                             "steps"], rows), "",
+                      f"Observed order in h: {fit.order:.2f} ± {fit.stderr:.2f} over all n, "
+                      f"{tail.order:.2f} over the finest three.", ""]
         stem = f"sphere-study-{item.scene}"
         convergence_figure(fig_dir / f"{stem}-convergence.png", f"{item.scene}: SPH",
                            [(label, sw.resolutions, sw.errors("l2"))

@@ -26,6 +26,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import sparse
 
+from sphverify import physics
 from sphverify.march import March
 from sphverify.sph.boundary import Wall, mirror
 from sphverify.sph.conduction import ConductionOperator
@@ -35,7 +36,7 @@ from sphverify.sph.kernels import get_kernel
 from sphverify.sph.neighbours import find_neighbours
 from sphverify.sph.surface import SurfaceTerm
 
-__all__ = ["RadiatingBody", "slab_body", "ball_body", "march_cooling"]
+__all__ = ["RadiatingBody", "FLUX_AT", "slab_body", "ball_body", "march_cooling"]
 
 
 class RadiatingBody:
@@ -57,10 +58,15 @@ class RadiatingBody:
     conductivity : ``k(T)`` (array in, array out).
     ghost_source : ghost -> real index for insulated mirrors, or None.
     conductivity_dT : ``dk/dT`` (array in, array out), or None when k does not depend on T.
+    depth : depth :math:`z_i` of each real particle below the free surface, or None. Given,
+        the surface law is evaluated at the surface temperature :math:`T_{s,i}` extrapolated
+        from the particle by the boundary condition itself,
+        :math:`T_i = T_{s,i} + z_i F(T_{s,i})/k_i` (:meth:`surface_temperature`); None keeps
+        Brookshaw's term, the law at the particle's own temperature.
     """
 
     def __init__(self, x_all, n_real, volume_all, h, rho, c_v, kernel, mean, surface_options,
-                 conductivity, ghost_source=None, conductivity_dT=None):
+                 conductivity, ghost_source=None, conductivity_dT=None, depth=None):
         self.n = n_real
         self.h = h
         self.x = x_all[:n_real]
@@ -79,6 +85,10 @@ class RadiatingBody:
         self.surface = SurfaceTerm.build(x_all, volume_all, h, n_real=n_real, kernel=kernel,
                                          neighbours=neighbours, **surface_options)
         self._rho_all = np.full(len(x_all), rho)
+        if depth is not None and self.surface.law == "paper":
+            raise ValueError("the surface temperature is extrapolated with a boundary law "
+                             "(radiative or robin), not with the paper's q k T/h^2 form")
+        self.depth = None if depth is None else np.maximum(np.asarray(depth, float), 0.0)
 
     def extend(self, T):
         if self.ghost_source is None:
@@ -90,13 +100,55 @@ class RadiatingBody:
         T_all = self.extend(T)
         return self.op.rate(T_all, self.conductivity(T_all), self._rho_all)[:self.n]
 
-    def rate(self, T):
+    def _flux_law(self):
+        """The boundary flux per unit area :math:`F(T)` of the surface law and :math:`F'(T)`."""
+        law, c, T_ext = self.surface.law, self.surface.coefficient, self.surface.T_ext
+        if law == "robin":
+            return (lambda T: physics.robin_flux(T, c, T_ext),
+                    lambda T: physics.robin_flux_dT(T, c, T_ext))
+        return (lambda T: physics.radiative_flux(T, c, T_ext),
+                lambda T: physics.radiative_flux_dT(T, c, T_ext))
+
+    def surface_temperature(self, T):
+        """:math:`(T_s, \\partial T_s/\\partial T)`: the temperature the surface law sees.
+
+        Without a depth, the particle's own (Brookshaw 1994). With one, the surface
+        temperature under each particle: near a free surface T rises inwards with the
+        gradient :math:`F(T_s)/k`, so :math:`T_s + z F(T_s)/k = T` (k at the particle),
+        solved by Newton's method (monotone: the left side is increasing and convex in
+        :math:`T_s` for the radiative law, linear for Robin's).
+        """
+        if self.depth is None:
+            return T, np.ones_like(T)
+        F, dF = self._flux_law()
+        ratio = self.depth / self.conductivity(T)
+        Ts = np.array(T, dtype=float)
+        for _ in range(60):
+            slope = 1.0 + ratio * dF(np.maximum(Ts, 0.0))
+            change = (Ts + ratio * F(np.maximum(Ts, 0.0)) - T) / slope
+            Ts = Ts - change
+            if np.max(np.abs(change)) <= 1e-14 * max(1.0, float(np.max(np.abs(T)))):
+                break
+        else:
+            raise FloatingPointError("surface temperature: Newton's method did not converge")
+        return Ts, 1.0 / (1.0 + ratio * dF(np.maximum(Ts, 0.0)))
+
+    def cooling(self, T):
+        """:math:`\\Lambda_i` per unit volume, the law at the surface temperature."""
         k = self.conductivity(T) if self.surface.law == "paper" else None
-        return (self.heating(T) - self.surface.rate(T, k) / self.rho) / self.c_v
+        return self.surface.rate(self.surface_temperature(T)[0], k)
+
+    def rate(self, T):
+        return (self.heating(T) - self.cooling(T) / self.rho) / self.c_v
 
     def luminosity(self, T) -> float:
+        return float(np.dot(self.volume, self.cooling(T)))
+
+    def cooling_dT(self, T):
+        """:math:`\\partial\\Lambda_i/\\partial T_i` (the paper's law at fixed k)."""
         k = self.conductivity(T) if self.surface.law == "paper" else None
-        return self.surface.luminosity(T, k)
+        Ts, dTs = self.surface_temperature(T)
+        return self.surface.rate_dT(Ts, k) * dTs
 
     def energy(self, T) -> float:
         return float(np.sum(self.mass * self.c_v * T))
@@ -131,8 +183,7 @@ class RadiatingBody:
         """:math:`\\partial\\dot T_i/\\partial T_j` of :meth:`rate` (sparse, n x n): the pair
         weights with the mean's derivative through :math:`k(T)`, and the surface term's own
         stiffness on the diagonal (the paper's law differentiated at fixed k)."""
-        k_surface = self.conductivity(T) if self.surface.law == "paper" else None
-        surface = sparse.diags(-self.surface.rate_dT(T, k_surface) / (self.rho * self.c_v))
+        surface = sparse.diags(-self.cooling_dT(T) / (self.rho * self.c_v))
         if self.conductivity_dT is None:
             # constant k: the pair part is one matrix for the whole run
             if not hasattr(self, "_conduction_matrix"):
@@ -162,8 +213,7 @@ class RadiatingBody:
 
     def luminosity_dT(self, T) -> np.ndarray:
         """:math:`\\partial L/\\partial T_i = V_i\\,\\partial\\Lambda_i/\\partial T_i`."""
-        k = self.conductivity(T) if self.surface.law == "paper" else None
-        return self.volume * self.surface.rate_dT(T, k)
+        return self.volume * self.cooling_dT(T)
 
     def stable_step(self, T_max: float, cfl: float) -> float:
         """:math:`\\Delta t = 2\\,\\mathrm{cfl} / \\max_i (2 A_{ii} + s_i)`: Gershgorin's bound on
@@ -179,11 +229,22 @@ class RadiatingBody:
         return 2.0 * cfl / float(np.max(2.0 * diag + s))
 
 
+FLUX_AT = ("particle", "surface")
+
+
+def _depth(flux_at: str, depth: np.ndarray):
+    if flux_at not in FLUX_AT:
+        raise ValueError(f"flux_at must be one of {FLUX_AT}, got {flux_at!r}")
+    return depth if flux_at == "surface" else None
+
+
 def slab_body(n: int, L: float, *, h_factor: float, rho: float, c_v: float, kernel: str,
-              mean: str, surface_options: dict, conductivity,
-              conductivity_dT=None) -> RadiatingBody:
+              mean: str, surface_options: dict, conductivity, conductivity_dT=None,
+              flux_at: str = "particle") -> RadiatingBody:
     """A slab of ``n`` lattice particles across :math:`[0, L]`, insulated mirrors at 0 and the
-    free surface at L; positions of the real particles are ``body.x``."""
+    free surface at L; positions of the real particles are ``body.x``. ``flux_at``:
+    ``"particle"`` (Brookshaw's term) or ``"surface"`` (the law at the surface temperature
+    extrapolated over the depth L - x)."""
     dx = L / n
     x = (np.arange(n) + 0.5)[:, None] * dx
     h = h_factor * dx
@@ -191,21 +252,26 @@ def slab_body(n: int, L: float, *, h_factor: float, rho: float, c_v: float, kern
     x_all = np.concatenate([x, mirrors.x])
     body = RadiatingBody(x_all, n, np.full(len(x_all), dx), h, rho, c_v, kernel, mean,
                          surface_options, conductivity, ghost_source=mirrors.source,
-                         conductivity_dT=conductivity_dT)
+                         conductivity_dT=conductivity_dT,
+                         depth=_depth(flux_at, L - x[:, 0]))
     return body
 
 
 def ball_body(x: np.ndarray, spacing: float, *, h_factor: float, rho: float, c_v: float,
               kernel: str, mean: str, surface_options: dict, conductivity,
-              conductivity_dT=None, curvature: bool = True) -> RadiatingBody:
+              conductivity_dT=None, curvature: bool = True,
+              flux_at: str = "particle") -> RadiatingBody:
     """A ball of particles ``x`` (N, 3) of volume ``spacing**3`` each; with ``curvature`` the
-    surface term is corrected for the body's radius (the sphere of the particles' volume)."""
+    surface term is corrected for the body's radius (the sphere of the particles' volume);
+    ``flux_at`` as for :func:`slab_body`, the depth below that sphere."""
     volume = np.full(len(x), spacing**3)
+    radius = (3.0 * volume.sum() / (4.0 * np.pi)) ** (1 / 3)
     options = dict(surface_options)
     if curvature:
-        options["curvature_radius"] = (3.0 * volume.sum() / (4.0 * np.pi)) ** (1 / 3)
+        options["curvature_radius"] = radius
+    depth = _depth(flux_at, radius - np.linalg.norm(x, axis=1))
     body = RadiatingBody(x, len(x), volume, h_factor * spacing, rho, c_v, kernel, mean,
-                         options, conductivity, conductivity_dT=conductivity_dT)
+                         options, conductivity, conductivity_dT=conductivity_dT, depth=depth)
     return body
 
 
