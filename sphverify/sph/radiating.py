@@ -29,11 +29,11 @@ from scipy import sparse
 from sphverify import physics
 from sphverify.march import March
 from sphverify.sph.boundary import Wall, mirror
-from sphverify.sph.conduction import ConductionOperator
 from sphverify.sph.implicit import Newton
 from sphverify.sph.integrate import INTEGRATORS
 from sphverify.sph.kernels import get_kernel
 from sphverify.sph.neighbours import find_neighbours
+from sphverify.sph.operator import conduction_operator
 from sphverify.sph.surface import SurfaceTerm
 
 __all__ = ["RadiatingBody", "FLUX_AT", "slab_body", "ball_body", "march_cooling"]
@@ -80,11 +80,15 @@ class RadiatingBody:
         m_all = rho * volume_all
         self.volume = volume_all[:n_real].copy()
         self.mass = m_all[:n_real].copy()
-        self.op = ConductionOperator(x_all, m_all, h, kernel=kernel, mean=mean,
-                                     neighbours=neighbours)
+        self._rho_all = np.full(len(x_all), rho)
+        # fixed particles: the pair weights are computed once (sphverify.sph.operator)
+        self.op = conduction_operator(x_all, m_all, self._rho_all, h, kernel=kernel,
+                                      mean=mean, neighbours=neighbours)
+        self._constant_heating = None
+        if conductivity_dT is None:  # k independent of T: kappa_ij folded into the weights
+            self._constant_heating = self.op.rate_function(conductivity(np.ones(len(x_all))))
         self.surface = SurfaceTerm.build(x_all, volume_all, h, n_real=n_real, kernel=kernel,
                                          neighbours=neighbours, **surface_options)
-        self._rho_all = np.full(len(x_all), rho)
         if depth is not None and self.surface.law == "paper":
             raise ValueError("the surface temperature is extrapolated with a boundary law "
                              "(radiative or robin), not with the paper's q k T/h^2 form")
@@ -98,7 +102,9 @@ class RadiatingBody:
     def heating(self, T):
         """:math:`[\\nabla\\cdot(k\\nabla T)/\\rho]_i` of the real particles."""
         T_all = self.extend(T)
-        return self.op.rate(T_all, self.conductivity(T_all), self._rho_all)[:self.n]
+        if self._constant_heating is not None:
+            return self._constant_heating(T_all)[:self.n]
+        return self.op.rate(T_all, self.conductivity(T_all))[:self.n]
 
     def _flux_law(self):
         """The boundary flux per unit area :math:`F(T)` of the surface law and :math:`F'(T)`."""
@@ -169,11 +175,9 @@ class RadiatingBody:
         geometric weights :math:`g_{ij}` of :math:`\\dot u_i = \\sum_j g_{ij}\\kappa_{ij}
         (T_j - T_i)`, computed once."""
         if not hasattr(self, "_geometry"):
-            n_all = self.op.n
-            # kappa(1, 1) = 2 for either mean, so unit conductivities give 2 g_ij
-            i, j, c = self.op.brookshaw_coefficients(np.ones(n_all), self._rho_all)
+            i, j, g = self.op.pairs()
             real = i < self.n
-            i, j, g = i[real], j[real], 0.5 * c[real]
+            i, j, g = i[real], j[real], g[real]
             if self.ghost_source is not None:
                 j = np.where(j < self.n, j, self.ghost_source[np.maximum(j - self.n, 0)])
             self._geometry = (i, j, g)
@@ -220,10 +224,8 @@ class RadiatingBody:
         the Jacobian (pair diagonal :math:`A_{ii}` at the hottest k, surface stiffness
         :math:`s_i = \\partial_T\\Lambda_i/(\\rho c_v)`); Euler and Heun need
         :math:`\\Delta t|\\lambda| \\le 2`."""
-        n_all = self.op.n
-        T_hot = np.full(n_all, T_max)
-        i, _, c = self.op.brookshaw_coefficients(self.conductivity(T_hot), self._rho_all)
-        diag = np.bincount(i, weights=c, minlength=n_all)[:self.n] / self.c_v
+        T_hot = np.full(self.op.n, T_max)
+        diag = -self.op.matrix(self.conductivity(T_hot)).diagonal()[:self.n] / self.c_v
         k = self.conductivity(T_hot[:self.n]) if self.surface.law == "paper" else None
         s = self.surface.rate_dT(T_hot[:self.n], k) / (self.rho * self.c_v)
         return 2.0 * cfl / float(np.max(2.0 * diag + s))
