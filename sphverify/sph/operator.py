@@ -183,7 +183,11 @@ def _row_arithmetic(i, Ts, ks, indptr, indices, c):
     return acc
 
 
-@numba.njit(cache=True)
+# error_model="numpy" drops numba's test for a zero divisor (it raises ZeroDivisionError by
+# default), a branch per pair that took a fifth of the harmonic row's time; k_i + k_j > 0 is
+# checked before, and the division itself is the same IEEE division, the same bits.
+
+@numba.njit(cache=True, error_model="numpy")
 def _row_harmonic(i, Ts, ks, indptr, indices, c):
     """:math:`\\sum_j c_{ij} \\frac{4 k_i k_j}{k_i + k_j} (T_j - T_i)` over row i, in CSR
     order."""
@@ -233,7 +237,7 @@ def _rows_varying_parallel(Ts, ks, indptr, indices, c, harmonic, out):
             out[i] = _row_arithmetic(i, Ts, ks, indptr, indices, c)
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True, parallel=True, error_model="numpy")
 def _premultiplied(ks, indptr, indices, c, harmonic):
     """:math:`w_{ij} = c_{ij} \\kappa(k_i, k_j)` with the row functions' arithmetic, so that
     the fixed row over w gives the bits of the varying row over c. One weight at a time, no
