@@ -4,10 +4,10 @@
     sphverify run SCENE --method sph --n 100 [--set key=value ...] [--option key=value ...] [--json]
     sphverify run my-case.toml --method sph --n 100
     sphverify sweep SCENE --method sph --n 25 50 100 [--set ...] [--option ...] [--json]
+    sphverify report [--quick] [--out reports]
 
 ``--set`` overrides a scene parameter (physics), ``--option`` a method option (for SPH the
 kernel, h/spacing, placement, integrator, ...).
-    sphverify report [--quick] [--out reports]
 
 Errors in the input (unknown names, bad values) print one line and exit with status 2.
 """

@@ -5,7 +5,7 @@ each comes with its derivative in temperature so implicit solvers can build Newt
 Inputs are validated: a NaN, an infinite, or a negative temperature or density raises
 ``ValueError`` naming the bad value rather than propagating a silent NaN.
 
-The laws are those of the design brief, section 2:
+The laws of heat diffusion with a radiative surface (Brookshaw 1994, sections 2 and 5):
 
 - conductivity: constant, power law :math:`k = k_0 T^a \\rho^b`, radiative
   :math:`k = 16 \\sigma T^3 / (3 \\kappa \\rho)`;
@@ -148,7 +148,7 @@ def kramers_opacity_dT(T, rho, kappa0: float) -> np.ndarray:
 
 def radiative_conductivity(T, rho, kappa, sigma: float = 1.0) -> np.ndarray:
     """Radiative (diffusion-limit) conductivity :math:`k = 16 \\sigma T^3 / (3 \\kappa \\rho)`
-    (design brief, section 2; Kippenhahn, Weigert & Weiss, eq. 5.12).
+    (Kippenhahn, Weigert & Weiss, eq. 5.12).
 
     Parameters
     ----------
@@ -215,7 +215,7 @@ def robin_flux_dT(T, H: float, T_ext: float) -> np.ndarray:
 
 
 def radiative_flux(T, sigma: float, T_ext: float) -> np.ndarray:
-    """Black-body boundary flux :math:`q = \\sigma (T^4 - T_{ext}^4)` (design brief, 2.3)."""
+    """Black-body boundary flux :math:`q = \\sigma (T^4 - T_{ext}^4)` (Brookshaw 1994, section 5)."""
     T = check_temperature(T)
     sigma = _check_scalar(sigma, "sigma", allow_zero=False)
     T_ext = _check_scalar(T_ext, "ambient temperature T_ext")

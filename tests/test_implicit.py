@@ -100,3 +100,26 @@ def test_newton_converges_on_the_same_problem():
     X, _ = backward_euler_step(newton, np.ones(3), 1.0)
     # the real root of 10 X^3 + X - 1 = 0, to Newton's tolerance 1e-10
     np.testing.assert_allclose(10.0 * X**3 + X, 1.0, atol=1e-9)
+
+
+@pytest.mark.parametrize("flux_at", ["particle", "surface"])
+@pytest.mark.parametrize("law", ["robin", "radiative"])
+def test_jacobian_matches_finite_differences_with_kramers_conductivity(law, flux_at, rng):
+    from sphverify import physics
+
+    kramers = physics.conductivity_law("kramers", {"rho": 1.0, "sigma": 1.0,
+                                                   "kappa0": 16.0 / 3.0})
+    x, d = ball_lattice(5)
+    body = ball_body(x, d, h_factor=1.5, rho=1.0, c_v=1.0, kernel="cubic", mean="harmonic",
+                     surface_options=dict(form="first-moment", law=law, coefficient=1.0,
+                                          T_ext=0.5, lattice_h_factor=1.5),
+                     conductivity=kramers.k, conductivity_dT=kramers.k_dT, flux_at=flux_at)
+    T = rng.uniform(0.6, 1.0, body.n)
+    J = body.jacobian(T).toarray()
+    eps = 1e-6
+    for column in rng.choice(body.n, 6, replace=False):
+        step = np.zeros(body.n)
+        step[column] = eps
+        fd = (body.rate(T + step) - body.rate(T - step)) / (2 * eps)
+        # central differences: O(eps^2) truncation and eps^-1 round-off, 1e-7 of the column
+        np.testing.assert_allclose(J[:, column], fd, rtol=0, atol=1e-6 * np.abs(fd).max())

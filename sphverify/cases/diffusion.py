@@ -17,12 +17,12 @@ from dataclasses import dataclass
 from functools import partial
 from typing import Callable
 
+import numpy as np
+
 from sphverify.exact.eigen import slab_robin, sphere_robin
 from sphverify.exact.lumped import lumped_temperature
 from sphverify.exact.zeldovich import front_radius, zeldovich_temperature
 from sphverify.scene import Band, Scene, choice, non_negative, positive, register_scene
-
-import numpy as np
 
 GRID_METHODS = ("fipy", "fipy-naive", "skfem", "skfem-p2")
 TIME_SCHEMES = ("backward-euler", "crank-nicolson")
@@ -80,6 +80,15 @@ _SPH_SPHERE_REASON = ("first order at best, as for the slab; the staircase surfa
                       "lattice cut to a ball adds noise and the observed order flattens")
 
 
+#: SPH with the boundary law at the extrapolated surface temperature (option flux_at)
+_SLAB_AT_SURFACE = Band(None, 0.0, 2e-3, "l2",
+                        "the layer's first-order over-cooling is gone; what is left is the 1D "
+                        "lattice sum of Brookshaw's operator, k (1 - 1.23%) at h = 1.5 "
+                        "spacings: a floor of 1.24e-3 that does not shrink at fixed h/spacing")
+_SPHERE_AT_SURFACE = Band(1.5, 0.5, 1e-2, "l2",
+                          "the layer's first-order over-cooling is gone (measured order "
+                          "1.5-1.6 over 6..16 per radius) until the 3D lattice sum of the "
+                          "operator, k (1 + 1.01%), floors it near 1.3e-3")
 _NAIVE = ("FiPy's face value at the boundary is the boundary cell's value, half a cell "
           "inside: an O(dr) error in the boundary flux, first order")
 _NO_CLOSED_FORM = ("no closed form: the reference is skfem-p2 at the finest resolution; "
@@ -116,8 +125,13 @@ class CoolingCase:
             exact = partial(self.exact, **{self.size_key: params[self.size_key]},
                             k=params["k"], rho=params["rho"], c_v=params["c_v"],
                             H=params["H"], T0=params["T0"], T_ext=params["T_ext"])
-        sph = (Band(1.0, 0.2, self.sph_cap, "l2", _SPH_SLAB_REASON) if self.kind == "slab"
-               else Band(0.8, 0.4, self.sph_cap, "l2", _SPH_SPHERE_REASON))
+        brookshaw = (Band(1.0, 0.2, self.sph_cap, "l2", _SPH_SLAB_REASON) if self.kind == "slab"
+                     else Band(0.8, 0.4, self.sph_cap, "l2", _SPH_SPHERE_REASON))
+        at_surface = _SLAB_AT_SURFACE if self.kind == "slab" else _SPHERE_AT_SURFACE
+
+        def sph(options):
+            return at_surface if options.get("flux_at") == "surface" else brookshaw
+
         return Scene(
             name=self.name, kind=self.kind, params=params, terms=("conduction", self.boundary),
             t_end=params["t_end"], exact=None if exact is None else (lambda x, t: exact(x, t)),

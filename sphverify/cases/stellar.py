@@ -9,7 +9,7 @@ from sphverify.scene import Band, Scene, choice, positive, register_scene
 from sphverify.stellar import DEFAULT_STAR, SURFACES, validate_star
 from sphverify.stellar.lane_emden import CLOSED_FORM_INDICES, closed_form
 
-#: resolution k means integrator rtol = 10^-k (see sphverify.stellar.solver)
+#: resolution k means integrator rtol = 10^-k (see sphverify.methods.ode)
 LE_RESOLUTIONS = (4, 6, 8, 10, 12)
 LE_QUICK = (4, 8, 12)
 #: the reference run for n without a closed form: the tightest tolerance, beyond the sweep

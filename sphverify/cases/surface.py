@@ -24,6 +24,7 @@ import numpy as np
 
 from sphverify.scene import Band, Scene, positive, register_scene
 
+
 def _one(x, t):
     return np.ones(np.shape(x))
 

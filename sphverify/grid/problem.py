@@ -1,4 +1,4 @@
-"""What the grid solvers need of a diffusion scene, read once from its parameters.
+"""What the grid solvers need of a diffusion problem: its laws, boundary, interval and steps.
 
 Both reference solvers (FiPy finite volumes, scikit-fem finite elements) discretise
 

@@ -211,8 +211,6 @@ def _surface_options(scene: Scene, o) -> dict:
 
 def _body(scene: Scene, n: int, o) -> RadiatingBody:
     p = scene.params
-    if scene.kind == "sphere":
-        check_memory(4.0 / 3.0 * math.pi * n**3, o["h_factor"], 3)
     law = physics.conductivity_law(p.get("conductivity", "constant"), p)
     common = dict(h_factor=o["h_factor"], rho=p["rho"], c_v=p["c_v"], kernel=o["kernel"],
                   mean=o["mean"], surface_options=_surface_options(scene, o),
@@ -220,10 +218,7 @@ def _body(scene: Scene, n: int, o) -> RadiatingBody:
                   flux_at=o["flux_at"])
     if scene.kind == "slab":
         return slab_body(n, p["L"], **common)
-    if o["placement"] == "lattice":
-        x, d = ball_lattice(n, p["R"])
-    else:
-        x, d = ball_glass(n, p["R"], seed=o["seed"], kernel=o["kernel"], h_factor=o["h_factor"])
+    x, d = _ball_particles(o, n, p["R"])
     return ball_body(x, d, curvature=o["curvature"] == "ball", **common)
 
 

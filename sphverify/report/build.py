@@ -4,7 +4,8 @@
 Every case gets a table of N, errors, observed orders, cost, and its pass/fail against the band
 its scene states; figures show profiles against the reference, log-log error against N with
 reference slopes, and error against wall time. The free-surface and stellar sections
-(:mod:`sphverify.report.surface`, :mod:`sphverify.report.stellar`) run beside the sweeps.
+(:mod:`sphverify.report.surface`, :mod:`sphverify.report.stellar`) run beside the sweeps; the
+SPH sphere's convergence study (:mod:`sphverify.report.sphere`) submits its sweeps first.
 """
 
 from __future__ import annotations

@@ -16,7 +16,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from sphverify.methods import resolve_options
 from sphverify.report.figures import convergence_figure, cost_figure
 from sphverify.report.render import table
 from sphverify.scene import make_scene
@@ -56,26 +55,28 @@ def start_sphere_study(quick: bool, store, executor) -> list[_Started]:
     """Submit every run of the section to ``executor`` (stored runs are reused)."""
     started = []
     for name in SPHERE_SCENES:
-        scene = make_scene(name)
+        # a quick preview takes the scene's quick parameters, as the case sections do, so its
+        # runs (measured against the quick reference) are stored apart from the full ones
+        overrides = dict(make_scene(name).quick_params) if quick else {}
+        scene = make_scene(name, overrides)
         reference = None if scene.exact is not None else submit(executor, reference_job,
-                                                                  name, {}, quick)
+                                                                  name, overrides, quick)
         sweeps = {}
         for variant, label in VARIANTS.items():
             plan = RESOLUTIONS[variant]
             resolutions = QUICK if quick else plan.get(name) if isinstance(plan, dict) else plan
-            sweeps[label] = start_sweep(name, "sph", resolutions,
+            sweeps[label] = start_sweep(name, "sph", resolutions, overrides,
                                         options={**IMPLICIT, "flux_at": variant},
                                         store=store, executor=executor, reference=reference)
-        checks = tuple(n for n in TIME_CHECK if n <= max(QUICK if quick else TIME_CHECK))
+        checks = QUICK[-1:] if quick else TIME_CHECK
         sweeps["sph explicit (Heun)"] = start_sweep(
-            name, "sph", scene.sweep_resolutions("sph", quick), store=store, executor=executor,
-            reference=reference)
+            name, "sph", scene.sweep_resolutions("sph", quick), overrides, store=store,
+            executor=executor, reference=reference)
         for method in GRID:
-            options = resolve_options(scene, method)
             sweeps[method] = start_sweep(name, method, scene.sweep_resolutions(method, quick),
-                                         options=options, store=store, executor=executor,
+                                         overrides, store=store, executor=executor,
                                          reference=reference)
-        doubled = start_sweep(name, "sph", checks,
+        doubled = start_sweep(name, "sph", checks, overrides,
                               options={**IMPLICIT, "steps": 2 * IMPLICIT["steps"],
                                        "flux_at": "surface"},
                               store=store, executor=executor, reference=reference)
@@ -84,8 +85,9 @@ def start_sphere_study(quick: bool, store, executor) -> list[_Started]:
 
 
 def _time_errors(implicit, doubled) -> dict[int, float]:
-    """Richardson in time: :math:`|T_{\\Delta t} - T_{\\Delta t/2}|/(2^2 - 1)`, relative L2,
-    from the stored profiles (both runs sample the same particles)."""
+    """Richardson in time for a second-order scheme: the error of the run at
+    :math:`\\Delta t` is :math:`|T_{\\Delta t} - T_{\\Delta t/2}|\\cdot 2^2/(2^2 - 1)`, relative
+    L2, from the stored profiles (both runs sample the same particles)."""
     import numpy as np
 
     runs = {r["n"]: r for r in implicit.runs}
@@ -93,7 +95,7 @@ def _time_errors(implicit, doubled) -> dict[int, float]:
     for fine in doubled.runs:
         coarse = runs[fine["n"]]
         T1, T2 = np.asarray(coarse["profile"]["T"]), np.asarray(fine["profile"]["T"])
-        out[fine["n"]] = float(np.linalg.norm(T1 - T2) / np.linalg.norm(T2) / 3.0)
+        out[fine["n"]] = float(np.linalg.norm(T1 - T2) / np.linalg.norm(T2) * 4.0 / 3.0)
     return out
 
 

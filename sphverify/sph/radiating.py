@@ -86,7 +86,12 @@ class RadiatingBody:
                                       mean=mean, neighbours=neighbours)
         self._constant_heating = None
         if conductivity_dT is None:  # k independent of T: kappa_ij folded into the weights
-            self._constant_heating = self.op.rate_function(conductivity(np.ones(len(x_all))))
+            k = conductivity(np.ones(len(x_all)))
+            if not np.array_equal(k, conductivity(np.full(len(x_all), 2.0))):
+                raise ValueError("the conductivity depends on T: pass its derivative "
+                                 "conductivity_dT (None means a constant k)")
+            k = float(k[0]) if np.all(k == k[0]) else k
+            self._constant_heating = self.op.rate_function(k)
         self.surface = SurfaceTerm.build(x_all, volume_all, h, n_real=n_real, kernel=kernel,
                                          neighbours=neighbours, **surface_options)
         if depth is not None and self.surface.law == "paper":
@@ -137,7 +142,12 @@ class RadiatingBody:
                 break
         else:
             raise FloatingPointError("surface temperature: Newton's method did not converge")
-        return Ts, 1.0 / (1.0 + ratio * dF(np.maximum(Ts, 0.0)))
+        # d/dT of T_s + (z/k(T)) F(T_s) = T, with k taken at the particle's T
+        numerator = 1.0
+        if self.conductivity_dT is not None:
+            k = self.depth / ratio
+            numerator = 1.0 + ratio * F(np.maximum(Ts, 0.0)) * self.conductivity_dT(T) / k
+        return Ts, numerator / (1.0 + ratio * dF(np.maximum(Ts, 0.0)))
 
     def cooling(self, T):
         """:math:`\\Lambda_i` per unit volume, the law at the surface temperature."""

@@ -44,8 +44,9 @@ __all__ = [
     "surface_function",
 ]
 
-#: h / particle spacing at which each kernel is used by default (the flat-surface flux table in
-#: the report shows the calibration's lattice error against this ratio)
+#: h / particle spacing at which each kernel's flat-lattice flux error is smallest among the
+#: tabulated ratios (the report's flux table shows the error against h/spacing); the SPH
+#: method's own default is 1.5 for every kernel
 DEFAULT_H_FACTOR = {"cubic": 1.5, "wendland-c2": 1.5, "wendland-c4": 1.8, "gaussian": 1.2}
 
 
