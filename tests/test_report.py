@@ -29,3 +29,18 @@ def test_html_embeds_every_figure(tmp_path):
 def test_missing_figure_is_an_error(tmp_path):
     with pytest.raises(FileNotFoundError, match="missing"):
         to_html("![x](fig/none.png)", tmp_path, "t")
+
+
+@pytest.mark.slow
+def test_quick_report_builds_every_section(tmp_path):
+    """The whole report pipeline end to end (the quick preview, about three minutes): every
+    case and section is written, none raised, and the HTML embeds every figure."""
+    from sphverify.report import write_report
+
+    readme, html = write_report(tmp_path, quick=True, workers=2)
+    text = readme.read_text()
+    for heading in ("## Summary", "## The SPH sphere", "## Radiative free surface",
+                    "## Stellar references", "### The paper's claims on the bar"):
+        assert heading in text, heading
+    assert "**ERROR**" not in text and "Cases that raised" not in text
+    assert 'src="fig/' not in html.read_text()
