@@ -33,14 +33,20 @@ def test_missing_figure_is_an_error(tmp_path):
 
 @pytest.mark.slow
 def test_quick_report_builds_every_section(tmp_path):
-    """The whole report pipeline end to end (the quick preview, about three minutes): every
-    case and section is written, none raised, and the HTML embeds every figure."""
-    from sphverify.report import write_report
+    """The whole report pipeline end to end, as a user runs it (the quick preview, about a
+    minute): every case and section is written, none raised, and the HTML embeds every
+    figure. It runs in a fresh interpreter because its process pool forks, and a fork after
+    numba's OpenMP threading layer has started (other tests start it) is unsafe."""
+    import subprocess
+    import sys
 
-    readme, html = write_report(tmp_path, quick=True, workers=2)
-    text = readme.read_text()
+    result = subprocess.run([sys.executable, "-m", "sphverify.cli", "report", "--quick",
+                             "--no-store", "--out", str(tmp_path)],
+                            capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr[-2000:]
+    text = (tmp_path / "README.md").read_text()
     for heading in ("## Summary", "## The SPH sphere", "## Radiative free surface",
                     "## Stellar references", "### The paper's claims on the bar"):
         assert heading in text, heading
     assert "**ERROR**" not in text and "Cases that raised" not in text
-    assert 'src="fig/' not in html.read_text()
+    assert 'src="fig/' not in (tmp_path / "index.html").read_text()
