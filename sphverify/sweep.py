@@ -79,9 +79,43 @@ def reference_job(name: str, overrides: Mapping[str, Any], quick: bool = False):
     return reference_for(make_scene(name, dict(overrides)), quick)
 
 
+def _rebuild_error(cls, args, state):
+    """An exception of type ``cls`` with ``args`` and attributes ``state``, made without
+    calling its ``__init__`` (whose signature may differ from ``args``)."""
+    err = cls.__new__(cls, *args)
+    err.args = args
+    err.__dict__.update(state)
+    return err
+
+
+def _reduce_error(err):
+    return _rebuild_error, (type(err), err.args, dict(err.__dict__))
+
+
+def _crossing(err: BaseException) -> None:
+    """Make ``err`` survive the trip from a pool worker to the parent process.
+
+    Pickle rebuilds an exception as ``type(err)(*err.args)``; one whose ``__init__`` takes
+    other arguments than it passes on (``StarNotRelaxed(message, history)`` keeps only the
+    message in ``args``) fails to unpickle in the parent, and ``concurrent.futures`` then
+    declares the whole pool broken: every other run of a report dies with it. Such a type
+    gets a reducer that rebuilds it from its ``args`` and attributes (the history travels)."""
+    import copyreg
+    import pickle
+
+    try:
+        pickle.loads(pickle.dumps(err))
+    except Exception:
+        copyreg.pickle(type(err), _reduce_error)
+
+
 def _solve_job(args) -> Solution:
     name, overrides, method, n, options = args
-    return solve(make_scene(name, overrides), method, n, options)
+    try:
+        return solve(make_scene(name, overrides), method, n, options)
+    except Exception as err:
+        _crossing(err)
+        raise
 
 
 def run_case(scene: Scene, method: str, n: int, options: Mapping[str, Any] | None = None) -> dict:

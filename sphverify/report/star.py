@@ -1,0 +1,450 @@
+"""The radiating star: the relaxed SPH star (scene ``sph-star``) against its ODE star, as in
+Brookshaw (1994), figures 4 and 5, and a sweep over particle number.
+
+Runs. Every run is one relaxation of :func:`sphverify.methods.star.solve_star`, submitted
+through the report's executor with :func:`sphverify.sweep.start_sweep` (one sweep per run, so
+that a run which raises costs only its own row), stored and reused like every run of the
+report. The sweep over particle number uses equal masses at :data:`RESOLUTIONS` (requested
+particles; the glass cut keeps about 91 %); the figures show equal and variable masses
+(``masses = variable``: particle mass following rho down to ``mass_floor``) at
+:data:`HEADLINE`. ``--quick`` runs both mass laws at :data:`QUICK` only.
+
+Stopping criteria (:data:`OPTIONS`): K/|Omega| < 1e-4 and the virial residual < 1 % as by
+default, but the thermal balance :math:`|L_\\mathrm{surface}/\\int\\varepsilon\\,dm - 1|`
+relaxed to 0.99, i.e. hydrostatic criteria only. With the default 0.1 the 515-particle star
+took 3174 steps (195 s) to come into balance and the 3053-particle one is at a ratio 0.38 when
+the hydro criteria hold (docs/hydro.md, "The SPH star"), so the default stops the sweep's
+stars at different physical states, or not within the budget. Every run's balance at the stop
+is tabulated beside its errors.
+
+Figures of merit, computed here from each run's particles (radius r_i, T_i, rho_i, m_i) and
+the ODE profile (:class:`sphverify.cases.star.StarReference`):
+
+- relative error per particle :math:`e_i = f_i/f_\\mathrm{ODE}(r_i) - 1` for f = T, rho;
+- per bin of width :data:`BIN` R_ode from the centre, the median of :math:`|e_i|`;
+- *within 5 %*: the fraction of R_ode from the centre out to the inner edge of the first bin
+  whose median exceeds :data:`WITHIN` (an empty bin inside the outermost particle is passed
+  over; beyond it the SPH star has ended, which ends the region); the *departure radius* is
+  that edge in units of r, given with the failing bin's median; the *5 % band* is the longest
+  run of consecutive bins within 5 % wherever it lies (the condensed centre is smoothed low
+  by the kernel, so the band may start off-centre);
+- inner-half relative L2 error, volume-weighted by :math:`m_i/\\rho_i`:
+  :math:`\\sqrt{\\sum_{r_i<R/2} w_i (f_i-f_\\mathrm{ODE})^2/\\sum_{r_i<R/2} w_i
+  f_\\mathrm{ODE}^2}` (the region the paper models; tests/test_sph_star.py uses the same);
+- :math:`R_\\mathrm{sph}/R_\\mathrm{ODE}` (outermost particle), :math:`L_\\mathrm{sph}/
+  L_\\mathrm{ODE}` (surface term's luminosity), the balance at the stop, steps, wall time.
+
+The observed order of the inner-half L2 error is fitted by least squares on log(error)
+against log(N), N the particles kept: error ~ N^-p. Against the mean spacing
+:math:`\\Delta\\propto N^{-1/3}` the same fit gives error ~ Delta^(3p); the section states both.
+
+Cost (one relaxation, shared 2-core machine with other work): 909 particles 76 s, 515
+particles 195 s at the default balance tolerance (thermal balance slow), 3053 particles
+~1000 s; direct gravity makes a step cost ~N^2 (docs/hydro.md). The measured cost of this
+section's runs is in the module constants' comments and README.md.
+
+Computation (runs -> :class:`StarData`, plain JSON-able values) is kept apart from
+rendering (data -> markdown and figures): :func:`collect_star_study` and
+:func:`render_star_section`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from sphverify.methods.star import StarNotRelaxed
+from sphverify.report.figures import (convergence_figure, cost_figure, history_figure,
+                                      profile_figure)
+from sphverify.report.render import table
+from sphverify.scene import make_scene
+from sphverify.sweep import start_sweep
+from sphverify.verify import fit_order
+
+__all__ = ["RESOLUTIONS", "HEADLINE", "QUICK", "OPTIONS", "MASSES", "WITHIN", "BIN",
+           "CLAIM_FRACTION", "SCENE", "TITLE", "star_runs", "bin_medians", "within_fraction",
+           "best_band", "inner_l2", "figures_of_merit", "start_star_study",
+           "collect_star_study", "render_star_section", "finish_star_study", "StarData"]
+
+SCENE = "sph-star"
+TITLE = "The radiating star"
+#: requested particles of the equal-mass sweep over N
+RESOLUTIONS = (500, 1000, 2000)
+#: the resolution of the profile figures (equal and variable masses)
+HEADLINE = 1000
+#: ``--quick``: the smallest only, both mass laws
+QUICK = (500,)
+MASSES = ("equal", "variable")
+#: hydrostatic criteria only (module doc): the thermal balance is tabulated, not required
+OPTIONS = {"balance_tolerance": 0.99}
+#: the relative error a bin may have to count as matching the ODE, and the bin width / R_ode
+WITHIN, BIN = 0.05, 0.05
+#: "about one half of the radius" (Brookshaw 1994, equal masses): one bin short of 0.5
+CLAIM_FRACTION = 0.45
+
+
+def star_runs(quick: bool) -> list[tuple[str, int]]:
+    """(masses, requested particles) of every run, the costliest first (they start first in
+    the pool): the equal-mass sweep and the variable-mass star at the headline resolution."""
+    resolutions = QUICK if quick else RESOLUTIONS
+    headline = QUICK[0] if quick else HEADLINE
+    runs = [("equal", n) for n in resolutions] + [("variable", headline)]
+    return sorted(set(runs), key=lambda run: (-run[1], run[0]))
+
+
+# ---------------------------------------------------------------- figures of merit
+
+
+def _relative(values, ode) -> np.ndarray:
+    """|f/f_ODE - 1| per particle; a particle where the ODE vanishes (at or beyond R_ode)
+    counts as infinitely wrong, never as NaN."""
+    values, ode = np.asarray(values, dtype=float), np.asarray(ode, dtype=float)
+    out = np.full(values.shape, np.inf)
+    inside = ode > 0
+    out[inside] = np.abs(values[inside] / ode[inside] - 1.0)
+    return out
+
+
+def bin_medians(r, values, ode, radius: float, width: float = BIN) -> np.ndarray:
+    """Median |relative error| per bin [k, k+1) * width * radius, k = 0 .. 1/width - 1
+    (NaN for a bin that holds no particle)."""
+    if not radius > 0 or not 0 < width <= 1:
+        raise ValueError(f"bins need radius > 0 and width in (0, 1], got radius={radius!r}, "
+                         f"width={width!r}")
+    r = np.asarray(r, dtype=float)
+    error = _relative(values, ode)
+    count = int(round(1.0 / width))
+    index = np.floor(r / (width * radius)).astype(int)
+    return np.array([float(np.median(error[index == k])) if np.any(index == k) else math.nan
+                     for k in range(count)])
+
+
+def within_fraction(medians, r_max: float, radius: float, width: float = BIN,
+                    limit: float = WITHIN) -> tuple[float, float]:
+    """The fraction of ``radius`` from the centre out to the inner edge of the first bin whose
+    median exceeds ``limit``, and that bin's median (NaN if it is empty or no bin fails).
+
+    An empty bin inside the outermost particle ``r_max`` is passed over; an empty bin beyond
+    it ends the region (the SPH star has ended)."""
+    for k, median in enumerate(medians):
+        edge = k * width
+        if math.isnan(median):
+            if edge * radius >= r_max:
+                return edge, math.nan
+            continue
+        if median > limit:
+            return edge, float(median)
+    return len(medians) * width, math.nan
+
+
+def best_band(medians, width: float = BIN, limit: float = WITHIN) -> tuple[float, float] | None:
+    """The longest run of consecutive bins within ``limit`` (empty bins break it), as
+    (inner, outer) fractions of the radius; the innermost of equal runs; None if none."""
+    best, start = None, None
+    for k, median in enumerate(list(medians) + [math.inf]):
+        ok = not math.isnan(median) and median <= limit
+        if ok and start is None:
+            start = k
+        elif not ok and start is not None:
+            if best is None or k - start > best[1] - best[0]:
+                best = (start, k)
+            start = None
+    return None if best is None else (best[0] * width, best[1] * width)
+
+
+def inner_l2(r, values, ode, weights, radius: float) -> float:
+    """Volume-weighted relative L2 error over r < radius/2."""
+    r, w = np.asarray(r, dtype=float), np.asarray(weights, dtype=float)
+    inner = r < 0.5 * radius
+    if not np.any(inner):
+        raise ValueError(f"no particle inside half the radius {radius!r}: cannot measure the "
+                         "inner-half error")
+    f, g = np.asarray(values, dtype=float)[inner], np.asarray(ode, dtype=float)[inner]
+    return float(np.sqrt(np.sum(w[inner] * (f - g) ** 2) / np.sum(w[inner] * g ** 2)))
+
+
+def _profiles(record) -> dict[str, np.ndarray]:
+    meta = record["meta"]
+    return {"r": np.asarray(record["profile"]["x"], dtype=float),
+            "T": np.asarray(record["profile"]["T"], dtype=float),
+            "rho": np.asarray(meta["rho"], dtype=float),
+            "m": np.asarray(meta["m"], dtype=float)}
+
+
+def figures_of_merit(record, reference) -> dict:
+    """The section's figures of merit (module doc) of one stored run against ``reference``
+    (the scene's ODE star)."""
+    p = _profiles(record)
+    meta = record["meta"]
+    R = reference.radius
+    ode = reference.profile(p["r"])
+    weights = p["m"] / p["rho"]
+    out = {"particles": int(meta["particles"]), "n": int(record["n"]),
+           "masses": record["options"].get("masses", "equal")}
+    for name in ("T", "rho"):
+        medians = bin_medians(p["r"], p[name], ode[name], R)
+        fraction, at = within_fraction(medians, float(p["r"].max()), R)
+        out[name] = {"within": fraction, "depart_r": fraction * R, "depart_error": at,
+                     "band": best_band(medians), "medians": medians.tolist(),
+                     "l2_inner": inner_l2(p["r"], p[name], ode[name], weights, R)}
+    out.update(radius_ratio=meta["radius"] / meta["radius_ode"],
+               luminosity_ratio=meta["luminosity"] / meta["luminosity_ode"],
+               balance=float(meta["history"]["balance"][-1]), steps=int(record["steps"]),
+               time=float(meta["time"]), wall_s=float(record["wall_s"]),
+               reused=bool(record.get("reused", False)))
+    return out
+
+
+# ---------------------------------------------------------------- runs -> data
+
+
+@dataclass
+class _Started:
+    quick: bool
+    pending: dict  # (masses, n) -> PendingSweep
+
+
+def start_star_study(quick: bool, store, executor) -> _Started:
+    """Submit every run of the section to ``executor`` (stored runs are reused)."""
+    pending = {}
+    for masses, n in star_runs(quick):
+        pending[(masses, n)] = start_sweep(SCENE, "sph", [n], options={**OPTIONS,
+                                                                       "masses": masses},
+                                           store=store, executor=executor)
+    return _Started(quick, pending)
+
+
+@dataclass
+class StarData:
+    """The section's numbers, JSON-able: one entry per run (figures of merit, or the error
+    of a star that did not relax), the order fits, and the headline runs' profiles and
+    histories with the ODE curve for the figures."""
+
+    quick: bool
+    options: dict
+    headline: int
+    runs: list = field(default_factory=list)       # dicts: figures_of_merit or error rows
+    order: dict = field(default_factory=dict)      # field -> {"N": (p, se), "spacing": ...}
+    profiles: dict = field(default_factory=dict)   # masses -> {"r", "T", "rho", "particles"}
+    histories: dict = field(default_factory=dict)  # masses -> {"t", "kinetic", "virial", ...}
+    ode: dict = field(default_factory=dict)        # {"r", "T", "rho"} on a fine grid
+    criteria: dict = field(default_factory=dict)
+
+
+def _history(record) -> dict:
+    h = record["meta"]["history"]
+    omega = np.abs(np.asarray(h["Omega"], dtype=float))
+    return {"t": list(h["t"]), "kinetic": (np.asarray(h["K"]) / omega).tolist(),
+            "virial": list(h["virial"]), "balance": list(h["balance"])}
+
+
+def _orders(runs) -> dict:
+    """Order fits of the inner-half L2 errors over the equal-mass runs that relaxed."""
+    sweep = sorted((r for r in runs if r["masses"] == "equal" and "error" not in r),
+                   key=lambda r: r["particles"])
+    out = {}
+    if len({r["particles"] for r in sweep}) < 2:
+        return out
+    N = np.array([r["particles"] for r in sweep], dtype=float)
+    for name in ("T", "rho"):
+        errors = [r[name]["l2_inner"] for r in sweep]
+        if min(errors) <= 0:  # an exact profile has no order to fit (log 0)
+            continue
+        in_n, in_h = fit_order(N, errors), fit_order(np.cbrt(N), errors)
+        out[name] = {"N": (in_n.order, in_n.stderr), "spacing": (in_h.order, in_h.stderr),
+                     "particles": N.tolist(), "errors": errors}
+    return out
+
+
+def collect_star_study(started: _Started) -> StarData:
+    """Collect the runs and compute every number of the section (no rendering)."""
+    from sphverify.methods import resolve_options
+
+    scene = make_scene(SCENE)
+    reference = scene.exact
+    headline = QUICK[0] if started.quick else HEADLINE
+    data = StarData(quick=started.quick, options=dict(OPTIONS), headline=headline)
+    resolved = resolve_options(scene, "sph", OPTIONS)
+    data.criteria = {key: resolved[key] for key in ("kinetic_fraction", "virial_tolerance",
+                                                    "balance_tolerance")}
+    for (masses, n), pending in sorted(started.pending.items(),
+                                       key=lambda item: (item[0][0], item[0][1])):
+        try:
+            record = pending.result().runs[0]
+        except StarNotRelaxed as err:
+            history = getattr(err, "history", None) or {}
+            data.runs.append({"masses": masses, "n": n, "error": f"StarNotRelaxed: {err}",
+                              "steps": len(history.get("t", [])) - 1 if history else None})
+            continue
+        merit = figures_of_merit(record, reference)
+        data.runs.append(merit)
+        if n == headline:
+            p = _profiles(record)
+            data.profiles[masses] = {"r": p["r"].tolist(), "T": p["T"].tolist(),
+                                     "rho": p["rho"].tolist(),
+                                     "particles": merit["particles"]}
+            data.histories[masses] = _history(record)
+    data.order = _orders(data.runs)
+    r = np.linspace(0.0, reference.radius, 400)
+    ode = reference.profile(r)
+    data.ode = {"r": r.tolist(), "T": ode["T"].tolist(), "rho": ode["rho"].tolist()}
+    return data
+
+
+# ---------------------------------------------------------------- data -> markdown
+
+
+def _pct(value) -> str:
+    return "-" if value is None or math.isnan(value) else f"{100 * value:.1f} %"
+
+
+def _band(band) -> str:
+    return "none" if band is None else f"{band[0]:.2f}-{band[1]:.2f}"
+
+
+_HEADER = ["particles (asked)", "masses", "T within 5 %", "T departs at r", "T 5 % band",
+           "rho within 5 %", "rho departs at r", "rho 5 % band", "L2 T, r < R/2",
+           "L2 rho, r < R/2", "R_sph/R_ode", "L_sph/L_ode", "balance at stop", "steps",
+           "wall s"]
+
+
+def _row(run) -> list:
+    if "error" in run:
+        return [f"- ({run['n']})", run["masses"], f"**ERROR** `{run['error']}`"] + \
+            ["-"] * (len(_HEADER) - 3)
+    cells = [f"{run['particles']} ({run['n']})", run["masses"]]
+    for name in ("T", "rho"):
+        f = run[name]
+        cells += [f"{f['within']:.2f}", f"{f['depart_r']:.3f} ({_pct(f['depart_error'])})",
+                  _band(f["band"])]
+    cells += [f"{run['T']['l2_inner']:.3e}", f"{run['rho']['l2_inner']:.3e}",
+              f"{run['radius_ratio']:.3f}", f"{run['luminosity_ratio']:.3f}",
+              f"{run['balance']:+.3f}", run["steps"],
+              f"{run['wall_s']:.1f}" + (" (stored)" if run["reused"] else "")]
+    return cells
+
+
+def _claim(data: StarData) -> str:
+    equal = next((r for r in data.runs if r["masses"] == "equal" and r["n"] == data.headline
+                  and "error" not in r), None)
+    if equal is None:
+        return "The equal-mass star at the headline resolution did not relax: no verdict."
+    held = [name for name in ("T", "rho") if equal[name]["within"] >= CLAIM_FRACTION]
+    verdict = ("holds for " + " and ".join(held)) if held else "does not hold"
+    return (f"Here, equal masses at {equal['particles']} particles: T within 5 % from the "
+            f"centre out to {equal['T']['within']:.2f} R_ode, rho out to "
+            f"{equal['rho']['within']:.2f} R_ode (5 % bands {_band(equal['T']['band'])} and "
+            f"{_band(equal['rho']['band'])}); the claim (at least {CLAIM_FRACTION:.2f} R_ode "
+            f"from the centre) {verdict}.")
+
+
+def _order_text(data: StarData) -> str:
+    if not data.order:
+        return ("Fewer than two equal-mass stars relaxed"
+                + (" (the quick preview runs one resolution)" if data.quick else "")
+                + ": no order is fitted.")
+    parts = []
+    for name, fit in data.order.items():
+        (p, se), (q, qe) = fit["N"], fit["spacing"]
+        parts.append(f"{name}: error ~ N^-{p:.2f} ± {se:.2f}, i.e. ~ Delta^{q:.2f} ± {qe:.2f} "
+                     "in the mean spacing")
+    return ("Observed order of the inner-half L2 error (least squares on log error against "
+            "log N over the equal-mass stars; N the particles kept; the mean spacing Delta "
+            "~ N^(-1/3), so its order is three times N's): " + "; ".join(parts) + ". "
+            "Second order in the spacing is N^(-2/3).")
+
+
+def _figures(data: StarData, fig_dir: Path) -> list[str]:
+    stem = "star"
+    lines = []
+    ode = data.ode
+    for masses in MASSES:
+        if masses not in data.profiles:
+            continue
+        p = data.profiles[masses]
+        pair = []
+        for name, label in (("rho", "rho"), ("T", "T")):
+            png = f"{stem}-{masses}-{name}.png"
+            profile_figure(fig_dir / png, f"{label}(r), {masses} masses, {p['particles']} "
+                           "particles", [(f"SPH particles ({masses} masses)", p["r"], p[name])],
+                           reference=("ODE star", ode["r"], ode[name]), field=label,
+                           xlabel="r")
+            pair.append(f"![{masses} masses, {name}](fig/{png})")
+        lines += [" ".join(pair), ""]
+    for masses in MASSES:
+        if masses not in data.histories:
+            continue
+        h = data.histories[masses]
+        png = f"{stem}-{masses}-history.png"
+        history_figure(fig_dir / png, f"relaxation, {masses} masses",
+                       [("K/|Omega|", h["t"], h["kinetic"]),
+                        ("|virial residual|", h["t"], h["virial"]),
+                        ("|L/int eps dm - 1|", h["t"], h["balance"])],
+                       tolerances=[("K/|Omega| stop", data.criteria["kinetic_fraction"]),
+                                   ("virial stop", data.criteria["virial_tolerance"]),
+                                   ("balance stop", data.criteria["balance_tolerance"])])
+        lines.append(f"![relaxation history, {masses} masses](fig/{png})")
+    lines.append("")
+    if data.order:
+        conv, cost = f"{stem}-convergence.png", f"{stem}-cost.png"
+        convergence_figure(fig_dir / conv, "SPH star: inner-half L2 error (equal masses)",
+                           [(name, np.cbrt(fit["particles"]), fit["errors"])
+                            for name, fit in data.order.items()], slopes=(1, 2),
+                           xlabel="N^(1/3) (inverse mean spacing)")
+        walls = {r["particles"]: r["wall_s"] for r in data.runs
+                 if r["masses"] == "equal" and "error" not in r}
+        cost_figure(fig_dir / cost, "SPH star: error against wall time",
+                    [(name, [walls[n] for n in fit["particles"]], fit["errors"])
+                     for name, fit in data.order.items()])
+        lines += [f"![convergence](fig/{conv}) ![cost](fig/{cost})", ""]
+    return lines
+
+
+def render_star_section(data: StarData, fig_dir: Path) -> str:
+    """The section's markdown, with its figures written into ``fig_dir``."""
+    fig_dir = Path(fig_dir)
+    crit = data.criteria
+    lines = [f"## {TITLE}", "",
+             "The radiative star of `radiative-star` relaxed with moving SPH particles (scene "
+             "`sph-star`: pressure, viscosity, softened self-gravity, damping, Brookshaw "
+             "conduction with Kramers opacity, generation eps0 rho^lam T^nu and the radiating "
+             "surface term) against its ODE profile, as in Brookshaw (1994), figures 4 and 5: "
+             "every particle's rho and T (points) against the ODE star (line).",
+             "",
+             f"Stopping criteria: K/|Omega| < {crit['kinetic_fraction']:g}, virial residual < "
+             f"{crit['virial_tolerance']:g} and thermal balance |L/int eps dm - 1| < "
+             f"{crit['balance_tolerance']:g}: the balance tolerance is relaxed from the "
+             "default 0.1 (SPH option `balance_tolerance`), i.e. the hydrostatic criteria "
+             "alone stop the run, because with 0.1 the thermal balance takes the smallest "
+             "stars thousands of steps and the larger ones more than the budget "
+             "(docs/hydro.md, \"The SPH star\"); each run's balance at the stop is in the "
+             "table.",
+             "",
+             f"Figures of merit: the median |relative error| per {BIN:g} R_ode bin; *within "
+             f"5 %* is the fraction of R_ode from the centre out to the first bin whose median "
+             f"exceeds {WITHIN:.0%}, *departs at* that bin's inner edge (its median in "
+             "brackets), the *5 % band* the longest run of bins within 5 % wherever it lies; "
+             "L2 errors are relative, volume-weighted (m/rho), over r < R_ode/2.",
+             "",
+             "**The paper's claim** (Brookshaw 1994, constant masses): the SPH star follows "
+             "the ODE star to within about 5 % over about one half of the radius. "
+             + _claim(data),
+             "",
+             table(_HEADER, [_row(run) for run in data.runs]),
+             "",
+             _order_text(data),
+             ""]
+    if data.quick:
+        lines += [f"Quick preview: {QUICK[0]} particles asked, both mass laws; the full "
+                  f"report sweeps {', '.join(map(str, RESOLUTIONS))} (equal masses) and "
+                  f"shows both mass laws at {HEADLINE}.", ""]
+    lines += _figures(data, fig_dir)
+    return "\n".join(lines)
+
+
+def finish_star_study(started: _Started, fig_dir: Path) -> str:
+    """Collect the runs, compute the section's numbers, draw its figures, return markdown."""
+    return render_star_section(collect_star_study(started), fig_dir)

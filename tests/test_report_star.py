@@ -1,0 +1,262 @@
+"""The report's radiating-star section (:mod:`sphverify.report.star`) from stub stars: the ODE
+profile with a known perturbation, so each figure of merit has a value the perturbation
+implies; one slow test builds the section for real at the quick resolution."""
+
+import math
+from concurrent.futures import Future
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+from sphverify.methods.star import StarNotRelaxed
+from sphverify.report import star
+from sphverify.report.render import to_html
+from sphverify.scene import make_scene
+from sphverify.solution import Cost, Solution
+from sphverify.store import ResultStore
+from sphverify.sweep import _solve_job
+
+REFERENCE = make_scene("sph-star").exact
+R = REFERENCE.radius
+#: the stub star's outermost particle (the relaxed stars reach 0.59-0.74 R_ode)
+R_SPH = 0.7
+
+
+def _step(edges_values, r):
+    """A piecewise-constant function of r/R: [(upper edge, value), ...]."""
+    out = np.empty_like(r)
+    lower = -np.inf
+    for upper, value in edges_values:
+        out[(r / R >= lower) & (r / R < upper)] = value
+        lower = upper
+    return out
+
+
+#: the perturbations of the stub: T 2 % inside 0.3 R, 10 % beyond; rho 8 % low at the centre
+#: (r < 0.1 R), 1 % to 0.45 R, 20 % high beyond (the real star's pattern, docs/hydro.md)
+T_STEPS = [(0.3, 0.02), (np.inf, 0.10)]
+RHO_STEPS = [(0.1, -0.08), (0.45, 0.01), (np.inf, 0.20)]
+
+
+def _stub(n, delta_T, delta_rho, masses="equal", history_steps=5):
+    """A stub star of 0.9 n particles evenly spaced in r out to R_SPH, with the ODE profile
+    times (1 + delta); masses make m/rho the particle's shell volume 4 pi r^2 dr."""
+    N = int(0.9 * n)
+    dr = R_SPH * R / N
+    r = (np.arange(N) + 0.5) * dr
+    ode = REFERENCE.profile(r)
+    T = ode["T"] * (1.0 + delta_T(r))
+    rho = ode["rho"] * (1.0 + delta_rho(r))
+    m = rho * 4.0 * np.pi * r**2 * dr
+    t = np.linspace(0.0, 2.5, history_steps + 1)
+    history = {"t": t.tolist(), "dt": np.diff(t).tolist(), "K": (1e-2 * np.exp(-4 * t)).tolist(),
+               "U": [1.0] * len(t), "Omega": [-1.0] * len(t), "E": [0.0] * len(t),
+               "virial": (0.1 * np.exp(-2 * t)).tolist(), "balance": [-0.05] * len(t)}
+    meta = {"radius": float(r.max()), "radius_ode": R, "luminosity": 0.5 * REFERENCE.luminosity,
+            "luminosity_ode": REFERENCE.luminosity, "generation": REFERENCE.luminosity,
+            "particles": N, "steps": history_steps, "time": 2.5, "history": history,
+            "rho": rho.tolist(), "m": m.tolist(), "K": 0.0, "Omega": -1.0, "U": 1.0,
+            "virial": 0.0, "surface_particles": 10}
+    return Solution(scene="sph-star", method="sph", resolution=n,
+                    params=dict(make_scene("sph-star").params), x=r,
+                    fields={"T": T, "rho": rho, "m": m}, weights=m / rho, t=math.inf,
+                    cost=Cost(wall_s=0.01 * N, steps=history_steps, dof=N), meta=meta)
+
+
+class _StubExecutor:
+    """Runs the report's star jobs as stub stars: each requested (masses, n) gets
+    ``make(n, masses)``; those in ``fail`` raise StarNotRelaxed as a star over budget does."""
+
+    def __init__(self, make, fail=()):
+        self.make, self.fail, self.jobs = make, set(fail), []
+
+    def submit(self, fn, *args):
+        future = Future()
+        assert fn is _solve_job, fn
+        name, overrides, method, n, options = args[0]
+        self.jobs.append((options["masses"], n))
+        if (options["masses"], n) in self.fail:
+            future.set_exception(StarNotRelaxed("sph-star: relaxation did not converge by "
+                                                "t = 40", {"t": [0.0, 1.0]}))
+        else:
+            future.set_result(_stub_solution(self.make(n, options["masses"]), options))
+        return future
+
+
+def _stub_solution(solution, options):
+    from dataclasses import replace
+
+    return replace(solution, options=dict(options))
+
+
+def _close(n, masses):
+    return _stub(n, lambda r: np.full_like(r, 1e-3), lambda r: np.full_like(r, -1e-3), masses)
+
+
+def _piecewise(n, masses):
+    return _stub(n, lambda r: _step(T_STEPS, r), lambda r: _step(RHO_STEPS, r), masses)
+
+
+#: the orders the converging stub is built with: T ~ N^-2/3 (second order in the spacing),
+#: rho ~ N^-1/3 (first order)
+P_T, P_RHO = 2.0 / 3.0, 1.0 / 3.0
+
+
+def _converging(n, masses):
+    N = int(0.9 * n)
+    return _stub(n, lambda r: np.full_like(r, 0.5 * N ** -P_T),
+                 lambda r: np.full_like(r, -0.5 * N ** -P_RHO), masses)
+
+
+def _data(make, quick=False, fail=(), store=None):
+    executor = _StubExecutor(make, fail)
+    started = star.start_star_study(quick, store, executor)
+    return star.collect_star_study(started), executor
+
+
+def test_the_runs_are_the_sweep_and_the_variable_star_costliest_first():
+    runs = star.star_runs(quick=False)
+    assert set(runs) == {("equal", n) for n in star.RESOLUTIONS} | {("variable", star.HEADLINE)}
+    assert [n for _, n in runs] == sorted((n for _, n in runs), reverse=True)
+    assert set(star.star_runs(quick=True)) == {("equal", star.QUICK[0]),
+                                               ("variable", star.QUICK[0])}
+
+
+def test_fractions_and_bands_are_what_the_perturbation_implies():
+    data, _ = _data(_piecewise)
+    run = next(r for r in data.runs if r["masses"] == "equal" and r["n"] == star.HEADLINE)
+    # T: 2 % inside 0.3 R, 10 % beyond: within 5 % from the centre to 0.3, departing there
+    # with the bin median 10 % (the perturbation is exact, bins align with its steps)
+    assert run["T"]["within"] == pytest.approx(0.30)
+    assert run["T"]["depart_error"] == pytest.approx(0.10)
+    assert run["T"]["band"] == pytest.approx((0.0, 0.30))
+    # rho: 8 % low at the centre fails the first bin at once; the band is 0.1-0.45
+    assert run["rho"]["within"] == 0.0 and run["rho"]["depart_error"] == pytest.approx(0.08)
+    assert run["rho"]["band"] == pytest.approx((0.10, 0.45))
+    assert run["radius_ratio"] == pytest.approx(R_SPH, rel=1e-3)  # outermost particle
+    assert run["luminosity_ratio"] == pytest.approx(0.5) and run["balance"] == -0.05
+
+
+def test_the_empty_star_beyond_its_radius_ends_the_region():
+    # a profile within 0.1 % everywhere: the region ends where the particles end
+    # (R_SPH = 0.7), not at R_ode; bins inside it all pass
+    data, _ = _data(_close)
+    run = data.runs[0]
+    assert run["T"]["within"] == pytest.approx(0.70) and math.isnan(run["T"]["depart_error"])
+    assert run["T"]["band"] == pytest.approx((0.0, 0.70))
+
+
+def test_an_empty_bin_inside_the_star_is_passed_over():
+    medians = [0.01, math.nan, 0.02, 0.09]
+    assert star.within_fraction(medians, r_max=0.2, radius=1.0) == pytest.approx((0.15, 0.09))
+    assert star.best_band(medians) == (0.0, 0.05)  # the empty bin breaks a band
+
+
+def test_inner_half_l2_is_the_volume_integral():
+    data, _ = _data(_piecewise)
+    run = next(r for r in data.runs if r["masses"] == "equal" and r["n"] == star.HEADLINE)
+    # the stub's m/rho is the shell volume, so the particle sum is the midpoint rule of
+    # int r^2 T^2 delta^2 dr over r < R/2; quadrature of the same integral agrees to the
+    # midpoint rule's error on ~640 particles (well under 0.5 %)
+    T = lambda r: float(REFERENCE.profile([r])["T"][0])  # noqa: E731
+    num = (0.02**2 * quad(lambda r: r**2 * T(r) ** 2, 0, 0.3 * R, limit=200)[0]
+           + 0.10**2 * quad(lambda r: r**2 * T(r) ** 2, 0.3 * R, 0.5 * R, limit=200)[0])
+    den = quad(lambda r: r**2 * T(r) ** 2, 0, 0.5 * R, limit=200)[0]
+    assert run["T"]["l2_inner"] == pytest.approx(math.sqrt(num / den), rel=5e-3)
+
+
+def test_order_is_the_one_the_stub_converges_with():
+    data, _ = _data(_converging)
+    # a uniform relative error c N^-p gives an inner-half L2 error of exactly c N^-p: the
+    # fit recovers p in N and 3p in the spacing to rounding
+    assert data.order["T"]["N"][0] == pytest.approx(P_T, abs=1e-9)
+    assert data.order["T"]["spacing"][0] == pytest.approx(3 * P_T, abs=1e-9)
+    assert data.order["rho"]["N"][0] == pytest.approx(P_RHO, abs=1e-9)
+    assert data.order["rho"]["spacing"][0] == pytest.approx(1.0, abs=1e-9)
+    # only the equal-mass sweep is fitted: the variable star is one resolution
+    assert data.order["T"]["particles"] == [int(0.9 * n) for n in star.RESOLUTIONS]
+
+
+def test_section_renders_with_an_error_row_and_embeds_its_figures(tmp_path):
+    data, _ = _data(_piecewise, fail={("equal", max(star.RESOLUTIONS))})
+    fig = tmp_path / "fig"
+    text = star.render_star_section(data, fig)
+    assert text.startswith(f"## {star.TITLE}\n")
+    assert "**ERROR** `StarNotRelaxed: sph-star: relaxation did not converge" in text
+    assert "The paper's claim" in text and "Observed order" in text
+    # the figure pair per mass law, the two histories, convergence and cost
+    pngs = sorted(p.name for p in fig.glob("*.png"))
+    assert len(pngs) == 8, pngs
+    html = to_html(text, tmp_path, "t")
+    assert html.count("data:image/png;base64,") == 8 and 'src="fig/' not in html
+    # the table: a row per run, the failed one included
+    rows = [line for line in text.splitlines() if line.startswith("| ") and "(" in line
+            and "particles" not in line]
+    assert len(rows) == len(star.star_runs(quick=False))
+
+
+def test_claim_verdict_follows_the_fractions():
+    data, _ = _data(_piecewise)
+    # T within 0.30, rho 0.0: both short of "about one half"
+    assert "the claim (at least 0.45 R_ode from the centre) does not hold" in star._claim(data)
+    data, _ = _data(_close)
+    assert "holds for T and rho" in star._claim(data)
+
+
+def test_quick_section_has_no_order_and_says_so():
+    data, executor = _data(_piecewise, quick=True)
+    assert sorted(executor.jobs) == [("equal", star.QUICK[0]), ("variable", star.QUICK[0])]
+    assert data.order == {} and set(data.profiles) == {"equal", "variable"}
+    assert "no order is fitted" in star._order_text(data)
+
+
+def test_stored_runs_are_reused(tmp_path):
+    store = ResultStore(tmp_path / "s.sqlite")
+    _, first = _data(_piecewise, quick=True, store=store)
+    data, again = _data(_piecewise, quick=True, store=store)
+    assert len(first.jobs) == 2 and again.jobs == []
+    assert all(run["reused"] for run in data.runs)
+
+
+def _not_relaxed(_):
+    from sphverify.sweep import _crossing
+
+    err = StarNotRelaxed("sph-star: relaxation did not converge", {"t": [0.0, 0.5]})
+    _crossing(err)
+    raise err
+
+
+def test_a_star_that_does_not_relax_crosses_the_pool_as_itself():
+    """StarNotRelaxed keeps only its message in ``args``: unpickled in the parent as
+    ``StarNotRelaxed(message)`` it failed, and the pool was declared broken, killing every
+    other run of the report. Through the report's pool it now arrives with its history, and
+    the pool keeps working."""
+    from sphverify.report.build import _pool
+
+    pool = _pool(1)
+    try:
+        with pytest.raises(StarNotRelaxed, match="did not converge") as err:
+            pool.submit(_not_relaxed, 0).result()
+        assert err.value.history == {"t": [0.0, 0.5]}
+        assert pool.submit(abs, -2).result() == 2
+    finally:
+        pool.shutdown()
+
+
+@pytest.mark.slow
+def test_quick_section_builds_for_real(tmp_path):
+    """Both mass laws at the quick resolution, relaxed in-process (a few minutes): the section
+    renders with its figures, no run raised, and the figures of merit are physical."""
+    started = star.start_star_study(True, None, None)
+    data = star.collect_star_study(started)
+    assert not [r for r in data.runs if "error" in r], data.runs
+    text = star.render_star_section(data, tmp_path / "fig")
+    assert len(list((tmp_path / "fig").glob("*.png"))) == 6  # rho, T and history per law
+    assert "**ERROR**" not in text
+    for run in data.runs:
+        # the relaxed star is smaller than the ODE star (its envelope is unresolved) and the
+        # inner-half T error is measured at 5-10 % at 500-1000 particles (docs/hydro.md);
+        # 0.25 bounds "the run is a star, not noise"
+        assert 0.3 < run["radius_ratio"] < 1.2
+        assert run["T"]["l2_inner"] < 0.25 and run["rho"]["l2_inner"] < 0.5
