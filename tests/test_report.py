@@ -46,7 +46,8 @@ def test_quick_report_builds_every_section(tmp_path):
     assert result.returncode == 0, result.stderr[-2000:]
     text = (tmp_path / "README.md").read_text()
     for heading in ("## Summary", "## The SPH sphere", "## Radiative free surface",
-                    "## Stellar references", "## Stability", "### The paper's claims on the bar"):
+                    "## Stellar references", "## The radiating star", "## Stability",
+                    "### The paper's claims on the bar"):
         assert heading in text, heading
     assert "**ERROR**" not in text and "Cases that raised" not in text
     assert 'src="fig/' not in (tmp_path / "index.html").read_text()

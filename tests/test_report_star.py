@@ -204,6 +204,12 @@ def test_claim_verdict_follows_the_fractions():
     assert "holds for T and rho" in star._claim(data)
 
 
+def test_a_headline_star_that_did_not_relax_gets_no_verdict():
+    data, _ = _data(_piecewise, fail={("equal", star.HEADLINE)})
+    assert "did not relax (its row below): no verdict" in star._claim(data)
+    assert "equal" not in data.profiles and "variable" in data.profiles
+
+
 def test_quick_section_has_no_order_and_says_so():
     data, executor = _data(_piecewise, quick=True)
     assert sorted(executor.jobs) == [("equal", star.QUICK[0]), ("variable", star.QUICK[0])]

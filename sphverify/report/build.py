@@ -5,7 +5,9 @@ Every case gets a table of N, errors, observed orders, cost, and its pass/fail a
 its scene states; figures show profiles against the reference, log-log error against N with
 reference slopes, and error against wall time. The free-surface and stellar sections
 (:mod:`sphverify.report.surface`, :mod:`sphverify.report.stellar`) run beside the sweeps; the
-SPH sphere's convergence study (:mod:`sphverify.report.sphere`) submits its sweeps first.
+radiating SPH star (:mod:`sphverify.report.star`) and the SPH sphere's convergence study
+(:mod:`sphverify.report.sphere`) submit their runs first, the star's (the longest) before the
+sphere's.
 """
 
 from __future__ import annotations
@@ -32,6 +34,8 @@ from sphverify.report.claims import bar_findings
 from sphverify.report.render import slug, table, to_html
 from sphverify.report.sphere import finish_sphere_study, start_sphere_study
 from sphverify.report.stability import stability_section
+from sphverify.report.star import TITLE as STAR_TITLE
+from sphverify.report.star import finish_star_study, start_star_study
 from sphverify.report.stellar import stellar_section
 from sphverify.report.surface import surface_section
 from sphverify.store import ResultStore, software_versions
@@ -173,6 +177,16 @@ def _contents(body: list[str]) -> str:
     return "## Contents\n\n" + "\n".join(entries) + "\n\n"
 
 
+def _star_section(started, fig_dir: Path, broken: list[str]) -> str:
+    """The radiating star's section, or its error (a star that does not relax is a row of
+    its table, not an error)."""
+    try:
+        return finish_star_study(started, fig_dir)
+    except Exception as err:
+        broken.append(f"{STAR_TITLE}: {type(err).__name__}: {err}")
+        return _error_section(STAR_TITLE, err).replace("### ", "## ", 1)
+
+
 def _error_section(title: str, err: Exception) -> str:
     return (f"### {title}\n\n**ERROR**: `{type(err).__name__}: {err}`\n\n```\n"
             f"{''.join(traceback.format_exception(err, limit=-4))}\n```\n")
@@ -217,14 +231,16 @@ def cases_with_methods(cases: list[ReportCase], methods) -> list[ReportCase]:
 
 def write_report(out: Path, *, quick: bool = False, store: ResultStore | None = None,
                  workers: int = 2, cases: list[ReportCase] | None = None,
-                 sphere_study: bool = True, methods=None,
+                 sphere_study: bool = True, star_study: bool = True, methods=None,
                  executor: Executor | None = None, progress: bool = False) -> list[Path]:
     """Run every case (reusing stored runs) and write ``out/README.md`` and ``out/index.html``.
 
     ``cases`` replaces the catalogue; ``sphere_study`` adds the SPH sphere's convergence
-    section (:mod:`sphverify.report.sphere`). ``methods`` (names) keeps only the cases those
+    section (:mod:`sphverify.report.sphere`), ``star_study`` the radiating SPH star's
+    (:mod:`sphverify.report.star`). ``methods`` (names) keeps only the cases those
     methods solve, run by those methods alone, and leaves out the sections beside the sweeps
-    (free surface, stellar, the SPH sphere study), which are the built-in methods' own.
+    (free surface, stellar, the SPH sphere and star studies), which are the built-in methods'
+    own.
     ``executor`` (a Dask cluster's, say) runs everything instead of a pool of ``workers``.
     ``progress`` shows a bar of the report's jobs done against those submitted.
 
@@ -245,7 +261,7 @@ def write_report(out: Path, *, quick: bool = False, store: ResultStore | None = 
         cases = cases_with_methods(cases or report_cases(), methods)
         if not cases:
             raise ValueError(f"no report case is solved by the methods {list(methods)}")
-        sections_beside, sphere_study = (), False
+        sections_beside, sphere_study, star_study = (), False, False
     own_pool = executor is None and workers > 1
     if own_pool:
         executor = _pool(workers)
@@ -255,7 +271,9 @@ def write_report(out: Path, *, quick: bool = False, store: ResultStore | None = 
         # the stellar and surface sections run in the pool while the sweeps go on
         pending = [(name, submit(executor, section, fig_dir, quick))
                    for name, section in sections_beside]
-        # the sphere study's largest runs go to the pool first: they take longest
+        # the studies' largest runs go to the pool first: they take longest (the star's
+        # largest, about 2000 particles, longer than the sphere's)
+        star = start_star_study(quick, store, executor) if star_study else None
         study = start_sphere_study(quick, store, executor) if sphere_study else None
         started = []
         for case in cases or report_cases():
@@ -288,6 +306,11 @@ def write_report(out: Path, *, quick: bool = False, store: ResultStore | None = 
                 section = f"## {name}\n\n**ERROR**: `{type(err).__name__}: {err}`\n"
             # sections name their figures by bare file name in fig_dir; the report sits above
             extra.append(re.sub(r"\]\(([^)/]+\.png)\)", r"](fig/\1)", section))
+            if name == "Stellar references" and star is not None:
+                extra.append(_star_section(star, fig_dir, broken))
+                star = None
+        if star is not None:  # no stellar section beside it
+            extra.append(_star_section(star, fig_dir, broken))
     finally:
         if shared is not None:
             shared.close()

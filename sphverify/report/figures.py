@@ -77,12 +77,16 @@ def cost_figure(path: Path, title: str, series, norm="l2") -> Path:
 
 def history_figure(path: Path, title: str, series, tolerances=()) -> Path:
     """|value| against t on a log axis: ``series`` a list of (label, t, values),
-    ``tolerances`` a list of (label, value) drawn as dotted horizontal lines."""
+    ``tolerances`` a list of (label, value) drawn as dotted horizontal lines in the colours
+    of the series. The axis starts three decades below the smallest tolerance (a state set
+    up at rest has K = 0, a residual crossing zero dips without bound)."""
+    floor = 1e-3 * min((value for _, value in tolerances), default=1e-9)
     fig, ax = plt.subplots(figsize=(5.2, 3.6))
     for label, t, values in series:
-        ax.semilogy(t, np.maximum(np.abs(values), 1e-12), "-", lw=1.2, label=label)
+        ax.semilogy(t, np.maximum(np.abs(values), floor), "-", lw=1.2, label=label)
     for (label, value), colour in zip(tolerances, ("C0", "C1", "C2", "C3")):
         ax.axhline(value, color=colour, ls=":", lw=0.8, label=label)
+    ax.set_ylim(bottom=floor)
     ax.set_xlabel("t")
     ax.set_title(title, fontsize=9)
     ax.legend(fontsize=7)

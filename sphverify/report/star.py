@@ -328,10 +328,11 @@ def _row(run) -> list:
 
 
 def _claim(data: StarData) -> str:
-    equal = next((r for r in data.runs if r["masses"] == "equal" and r["n"] == data.headline
-                  and "error" not in r), None)
-    if equal is None:
-        return "The equal-mass star at the headline resolution did not relax: no verdict."
+    equal = next((r for r in data.runs if r["masses"] == "equal" and r["n"] == data.headline),
+                 None)
+    if equal is None or "error" in equal:
+        why = "was not run" if equal is None else "did not relax (its row below)"
+        return f"The equal-mass star at the headline resolution {why}: no verdict."
     held = [name for name in ("T", "rho") if equal[name]["within"] >= CLAIM_FRACTION]
     verdict = ("holds for " + " and ".join(held)) if held else "does not hold"
     return (f"Here, equal masses at {equal['particles']} particles: T within 5 % from the "
@@ -425,7 +426,7 @@ def render_star_section(data: StarData, fig_dir: Path) -> str:
              "",
              f"Figures of merit: the median |relative error| per {BIN:g} R_ode bin; *within "
              f"5 %* is the fraction of R_ode from the centre out to the first bin whose median "
-             f"exceeds {WITHIN:.0%}, *departs at* that bin's inner edge (its median in "
+             f"exceeds {100 * WITHIN:g} %, *departs at* that bin's inner edge (its median in "
              "brackets), the *5 % band* the longest run of bins within 5 % wherever it lies; "
              "L2 errors are relative, volume-weighted (m/rho), over r < R_ode/2.",
              "",
