@@ -8,6 +8,13 @@ report's star section tabulates (:mod:`sphverify.report.star`).
 e.g. ``1000 1000:variable 2000:equal:0.99``. Each run is one relaxation (numba compilation
 included in the first run's wall time, as in a fresh report worker). ``--json DIR`` writes
 each run's record (the report's stored form) to ``DIR``.
+
+    PYTHONPATH=. python benchmarks/bench_star.py --section [--quick] [--workers 2] [--out DIR]
+
+builds the report's star section (:mod:`sphverify.report.star`) alone in the report's pool
+of ``--workers`` processes (no store: every run is computed) and prints its wall time, each
+run's wall time and steps, and writes the section to ``DIR/README.md`` (default
+``star-section``) with its figures.
 """
 
 import json
@@ -30,7 +37,35 @@ def parse(spec: str):
     return int(parts[0]), options
 
 
+def section(argv):
+    from sphverify.report.build import _pool, _Shared
+    from sphverify.report.star import collect_star_study, render_star_section, start_star_study
+
+    quick = "--quick" in argv
+    workers = int(argv[argv.index("--workers") + 1]) if "--workers" in argv else 2
+    out = Path(argv[argv.index("--out") + 1]) if "--out" in argv else Path("star-section")
+    start = time.perf_counter()
+    executor = _Shared(_pool(workers)) if workers > 1 else None
+    try:
+        data = collect_star_study(start_star_study(quick, None, executor))
+    finally:
+        if executor is not None:
+            executor.shutdown()
+    text = render_star_section(data, out / "fig")
+    (out / "README.md").write_text(text)
+    print(f"star section{' (quick)' if quick else ''}: {time.perf_counter() - start:.0f} s "
+          f"wall on {workers} worker(s)")
+    for run in data.runs:
+        if "error" in run:
+            print(f"  {run['masses']:>8} n = {run['n']:>5}: {run['error']}")
+        else:
+            print(f"  {run['masses']:>8} n = {run['n']:>5}: {run['particles']} particles, "
+                  f"{run['wall_s']:.1f} s, {run['steps']} steps, balance {run['balance']:+.3f}")
+
+
 def main(argv):
+    if "--section" in argv:
+        return section(argv)
     out = None
     if argv[:1] == ["--json"]:
         out, argv = Path(argv[1]), argv[2:]

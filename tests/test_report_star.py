@@ -11,6 +11,7 @@ from scipy.integrate import quad
 
 from sphverify.methods.star import StarNotRelaxed
 from sphverify.report import star
+from sphverify.report.star import start_star_study
 from sphverify.report.render import to_html
 from sphverify.scene import make_scene
 from sphverify.solution import Cost, Solution
@@ -266,3 +267,32 @@ def test_quick_section_builds_for_real(tmp_path):
         # 0.25 bounds "the run is a star, not noise"
         assert 0.3 < run["radius_ratio"] < 1.2
         assert run["T"]["l2_inner"] < 0.25 and run["rho"]["l2_inner"] < 0.5
+
+
+class _Recording:
+    """An executor that only records what it is given (the futures never complete)."""
+
+    def __init__(self):
+        self.jobs = []
+
+    def submit(self, fn, *args):
+        self.jobs.append((fn, args))
+        return Future()
+
+
+def test_the_sweep_case_and_the_section_share_their_run():
+    """The report's sph-star case runs with the section's stopping criteria, so the report's
+    executor (which runs equal jobs once) relaxes the star at the case's resolution once."""
+    from sphverify.report.build import _Shared
+    from sphverify.report.case_section import start_case
+    from sphverify.report.cases import report_cases
+
+    case = next(c for c in report_cases() if c.scene == "sph-star")
+    recording = _Recording()
+    shared = _Shared(recording)
+    start_case(case, False, None, shared)
+    start_star_study(False, None, shared)
+    shared.close()
+    asked = [args[0][3] for fn, args in recording.jobs if args[0][4]["masses"] == "equal"]
+    assert sorted(asked) == sorted(star.RESOLUTIONS)  # the case's n = 1000 among them, once
+    assert len(recording.jobs) == len(star.star_runs(quick=False))

@@ -80,11 +80,23 @@ BAR_CASES = (
 )
 
 
+def _star_case() -> ReportCase:
+    """``sph-star`` with the stopping criteria of the star's own section
+    (:data:`sphverify.report.star.OPTIONS`), so that the case and the section share one run at
+    the case's resolution instead of relaxing the same star twice."""
+    from sphverify.report.star import OPTIONS
+
+    return ReportCase("sph-star", "sph-star", "sph-star", options=dict(OPTIONS),
+                      note="Stopped by the star section's criteria (the hydrostatic ones, "
+                           "thermal balance not required), so both share this run; the "
+                           "section \"The radiating star\" has its sweep and figures.")
+
+
 def report_cases() -> list[ReportCase]:
     """The bar's variants, then every other registered scene with all its methods."""
     cases = list(BAR_CASES)
     for name in scene_names():
         if name == "bar-steady":
             continue  # the bar has its variants above
-        cases.append(ReportCase(name, name, name))
+        cases.append(_star_case() if name == "sph-star" else ReportCase(name, name, name))
     return cases
