@@ -53,8 +53,10 @@ def section(argv):
             executor.shutdown()
     text = render_star_section(data, out / "fig")
     (out / "README.md").write_text(text)
+    # with one worker every run is relaxed in this process, so its CPU time is the section's
     print(f"star section{' (quick)' if quick else ''}: {time.perf_counter() - start:.0f} s "
-          f"wall on {workers} worker(s)")
+          f"wall on {workers} worker(s)" + (f", {time.process_time():.0f} s CPU"
+                                            if workers == 1 else ""))
     for run in data.runs:
         if "error" in run:
             print(f"  {run['masses']:>8} n = {run['n']:>5}: {run['error']}")
@@ -71,11 +73,12 @@ def main(argv):
         out, argv = Path(argv[1]), argv[2:]
         out.mkdir(parents=True, exist_ok=True)
     scene = make_scene("sph-star")
-    print(f"{'n':>6} {'options':>40} {'particles':>9} {'wall s':>8} {'steps':>6} {'t':>6} "
+    print(f"{'n':>6} {'options':>40} {'particles':>9} {'wall s':>8} {'cpu s':>7} {'steps':>6} "
+          f"{'t':>6} "
           f"{'balance':>8} {'R/R_ode':>7} {'L/L_ode':>7} {'L2(T)':>7}", flush=True)
     for spec in argv:
         n, options = parse(spec)
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         try:
             solution = solve(scene, "sph", n, options)
         except ValueError as err:
@@ -85,7 +88,8 @@ def main(argv):
         record = record_of(solution, scene)
         meta = record["meta"]
         print(f"{n:>6} {json.dumps(options):>40} {meta['particles']:>9} "
-              f"{record['wall_s']:>8.1f} {record['steps']:>6} {meta['time']:>6.2f} "
+              f"{record['wall_s']:>8.1f} {time.process_time() - cpu:>7.1f} "
+              f"{record['steps']:>6} {meta['time']:>6.2f} "
               f"{meta['history']['balance'][-1]:>8.3f} "
               f"{meta['radius'] / meta['radius_ode']:>7.3f} "
               f"{meta['luminosity'] / meta['luminosity_ode']:>7.3f} "

@@ -296,3 +296,14 @@ def test_the_sweep_case_and_the_section_share_their_run():
     asked = [args[0][3] for fn, args in recording.jobs if args[0][4]["masses"] == "equal"]
     assert sorted(asked) == sorted(star.RESOLUTIONS)  # the case's n = 1000 among them, once
     assert len(recording.jobs) == len(star.star_runs(quick=False))
+
+
+@pytest.mark.parametrize("radius, width", [(0.0, 0.05), (1.0, 0.0), (1.0, 1.5)])
+def test_bad_bins_are_refused(radius, width):
+    with pytest.raises(ValueError, match=rf"radius={radius!r}, width={width!r}"):
+        star.bin_medians([0.1], [1.0], [1.0], radius, width)
+
+
+def test_no_particle_in_the_inner_half_is_an_error_not_nan():
+    with pytest.raises(ValueError, match="no particle inside half the radius 1.0"):
+        star.inner_l2([0.7, 0.8], [1.0, 1.0], [1.0, 1.0], [1.0, 1.0], 1.0)

@@ -5,7 +5,8 @@ Runs. Every run is one relaxation of :func:`sphverify.methods.star.solve_star`, 
 through the report's executor with :func:`sphverify.sweep.start_sweep` (one sweep per run, so
 that a run which raises costs only its own row), stored and reused like every run of the
 report. The sweep over particle number uses equal masses at :data:`RESOLUTIONS` (requested
-particles; the glass cut keeps about 91 %); the figures show equal and variable masses
+particles; the ball cut from the glass keeps about as many: 500 -> 515, 1000 -> 909,
+2000 -> 2139); the figures show equal and variable masses
 (``masses = variable``: particle mass following rho down to ``mass_floor``) at
 :data:`HEADLINE`. ``--quick`` runs both mass laws at :data:`QUICK` only.
 
@@ -71,8 +72,10 @@ __all__ = ["RESOLUTIONS", "HEADLINE", "QUICK", "OPTIONS", "MASSES", "WITHIN", "B
 
 SCENE = "sph-star"
 TITLE = "The radiating star"
-#: requested particles of the equal-mass sweep over N
-RESOLUTIONS = (500, 1000, 2000)
+#: requested particles of the equal-mass sweep over N, chosen by cost (module doc): 2000
+#: (2139 particles) took 1021 s on a loaded shared core, more than the report's budget
+#: leaves; 1000 is shared with the report's sph-star case
+RESOLUTIONS = (500, 700, 1000)
 #: the resolution of the profile figures (equal and variable masses)
 HEADLINE = 1000
 #: ``--quick``: the smallest only, both mass laws
@@ -350,8 +353,11 @@ def _order_text(data: StarData) -> str:
     parts = []
     for name, fit in data.order.items():
         (p, se), (q, qe) = fit["N"], fit["spacing"]
-        parts.append(f"{name}: error ~ N^-{p:.2f} ± {se:.2f}, i.e. ~ Delta^{q:.2f} ± {qe:.2f} "
+        pm = (lambda e: f" ± {e:.2f}") if math.isfinite(se) else (lambda e: "")
+        parts.append(f"{name}: error ~ N^-{p:.2f}{pm(se)}, i.e. ~ Delta^{q:.2f}{pm(qe)} "
                      "in the mean spacing")
+    if any(not math.isfinite(fit["N"][1]) for fit in data.order.values()):
+        parts.append("two stars only, so no standard error")
     return ("Observed order of the inner-half L2 error (least squares on log error against "
             "log N over the equal-mass stars; N the particles kept; the mean spacing Delta "
             "~ N^(-1/3), so its order is three times N's): " + "; ".join(parts) + ". "
