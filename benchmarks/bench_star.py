@@ -10,9 +10,11 @@ included in the first run's wall time, as in a fresh report worker). ``--json DI
 each run's record (the report's stored form) to ``DIR``.
 
     PYTHONPATH=. python benchmarks/bench_star.py --section [--quick] [--workers 2] [--out DIR]
+        [--store PATH]
 
 builds the report's star section (:mod:`sphverify.report.star`) alone in the report's pool
-of ``--workers`` processes (no store: every run is computed) and prints its wall time, each
+of ``--workers`` processes (every run computed, unless ``--store`` names a results store
+holding it: then it is reused, and the runs computed are kept there) and prints its wall time, each
 run's wall time and steps, and writes the section to ``DIR/README.md`` (default
 ``star-section``) with its figures.
 """
@@ -44,10 +46,15 @@ def section(argv):
     quick = "--quick" in argv
     workers = int(argv[argv.index("--workers") + 1]) if "--workers" in argv else 2
     out = Path(argv[argv.index("--out") + 1]) if "--out" in argv else Path("star-section")
+    store = None
+    if "--store" in argv:
+        from sphverify.store import ResultStore
+
+        store = ResultStore(argv[argv.index("--store") + 1])
     start = time.perf_counter()
     executor = _Shared(_pool(workers)) if workers > 1 else None
     try:
-        data = collect_star_study(start_star_study(quick, None, executor))
+        data = collect_star_study(start_star_study(quick, store, executor))
     finally:
         if executor is not None:
             executor.shutdown()

@@ -5,8 +5,10 @@ Runs. Every run is one relaxation of :func:`sphverify.methods.star.solve_star`, 
 through the report's executor with :func:`sphverify.sweep.start_sweep` (one sweep per run, so
 that a run which raises costs only its own row), stored and reused like every run of the
 report. The sweep over particle number uses equal masses at :data:`RESOLUTIONS` (requested
-particles; the ball cut from the glass keeps about as many: 500 -> 515, 1000 -> 909,
-2000 -> 2139); the figures show equal and variable masses
+particles). The star is cut from a glass ball of round((3n/4pi)^(1/3)) particles per radius
+(:func:`sphverify.sph.hydro.initial.glass_resolution`), so requested counts with the same
+value give the same star: 500 -> 5 per radius, 515 particles; 700 and 1000 -> 6, 909;
+1400 -> 7; 2000 -> 8, 2139. The sweep's points are 5, 6 and 7 per radius; the figures show equal and variable masses
 (``masses = variable``: particle mass following rho down to ``mass_floor``) at
 :data:`HEADLINE`. ``--quick`` runs both mass laws at :data:`QUICK` only.
 
@@ -72,10 +74,10 @@ __all__ = ["RESOLUTIONS", "HEADLINE", "QUICK", "OPTIONS", "MASSES", "WITHIN", "B
 
 SCENE = "sph-star"
 TITLE = "The radiating star"
-#: requested particles of the equal-mass sweep over N, chosen by cost (module doc): 2000
-#: (2139 particles) took 1021 s on a loaded shared core, more than the report's budget
-#: leaves; 1000 is shared with the report's sph-star case
-RESOLUTIONS = (500, 700, 1000)
+#: requested particles of the equal-mass sweep over N (5, 6, 7 glass particles per radius),
+#: chosen by cost (module doc): 2000 (8 per radius, 2139 particles) took 1021 s on a loaded
+#: shared core, more than the report's budget leaves; 1000 is the report's sph-star case's
+RESOLUTIONS = (500, 1000, 1400)
 #: the resolution of the profile figures (equal and variable masses)
 HEADLINE = 1000
 #: ``--quick``: the smallest only, both mass laws
@@ -246,10 +248,12 @@ def _history(record) -> dict:
 
 def _orders(runs) -> dict:
     """Order fits of the inner-half L2 errors over the equal-mass runs that relaxed."""
-    sweep = sorted((r for r in runs if r["masses"] == "equal" and "error" not in r),
-                   key=lambda r: r["particles"])
+    relaxed = sorted((r for r in runs if r["masses"] == "equal" and "error" not in r),
+                     key=lambda r: r["particles"])
+    # requested counts of one glass resolution give one star: each counts once
+    sweep = list({r["particles"]: r for r in reversed(relaxed)}.values())[::-1]
     out = {}
-    if len({r["particles"] for r in sweep}) < 2:
+    if len(sweep) < 2:
         return out
     N = np.array([r["particles"] for r in sweep], dtype=float)
     for name in ("T", "rho"):
