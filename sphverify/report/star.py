@@ -41,10 +41,15 @@ The observed order of the inner-half L2 error is fitted by least squares on log(
 against log(N), N the particles kept: error ~ N^-p. Against the mean spacing
 :math:`\\Delta\\propto N^{-1/3}` the same fit gives error ~ Delta^(3p); the section states both.
 
-Cost (one relaxation, shared 2-core machine with other work): 909 particles 76 s, 515
-particles 195 s at the default balance tolerance (thermal balance slow), 3053 particles
-~1000 s; direct gravity makes a step cost ~N^2 (docs/hydro.md). The measured cost of this
-section's runs is in the module constants' comments and README.md.
+Cost, measured on a shared 2-core machine under a load of 6-12 (other people's runs), so
+several times what an idle core takes: the whole section (``python benchmarks/bench_star.py
+--section``, 2 workers) 549 s; per run 515 particles 69 s (301 steps), 909 266 s (366), 1450
+538 s (432), 909 variable 96 s (255); alone (``benchmarks/bench_star.py``) 2139 particles
+1021 s (509 steps). The same 909-particle run took 46 s in the committed report, 0.125 s a
+step; a step costs ~N^2 (direct gravity, docs/hydro.md), so in the report the section adds
+about 15 s (515), 137 s (1450) and 32 s (909 variable) of worker time; the 909-particle
+equal-mass run is the report's sph-star case's (:func:`sphverify.report.cases.report_cases`
+gives that case the section's options), so it adds nothing.
 
 Computation (runs -> :class:`StarData`, plain JSON-able values) is kept apart from
 rendering (data -> markdown and figures): :func:`collect_star_study` and
@@ -358,14 +363,16 @@ def _order_text(data: StarData) -> str:
     for name, fit in data.order.items():
         (p, se), (q, qe) = fit["N"], fit["spacing"]
         pm = (lambda e: f" ± {e:.2f}") if math.isfinite(se) else (lambda e: "")
-        parts.append(f"{name}: error ~ N^-{p:.2f}{pm(se)}, i.e. ~ Delta^{q:.2f}{pm(qe)} "
-                     "in the mean spacing")
+        parts.append(f"{name}: error ~ N^({-p:+.2f}{pm(se)}), i.e. ~ Delta^({q:+.2f}"
+                     f"{pm(qe)}) in the mean spacing")
     if any(not math.isfinite(fit["N"][1]) for fit in data.order.values()):
         parts.append("two stars only, so no standard error")
     return ("Observed order of the inner-half L2 error (least squares on log error against "
             "log N over the equal-mass stars; N the particles kept; the mean spacing Delta "
             "~ N^(-1/3), so its order is three times N's): " + "; ".join(parts) + ". "
-            "Second order in the spacing is N^(-2/3).")
+            "Second order in the spacing is N^(-2/3); an order near zero or negative says the "
+            "error is not a discretisation error shrinking with N (the stars stop at "
+            "different thermal states: the balance column).")
 
 
 def _figures(data: StarData, fig_dir: Path) -> list[str]:
