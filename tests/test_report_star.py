@@ -206,6 +206,20 @@ def test_section_renders_with_an_error_row_and_embeds_its_figures(tmp_path):
     assert len(rows) == len(star.star_runs(quick=False))
 
 
+def test_the_data_survive_json_and_render_the_same(tmp_path):
+    """The section's numbers are plain data: stored as JSON (NaN as the store writes it) and
+    read back, they render the same markdown, so a re-render recomputes nothing."""
+    import json
+    from dataclasses import asdict
+
+    from sphverify.store import to_json
+
+    data, _ = _data(_piecewise)
+    again = star.StarData(**json.loads(to_json(asdict(data))))
+    assert (star.render_star_section(again, tmp_path / "a")
+            == star.render_star_section(data, tmp_path / "b"))
+
+
 def test_claim_verdict_follows_the_fractions():
     data, _ = _data(_piecewise)
     # T within 0.30, rho 0.0: both short of "about one half"

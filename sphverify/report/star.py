@@ -310,7 +310,10 @@ def collect_star_study(started: _Started) -> StarData:
 
 
 def _pct(value) -> str:
-    return "-" if value is None or math.isnan(value) else f"{100 * value:.1f} %"
+    if value is None:
+        return "-"
+    value = float(value)  # a JSON store may hold NaN as the string "nan"
+    return "-" if math.isnan(value) else f"{100 * value:.1f} %"
 
 
 def _band(band) -> str:
