@@ -8,9 +8,9 @@ report. The sweep over particle number uses equal masses at :data:`RESOLUTIONS` 
 particles). The star is cut from a glass ball of round((3n/4pi)^(1/3)) particles per radius
 (:func:`sphverify.sph.hydro.initial.glass_resolution`), so requested counts with the same
 value give the same star: 500 -> 5 per radius, 515 particles; 700 and 1000 -> 6, 909;
-1400 -> 7; 2000 -> 8, 2139. The sweep's points are 5, 6 and 7 per radius; the figures show equal and variable masses
-(``masses = variable``: particle mass following rho down to ``mass_floor``) at
-:data:`HEADLINE`. ``--quick`` runs both mass laws at :data:`QUICK` only.
+1400 -> 7, 1450; 2000 -> 8, 2139. The sweep's points are 5, 6 and 7 per radius; the figures
+show equal and variable masses (``masses = variable``: particle mass following rho down to
+``mass_floor``) at :data:`HEADLINE`. ``--quick`` runs both mass laws at :data:`QUICK` only.
 
 Stopping criteria (:data:`OPTIONS`): K/|Omega| < 1e-4 and the virial residual < 1 % as by
 default, but the thermal balance :math:`|L_\\mathrm{surface}/\\int\\varepsilon\\,dm - 1|`
