@@ -439,10 +439,11 @@ def render_star_section(data: StarData, fig_dir: Path) -> str:
              f"{crit['virial_tolerance']:g} and thermal balance |L/int eps dm - 1| < "
              f"{crit['balance_tolerance']:g}: the balance tolerance is relaxed from the "
              "default 0.1 (SPH option `balance_tolerance`), i.e. the hydrostatic criteria "
-             "alone stop the run, because with 0.1 the thermal balance takes the smallest "
-             "stars thousands of steps and the larger ones more than the budget "
-             "(docs/hydro.md, \"The SPH star\"); each run's balance at the stop is in the "
-             "table.",
+             "alone stop the run: with 0.1 the 515-particle star took 3174 steps to come "
+             "into balance (docs/hydro.md, \"The SPH star\") and the larger stars are tens "
+             "of per cent out of balance when the hydrostatic criteria hold (the balance "
+             "column), so the default would stop the stars at different physical states, or "
+             "not within the budget.",
              "",
              f"Figures of merit: the median |relative error| per {BIN:g} R_ode bin; *within "
              f"5 %* is the fraction of R_ode from the centre out to the first bin whose median "
