@@ -91,17 +91,22 @@ def solve(scene, resolution: int, options) -> Solution:
 
 METHOD = Method(
     name="pysph", solve=solve, defaults=_defaults, check=_check, scenes=SCENES,
+    # second order: the mirrors extrapolate T linearly across the wall, O(dx^2); the cubic's
+    # 1D lattice moment at h = 2 spacings is exact, so no floor below these sweeps. The
+    # bounds on the finest error are the measured ones (README) times about 1.6-1.9
     bands={
-        "bar-steady": Band(2.0, 0.3, 5e-4, "l2",
+        "bar-steady": Band(2.0, 0.2, 3e-4, "l2",
                            "mirror images exact for linear profiles: O(dx^2)"),
-        "slab-robin": Band(2.0, 0.3, 5e-5, "l2", "Robin mirrors linear across the wall: O(dx^2)"),
-        "sphere-robin": Band(2.0, 0.4, 6e-3, "l2",
+        "slab-robin": Band(2.0, 0.2, 3e-5, "l2", "Robin mirrors linear across the wall: O(dx^2)"),
+        "sphere-robin": Band(2.0, 0.3, 7e-3, "l2",
                              "O(dr^2) as the slab; the spiral shells' angular disorder widens "
                              "the band"),
     },
+    # (full, quick). Explicit Heun steps ~ n^2 on the cooling scenes: the ball at 12 shells
+    # (7225 particles) takes about 5 s, at 16 (17 000) 35 s on a shared machine
     resolutions={
-        "bar-steady": ((10, 20, 40, 80),) * 2,
-        "slab-robin": ((10, 20, 40, 80),) * 2,
-        "sphere-robin": ((4, 6, 8),) * 2,
+        "bar-steady": ((10, 20, 40, 80, 160),) * 2,
+        "slab-robin": ((10, 20, 40, 80, 160), (10, 20, 40, 80)),
+        "sphere-robin": ((4, 6, 8, 12), (4, 6, 8)),
     },
 )
