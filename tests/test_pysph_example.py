@@ -75,6 +75,21 @@ def test_the_equation_is_brookshaws_operator(pysph_method):
     assert np.allclose(op.rate(3.0 * x[:, 0] - 1.0)[inner], 0.0, rtol=0, atol=1e-9)
 
 
+def test_the_bar_is_the_built_in_sph_bar(pysph_method):
+    # the same operator (Brookshaw's, the cubic spline at h = 2 spacings, antisymmetric
+    # mirrors, the source taken directly) on the same particles: PySPH's evaluation with
+    # conjugate gradients to 1e-12 and sphverify's assembled matrix with a direct solve agree
+    # to round-off and the solver's tolerance (measured 3.9e-15 relative at 40 particles)
+    import numpy as np
+
+    scene = make_scene("bar-steady")
+    ours = solve(scene, "pysph", 40)
+    builtin = solve(scene, "sph", 40, {"h_factor": 2.0, "source": "direct"})
+    assert np.array_equal(ours.x, builtin.x)
+    T = builtin.fields["T"]
+    assert np.abs(ours.fields["T"] - T).max() < 1e-10 * np.abs(T).max()
+
+
 def test_a_bad_option_is_named(pysph_method):
     with pytest.raises(ValueError, match="pysph: option 'kernel' must be one of .*'nope'"):
         solve(make_scene("bar-steady"), "pysph", 10, {"kernel": "nope"})
