@@ -103,7 +103,7 @@ METHOD = Method(
                              "the band"),
     },
     # (full, quick). Explicit Heun steps ~ n^2 on the cooling scenes: the ball at 12 shells
-    # (7225 particles) takes about 5 s, at 16 (17 000) 35 s on a shared machine
+    # (7225 particles) takes about 5 s, at 16 (17 139) 35 s on a shared machine
     resolutions={
         "bar-steady": ((10, 20, 40, 80, 160),) * 2,
         "slab-robin": ((10, 20, 40, 80, 160), (10, 20, 40, 80)),
