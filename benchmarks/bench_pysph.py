@@ -1,0 +1,309 @@
+"""Per-step neighbour rebuild and pair sums of moving particles: sphverify against PySPH
+1.0b2, on one thread, on the same particles.
+
+    PYTHONPATH=. python benchmarks/bench_pysph.py [--side 58] [--repeat 3] [--profile]
+
+Needs PySPH (``pip install pysph``; not a dependency of sphverify). Particles: a cubic lattice
+of ``side``^3 sites (58^3 = 195 112, about 2e5) in a unit-density box, each site jittered by a
+seeded uniform offset of up to 0.1 spacings per axis, equal masses; once in lattice (spatially
+ordered) order, once shuffled by a seeded permutation. h = 1.2 spacings everywhere, the cubic
+B-spline (support 2h): about 57 neighbours a particle.
+
+PySPH (``LinkedListNNPS`` with its neighbour cache, as ``SPHEvaluator`` builds it):
+
+- rebuild: ``SPHEvaluator.update()`` (bin the particles into cells) then
+  ``NeighborCache.find_all_neighbors()`` (fill the cache);
+- density: one evaluation of ``SummationDensity`` (pairs from the filled cache);
+- forces: one evaluation of ``wc.basic.MomentumEquation`` (pressure + Monaghan viscosity).
+
+sphverify:
+
+- rebuild: ``find_neighbours`` (cKDTree pairs over space-ordered particles, CSR), fixed h;
+- density: ``summation_density`` over that list;
+- moving step: ``adapt_smoothing`` (the variable-h path: candidate search, Newton-Raphson on
+  h and rho to 1e-8, the force pairs' CSR) and ``hydro_forces`` (pressure, viscosity, du/dt),
+  started from the converged h as in a time march.
+
+Each figure is one call after a warm-up call (compilation excluded), repeated ``repeat`` times;
+the min and the median of the wall and of the CPU time are printed (one thread: the CPU time is
+the work, the wall time adds whatever else the machine runs); pairs/s counts directed pairs j != i (PySPH's own cache also holds
+each particle itself, counted separately). The ratios are PySPH's time over sphverify's, > 1
+when sphverify is faster.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import argparse  # noqa: E402
+import statistics  # noqa: E402
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from sphverify.sph.density import summation_density  # noqa: E402
+from sphverify.sph.hydro.forces import hydro_forces  # noqa: E402
+from sphverify.sph.hydro.smoothing import adapt_smoothing  # noqa: E402
+from sphverify.sph.neighbours import find_neighbours  # noqa: E402
+
+H_FACTOR = 1.2
+JITTER = 0.1
+SEED = 20261215
+
+
+def particles(side: int, shuffle: bool):
+    """Jittered lattice positions (N, 3) of spacing 1/side in the unit box, and its spacing."""
+    dx = 1.0 / side
+    axis = (np.arange(side) + 0.5) * dx
+    x = np.stack(np.meshgrid(axis, axis, axis, indexing="ij"), axis=-1).reshape(-1, 3)
+    rng = np.random.default_rng(SEED)
+    x = x + rng.uniform(-JITTER, JITTER, size=x.shape) * dx
+    if shuffle:
+        x = x[rng.permutation(len(x))]
+    return np.ascontiguousarray(x), dx
+
+
+def timed(fun, repeat: int) -> list[tuple[float, float]]:
+    """(wall, CPU) seconds of ``repeat`` calls after a warm-up call. Everything here runs on
+    one thread, so the process's CPU time is the work done, less disturbed than the wall
+    time by other jobs on a shared machine."""
+    fun()  # warm-up: compilation, first-touch allocation
+    out = []
+    for _ in range(repeat):
+        w0, c0 = time.perf_counter(), time.process_time()
+        fun()
+        out.append((time.perf_counter() - w0, time.process_time() - c0))
+    return out
+
+
+class PySPHStep:
+    """The particles as one PySPH particle array, with evaluators for the summation density
+    and the momentum equation (each with its own LinkedListNNPS and neighbour cache)."""
+
+    def __init__(self, x, dx):
+        from pysph.base.kernels import CubicSpline
+        from pysph.base.utils import get_particle_array
+        from pysph.sph.basic_equations import SummationDensity
+        from pysph.sph.equation import Group
+        from pysph.sph.wc.basic import MomentumEquation
+        from pysph.tools.sph_evaluator import SPHEvaluator
+
+        n = len(x)
+        rng = np.random.default_rng(SEED + 1)
+        self.pa = get_particle_array(
+            name="fluid", x=x[:, 0], y=x[:, 1], z=x[:, 2], m=np.full(n, dx**3),
+            h=np.full(n, H_FACTOR * dx), rho=np.ones(n), p=np.ones(n), cs=np.ones(n),
+            u=rng.uniform(-0.1, 0.1, n), v=rng.uniform(-0.1, 0.1, n),
+            w=rng.uniform(-0.1, 0.1, n), additional_props=["dt_cfl", "dt_force"])
+        kernel = CubicSpline(dim=3)
+        self.density = SPHEvaluator(
+            [self.pa], [Group([SummationDensity("fluid", ["fluid"])], name="rho")], dim=3,
+            kernel=kernel)
+        self.forces = SPHEvaluator(
+            [self.pa], [Group([MomentumEquation("fluid", ["fluid"], c0=1.0)], name="mom")],
+            dim=3, kernel=kernel)
+
+    @staticmethod
+    def _rebuild(evaluator):
+        evaluator.update()
+        # one array: the one cache (destination 0, source 0); its search needs the context
+        evaluator.nnps.set_context(0, 0)
+        evaluator.nnps.cache[0].find_all_neighbors()
+
+    def rebuild(self):
+        self._rebuild(self.density)
+
+    def rebuild_forces(self):
+        self._rebuild(self.forces)
+
+    def pairs(self) -> int:
+        """Entries of the filled cache (each particle's own included)."""
+        from cyarray.carray import UIntArray
+
+        nbrs = UIntArray()
+        nnps = self.density.nnps
+        nnps.set_context(0, 0)
+        total = 0
+        for i in range(self.pa.get_number_of_particles()):
+            nnps.get_nearest_particles(0, 0, i, nbrs)
+            total += nbrs.length
+        return total
+
+
+def measure(side: int, shuffle: bool, repeat: int) -> dict[str, list[float]]:
+    x, dx = particles(side, shuffle)
+    n = len(x)
+    m = np.full(n, dx**3)
+    h = np.full(n, H_FACTOR * dx)
+    t = {}
+
+    py = PySPHStep(x, dx)
+    py.rebuild()
+    cache_entries = py.pairs()
+    t["pysph rebuild (update + cache fill)"] = timed(py.rebuild, repeat)
+    t["pysph SummationDensity eval"] = timed(py.density.evaluate, repeat)
+    py.rebuild_forces()
+    t["pysph MomentumEquation eval"] = timed(py.forces.evaluate, repeat)
+
+    nl = find_neighbours(x, h, kernel="cubic")
+    t["sphverify find_neighbours"] = timed(lambda: find_neighbours(x, h, kernel="cubic"), repeat)
+    t["sphverify summation_density"] = timed(
+        lambda: summation_density(x, m, h, kernel="cubic", neighbours=nl), repeat)
+    sol = adapt_smoothing(x, m, h, eta=H_FACTOR)
+    t["sphverify adapt_smoothing"] = timed(lambda: adapt_smoothing(x, m, sol.h, eta=H_FACTOR),
+                                           repeat)
+    rng = np.random.default_rng(SEED + 1)
+    v = rng.uniform(-0.1, 0.1, (n, 3))
+    P, c = np.ones(n), np.ones(n)
+    t["sphverify hydro_forces"] = timed(
+        lambda: hydro_forces(x, v, m, sol.h, sol.rho, sol.omega, P, c, sol.indptr, sol.indices),
+        repeat)
+    counts = {"N": n, "pysph cache entries": cache_entries, "fixed-h pairs": nl.n_pairs,
+              "adapt_smoothing pairs": int(sol.indptr[-1])}
+    return t, counts
+
+
+def _stat(times, clock: int, f) -> float:
+    return f([t[clock] for t in times])
+
+
+def report(label: str, t: dict, counts: dict) -> None:
+    n = counts["N"]
+    pairs = counts["fixed-h pairs"]
+    print(f"\n{label}: N = {n}, fixed-h pairs j != i {pairs} ({pairs / n:.1f} a particle), "
+          f"PySPH cache entries {counts['pysph cache entries']} (self included), "
+          f"adapt_smoothing force pairs {counts['adapt_smoothing pairs']} "
+          f"({counts['adapt_smoothing pairs'] / n:.1f} a particle)")
+    print(f"{'':38s} {'wall min':>9s} {'wall med':>9s} {'cpu min':>8s} {'cpu med':>8s} "
+          f"{'pairs/s (cpu min)':>18s}")
+    for name, times in t.items():
+        p = counts["adapt_smoothing pairs"] if name.endswith(("adapt_smoothing", "hydro_forces")) \
+            else pairs
+        print(f"{name:38s} {_stat(times, 0, min):9.3f} {_stat(times, 0, statistics.median):9.3f} "
+              f"{_stat(times, 1, min):8.3f} {_stat(times, 1, statistics.median):8.3f} "
+              f"{p / _stat(times, 1, min):18.3e}")
+
+    def total(names, clock, f):
+        return sum(_stat(t[k], clock, f) for k in names)
+
+    rows = [
+        ("rebuild: pysph update + fill / find_neighbours",
+         ("pysph rebuild (update + cache fill)",), ("sphverify find_neighbours",)),
+        ("rebuild + density, fixed h: pysph / find_neighbours + summation_density",
+         ("pysph rebuild (update + cache fill)", "pysph SummationDensity eval"),
+         ("sphverify find_neighbours", "sphverify summation_density")),
+        ("density pair loop: SummationDensity / summation_density",
+         ("pysph SummationDensity eval",), ("sphverify summation_density",)),
+        ("force pair loop: MomentumEquation / hydro_forces",
+         ("pysph MomentumEquation eval",), ("sphverify hydro_forces",)),
+        ("moving step: pysph rebuild+density+momentum / adapt_smoothing+hydro_forces",
+         ("pysph rebuild (update + cache fill)", "pysph SummationDensity eval",
+          "pysph MomentumEquation eval"),
+         ("sphverify adapt_smoothing", "sphverify hydro_forces")),
+    ]
+    print(f"{'ratio: PySPH time / sphverify time (> 1: sphverify faster)':76s} "
+          f"{'wall min':>8s} {'wall med':>8s} {'cpu min':>8s} {'cpu med':>8s}")
+    for name, a, b in rows:
+        cells = [total(a, clock, f) / total(b, clock, f)
+                 for clock in (0, 1) for f in (min, statistics.median)]
+        print(f"{name:76s} " + " ".join(f"{c:8.2f}" for c in cells))
+
+
+def _cpu(fun) -> float:
+    t0 = time.process_time()
+    fun()
+    return time.process_time() - t0
+
+
+def profile(side: int, shuffle: bool) -> None:
+    """Where sphverify's rebuild spends its CPU time: the phases of find_neighbours and of
+    adapt_smoothing (its candidate search and CSR, the Newton iteration on h and rho, and the
+    rest: the force pairs' distances and symmetric CSR), each timed once after a warm-up, the
+    private phases called with the arguments adapt_smoothing gives them. cProfile cannot see
+    inside cKDTree's or numba's compiled code, so the phases are timed directly."""
+    from scipy.spatial import cKDTree
+
+    from sphverify.sph.hydro import smoothing
+    from sphverify.sph.kernels import get_kernel
+
+    x, dx = particles(side, shuffle)
+    n = len(x)
+    m, h = np.full(n, dx**3), np.full(n, H_FACTOR * dx)
+    kern = get_kernel("cubic")
+    sol = adapt_smoothing(x, m, h, eta=H_FACTOR)
+    reach = smoothing.REACH * kern.support * sol.h
+    tree = cKDTree(x)
+    cand = smoothing._candidates(x, reach)
+    indptr, indices = cand.indptr.astype(np.int64), cand.indices.astype(np.int64)
+
+    def newton():
+        smoothing._newton(x, m, sol.h, reach, indptr, indices, H_FACTOR, kern.kid, 3,
+                          kern.sigma(3), kern.support, smoothing.H_TOLERANCE, 50)
+
+    def groups():
+        # _candidates' grouping: particles whose search radii lie within GROUP of the
+        # smallest radius not yet searched share one search at their largest radius
+        order = np.argsort(reach, kind="stable")
+        start, out = 0, []
+        while start < n:
+            stop = int(np.searchsorted(reach[order], smoothing.GROUP * reach[order[start]],
+                                       side="right"))
+            out.append(order[start:stop])
+            start = stop
+        return out
+
+    def distance_matrices():
+        return [cKDTree(x[idx]).sparse_distance_matrix(tree, float(reach[idx].max()),
+                                                       output_type="ndarray")
+                for idx in groups()]
+
+    found = np.concatenate([f["i"] for f in distance_matrices()])
+    newton()
+    searched = len(found)
+    phases = {
+        "find_neighbours (total)": lambda: find_neighbours(x, h, kernel="cubic"),
+        "  cKDTree(x) build": lambda: cKDTree(x),
+        "  cKDTree.query_pairs(2h)": lambda: tree.query_pairs(kern.support * float(h.max()),
+                                                              output_type="ndarray"),
+        "adapt_smoothing (total)": lambda: adapt_smoothing(x, m, sol.h, eta=H_FACTOR),
+        "  _candidates (total)": lambda: smoothing._candidates(x, reach),
+        "    sparse_distance_matrix, per group": distance_matrices,
+        "  _newton (numba)": newton,
+    }
+    cpu = {name: (fun(), _cpu(fun))[1] for name, fun in phases.items()}
+    cpu["  rest: force pairs' r_ij, symmetric CSR"] = (
+        cpu["adapt_smoothing (total)"] - cpu["  _candidates (total)"] - cpu["  _newton (numba)"])
+    print(f"\n{'shuffled' if shuffle else 'spatially ordered'}, N = {n}: {len(groups())} "
+          f"search groups, {searched / n:.1f} pairs a particle searched, {cand.nnz / n:.1f} "
+          f"candidates kept (|r_ij| < 1.1 q_s h_i), h from {sol.h.min() / dx:.2f} to "
+          f"{sol.h.max() / dx:.2f} spacings; CPU s")
+    for name, value in cpu.items():
+        print(f"{name:44s} {value:7.3f}")
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--side", type=int, default=58, help="lattice sites per side")
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--profile", action="store_true",
+                        help="profile sphverify's rebuild instead of timing both codes")
+    args = parser.parse_args(argv)
+    if args.profile:
+        for shuffle in (False, True):
+            profile(args.side, shuffle)
+        return
+    import numba
+    import pysph
+
+    print(f"PySPH {pysph.__version__}, numba {numba.__version__}, numba threads "
+          f"{numba.config.NUMBA_NUM_THREADS}, OMP_NUM_THREADS {os.environ['OMP_NUM_THREADS']}")
+    for shuffle in (False, True):
+        t, counts = measure(args.side, shuffle, args.repeat)
+        report("shuffled" if shuffle else "spatially ordered (lattice order)", t, counts)
+
+
+if __name__ == "__main__":
+    main()
