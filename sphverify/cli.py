@@ -7,7 +7,7 @@
                     [--scheduler ADDRESS|local]
     sphverify report [--quick] [--out reports] [--methods METHOD ...]
     sphverify stability --kernel cubic --dim 1 --h-factor 1.5 --integrator modified-euler \
-        --placement lattice --n 64 [--operator brookshaw] [--dt DT] [--json]
+        --placement lattice --n 64 [--operator brookshaw] [--stages S] [--dt DT] [--json]
 
 ``--set`` overrides a scene parameter (physics), ``--option`` a method option (for SPH the
 kernel, h/spacing, placement, integrator, ...).
@@ -163,10 +163,12 @@ def _cmd_stability(args) -> int:
     limits = stability_limits(kernel=args.kernel, dim=args.dim, h_factor=args.h_factor,
                               integrator=args.integrator, placement=args.placement, n=args.n,
                               operator=args.operator, jitter=args.jitter, seed=args.seed,
-                              steps=args.steps, dt=args.dt)
+                              steps=args.steps, dt=args.dt, stages=args.stages)
     record = limits.as_dict()
     if args.dt is None:
         del record["amplification"]
+    if args.stages is None:
+        del record["stages"]
     if args.json:
         _print_json(record)
         return 0
@@ -231,6 +233,8 @@ def _parser() -> argparse.ArgumentParser:
     stability.add_argument("--n", type=int, default=64, help="particles per axis (6 to 24 "
                            "for the glass)")
     stability.add_argument("--operator", default="brookshaw")
+    stability.add_argument("--stages", type=int, default=None,
+                           help="RKL2's stages (integrator rkl2 only)")
     stability.add_argument("--jitter", type=float, default=0.3, help="in spacings")
     stability.add_argument("--seed", type=int, default=0)
     stability.add_argument("--steps", type=int, default=1000,

@@ -31,7 +31,7 @@ def test_stability_polynomial_is_the_registered_step(integrator, lam):
     assert T[0] == pytest.approx(R, rel=1e-14)
 
 
-@pytest.mark.parametrize("integrator", EXPLICIT)
+@pytest.mark.parametrize("integrator", ["euler", "modified-euler"])
 def test_real_stability_interval_is_minus_two_to_zero(integrator):
     # Euler: |1 - s| <= 1; Heun: |1 - s + s^2/2| <= 1: both exactly s <= 2
     assert real_interval(integrator) == pytest.approx(2.0, rel=1e-12)
@@ -48,7 +48,7 @@ def test_a_growing_eigenvalue_has_no_stable_step(integrator):
     assert ray_limit(1e-3 - 1.0j, integrator) == 0.0
     assert spectrum_limit([0.0, -2.0, 1e-3 + 0.5j], integrator) == 0.0
     # a zero eigenvalue (the conserved mode) does not limit the step
-    assert spectrum_limit([1e-14, -4.0], integrator) == pytest.approx(0.5)
+    assert spectrum_limit([1e-14, -4.0], integrator) == pytest.approx(real_interval(integrator) / 4)
 
 
 @pytest.mark.parametrize("operator", ["brookshaw", "double-sum"])

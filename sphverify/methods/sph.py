@@ -64,7 +64,7 @@ OPTIONS: dict[str, dict[str, Any]] = {
         "jitter": 0.3,            # jitter amplitude in spacings (placement = jitter)
         "seed": 0,                # jitter seed
         "source": "smoothed",     # direct | smoothed (with the operator's weights)
-        "operator": "brookshaw",  # brookshaw | double-sum
+        "operator": "brookshaw",  # brookshaw | double-sum | double-adjoint (Biriukov & Price)
         "kernel": "cubic",
         "h_factor": 1.5,
         "integrator": "auto",     # auto | steady | euler | modified-euler
@@ -95,7 +95,7 @@ _CHOICES = {
     "curvature": ("ball", "none"),
     "flux_at": FLUX_AT,
     "source": ("direct", "smoothed"),
-    "operator": ("brookshaw", "double-sum"),
+    "operator": ("brookshaw", "double-sum", "double-adjoint"),
 }
 _PLACEMENTS = {"bar": ("uniform", "frac", "jitter")}
 
@@ -146,8 +146,8 @@ def _reset_unused(scene: Scene, options: dict) -> None:
 
 def check_options(scene: Scene, options: dict) -> dict:
     """Validate the SPH options; ``integrator = "auto"`` on the bar becomes ``"steady"`` for
-    Brookshaw's operator and ``"modified-euler"`` for the double summation (marched so that
-    its growth shows)."""
+    Brookshaw's operator and ``"modified-euler"`` for the double summations (marched so that
+    the first one's growth shows)."""
     if scene.kind == "sph-star":
         return check_star_options(options)
     _choose(options, "kernel", kernel_names())
@@ -169,11 +169,11 @@ def check_options(scene: Scene, options: dict) -> dict:
     if scene.kind == "bar":
         _choose(options, "integrator", ("auto", "steady", "euler", "modified-euler"))
         if options["integrator"] == "auto":
-            marched = options["operator"] == "double-sum"
+            marched = options["operator"] != "brookshaw"
             options["integrator"] = "modified-euler" if marched else "steady"
-        if options["operator"] == "double-sum" and options["integrator"] == "steady":
-            raise ValueError("operator 'double-sum' is time-marched: use integrator 'euler' or "
-                             "'modified-euler', not 'steady'")
+        if options["operator"] != "brookshaw" and options["integrator"] == "steady":
+            raise ValueError(f"operator {options['operator']!r} is time-marched: use integrator "
+                             "'euler' or 'modified-euler', not 'steady'")
     elif "integrator" in options:
         _choose(options, "integrator", tuple(INTEGRATORS))
     if options.get("time_tol", 0.0) != 0.0:

@@ -4,8 +4,9 @@ Particles of equal mass on [0, 1] (any placement, :mod:`sphverify.sph.particles`
 particles beyond both ends carrying :math:`-T` (Dirichlet, :math:`T_b = 0`), summation
 density, unit conductivity, density scale and heat capacity, so :math:`dT/dt = [\\nabla\\cdot
 \\nabla T]_{SPH} + S`. The steady state is solved directly from the sparse operator, or
-reached by time marching from T = 0 (the double summation is always marched, so that its
-growth can be seen).
+reached by time marching from T = 0 (the double summations, ``"double-sum"`` and
+``"double-adjoint"`` of :mod:`sphverify.sph.conduction`, are always marched, so that the
+first's growth can be seen).
 """
 
 from __future__ import annotations
@@ -24,10 +25,13 @@ from sphverify.sph.kernels import get_kernel
 from sphverify.sph.neighbours import find_neighbours
 from sphverify.sph.sources import smoothed_source
 
-__all__ = ["BarRun", "solve_bar", "reduced_operator", "spectrum", "BAR_INTEGRATORS"]
+__all__ = ["BarRun", "solve_bar", "reduced_operator", "spectrum", "BAR_INTEGRATORS",
+           "DOUBLE_SUMS"]
 
 #: "steady" solves the sparse system; the others march from T = 0
 BAR_INTEGRATORS = ("steady", "euler", "modified-euler")
+#: the operators that are only marched
+DOUBLE_SUMS = ("double-sum", "double-adjoint")
 
 # Dense eigenvalues are cheap up to here and tell whether an operator can grow at all.
 _SPECTRUM_MAX_N = 800
@@ -100,7 +104,9 @@ def solve_bar(x: np.ndarray, *, S: float = 1.0, h_factor: float = 1.5, kernel: s
     S : source of :math:`T'' = -S`.
     h_factor : h times the number of particles (h / mean spacing).
     kernel, mean : kernel name; mean of k in the pair term (arithmetic | harmonic).
-    operator : ``"brookshaw"`` or ``"double-sum"`` (SPH gradient, then divergence).
+    operator : ``"brookshaw"``, ``"double-sum"`` (SPH gradient, then divergence) or
+        ``"double-adjoint"`` (the gradient that is the divergence's adjoint, Biriukov & Price
+        2019).
     source : ``"direct"`` (S on each particle) or ``"smoothed"`` (with the operator's weights).
     integrator : ``"steady"`` (a sparse solve, Brookshaw's operator only), ``"euler"`` or
         ``"modified-euler"`` (marched from T = 0 to ``t_end`` with ``cfl`` of the step limit).
@@ -109,14 +115,15 @@ def solve_bar(x: np.ndarray, *, S: float = 1.0, h_factor: float = 1.5, kernel: s
         operator) and for Euler on any spectrum (outside its stability disc); the double
         summation's complex spectrum under modified Euler is not checked.
     """
-    if operator not in ("brookshaw", "double-sum"):
-        raise ValueError(f"operator must be 'brookshaw' or 'double-sum', got {operator!r}")
+    if operator not in DOUBLE_SUMS + ("brookshaw",):
+        raise ValueError(f"operator must be 'brookshaw', 'double-sum' or 'double-adjoint', "
+                         f"got {operator!r}")
     if source not in ("direct", "smoothed"):
         raise ValueError(f"source must be 'direct' or 'smoothed', got {source!r}")
     if integrator not in BAR_INTEGRATORS:
         raise ValueError(f"integrator must be one of {BAR_INTEGRATORS}, got {integrator!r}")
-    if operator == "double-sum" and integrator == "steady":
-        raise ValueError("operator 'double-sum' is time-marched: use integrator 'euler' or "
+    if operator in DOUBLE_SUMS and integrator == "steady":
+        raise ValueError(f"operator {operator!r} is time-marched: use integrator 'euler' or "
                          "'modified-euler', not 'steady'")
     x = np.asarray(x, dtype=float)
     n = len(x)
@@ -124,7 +131,7 @@ def solve_bar(x: np.ndarray, *, S: float = 1.0, h_factor: float = 1.5, kernel: s
     x = x[:, None]
     h = h_factor / n
     marching = integrator != "steady"
-    layers = 2 if operator == "double-sum" else 1  # the double sum's flux needs 2 supports
+    layers = 2 if operator in DOUBLE_SUMS else 1  # the double sum's flux needs 2 supports
     mirrors = mirror(x, [Wall(0, 0.0, "dirichlet"), Wall(0, 1.0, "dirichlet")],
                      width=layers * kern.support * h)
     x_all = np.concatenate([x, mirrors.x])
@@ -152,7 +159,7 @@ def solve_bar(x: np.ndarray, *, S: float = 1.0, h_factor: float = 1.5, kernel: s
         steps, t = 0, np.inf
     else:
         op = brookshaw if operator == "brookshaw" else ConductionOperator(
-            x_all, m_all, h, kernel=kern.name, operator="double-sum", neighbours=neighbours)
+            x_all, m_all, h, kernel=kern.name, operator=operator, neighbours=neighbours)
 
         conduction = op.rate_function(k_all, rho_all)
 

@@ -1,4 +1,4 @@
-"""SPH conduction operators: Brookshaw's (1985, 1994) and the double summation.
+"""SPH conduction operators: Brookshaw's (1985, 1994) and two double summations.
 
 Brookshaw's operator (Brookshaw 1994, eq. 11):
 
@@ -20,7 +20,40 @@ The double summation takes an SPH gradient for the flux, then an SPH divergence:
     \\dot u_i = \\sum_j m_j \\left(\\frac{G_i}{\\rho_i^2} + \\frac{G_j}{\\rho_j^2}\\right)\\cdot
     \\nabla_i W_{ij}.
 
-Both exist as jitted loops (serial and parallel, two separately decorated functions sharing one
+The *adjoint* double summation (``"double-adjoint"``; Biriukov & Price 2019, "Stable anisotropic
+heat conduction in smoothed particle hydrodynamics", MNRAS 483, 4901, arXiv:1812.04006: two
+first derivatives, alternating the differenced and the symmetric SPH operators) takes the differenced gradient with the density of particle i,
+
+.. math::
+
+    G_i = \\frac{k_i}{\\rho_i} \\sum_j m_j (T_j - T_i) \\nabla_i W_{ij}, \\qquad
+    \\dot u_i = \\sum_j m_j \\left(\\frac{G_i}{\\rho_i^2} + \\frac{G_j}{\\rho_j^2}\\right)\\cdot
+    \\nabla_i W_{ij}.
+
+Why the density of i: write the differenced gradient as a matrix,
+:math:`(\\mathsf D_a T)_i = \\rho_i^{-1}\\sum_j m_j (T_j - T_i)\\,\\partial_a W_{ij}`. Its adjoint in
+the mass inner product :math:`\\langle u, v\\rangle = \\sum_i m_i u_i v_i` is, with
+:math:`\\nabla_j W_{ji} = -\\nabla_i W_{ij}`,
+
+.. math::
+
+    (\\mathsf D_a^* F)_i = -\\sum_j m_j \\left(\\frac{F_i}{\\rho_i} + \\frac{F_j}{\\rho_j}\\right)
+        \\partial_a W_{ij},
+
+so with :math:`F = G/\\rho = (k/\\rho)\\,\\mathsf D T` the symmetric divergence above is :math:`-\\mathsf D^* (k/\\rho)\\,
+\\mathsf D`: the rate is :math:`\\dot u = -\\mathsf D^*\\mathsf K\\mathsf D\\,T` with
+:math:`\\mathsf K = \\mathrm{diag}(k/\\rho) > 0`, self-adjoint and non-positive in the mass inner
+product on *any* particle set: a real spectrum in :math:`(-\\infty, 0]`, nothing grows, and the
+energy :math:`\\sum_i m_i T_i^2` decays as :math:`-\\sum_i m_i (k_i/\\rho_i)|(\\mathsf D T)_i|^2`; and
+:math:`\\sum_i m_i \\dot u_i = -\\langle \\mathsf D 1, \\mathsf K \\mathsf D T\\rangle = 0`
+(the differenced gradient of a constant vanishes): heat is conserved. The
+first double summation weights the gradient by :math:`V_j = m_j/\\rho_j` instead; the two are
+the same at uniform density, but off it the first is not the divergence's adjoint, and its
+spectrum leaves the real axis (and on disordered particles into the right half-plane: it grows). Both share
+the double summation's defect: the differenced gradient of the odd-even pattern on a
+lattice vanishes, so the shortest wave is not damped.
+
+All exist as jitted loops (serial and parallel, two separately decorated functions sharing one
 jitted row function, so a row's sum is the same whatever the thread count) and as numpy twins.
 """
 
@@ -35,7 +68,7 @@ from sphverify.sph.validate import as_particle_field
 
 __all__ = ["ConductionOperator", "conduction_rate", "OPERATORS", "MEANS"]
 
-OPERATORS = ("brookshaw", "double-sum")
+OPERATORS = ("brookshaw", "double-sum", "double-adjoint")
 MEANS = ("arithmetic", "harmonic")
 
 
@@ -139,6 +172,22 @@ def _flux_row(i, out, x, m, rho, h, T, k, indptr, indices, kid, dim, sigma):
 
 
 @numba.njit(cache=True)
+def _adjoint_flux_row(i, out, x, m, rho, h, T, k, indptr, indices, kid, dim, sigma):
+    # the differenced gradient with 1/rho_i outside the sum: the symmetric divergence's adjoint
+    for a in range(dim):
+        out[i, a] = 0.0
+    xi0, xi1, xi2 = _coordinates(x, i, dim)
+    for p in range(indptr[i], indptr[i + 1]):
+        j = indices[p]
+        factor = _pair_factor(xi0, xi1, xi2, h[i], x, h, j, kid, dim, sigma)
+        weight = m[j] * (T[j] - T[i]) * factor
+        for a in range(dim):
+            out[i, a] += weight * (x[i, a] - x[j, a])
+    for a in range(dim):
+        out[i, a] *= k[i] / rho[i]
+
+
+@numba.njit(cache=True)
 def _divergence_row(i, G, x, m, rho, h, indptr, indices, kid, dim, sigma):
     xi0, xi1, xi2 = _coordinates(x, i, dim)
     acc = 0.0
@@ -176,6 +225,30 @@ def _double_sum_parallel(x, m, rho, h, T, k, indptr, indices, kid, dim, sigma):
     return out
 
 
+@numba.njit(cache=True)
+def _double_adjoint_serial(x, m, rho, h, T, k, indptr, indices, kid, dim, sigma):
+    n = x.shape[0]
+    G = np.empty((n, dim))
+    for i in range(n):
+        _adjoint_flux_row(i, G, x, m, rho, h, T, k, indptr, indices, kid, dim, sigma)
+    out = np.empty(n)
+    for i in range(n):
+        out[i] = _divergence_row(i, G, x, m, rho, h, indptr, indices, kid, dim, sigma)
+    return out
+
+
+@numba.njit(cache=True, parallel=True)
+def _double_adjoint_parallel(x, m, rho, h, T, k, indptr, indices, kid, dim, sigma):
+    n = x.shape[0]
+    G = np.empty((n, dim))
+    for i in numba.prange(n):
+        _adjoint_flux_row(i, G, x, m, rho, h, T, k, indptr, indices, kid, dim, sigma)
+    out = np.empty(n)
+    for i in numba.prange(n):
+        out[i] = _divergence_row(i, G, x, m, rho, h, indptr, indices, kid, dim, sigma)
+    return out
+
+
 # -- numpy twins -----------------------------------------------------------------------------
 
 def _pair_arrays(x, h, indptr, indices, kernel, dim):
@@ -198,11 +271,12 @@ def _brookshaw_numpy(x, m, rho, h, T, k, indptr, indices, kernel, dim, harmonic)
     return kernel.sigma(dim) * np.bincount(i, weights=terms, minlength=x.shape[0]) / rho
 
 
-def _double_sum_numpy(x, m, rho, h, T, k, indptr, indices, kernel, dim):
+def _double_sum_numpy(x, m, rho, h, T, k, indptr, indices, kernel, dim, adjoint=False):
     n = x.shape[0]
     i, j, dx, factor = _pair_arrays(x, h, indptr, indices, kernel, dim)
     factor = factor * kernel.sigma(dim)
-    weight = m[j] / rho[j] * (T[j] - T[i]) * factor
+    # the gradient's weight: V_j = m_j / rho_j, or m_j / rho_i for the divergence's adjoint
+    weight = m[j] / (rho[i] if adjoint else rho[j]) * (T[j] - T[i]) * factor
     G = k[:, None] * np.stack([np.bincount(i, weights=weight * dx[:, a], minlength=n)
                                for a in range(dim)], axis=1)
     flux = G / rho[:, None] ** 2
@@ -222,7 +296,7 @@ class ConductionOperator:
     Parameters
     ----------
     x : (N, d) positions. m : masses. h : smoothing lengths (scalar or per particle).
-    kernel : kernel name. operator : ``"brookshaw"`` or ``"double-sum"``.
+    kernel : kernel name. operator : ``"brookshaw"``, ``"double-sum"`` or ``"double-adjoint"``.
     mean : ``"arithmetic"`` or ``"harmonic"`` mean of k (Brookshaw only).
     neighbours : a list from :func:`find_neighbours` for these x and h, built when None.
     backend : ``"numba"`` or ``"numpy"``. parallel : use the parallel jitted loop.
@@ -273,9 +347,11 @@ class ConductionOperator:
                     return _brookshaw_numpy(x, m, rho, h, Ts, k, nl.indptr, nl.indices,
                                             self.kernel, self.dim, harmonic)
             else:
+                adjoint = self.operator == "double-adjoint"
+
                 def evaluate(Ts):
                     return _double_sum_numpy(x, m, rho, h, Ts, k, nl.indptr, nl.indices,
-                                             self.kernel, self.dim)
+                                             self.kernel, self.dim, adjoint)
         elif self.operator == "brookshaw":
             loop = _brookshaw_parallel if self.parallel else _brookshaw_serial
             args = (nl.indptr, nl.indices, self.kernel.kid, self.dim, self._sigma, harmonic)
@@ -283,7 +359,9 @@ class ConductionOperator:
             def evaluate(Ts):
                 return loop(x, m, rho, h, Ts, k, *args)
         else:
-            loop = _double_sum_parallel if self.parallel else _double_sum_serial
+            loops = {"double-sum": (_double_sum_serial, _double_sum_parallel),
+                     "double-adjoint": (_double_adjoint_serial, _double_adjoint_parallel)}
+            loop = loops[self.operator][1 if self.parallel else 0]
             args = (nl.indptr, nl.indices, self.kernel.kid, self.dim, self._sigma)
 
             def evaluate(Ts):
@@ -323,7 +401,7 @@ def conduction_rate(x, m, rho, h, T, k, *, kernel="cubic", mean="arithmetic",
     kernel : ``"cubic"``, ``"wendland-c2"``, ``"wendland-c4"`` or ``"gaussian"``.
     mean : ``"arithmetic"`` (Brookshaw 1994) or ``"harmonic"`` (Cleary & Monaghan 1999).
     neighbours : reuse a list from :func:`find_neighbours` (built when None).
-    operator : ``"brookshaw"`` or ``"double-sum"``.
+    operator : ``"brookshaw"``, ``"double-sum"`` or ``"double-adjoint"`` (Biriukov & Price 2019).
     backend : ``"numba"`` (default) or ``"numpy"`` (the readable twin, same numbers).
     parallel : run the parallel jitted loop (results identical for any thread count).
 

@@ -8,6 +8,26 @@ Explicit, ``step(rate, T, dt)``:
 
 Both are stable for linear diffusion when :math:`\\Delta t\\,|\\lambda|_{max} \\le 2`.
 
+- ``rkl2``: the second-order Runge–Kutta–Legendre super-time-step (Meyer, Balsara & Aslam
+  2014, "A stabilized Runge–Kutta–Legendre method for explicit super-time-stepping of
+  parabolic and mixed equations", J. Comput. Phys. 257, 594), ``stages`` = s >= 2 rate
+  evaluations per step. With :math:`b_0 = b_1 = b_2 = 1/3`, :math:`b_j = (j^2 + j - 2)/(2j(j +
+  1))`, :math:`a_j = 1 - b_j`, :math:`w_1 = 4/(s^2 + s - 2)`:
+
+  .. math::
+
+      Y_0 = T^n, \\quad Y_1 = Y_0 + \\tilde\\mu_1 \\Delta t\\, f(Y_0), \\quad
+      Y_j = \\mu_j Y_{j-1} + \\nu_j Y_{j-2} + (1 - \\mu_j - \\nu_j) Y_0
+          + \\tilde\\mu_j \\Delta t\\, f(Y_{j-1}) + \\tilde\\gamma_j \\Delta t\\, f(Y_0),
+
+  :math:`\\mu_j = \\frac{2j-1}{j}\\frac{b_j}{b_{j-1}}`, :math:`\\nu_j = -\\frac{j-1}{j}
+  \\frac{b_j}{b_{j-2}}`, :math:`\\tilde\\mu_1 = b_1 w_1`, :math:`\\tilde\\mu_j = \\mu_j w_1`,
+  :math:`\\tilde\\gamma_j = -a_{j-1}\\tilde\\mu_j`, :math:`T^{n+1} = Y_s`. Its stability
+  polynomial is :math:`a_s + b_s P_s(1 + w_1 z)` (:math:`P_s` Legendre), bounded by 1 on
+  :math:`-2/w_1 \\le z \\le 0`: stable for a real spectrum up to
+  :math:`\\Delta t\\,|\\lambda|_{max} \\le (s^2 + s - 2)/2`, i.e. :math:`(s^2 + s - 2)/4`
+  forward-Euler steps, for s rate evaluations (a gain of about s/4 per evaluation).
+
 Implicit, ``step(newton, T, dt)`` with a :class:`~sphverify.sph.implicit.Newton` solver of the
 stage equations :math:`X - a\\Delta t\\, f(X) = b` (:mod:`sphverify.sph.implicit`):
 ``backward-euler`` and ``tr-bdf2``.
@@ -23,7 +43,11 @@ import numpy as np
 from sphverify.march import March
 from sphverify.sph.implicit import backward_euler_step, tr_bdf2_step
 
-__all__ = ["Integrator", "INTEGRATORS", "register_integrator", "march"]
+__all__ = ["Integrator", "INTEGRATORS", "register_integrator", "march", "rkl2_step",
+           "RKL2_STAGES", "explicit_step"]
+
+#: RKL2's default number of stages (a stable step 27 times forward Euler's)
+RKL2_STAGES = 10
 
 Rate = Callable[[np.ndarray], np.ndarray]
 
@@ -64,22 +88,69 @@ def modified_euler_step(rate: Rate, T: np.ndarray, dt: float) -> tuple[np.ndarra
     return T + 0.5 * dt * (f0 + f1), 2
 
 
-def march(rate: Rate, T0: np.ndarray, t_end: float, dt: float, *, integrator: str = "euler",
-          bound: float = 1.0, blowup: float = 1e6, samples: int = 50) -> March:
-    """Advance ``T0`` to ``t_end`` with steps of at most ``dt``.
+def _rkl2_b(j):
+    return 1.0 / 3.0 if j <= 2 else (j * j + j - 2.0) / (2.0 * j * (j + 1.0))
 
-    A run whose max |T| exceeds ``blowup * bound`` is stopped and marked diverged (before the
-    numbers overflow); ``growth_history`` samples (t, max|T|) about ``samples`` times.
-    """
+
+def _check_stages(stages):
+    if isinstance(stages, bool) or not isinstance(stages, (int, np.integer)) or stages < 2:
+        raise ValueError(f"RKL2 needs an integer number of stages >= 2, got {stages!r}")
+
+
+@register_integrator("rkl2", order=2)
+def rkl2_step(rate: Rate, T: np.ndarray, dt: float, stages: int = RKL2_STAGES
+              ) -> tuple[np.ndarray, int]:
+    """One RKL2 super-step of ``stages`` stages (Meyer, Balsara & Aslam 2014, eqs. in the
+    module docstring); returns the new state and the number of rate evaluations."""
+    _check_stages(stages)
+    w1 = 4.0 / (stages * stages + stages - 2.0)
+    f0 = rate(T)
+    y_prev2, y_prev = T, T + _rkl2_b(1) * w1 * dt * f0
+    for j in range(2, stages + 1):
+        b_j, b_1, b_2 = _rkl2_b(j), _rkl2_b(j - 1), _rkl2_b(j - 2)
+        mu = (2.0 * j - 1.0) / j * b_j / b_1
+        nu = -(j - 1.0) / j * b_j / b_2
+        mu_t = mu * w1
+        gamma_t = -(1.0 - b_1) * mu_t
+        y = (mu * y_prev + nu * y_prev2 + (1.0 - mu - nu) * T
+             + mu_t * dt * rate(y_prev) + gamma_t * dt * f0)
+        y_prev2, y_prev = y_prev, y
+    return y_prev, stages
+
+
+def explicit_step(integrator: str, stages: int | None = None) -> Callable:
+    """``step(rate, T, dt)`` of a registered explicit integrator; ``stages`` (RKL2 only, its
+    default :data:`RKL2_STAGES`) is bound into the step."""
     if integrator not in INTEGRATORS or INTEGRATORS[integrator].implicit:
         explicit = [name for name, spec in INTEGRATORS.items() if not spec.implicit]
         raise ValueError(f"unknown explicit integrator {integrator!r}; known: "
                          f"{', '.join(explicit)}")
+    if integrator != "rkl2":
+        if stages is not None:
+            raise ValueError(f"stages apply to integrator 'rkl2' only, not {integrator!r}")
+        return INTEGRATORS[integrator].step
+    stages = RKL2_STAGES if stages is None else stages
+    _check_stages(stages)
+
+    def step(rate, T, dt):
+        return rkl2_step(rate, T, dt, stages)
+    return step
+
+
+def march(rate: Rate, T0: np.ndarray, t_end: float, dt: float, *, integrator: str = "euler",
+          bound: float = 1.0, blowup: float = 1e6, samples: int = 50,
+          stages: int | None = None) -> March:
+    """Advance ``T0`` to ``t_end`` with steps of at most ``dt``.
+
+    A run whose max |T| exceeds ``blowup * bound`` is stopped and marked diverged (before the
+    numbers overflow); ``growth_history`` samples (t, max|T|) about ``samples`` times;
+    ``stages`` for RKL2.
+    """
+    step = explicit_step(integrator, stages)
     if not (dt > 0 and np.isfinite(dt)):
         raise ValueError(f"time step must be positive and finite, got {dt!r}")
     if not (t_end > 0 and np.isfinite(t_end)):
         raise ValueError(f"end time must be positive and finite, got {t_end!r}")
-    step = INTEGRATORS[integrator].step
     n_steps = int(np.ceil(t_end / dt * (1.0 - 1e-12)))
     dt = t_end / n_steps
     every = max(1, n_steps // samples)

@@ -10,8 +10,8 @@ import numpy as np
 
 from sphverify.sph.kernels import get_kernel
 from sphverify.stability.limits import amplification, eigen_limit, gershgorin_limit, measured_limit
-from sphverify.stability.particles import OPERATORS, operator_matrix, particle_set
-from sphverify.stability.regions import explicit_integrators, real_interval
+from sphverify.stability.particles import OPERATORS, SELF_ADJOINT, operator_matrix, particle_set
+from sphverify.stability.regions import explicit_integrators, real_interval, stability_polynomial
 from sphverify.stability.symbols import max_rate
 
 __all__ = ["StabilityLimits", "stability_limits", "symbol_limit"]
@@ -40,26 +40,28 @@ class StabilityLimits:
     measured: float
     gershgorin: float
     amplification: float = float("nan")
+    stages: int | None = None
 
     def as_dict(self) -> dict:
         return asdict(self)
 
 
 def _symbol_operator(operator: str) -> str:
-    return "double-sum" if operator == "double-sum" else "brookshaw"
+    # at uniform density the two double summations are the same operator: one symbol
+    return "double-sum" if operator.startswith("double") else "brookshaw"
 
 
 @lru_cache(maxsize=256)
 def symbol_limit(*, kernel="cubic", dim=1, h_factor=1.5, integrator="modified-euler",
-                 operator="brookshaw", symbol="lattice") -> float:
+                 operator="brookshaw", symbol="lattice", stages=None) -> float:
     """:math:`\\beta/\\max|\\lambda|` from a symbol (real, non-positive: both symbols are);
     cached, being a pure function of its arguments."""
     rate, _ = max_rate(kernel=kernel, dim=dim, h_factor=h_factor,
                        operator=_symbol_operator(operator), symbol=symbol)
-    return float(real_interval(integrator) / rate)
+    return float(real_interval(integrator, stages) / rate)
 
 
-def _check(kernel, dim, h_factor, integrator, operator):
+def _check(kernel, dim, h_factor, integrator, operator, stages):
     kern = get_kernel(kernel)
     if dim not in (1, 2, 3):
         raise ValueError(f"dimension must be 1, 2 or 3, got {dim!r}")
@@ -71,26 +73,28 @@ def _check(kernel, dim, h_factor, integrator, operator):
                          f"{', '.join(explicit_integrators())}")
     if operator not in OPERATORS:
         raise ValueError(f"unknown operator {operator!r}; known: {', '.join(OPERATORS)}")
+    stability_polynomial(integrator, stages)  # names a bad number of stages
 
 
 def stability_limits(*, kernel="cubic", dim=1, h_factor=1.5, integrator="modified-euler",
                      placement="lattice", n=64, operator="brookshaw", jitter=0.3, seed=0,
-                     steps=1000, measure=True, dt=None) -> StabilityLimits:
+                     steps=1000, measure=True, dt=None, stages=None) -> StabilityLimits:
     """All five limits of one case.
 
     Parameters
     ----------
     kernel, dim, h_factor : the kernel, the dimension, :math:`h/\\Delta`.
-    integrator : an explicit integrator (``euler`` or ``modified-euler``).
+    integrator : an explicit integrator (``euler``, ``modified-euler`` or ``rkl2``).
     placement : ``lattice``, ``jitter``, ``frac`` (1D) or ``glass`` (3D),
         :func:`sphverify.stability.particles.particle_set`; ``n`` per axis; ``jitter`` in spacings; ``seed`` for the jitter, glass and perturbation.
-    operator : ``brookshaw``, ``brookshaw-harmonic`` or ``double-sum``.
+    operator : ``brookshaw``, ``brookshaw-harmonic``, ``double-sum`` or ``double-adjoint``.
     steps : steps per marched run of the measured limit and of the amplification;
         ``measure=False`` skips the measured limit (NaN).
+    stages : RKL2's number of stages (None: its default; other integrators take none).
     dt : optionally, a step (in :math:`\\Delta^2/\\kappa`) whose ``amplification`` over
         ``steps`` steps is returned too (NaN when not given).
     """
-    _check(kernel, dim, h_factor, integrator, operator)
+    _check(kernel, dim, h_factor, integrator, operator, stages)
     if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
         raise ValueError(f"steps must be a positive integer, got {steps!r}")
     if dt is not None and not (dt > 0 and np.isfinite(dt)):
@@ -99,14 +103,16 @@ def stability_limits(*, kernel="cubic", dim=1, h_factor=1.5, integrator="modifie
     A, m = operator_matrix(pset, kernel=kernel, h_factor=h_factor, operator=operator)
     common = dict(kernel=kernel, dim=dim, h_factor=h_factor, integrator=integrator,
                   operator=operator)
-    measured = (measured_limit(A, m, integrator, steps=steps, seed=seed, rtol=1e-3)
-                if measure else float("nan"))
+    measured = (measured_limit(A, m, integrator, steps=steps, seed=seed, rtol=1e-3,
+                               stages=stages) if measure else float("nan"))
     return StabilityLimits(
         **common, placement=placement, n=pset.n,
         steps=steps if measure or dt is not None else 0,
-        continuum=symbol_limit(**common, symbol="continuum"),
-        lattice=symbol_limit(**common, symbol="lattice"),
-        eigen=eigen_limit(A, m, integrator, symmetric=operator != "double-sum"),
-        measured=measured, gershgorin=gershgorin_limit(A, integrator),
+        stages=stages,
+        continuum=symbol_limit(**common, symbol="continuum", stages=stages),
+        lattice=symbol_limit(**common, symbol="lattice", stages=stages),
+        eigen=eigen_limit(A, m, integrator, symmetric=operator in SELF_ADJOINT, stages=stages),
+        measured=measured, gershgorin=gershgorin_limit(A, integrator, stages),
         amplification=(float("nan") if dt is None else
-                       amplification(A, m, integrator, dt, steps=steps, seed=seed)))
+                       amplification(A, m, integrator, dt, steps=steps, seed=seed,
+                                     stages=stages)))

@@ -29,7 +29,7 @@ import scipy.linalg
 import scipy.sparse
 import scipy.sparse.linalg
 
-from sphverify.sph.integrate import INTEGRATORS
+from sphverify.sph.integrate import explicit_step
 from sphverify.stability.regions import explicit_integrators, real_interval, spectrum_limit
 
 __all__ = ["DENSE_MAX", "DENSE_SYMMETRIC_MAX", "spectrum", "eigen_limit", "gershgorin_limit",
@@ -72,29 +72,29 @@ def spectrum(A, m, *, symmetric: bool, dense: bool | None = None) -> np.ndarray:
     return scipy.linalg.eigvals(A.toarray())
 
 
-def eigen_limit(A, m, integrator, *, symmetric: bool) -> float:
-    """The sharp limit :math:`\\Delta t_{max}` from A's spectrum."""
-    return spectrum_limit(spectrum(A, m, symmetric=symmetric), integrator)
+def eigen_limit(A, m, integrator, *, symmetric: bool, stages: int | None = None) -> float:
+    """The sharp limit :math:`\\Delta t_{max}` from A's spectrum (``stages`` for RKL2)."""
+    return spectrum_limit(spectrum(A, m, symmetric=symmetric), integrator, stages=stages)
 
 
-def gershgorin_limit(A, integrator) -> float:
+def gershgorin_limit(A, integrator, stages: int | None = None) -> float:
     """:math:`\\beta / \\max_i \\sum_j |A_{ij}|`."""
     radius = float(np.asarray(abs(A).sum(axis=1)).max())
-    return real_interval(integrator) / radius
+    return real_interval(integrator, stages) / radius
 
 
-def _step(integrator):
+def _step(integrator, stages=None):
     if integrator not in explicit_integrators():
         raise ValueError(f"unknown explicit integrator {integrator!r}; known: "
                          f"{', '.join(explicit_integrators())}")
-    return INTEGRATORS[integrator].step
+    return explicit_step(integrator, stages)
 
 
-def amplification(A, m, integrator, dt, *, steps=2000, seed=0) -> float:
+def amplification(A, m, integrator, dt, *, steps=2000, seed=0, stages=None) -> float:
     """:math:`\\|T_{steps}\\|_m / \\|T_0\\|_m` for a seeded random zero-mean :math:`T_0`."""
     if not (dt > 0 and np.isfinite(dt)):
         raise ValueError(f"time step must be positive and finite, got {dt!r}")
-    step = _step(integrator)
+    step = _step(integrator, stages)
     T = np.random.default_rng(seed).standard_normal(A.shape[0])
     T -= np.dot(m, T) / m.sum()  # the conserved mode (eigenvalue 0) is left out
     norm0 = np.sqrt(np.dot(m, T * T))
@@ -110,16 +110,18 @@ def amplification(A, m, integrator, dt, *, steps=2000, seed=0) -> float:
     return np.sqrt(np.dot(m, T * T)) / norm0
 
 
-def measured_limit(A, m, integrator, *, steps=2000, seed=0, rtol=1e-4, start=None) -> float:
+def measured_limit(A, m, integrator, *, steps=2000, seed=0, rtol=1e-4, start=None,
+                   stages=None) -> float:
     """Largest :math:`\\Delta t` with :func:`amplification` <= 1, by bisection to ``rtol``.
 
     The bracket is found by doubling or halving from ``start`` (default the Gershgorin limit);
     returns 0 if no step above :math:`10^{-6}` of the start keeps the amplification <= 1.
     """
-    dt = gershgorin_limit(A, integrator) if start is None else float(start)
+    dt = gershgorin_limit(A, integrator, stages) if start is None else float(start)
 
     def stable(value):
-        return amplification(A, m, integrator, value, steps=steps, seed=seed) <= 1.0
+        return amplification(A, m, integrator, value, steps=steps, seed=seed,
+                             stages=stages) <= 1.0
 
     if stable(dt):
         lo, hi = dt, 2.0 * dt

@@ -26,11 +26,14 @@ from sphverify.sph.neighbours import find_neighbours
 from sphverify.sph.operator import conduction_operator
 from sphverify.sph.particles import GOLDEN_CONJUGATE, lattice
 
-__all__ = ["PLACEMENTS", "OPERATORS", "ParticleSet", "particle_set", "operator_matrix"]
+__all__ = ["PLACEMENTS", "OPERATORS", "SELF_ADJOINT", "ParticleSet", "particle_set", "operator_matrix"]
 
 PLACEMENTS = ("lattice", "jitter", "frac", "glass")
-#: Brookshaw's operator with either mean of k, and the double summation
-OPERATORS = ("brookshaw", "brookshaw-harmonic", "double-sum")
+#: Brookshaw's operator with either mean of k, and the two double summations (the second the
+#: differenced gradient that is the symmetric divergence's adjoint, Biriukov & Price 2019)
+OPERATORS = ("brookshaw", "brookshaw-harmonic", "double-sum", "double-adjoint")
+#: the operators that are self-adjoint in the mass inner product (a real spectrum)
+SELF_ADJOINT = ("brookshaw", "brookshaw-harmonic", "double-adjoint")
 #: particles per axis of the glass tile: n = 4 or 5 does not relax to its tolerance, and the
 #: cap keeps the tile at 24^3 = 13,824 particles (the CLI's default n = 64 would be 262,144)
 GLASS_N = (6, 24)
@@ -124,7 +127,8 @@ def operator_matrix(pset: ParticleSet, *, kernel="cubic", h_factor=1.5, operator
     :math:`(D_a)_{ij} = V_j \\partial_a W_{ij}`, :math:`(D_a)_{ii} = -\\sum_j V_j\\partial_a W_{ij}`
     (the SPH gradient, times k = 1), :math:`(B_a)_{ij} = m_j \\partial_a W_{ij}`,
     :math:`s_a = \\sum_j m_j \\partial_a W_{ij}`: the rate of
-    :func:`sphverify.sph.conduction_rate` with ``operator="double-sum"``.
+    :func:`sphverify.sph.conduction_rate` with ``operator="double-sum"``; with
+    ``"double-adjoint"`` the gradient's :math:`V_j = m_j/\\rho_j` becomes :math:`m_j/\\rho_i`.
     """
     if operator not in OPERATORS:
         raise ValueError(f"unknown operator {operator!r}; known: {', '.join(OPERATORS)}")
@@ -143,7 +147,7 @@ def operator_matrix(pset: ParticleSet, *, kernel="cubic", h_factor=1.5, operator
         rho = summation_density(x_all, m_all, h_factor, kernel=kern.name, neighbours=nl)[:n]
     rho_all = rho[source]
     fold = _fold(len(x_all), source)
-    if operator != "double-sum":
+    if operator not in ("double-sum", "double-adjoint"):
         mean = "harmonic" if operator == "brookshaw-harmonic" else "arithmetic"
         op = conduction_operator(x_all, m_all, rho_all, h_factor, kernel=kern.name, mean=mean,
                                  neighbours=nl)
@@ -155,7 +159,8 @@ def operator_matrix(pset: ParticleSet, *, kernel="cubic", h_factor=1.5, operator
     grad = kern.gradient(x_all[i] - x_all[j], h_factor)
     A = scipy.sparse.csr_matrix((n, n))
     for a in range(pset.x.shape[1]):
-        D = scipy.sparse.csr_matrix((grad[:, a] / rho_all[j], (i, source[j])), shape=(n, n))
+        weight = grad[:, a] / (rho[i] if operator == "double-adjoint" else rho_all[j])
+        D = scipy.sparse.csr_matrix((weight, (i, source[j])), shape=(n, n))
         D = D - scipy.sparse.diags(np.asarray(D.sum(axis=1)).ravel())
         B = scipy.sparse.csr_matrix((grad[:, a], (i, source[j])), shape=(n, n))
         s = np.asarray(B.sum(axis=1)).ravel()
