@@ -9,7 +9,8 @@ from sphverify.sph import ConductionOperator, conduction_rate, find_neighbours
 from sphverify.sph.kernels import KERNELS
 from sphverify.sph.particles import lattice
 
-VARIANTS = [("brookshaw", "arithmetic"), ("brookshaw", "harmonic"), ("double-sum", "arithmetic")]
+VARIANTS = [("brookshaw", "arithmetic"), ("brookshaw", "harmonic"), ("double-sum", "arithmetic"),
+            ("double-adjoint", "arithmetic")]
 
 
 def random_particles(rng, n, dim):
@@ -42,7 +43,7 @@ def test_total_energy_is_conserved(rng, dim, operator, mean):
     assert abs(np.sum(m * rate)) <= 1e-12 * np.sum(np.abs(m * rate))
 
 
-@pytest.mark.parametrize("operator", ["brookshaw", "double-sum"])
+@pytest.mark.parametrize("operator", ["brookshaw", "double-sum", "double-adjoint"])
 def test_results_do_not_depend_on_thread_count(rng, operator):
     x, m, rho, h, T, k = random_particles(rng, 3000, 3)
     nl = find_neighbours(x, h)
