@@ -24,12 +24,13 @@ from sphverify.sph.bar import solve_bar
 from sphverify.sph.bodies import ball_lattice, mass_contact, true_surface
 from sphverify.sph.glass import glass_ball
 from sphverify.sph.density import summation_density
-from sphverify.sph.integrate import INTEGRATORS
+from sphverify.sph.integrate import INTEGRATORS, RKL2_STAGES
 from sphverify.sph.kernels import kernel_names
 from sphverify.sph.neighbours import find_neighbours
 from sphverify.sph.particles import place_on_interval
 from sphverify.sph.radiating import (FLUX_AT, RadiatingBody, ball_body, march_cooling,
                                      slab_body)
+from sphverify.stability.regions import real_interval
 from sphverify.methods.star import STAR_OPTIONS, check_star_options, solve_star
 from sphverify.sph.surface import (SURFACE_FORMS, SurfaceTerm, detect_surface, lattice_flux,
                                    number_density_volume, renormalisation_eigenvalue)
@@ -46,8 +47,9 @@ _BODY = {
     "flux_at": "particle",        # particle (Brookshaw) | surface (law at the extrapolated T_s)
     "q_floor": "auto",            # q cut at this floor, rescaled (noise of disorder); auto:
                                   # 0 on a lattice, GLASS_Q_FLOOR on a glass
-    "integrator": "modified-euler",  # euler | modified-euler | backward-euler | tr-bdf2
+    "integrator": "modified-euler",  # euler | modified-euler | rkl2 | backward-euler | tr-bdf2
     "cfl": 0.4,                   # explicit: fraction of the (Gershgorin) step limit
+    "stages": RKL2_STAGES,        # rkl2: stages per super-step (limit (s^2 + s - 2)/4 Euler's)
     "steps": 64,                  # implicit: time steps to t_end (the first step's size with
                                   # time_tol)
     "time_tol": 0.0,              # tr-bdf2: steps by error estimate, local error <= time_tol
@@ -137,6 +139,8 @@ def _reset_unused(scene: Scene, options: dict) -> None:
         unused += ["cfl", "t_march"]
     elif integrator in INTEGRATORS:
         unused += ["steps", "time_tol"]
+    if integrator != "rkl2":
+        unused += ["stages"]
     if options.get("placement") in ("lattice", "uniform", "frac"):
         unused += ["seed", "jitter"]
     for key in unused:
@@ -161,6 +165,11 @@ def check_options(scene: Scene, options: dict) -> dict:
     if "jitter" in options and not (0.0 <= options["jitter"] < 0.5):
         raise ValueError(f"sph option 'jitter' must be in [0, 0.5) spacings, "
                          f"got {options['jitter']!r}")
+    if "stages" in options and not (isinstance(options["stages"], int)
+                                    and not isinstance(options["stages"], bool)
+                                    and options["stages"] >= 2):
+        raise ValueError(f"sph option 'stages' (RKL2) must be an integer >= 2, "
+                         f"got {options['stages']!r}")
     if "steps" in options and options["steps"] < 1:
         raise ValueError(f"sph option 'steps' must be at least 1, got {options['steps']!r}")
     if "ball_resolution" in options and options["ball_resolution"] < 2:
@@ -285,11 +294,14 @@ def _cooling(scene: Scene, n: int, o) -> Solution:
     start = time.perf_counter()
     body = _body(scene, n, o)
     T0 = np.full(body.n, float(p["T0"]))
+    stages = o["stages"] if o["integrator"] == "rkl2" else None
     if INTEGRATORS[o["integrator"]].implicit:
         dt = scene.t_end / o["steps"]
     else:
-        dt = body.stable_step(max(p["T0"], p["T_ext"]), o["cfl"])
-    run = march_cooling(body, T0, scene.t_end, dt, o["integrator"], tol=o["time_tol"])
+        dt = body.stable_step(max(p["T0"], p["T_ext"]), o["cfl"],
+                              interval=real_interval(o["integrator"], stages))
+    run = march_cooling(body, T0, scene.t_end, dt, o["integrator"], tol=o["time_tol"],
+                        stages=stages)
     radial = scene.kind == "sphere"
     meta = {"h": float(body.h), "particles": body.n, "dt": scene.t_end / run.steps,
             "neighbours": body.neighbours.mean_neighbours,

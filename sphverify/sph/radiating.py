@@ -31,7 +31,7 @@ from sphverify import physics
 from sphverify.march import March
 from sphverify.sph.boundary import Wall, mirror
 from sphverify.sph.implicit import Newton, SplitJacobian, march_adaptive
-from sphverify.sph.integrate import INTEGRATORS
+from sphverify.sph.integrate import INTEGRATORS, explicit_step
 from sphverify.sph.kernels import get_kernel
 from sphverify.sph.neighbours import find_neighbours
 from sphverify.sph.operator import conduction_operator
@@ -231,16 +231,19 @@ class RadiatingBody:
         """:math:`\\partial L/\\partial T_i = V_i\\,\\partial\\Lambda_i/\\partial T_i`."""
         return self.volume * self.cooling_dT(T)
 
-    def stable_step(self, T_max: float, cfl: float) -> float:
-        """:math:`\\Delta t = 2\\,\\mathrm{cfl} / \\max_i (2 A_{ii} + s_i)`: Gershgorin's bound on
-        the Jacobian (pair diagonal :math:`A_{ii}` at the hottest k, surface stiffness
-        :math:`s_i = \\partial_T\\Lambda_i/(\\rho c_v)`); Euler and Heun need
-        :math:`\\Delta t|\\lambda| \\le 2`."""
+    def stable_step(self, T_max: float, cfl: float, interval: float = 2.0) -> float:
+        """:math:`\\Delta t = \\beta\\,\\mathrm{cfl} / \\max_i (2 A_{ii} + s_i)`: Gershgorin's bound
+        on the Jacobian (pair diagonal :math:`A_{ii}` at the hottest k, surface stiffness
+        :math:`s_i = \\partial_T\\Lambda_i/(\\rho c_v)`) for an integrator stable on the real
+        interval :math:`[-\\beta, 0]` (``interval``): Euler and Heun need
+        :math:`\\Delta t|\\lambda| \\le 2`, RKL2 with s stages :math:`(s^2 + s - 2)/2`."""
+        if not (interval > 0 and np.isfinite(interval)):
+            raise ValueError(f"stability interval must be positive and finite, got {interval!r}")
         T_hot = np.full(self.op.n, T_max)
         diag = -self.op.matrix(self.conductivity(T_hot)).diagonal()[:self.n] / self.c_v
         k = self.conductivity(T_hot[:self.n]) if self.surface.law == "paper" else None
         s = self.surface.rate_dT(T_hot[:self.n], k) / (self.rho * self.c_v)
-        return 2.0 * cfl / float(np.max(2.0 * diag + s))
+        return interval * cfl / float(np.max(2.0 * diag + s))
 
 
 @numba.njit(cache=True)
@@ -324,14 +327,16 @@ def _state_jacobian(system: RadiatingBody):
 
 
 def march_cooling(system: RadiatingBody, T0: np.ndarray, t_end: float, dt: float,
-                  integrator: str = "modified-euler", tol: float = 0.0):
+                  integrator: str = "modified-euler", tol: float = 0.0,
+                  stages: int | None = None):
     """March :math:`(T, E_{rad})` to ``t_end`` with steps of at most ``dt``; with ``tol > 0``
     (``tr-bdf2`` only) the steps are chosen by TR-BDF2's error estimate, each step's local
     error in T at most ``tol`` times max |T|, starting from ``dt``
     (:func:`~sphverify.sph.implicit.march_adaptive`; its rejected steps and smallest and
     largest step are the result's ``control``).
 
-    Explicit integrators need ``dt`` below the stability limit (:meth:`RadiatingBody.stable_step`);
+    Explicit integrators need ``dt`` below the stability limit (:meth:`RadiatingBody.stable_step`;
+    ``stages`` for RKL2);
     implicit ones (:mod:`sphverify.sph.implicit`) take any ``dt`` and solve each stage by
     Newton's method on :meth:`RadiatingBody.jacobian`. Returns a :class:`~sphverify.march.March`
     with the luminosity history and the energy budget :math:`|E(t) - E(0) + E_{rad}(t)| / E(0)`.
@@ -362,8 +367,10 @@ def march_cooling(system: RadiatingBody, T0: np.ndarray, t_end: float, dt: float
         def step(state, dt):
             return spec.step(newton, state, dt)
     else:
+        explicit = explicit_step(integrator, stages)
+
         def step(state, dt):
-            return spec.step(rate, state, dt)
+            return explicit(rate, state, dt)
 
     state = np.concatenate([T0, [0.0]])
     bound = 2.0 * max(float(np.max(np.abs(T0))), system.surface.T_ext, 1e-300)
