@@ -50,6 +50,7 @@ _BODY = {
     "integrator": "modified-euler",  # euler | modified-euler | rkl2 | backward-euler | tr-bdf2
     "cfl": 0.4,                   # explicit: fraction of the (Gershgorin) step limit
     "stages": RKL2_STAGES,        # rkl2: stages per super-step (limit (s^2 + s - 2)/4 Euler's)
+    "allow_unstable": False,      # explicit: march with a cfl above the sharp limit, on purpose
     "steps": 64,                  # implicit: time steps to t_end (the first step's size with
                                   # time_tol)
     "time_tol": 0.0,              # tr-bdf2: steps by error estimate, local error <= time_tol
@@ -141,6 +142,8 @@ def _reset_unused(scene: Scene, options: dict) -> None:
         unused += ["steps", "time_tol"]
     if integrator != "rkl2":
         unused += ["stages"]
+    if integrator in INTEGRATORS and INTEGRATORS[integrator].implicit and scene.kind != "bar":
+        unused += ["allow_unstable"]
     if options.get("placement") in ("lattice", "uniform", "frac"):
         unused += ["seed", "jitter"]
     for key in unused:
@@ -289,6 +292,23 @@ def _body(scene: Scene, n: int, o) -> RadiatingBody:
     return ball_body(x, d, curvature=o["curvature"] == "ball", **common)
 
 
+def _explicit_step(body: RadiatingBody, T_max: float, o, stages) -> float:
+    """``cfl`` times Gershgorin's step (:meth:`RadiatingBody.stable_step`), which with
+    cfl <= 1 is below the sharp limit whatever the particles (Gershgorin's discs contain the
+    spectrum). A cfl above 1 is checked against the sharp limit of the Jacobian at the hottest
+    state (:meth:`RadiatingBody.sharp_step`) and refused beyond it unless ``allow_unstable``."""
+    interval = real_interval(o["integrator"], stages)
+    dt = body.stable_step(T_max, o["cfl"], interval=interval)
+    if o["cfl"] > 1.0 and not o["allow_unstable"]:
+        sharp = body.sharp_step(T_max, interval=interval)
+        if dt > sharp * (1.0 + 1e-9):
+            raise ValueError(f"explicit time step {dt:.6g} (cfl = {o['cfl']!r}) exceeds the "
+                             f"sharp limit {sharp:.6g} of these particles (beta/|lambda|max of "
+                             f"the Jacobian at T = {T_max:g}, {o['integrator']}); set sph "
+                             "option allow_unstable=true to march beyond it")
+    return dt
+
+
 def _cooling(scene: Scene, n: int, o) -> Solution:
     p = scene.params
     start = time.perf_counter()
@@ -298,8 +318,7 @@ def _cooling(scene: Scene, n: int, o) -> Solution:
     if INTEGRATORS[o["integrator"]].implicit:
         dt = scene.t_end / o["steps"]
     else:
-        dt = body.stable_step(max(p["T0"], p["T_ext"]), o["cfl"],
-                              interval=real_interval(o["integrator"], stages))
+        dt = _explicit_step(body, max(p["T0"], p["T_ext"]), o, stages)
     run = march_cooling(body, T0, scene.t_end, dt, o["integrator"], tol=o["time_tol"],
                         stages=stages)
     radial = scene.kind == "sphere"

@@ -5,7 +5,13 @@ prediction (the paper's integral over the first Brillouin zone), the exact latti
 eigen-limit of the assembled operator, the limit measured by bisection on marched runs, and
 Gershgorin's bound, all as :math:`\\Delta t_{max}\\kappa/\\Delta^2`
 (:mod:`sphverify.stability`); then the double summation against Brookshaw's operator, the
-continuum prediction's error against h/spacing, and the paper's claims judged from the numbers.
+continuum prediction's error against h/spacing, and the paper's claims judged from the numbers;
+the adjoint double summation (Biriukov & Price 2019) beside the other two, and RKL2
+super-time-stepping (Meyer, Balsara & Aslam 2014): its limits and its cost against Euler.
+
+The newer parts are data computed by functions (``adjoint_rows``, ``rkl2_limit_rows``,
+``rkl2_cost_rows``: lists of plain dicts) and rendered separately (``render_*``), so that the
+numbers can be stored and the text rebuilt without recomputing them.
 """
 
 from __future__ import annotations
@@ -16,7 +22,9 @@ from pathlib import Path
 import numpy as np
 from scipy import integrate
 
+from sphverify.methods import solve
 from sphverify.report.render import table
+from sphverify.scene import make_scene
 from sphverify.sph.density import summation_density
 from sphverify.sph.kernels import get_kernel, kernel_names
 from sphverify.stability import (eigen_limit, gershgorin_limit, max_rate, measured_limit,
@@ -24,6 +32,7 @@ from sphverify.stability import (eigen_limit, gershgorin_limit, max_rate, measur
                                  symbol_limit)
 from sphverify.stability.contact import contact_error
 from sphverify.stability.regions import explicit_integrators
+from sphverify.verify import errors_against
 
 __all__ = ["stability_section"]
 
@@ -38,6 +47,10 @@ def _f(value: float) -> str:
     return f"{value:.4f}"
 
 
+#: RKL2's stages in the section's tables
+RKL2_STAGES = (4, 10, 20)
+
+
 def _limits_table(kernels, integrators, quick, steps):
     rows, worst = [], 0.0
     for kernel in kernels:
@@ -49,6 +62,8 @@ def _limits_table(kernels, integrators, quick, steps):
             pset = particle_set(placement, n, dim)
             A, m = operator_matrix(pset, kernel=kernel, h_factor=H_FACTOR)
             for integrator in integrators:
+                if integrator == "rkl2":
+                    continue  # its own table (the limit depends on its stages)
                 sym = dict(kernel=kernel, dim=dim, h_factor=H_FACTOR, integrator=integrator)
                 eigen = eigen_limit(A, m, integrator, symmetric=True)
                 measured = measured_limit(A, m, integrator, steps=steps, rtol=1e-3)
@@ -80,9 +95,119 @@ def _double_sum_table(cases, steps):
         rows.append([kernel, dim, placement, pset.n, _f(b_eigen), _f(b_measured), _f(d_eigen),
                      _f(d_measured), f"{d_real:.1e}", f"{d_measured / b_measured:.2f}"])
     header = ["kernel", "d", "placement", "N", "Brookshaw eigen", "Brookshaw measured",
-              "double-sum eigen", "double-sum measured", "double-sum max Re(lambda)/|lambda|",
+              "double-sum eigen", "double-sum measured", "double-sum max Re(lambda)/abs(lambda)",
               "double-sum/Brookshaw (measured)"]
     return table(header, rows), growing
+
+
+def adjoint_rows(cases, steps) -> list[dict]:
+    """Per (kernel, placement, d, n): each operator's eigen-limit and measured limit (Heun) and
+    its max Re(lambda)/|lambda|; the adjoint pair's matrix is checked self-adjoint."""
+    rows = []
+    for kernel, placement, dim, n in cases:
+        pset = particle_set(placement, n, dim)
+        row = {"kernel": kernel, "placement": placement, "dim": dim, "n": pset.n}
+        for operator in ("brookshaw", "double-sum", "double-adjoint"):
+            A, m = operator_matrix(pset, kernel=kernel, h_factor=H_FACTOR, operator=operator)
+            eig = spectrum(A, m, symmetric=operator != "double-sum", dense=True)
+            row[operator] = {"eigen": spectrum_limit(eig, "modified-euler"),
+                             "measured": measured_limit(A, m, "modified-euler", steps=steps,
+                                                        rtol=1e-3),
+                             "max_real": float(eig.real.max() / abs(eig).max())}
+        rows.append(row)
+    return rows
+
+
+def render_adjoint(rows) -> str:
+    body = []
+    for r in rows:
+        b, d, a = r["brookshaw"], r["double-sum"], r["double-adjoint"]
+        body.append([r["kernel"], r["dim"], r["placement"], r["n"], _f(b["eigen"]),
+                     _f(d["eigen"]), f"{d['max_real']:.1e}", _f(a["eigen"]), _f(a["measured"]),
+                     f"{a['max_real']:.1e}", f"{a['eigen'] / b['eigen']:.2f}"])
+    header = ["kernel", "d", "placement", "N", "Brookshaw eigen", "double-sum eigen",
+              "double-sum max Re/abs(lambda)", "adjoint eigen", "adjoint measured",
+              "adjoint max Re/abs(lambda)", "adjoint/Brookshaw"]
+    return table(header, body)
+
+
+def adjoint_bar_rows(ns) -> list[dict]:
+    """bar-steady's L2 error over ``ns`` per operator, on uniform and frac particles."""
+    scene = make_scene("bar-steady")
+    rows = []
+    for placement in ("uniform", "frac"):
+        for operator in ("brookshaw", "double-sum", "double-adjoint"):
+            errors, real = [], float("nan")
+            for n in ns:
+                run = solve(scene, "sph", n, {"operator": operator, "placement": placement})
+                errors.append(errors_against(run, exact=scene.exact)["l2"])
+                real = run.meta.get("max_real_eigenvalue", float("nan"))
+            rows.append({"placement": placement, "operator": operator, "n": list(ns),
+                         "l2": errors, "max_real_eigenvalue": real})
+    return rows
+
+
+def render_adjoint_bar(rows) -> str:
+    ns = rows[0]["n"]
+    body = [[r["placement"], r["operator"]] + [f"{e:.2e}" for e in r["l2"]]
+            + [f"{np.polyfit(np.log(ns), np.log(r['l2']), 1)[0]:+.2f}",
+               "steady solve" if not np.isfinite(r["max_real_eigenvalue"])
+               else f"{r['max_real_eigenvalue']:+.1e}"] for r in rows]
+    return table(["placement", "operator"] + [f"L2 N={n}" for n in ns]
+                 + ["slope", f"max Re(lambda) at N={ns[-1]}"], body)
+
+
+def rkl2_limit_rows(cases, stages, steps) -> list[dict]:
+    """RKL2's eigen-limit (over forward Euler's), measured limit, per set and stage count."""
+    rows = []
+    for placement, dim, n in cases:
+        A, m = operator_matrix(particle_set(placement, n, dim), kernel="cubic",
+                               h_factor=H_FACTOR)
+        euler = eigen_limit(A, m, "euler", symmetric=True)
+        for s in stages:
+            eigen = eigen_limit(A, m, "rkl2", symmetric=True, stages=s)
+            rows.append({"placement": placement, "dim": dim, "n": A.shape[0], "stages": s,
+                         "eigen": eigen, "euler": euler,
+                         "measured": measured_limit(A, m, "rkl2", steps=steps, rtol=1e-3,
+                                                    stages=s)})
+    return rows
+
+
+def render_rkl2_limits(rows) -> str:
+    body = [[r["placement"], r["dim"], r["n"], r["stages"], _f(r["eigen"]),
+             f"{r['eigen'] / r['euler']:.3f}", f"{(r['stages'] ** 2 + r['stages'] - 2) / 4:.3f}",
+             _f(r["measured"]), f"{r['measured'] / r['eigen']:.4f}"] for r in rows]
+    return table(["placement", "d", "N", "stages s", "eigen", "eigen / Euler's",
+                  "(s^2+s-2)/4", "measured", "measured/eigen"], body)
+
+
+def rkl2_cost_rows(ns, stages) -> list[dict]:
+    """slab-robin (SPH) with Euler, Heun and RKL2 at cfl 0.4 of each one's Gershgorin step:
+    steps, rate evaluations, wall time, the time error against Heun at 1/16 of its step on
+    the same particles, and the L2 error against the eigen-series."""
+    scene = make_scene("slab-robin")
+    rows = []
+    for n in ns:
+        ref = solve(scene, "sph", n, {"integrator": "modified-euler", "cfl": 0.025}).fields["T"]
+        runs = [("euler", None), ("modified-euler", None)] + [("rkl2", s) for s in stages]
+        for integrator, s in runs:
+            options = {"integrator": integrator, **({"stages": s} if s else {})}
+            run = solve(scene, "sph", n, options)
+            per_step = s or (2 if integrator == "modified-euler" else 1)
+            rows.append({"n": n, "integrator": integrator, "stages": s, "steps": run.cost.steps,
+                         "evaluations": run.cost.steps * per_step, "wall_s": run.cost.wall_s,
+                         "time_error": float(np.linalg.norm(run.fields["T"] - ref)
+                                             / np.linalg.norm(ref)),
+                         "l2": errors_against(run, exact=scene.exact)["l2"]})
+    return rows
+
+
+def render_rkl2_cost(rows) -> str:
+    body = [[r["n"], r["integrator"] + (f" s={r['stages']}" if r["stages"] else ""), r["steps"],
+             r["evaluations"], f"{r['wall_s']:.3f}", f"{r['time_error']:.2e}",
+             f"{r['l2']:.4e}"] for r in rows]
+    return table(["N", "integrator", "steps", "rate evaluations", "wall (s)",
+                  "time error (rel. L2)", "L2 vs exact"], body)
 
 
 def _convergence_table(dims):
@@ -202,6 +327,33 @@ def stability_section(outdir: Path, quick: bool) -> str:
            "part above 1e-10 of the spectral radius means the operator itself grows (eigen "
            "limit 0), though the measured runs may be too short to see it.", "",
            ds_table, ""]
+    adjoint_cases = [(k, p, 1, 64) for k in ("cubic", "gaussian") for p in ("jitter", "frac")]
+    if not quick:
+        adjoint_cases += [("cubic", "jitter", 2, 16), ("cubic", "glass", 3, 8)]
+    md += ["### The adjoint double summation (Biriukov & Price 2019)", "",
+           "The differenced gradient (1/rho_i) sum_j m_j (T_j - T_i) grad W_ij is the negative "
+           "adjoint of the symmetric divergence in the mass inner product, so the operator is "
+           "-D* K D: self-adjoint and non-positive on any particle set "
+           "(`sphverify/sph/conduction.py`). The first double summation weights the gradient "
+           "by m_j/rho_j instead. Heun's limits, dt kappa/spacing^2; all eigenvalues dense.", "",
+           render_adjoint(adjoint_rows(adjoint_cases, steps)), ""]
+    if not quick:
+        md += ["bar-steady (marched with Heun to t = 1.5; Brookshaw's steady solve), L2 error:",
+               "", render_adjoint_bar(adjoint_bar_rows((25, 50, 100))), "",
+               "Stable is not accurate: the adjoint pair never grows, but its slowest modes on "
+               "disordered particles are nearly undamped (|lambda| ~ 1e-3 against pi^2), the "
+               "source drives them far from the answer, and on uniform particles it shares the "
+               "first double summation's odd-even zero mode and first-order error.", ""]
+    rkl2_sets = [("frac", 1, 64), ("jitter", 2, 16)] + ([] if quick else [("glass", 3, 8)])
+    md += ["### RKL2 super-time-stepping (Meyer, Balsara & Aslam 2014)", "",
+           "s stages per step, second order, stable on the real interval "
+           "[-(s^2 + s - 2)/2, 0] (exactly for even s; a little beyond for odd s), i.e. "
+           "(s^2 + s - 2)/4 forward-Euler steps; Brookshaw's operator, cubic, h = 1.5 spacings; "
+           f"measured by bisection with {steps} steps.", "",
+           render_rkl2_limits(rkl2_limit_rows(rkl2_sets, RKL2_STAGES, steps)), "",
+           "Cost at equal accuracy, slab-robin with SPH on fixed particles (wall times on a "
+           "shared machine):", "",
+           render_rkl2_cost(rkl2_cost_rows((32,) if quick else (64, 128), RKL2_STAGES)), ""]
     md += ["### Continuum prediction against the lattice symbol (% error of the limit)", "",
            _convergence_table((1,) if quick else (1, 2, 3)), ""]
     rows = [[n, f"{contact_error(n, 1e6):.3e}", f"{contact_error(n, 1e6, mean='harmonic'):.3e}"]

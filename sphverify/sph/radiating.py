@@ -26,6 +26,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 from scipy import sparse
+from scipy.sparse import linalg as splinalg
 
 from sphverify import physics
 from sphverify.march import March
@@ -244,6 +245,27 @@ class RadiatingBody:
         k = self.conductivity(T_hot[:self.n]) if self.surface.law == "paper" else None
         s = self.surface.rate_dT(T_hot[:self.n], k) / (self.rho * self.c_v)
         return interval * cfl / float(np.max(2.0 * diag + s))
+
+    def sharp_step(self, T_max: float, interval: float = 2.0) -> float:
+        """:math:`\\beta/|\\lambda|_{max}` of the Jacobian at the uniform state
+        :math:`T = T_{max}` (the hottest state, where :meth:`stable_step` takes its bound too):
+        the conduction's spectrum widened by the surface's stiffness
+        :math:`\\partial_T(q\\sigma T^4)/(\\rho c_v h) = 4 q\\sigma T^3/(\\rho c_v h)` on the surface
+        particles' diagonal. It is the sharp limit on a real spectrum (a symmetric Jacobian);
+        on a complex one a step above it is certainly unstable for Euler. All eigenvalues
+        (dense) up to 2000 particles, ARPACK's largest in magnitude beyond."""
+        if not (interval > 0 and np.isfinite(interval)):
+            raise ValueError(f"stability interval must be positive and finite, got {interval!r}")
+        J = self.jacobian(np.full(self.n, float(T_max)))
+        if self.n <= 2000:
+            radius = float(np.abs(np.linalg.eigvals(J.toarray())).max())
+        elif self.symmetric:
+            radius = float(np.abs(splinalg.eigsh(J, k=1, which="LM", tol=1e-8,
+                                                 return_eigenvectors=False)).max())
+        else:
+            radius = float(np.abs(splinalg.eigs(J, k=1, which="LM", tol=1e-8,
+                                                return_eigenvectors=False)).max())
+        return interval / radius
 
 
 @numba.njit(cache=True)
