@@ -257,3 +257,17 @@ def test_cubic_at_h_equal_spacing_is_the_three_point_stencil():
                           h_factor=1.0) == pytest.approx(-4.0, abs=1e-12)
     assert symbol_limit(kernel="cubic", dim=1, h_factor=1.0,
                         integrator="euler") == pytest.approx(0.5, abs=1e-12)
+
+
+@pytest.mark.parametrize("integrator", EXPLICIT)
+def test_smallest_set_has_finite_positive_limits(integrator):
+    # N = 8 (a periodic 1D lattice of 8, the smallest of benchmarks/bench_particle_number.py):
+    # its box of 8 spacings still holds the cubic's reach of 3 spacings, the zone's edge
+    # k = pi/spacing is one of its 8 waves, and every limit is a finite positive number with
+    # Gershgorin safe and the measured limit within the 2 % target of the eigen-limit
+    limits = stability_limits(kernel="cubic", dim=1, h_factor=1.5, integrator=integrator,
+                              placement="lattice", n=8, steps=1000)
+    values = [limits.continuum, limits.lattice, limits.eigen, limits.measured, limits.gershgorin]
+    assert all(np.isfinite(v) and v > 0 for v in values)
+    assert limits.gershgorin <= limits.eigen
+    assert 1 - 1e-3 <= limits.measured / limits.eigen <= 1.02
