@@ -6,9 +6,10 @@ images and summation density (`sphverify.stability.operator_matrix`, timed). Pri
 times, the bytes of the operator's CSR arrays (data, indices, indptr), the peak resident set
 of the process so far (`resource.getrusage`, a high-water mark: it only grows along the
 table), and the eigen-limit dt kappa/spacing^2 of modified Euler (ARPACK's largest eigenvalue
-of the mass-symmetrised operator) up to ``--eigen-max`` particles (on a lattice the top of
-the spectrum is clustered and ARPACK converges slowly: N = 32768 in 1D took over 4 minutes). The 3D series starts at
-4^3: a periodic box of 2 or 3 spacings is smaller than the operator's reach (3 spacings).
+of the mass-symmetrised operator) up to ``--eigen-max`` particles (on a lattice the
+top of the spectrum is clustered and ARPACK converges slowly: N = 32768 in 1D took over 4
+minutes). The 3D series starts at 4^3: a periodic box of 2 or 3 spacings is smaller than
+the operator's reach (3 spacings).
 
     NUMBA_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python benchmarks/bench_particle_number.py \\
         [--max-n 1000000] [--eigen-max 5000] [--dims 1 3]

@@ -20,9 +20,10 @@ The double summation takes an SPH gradient for the flux, then an SPH divergence:
     \\dot u_i = \\sum_j m_j \\left(\\frac{G_i}{\\rho_i^2} + \\frac{G_j}{\\rho_j^2}\\right)\\cdot
     \\nabla_i W_{ij}.
 
-The *adjoint* double summation (``"double-adjoint"``; Biriukov & Price 2019, "Stable anisotropic
-heat conduction in smoothed particle hydrodynamics", MNRAS 483, 4901, arXiv:1812.04006: two
-first derivatives, alternating the differenced and the symmetric SPH operators) takes the differenced gradient with the density of particle i,
+The *adjoint* double summation (``"double-adjoint"``; Biriukov & Price 2019, "Stable
+anisotropic heat conduction in smoothed particle hydrodynamics", MNRAS 483, 4901,
+arXiv:1812.04006: two first derivatives, alternating the differenced and the symmetric SPH
+operators) takes the differenced gradient with the density of particle i,
 
 .. math::
 
@@ -31,8 +32,8 @@ first derivatives, alternating the differenced and the symmetric SPH operators) 
     \\nabla_i W_{ij}.
 
 Why the density of i: write the differenced gradient as a matrix,
-:math:`(\\mathsf D_a T)_i = \\rho_i^{-1}\\sum_j m_j (T_j - T_i)\\,\\partial_a W_{ij}`. Its adjoint in
-the mass inner product :math:`\\langle u, v\\rangle = \\sum_i m_i u_i v_i` is, with
+:math:`(\\mathsf D_a T)_i = \\rho_i^{-1}\\sum_j m_j (T_j - T_i)\\,\\partial_a W_{ij}`. Its
+adjoint in the mass inner product :math:`\\langle u, v\\rangle = \\sum_i m_i u_i v_i` is, with
 :math:`\\nabla_j W_{ji} = -\\nabla_i W_{ij}`,
 
 .. math::
@@ -40,17 +41,19 @@ the mass inner product :math:`\\langle u, v\\rangle = \\sum_i m_i u_i v_i` is, w
     (\\mathsf D_a^* F)_i = -\\sum_j m_j \\left(\\frac{F_i}{\\rho_i} + \\frac{F_j}{\\rho_j}\\right)
         \\partial_a W_{ij},
 
-so with :math:`F = G/\\rho = (k/\\rho)\\,\\mathsf D T` the symmetric divergence above is :math:`-\\mathsf D^* (k/\\rho)\\,
-\\mathsf D`: the rate is :math:`\\dot u = -\\mathsf D^*\\mathsf K\\mathsf D\\,T` with
-:math:`\\mathsf K = \\mathrm{diag}(k/\\rho) > 0`, self-adjoint and non-positive in the mass inner
-product on *any* particle set: a real spectrum in :math:`(-\\infty, 0]`, nothing grows, and the
-energy :math:`\\sum_i m_i T_i^2` decays as :math:`-\\sum_i m_i (k_i/\\rho_i)|(\\mathsf D T)_i|^2`; and
+so with :math:`F = G/\\rho = (k/\\rho)\\,\\mathsf D T` the symmetric divergence above is
+:math:`-\\mathsf D^* (k/\\rho)\\,\\mathsf D`: the rate is
+:math:`\\dot u = -\\mathsf D^*\\mathsf K\\mathsf D\\,T` with
+:math:`\\mathsf K = \\mathrm{diag}(k/\\rho) > 0`, self-adjoint and non-positive in the mass
+inner product on *any* particle set: a real spectrum in :math:`(-\\infty, 0]`, nothing grows,
+and the energy :math:`\\sum_i m_i T_i^2` decays as
+:math:`-\\sum_i m_i (k_i/\\rho_i)|(\\mathsf D T)_i|^2`; and
 :math:`\\sum_i m_i \\dot u_i = -\\langle \\mathsf D 1, \\mathsf K \\mathsf D T\\rangle = 0`
-(the differenced gradient of a constant vanishes): heat is conserved. The
-first double summation weights the gradient by :math:`V_j = m_j/\\rho_j` instead; the two are
-the same at uniform density, but off it the first is not the divergence's adjoint, and its
-spectrum leaves the real axis (and on disordered particles into the right half-plane: it grows). Both share
-the double summation's defect: the differenced gradient of the odd-even pattern on a
+(the differenced gradient of a constant vanishes): heat is conserved. The first double
+summation weights the gradient by :math:`V_j = m_j/\\rho_j` instead; the two are the same at
+uniform density, but off it the first is not the divergence's adjoint, and its spectrum
+leaves the real axis (and on disordered particles into the right half-plane: it grows). Both
+share the double summation's defect: the differenced gradient of the odd-even pattern on a
 lattice vanishes, so the shortest wave is not damped.
 
 All exist as jitted loops (serial and parallel, two separately decorated functions sharing one

@@ -250,8 +250,8 @@ class RadiatingBody:
         """:math:`\\beta/|\\lambda|_{max}` of the Jacobian at the uniform state
         :math:`T = T_{max}` (the hottest state, where :meth:`stable_step` takes its bound too):
         the conduction's spectrum widened by the surface's stiffness
-        :math:`\\partial_T(q\\sigma T^4)/(\\rho c_v h) = 4 q\\sigma T^3/(\\rho c_v h)` on the surface
-        particles' diagonal. It is the sharp limit on a real spectrum (a symmetric Jacobian);
+        :math:`\\partial_T(q\\sigma T^4)/(\\rho c_v h) = 4 q\\sigma T^3/(\\rho c_v h)` on the
+        surface particles' diagonal. It is the sharp limit on a real spectrum (a symmetric Jacobian);
         on a complex one a step above it is certainly unstable for Euler. All eigenvalues
         (dense) up to 2000 particles, ARPACK's largest in magnitude beyond."""
         if not (interval > 0 and np.isfinite(interval)):

@@ -26,7 +26,8 @@ from sphverify.sph.neighbours import find_neighbours
 from sphverify.sph.operator import conduction_operator
 from sphverify.sph.particles import GOLDEN_CONJUGATE, lattice
 
-__all__ = ["PLACEMENTS", "OPERATORS", "SELF_ADJOINT", "ParticleSet", "particle_set", "operator_matrix"]
+__all__ = ["PLACEMENTS", "OPERATORS", "SELF_ADJOINT", "ParticleSet", "particle_set",
+           "operator_matrix"]
 
 PLACEMENTS = ("lattice", "jitter", "frac", "glass")
 #: Brookshaw's operator with either mean of k, and the two double summations (the second the
