@@ -12,6 +12,10 @@ Sections (``--only`` picks some):
   steady solve for Brookshaw). About 20 minutes to N = 200 on one thread.
 - ``rkl2-limits``: RKL2's eigen-limit over forward Euler's against the formula
   (s^2 + s - 2)/4, and the measured limit over the eigen-limit.
+- ``implicit``: slab-radiative (SPH) with Heun at its largest stable step (the sharp limit
+  of the Jacobian at T0, ``RadiatingBody.sharp_step``) against TR-BDF2 with 2, 4, 8, ...
+  fixed steps until its time error (against Heun at 1/20 of Gershgorin's step) is no larger
+  than Heun's: steps (and Heun's rate evaluations), wall time.
 - ``rkl2-cost``: slab-robin (SPH, fixed particles) with Euler, Heun (cfl 0.4 of their
   Gershgorin step) and RKL2 (the same fraction of its own): steps, rate evaluations, wall
   time, the time error (L2 against Heun at 1/16 of the step on the same particles, relative)
@@ -37,7 +41,7 @@ from sphverify.stability import (eigen_limit, measured_limit, operator_matrix, p
                                  spectrum, spectrum_limit)
 from sphverify.verify import errors_against, fit_order
 
-SECTIONS = ("adjoint", "bar", "rkl2-limits", "rkl2-cost")
+SECTIONS = ("adjoint", "bar", "rkl2-limits", "rkl2-cost", "implicit")
 OPERATORS = ("brookshaw", "double-sum", "double-adjoint")
 
 
@@ -115,6 +119,38 @@ def rkl2_cost(ns=(64, 128), stages=(4, 10, 20)):
                   f"{time_error:.2e}  L2 vs exact {space:.4e}")
 
 
+def implicit(ns=(32, 64)):
+    from sphverify.methods import resolve_options
+    from sphverify.methods.sph import _body
+    print("## slab-radiative, SPH: Heun at its sharp limit against TR-BDF2 at equal time error")
+    scene = make_scene("slab-radiative")
+    for n in ns:
+        ref = solve(scene, "sph", n, {"integrator": "modified-euler", "cfl": 0.05}).fields["T"]
+        body = _body(scene, n, resolve_options(scene, "sph", {}))
+        T_max = max(scene.params["T0"], scene.params["T_ext"])
+        cfl = 0.999 * body.sharp_step(T_max) / body.stable_step(T_max, 1.0)
+
+        def error(run):
+            return float(np.linalg.norm(run.fields["T"] - ref) / np.linalg.norm(ref))
+
+        start = time.perf_counter()
+        heun = solve(scene, "sph", n, {"integrator": "modified-euler", "cfl": cfl})
+        wall = time.perf_counter() - start
+        target = error(heun)
+        print(f"N={n:3d} Heun cfl {cfl:.3f}: steps {heun.cost.steps:6d} evaluations "
+              f"{2 * heun.cost.steps:6d} wall {wall:.3f} s time error {target:.2e}")
+        steps = 2
+        while True:
+            start = time.perf_counter()
+            run = solve(scene, "sph", n, {"integrator": "tr-bdf2", "steps": steps})
+            wall = time.perf_counter() - start
+            e = error(run)
+            print(f"N={n:3d} TR-BDF2 steps {steps:5d} wall {wall:.3f} s time error {e:.2e}")
+            if e <= target or steps >= 4096:
+                break
+            steps *= 2
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only", nargs="+", choices=SECTIONS, default=list(SECTIONS))
@@ -126,7 +162,8 @@ def main():
         if name == "bar":
             bar(tuple(args.bar_n))
         else:
-            {"adjoint": adjoint, "rkl2-limits": rkl2_limits, "rkl2-cost": rkl2_cost}[name]()
+            {"adjoint": adjoint, "rkl2-limits": rkl2_limits, "rkl2-cost": rkl2_cost,
+             "implicit": implicit}[name]()
         print()
     print(f"load average after: {os.getloadavg()}; {time.perf_counter() - start:.0f} s")
 
