@@ -100,3 +100,13 @@ def test_sph_cooling_slab_takes_fewer_steps_at_the_same_error():
     e_heun = errors_against(heun, exact=scene.exact)["l2"]
     e_rkl2 = errors_against(rkl2, exact=scene.exact)["l2"]
     assert e_rkl2 == pytest.approx(e_heun, rel=0.01)
+
+
+def test_report_rows_are_data_and_render_as_tables():
+    # the report section's RKL2 limits: plain numbers first (the eigen-limit is the formula's
+    # 4.5 Euler limits at s = 4), then a markdown table with one cell per header column
+    from sphverify.report.stability import render_rkl2_limits, rkl2_limit_rows
+    rows = rkl2_limit_rows([("frac", 1, 32)], (4,), 300)
+    assert rows[0]["eigen"] / rows[0]["euler"] == pytest.approx(4.5, rel=1e-9)
+    lines = render_rkl2_limits(rows).splitlines()
+    assert len({line.count("|") for line in lines}) == 1 and "4.500" in lines[2]
