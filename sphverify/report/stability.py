@@ -9,8 +9,8 @@ continuum prediction's error against h/spacing, and the paper's claims judged fr
 the adjoint double summation (Biriukov & Price 2019) beside the other two, and RKL2
 super-time-stepping (Meyer, Balsara & Aslam 2014): its limits and its cost against Euler.
 
-The newer parts are data computed by functions (``adjoint_rows``, ``rkl2_limit_rows``,
-``rkl2_cost_rows``: lists of plain dicts) and rendered separately (``render_*``), so that the
+The newer parts are data computed by functions (``adjoint_rows``, ``adjoint_bar_rows``,
+``rkl2_limit_rows``, ``rkl2_cost_rows``, ``implicit_rows``: lists of plain dicts) and rendered separately (``render_*``), so that the
 numbers can be stored and the text rebuilt without recomputing them.
 """
 
@@ -210,6 +210,54 @@ def render_rkl2_cost(rows) -> str:
                   "time error (rel. L2)", "L2 vs exact"], body)
 
 
+def implicit_rows(ns, max_steps=1024) -> list[dict]:
+    """slab-radiative (SPH): Heun at its largest stable step (0.999 of the sharp limit of the
+    Jacobian at T0) against TR-BDF2 with 2, 4, 8, ... fixed steps until its time error (the
+    relative L2 distance to Heun at 1/20 of Gershgorin's step) is no larger than Heun's."""
+    from sphverify.methods import resolve_options
+    from sphverify.methods.sph import _body
+
+    scene = make_scene("slab-radiative")
+    rows = []
+    for n in ns:
+        ref = solve(scene, "sph", n, {"integrator": "modified-euler", "cfl": 0.05}).fields["T"]
+        body = _body(scene, n, resolve_options(scene, "sph", {}))
+        T_max = max(scene.params["T0"], scene.params["T_ext"])
+        cfl = 0.999 * body.sharp_step(T_max) / body.stable_step(T_max, 1.0)
+
+        def time_error(run):
+            return float(np.linalg.norm(run.fields["T"] - ref) / np.linalg.norm(ref))
+
+        heun = solve(scene, "sph", n, {"integrator": "modified-euler", "cfl": cfl})
+        target, steps = time_error(heun), 2
+        row = {"n": n, "cfl": cfl, "explicit_steps": heun.cost.steps,
+               "explicit_wall_s": heun.cost.wall_s, "explicit_error": target, "implicit": []}
+        while True:
+            run = solve(scene, "sph", n, {"integrator": "tr-bdf2", "steps": steps})
+            row["implicit"].append({"steps": steps, "wall_s": run.cost.wall_s,
+                                    "error": time_error(run)})
+            if row["implicit"][-1]["error"] <= target or steps >= max_steps:
+                break
+            steps *= 2
+        rows.append(row)
+    return rows
+
+
+def render_implicit(rows) -> str:
+    body = []
+    for r in rows:
+        equal = r["implicit"][-1]
+        cheap = next(i for i in r["implicit"] if i["steps"] == 8) if any(
+            i["steps"] == 8 for i in r["implicit"]) else r["implicit"][0]
+        body.append([r["n"], f"{r['cfl']:.3f}", r["explicit_steps"],
+                     f"{r['explicit_wall_s']:.3f}", f"{r['explicit_error']:.1e}",
+                     equal["steps"], f"{equal['wall_s']:.3f}", f"{equal['error']:.1e}",
+                     cheap["steps"], f"{cheap['wall_s']:.3f}", f"{cheap['error']:.1e}"])
+    return table(["N", "Heun cfl (sharp)", "Heun steps", "Heun wall (s)", "Heun time error",
+                  "TR-BDF2 steps (equal error)", "wall (s)", "time error",
+                  "TR-BDF2 steps (few)", "wall (s)", "time error"], body)
+
+
 def _convergence_table(dims):
     ratios = (1.0, 1.5, 2.0, 3.0)
     rows = []
@@ -354,6 +402,13 @@ def stability_section(outdir: Path, quick: bool) -> str:
            "Cost at equal accuracy, slab-robin with SPH on fixed particles (wall times on a "
            "shared machine):", "",
            render_rkl2_cost(rkl2_cost_rows((32,) if quick else (64, 128), RKL2_STAGES)), ""]
+    if not quick:
+        md += ["### Explicit at its sharp limit against TR-BDF2 (slab-radiative, SPH)", "",
+               "Time errors against Heun at 1/20 of Gershgorin's step on the same particles; "
+               "TR-BDF2's fixed steps doubled until its error is no larger than Heun's (wall "
+               "times on a shared machine). The explicit limit is set by the shortest waves, "
+               "so Heun's time error there is far below what accuracy needs.", "",
+               render_implicit(implicit_rows((32, 64))), ""]
     md += ["### Continuum prediction against the lattice symbol (% error of the limit)", "",
            _convergence_table((1,) if quick else (1, 2, 3)), ""]
     rows = [[n, f"{contact_error(n, 1e6):.3e}", f"{contact_error(n, 1e6, mean='harmonic'):.3e}"]
