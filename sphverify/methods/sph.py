@@ -24,12 +24,13 @@ from sphverify.sph.bar import solve_bar
 from sphverify.sph.bodies import ball_lattice, mass_contact, true_surface
 from sphverify.sph.glass import glass_ball
 from sphverify.sph.density import summation_density
-from sphverify.sph.integrate import INTEGRATORS
+from sphverify.sph.integrate import INTEGRATORS, RKL2_STAGES
 from sphverify.sph.kernels import kernel_names
 from sphverify.sph.neighbours import find_neighbours
 from sphverify.sph.particles import place_on_interval
 from sphverify.sph.radiating import (FLUX_AT, RadiatingBody, ball_body, march_cooling,
                                      slab_body)
+from sphverify.stability.regions import real_interval
 from sphverify.methods.star import STAR_OPTIONS, check_star_options, solve_star
 from sphverify.sph.surface import (SURFACE_FORMS, SurfaceTerm, detect_surface, lattice_flux,
                                    number_density_volume, renormalisation_eigenvalue)
@@ -46,8 +47,10 @@ _BODY = {
     "flux_at": "particle",        # particle (Brookshaw) | surface (law at the extrapolated T_s)
     "q_floor": "auto",            # q cut at this floor, rescaled (noise of disorder); auto:
                                   # 0 on a lattice, GLASS_Q_FLOOR on a glass
-    "integrator": "modified-euler",  # euler | modified-euler | backward-euler | tr-bdf2
+    "integrator": "modified-euler",  # euler | modified-euler | rkl2 | backward-euler | tr-bdf2
     "cfl": 0.4,                   # explicit: fraction of the (Gershgorin) step limit
+    "stages": RKL2_STAGES,        # rkl2: stages per super-step (limit (s^2 + s - 2)/4 Euler's)
+    "allow_unstable": False,      # explicit: march with a cfl above the sharp limit, on purpose
     "steps": 64,                  # implicit: time steps to t_end (the first step's size with
                                   # time_tol)
     "time_tol": 0.0,              # tr-bdf2: steps by error estimate, local error <= time_tol
@@ -64,7 +67,7 @@ OPTIONS: dict[str, dict[str, Any]] = {
         "jitter": 0.3,            # jitter amplitude in spacings (placement = jitter)
         "seed": 0,                # jitter seed
         "source": "smoothed",     # direct | smoothed (with the operator's weights)
-        "operator": "brookshaw",  # brookshaw | double-sum
+        "operator": "brookshaw",  # brookshaw | double-sum | double-adjoint (Biriukov & Price)
         "kernel": "cubic",
         "h_factor": 1.5,
         "integrator": "auto",     # auto | steady | euler | modified-euler
@@ -95,7 +98,7 @@ _CHOICES = {
     "curvature": ("ball", "none"),
     "flux_at": FLUX_AT,
     "source": ("direct", "smoothed"),
-    "operator": ("brookshaw", "double-sum"),
+    "operator": ("brookshaw", "double-sum", "double-adjoint"),
 }
 _PLACEMENTS = {"bar": ("uniform", "frac", "jitter")}
 
@@ -137,6 +140,10 @@ def _reset_unused(scene: Scene, options: dict) -> None:
         unused += ["cfl", "t_march"]
     elif integrator in INTEGRATORS:
         unused += ["steps", "time_tol"]
+    if integrator != "rkl2":
+        unused += ["stages"]
+    if integrator in INTEGRATORS and INTEGRATORS[integrator].implicit and scene.kind != "bar":
+        unused += ["allow_unstable"]
     if options.get("placement") in ("lattice", "uniform", "frac"):
         unused += ["seed", "jitter"]
     for key in unused:
@@ -146,8 +153,8 @@ def _reset_unused(scene: Scene, options: dict) -> None:
 
 def check_options(scene: Scene, options: dict) -> dict:
     """Validate the SPH options; ``integrator = "auto"`` on the bar becomes ``"steady"`` for
-    Brookshaw's operator and ``"modified-euler"`` for the double summation (marched so that
-    its growth shows)."""
+    Brookshaw's operator and ``"modified-euler"`` for the double summations (marched so that
+    the first one's growth shows)."""
     if scene.kind == "sph-star":
         return check_star_options(options)
     _choose(options, "kernel", kernel_names())
@@ -161,6 +168,11 @@ def check_options(scene: Scene, options: dict) -> dict:
     if "jitter" in options and not (0.0 <= options["jitter"] < 0.5):
         raise ValueError(f"sph option 'jitter' must be in [0, 0.5) spacings, "
                          f"got {options['jitter']!r}")
+    if "stages" in options and not (isinstance(options["stages"], int)
+                                    and not isinstance(options["stages"], bool)
+                                    and options["stages"] >= 2):
+        raise ValueError(f"sph option 'stages' (RKL2) must be an integer >= 2, "
+                         f"got {options['stages']!r}")
     if "steps" in options and options["steps"] < 1:
         raise ValueError(f"sph option 'steps' must be at least 1, got {options['steps']!r}")
     if "ball_resolution" in options and options["ball_resolution"] < 2:
@@ -169,11 +181,11 @@ def check_options(scene: Scene, options: dict) -> dict:
     if scene.kind == "bar":
         _choose(options, "integrator", ("auto", "steady", "euler", "modified-euler"))
         if options["integrator"] == "auto":
-            marched = options["operator"] == "double-sum"
+            marched = options["operator"] != "brookshaw"
             options["integrator"] = "modified-euler" if marched else "steady"
-        if options["operator"] == "double-sum" and options["integrator"] == "steady":
-            raise ValueError("operator 'double-sum' is time-marched: use integrator 'euler' or "
-                             "'modified-euler', not 'steady'")
+        if options["operator"] != "brookshaw" and options["integrator"] == "steady":
+            raise ValueError(f"operator {options['operator']!r} is time-marched: use integrator "
+                             "'euler' or 'modified-euler', not 'steady'")
     elif "integrator" in options:
         _choose(options, "integrator", tuple(INTEGRATORS))
     if options.get("time_tol", 0.0) != 0.0:
@@ -280,16 +292,35 @@ def _body(scene: Scene, n: int, o) -> RadiatingBody:
     return ball_body(x, d, curvature=o["curvature"] == "ball", **common)
 
 
+def _explicit_step(body: RadiatingBody, T_max: float, o, stages) -> float:
+    """``cfl`` times Gershgorin's step (:meth:`RadiatingBody.stable_step`), which with
+    cfl <= 1 is below the sharp limit whatever the particles (Gershgorin's discs contain the
+    spectrum). A cfl above 1 is checked against the sharp limit of the Jacobian at the hottest
+    state (:meth:`RadiatingBody.sharp_step`) and refused beyond it unless ``allow_unstable``."""
+    interval = real_interval(o["integrator"], stages)
+    dt = body.stable_step(T_max, o["cfl"], interval=interval)
+    if o["cfl"] > 1.0 and not o["allow_unstable"]:
+        sharp = body.sharp_step(T_max, interval=interval)
+        if dt > sharp * (1.0 + 1e-9):
+            raise ValueError(f"explicit time step {dt:.6g} (cfl = {o['cfl']!r}) exceeds the "
+                             f"sharp limit {sharp:.6g} of these particles (beta/|lambda|max of "
+                             f"the Jacobian at T = {T_max:g}, {o['integrator']}); set sph "
+                             "option allow_unstable=true to march beyond it")
+    return dt
+
+
 def _cooling(scene: Scene, n: int, o) -> Solution:
     p = scene.params
     start = time.perf_counter()
     body = _body(scene, n, o)
     T0 = np.full(body.n, float(p["T0"]))
+    stages = o["stages"] if o["integrator"] == "rkl2" else None
     if INTEGRATORS[o["integrator"]].implicit:
         dt = scene.t_end / o["steps"]
     else:
-        dt = body.stable_step(max(p["T0"], p["T_ext"]), o["cfl"])
-    run = march_cooling(body, T0, scene.t_end, dt, o["integrator"], tol=o["time_tol"])
+        dt = _explicit_step(body, max(p["T0"], p["T_ext"]), o, stages)
+    run = march_cooling(body, T0, scene.t_end, dt, o["integrator"], tol=o["time_tol"],
+                        stages=stages)
     radial = scene.kind == "sphere"
     meta = {"h": float(body.h), "particles": body.n, "dt": scene.t_end / run.steps,
             "neighbours": body.neighbours.mean_neighbours,
