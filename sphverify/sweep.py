@@ -10,6 +10,7 @@ sweep killed at any moment loses no finished run (``tests/test_resume.py``).
 from __future__ import annotations
 
 import math
+import threading
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from typing import Any, Mapping
@@ -157,7 +158,13 @@ class Sweep:
 
 
 class PendingSweep:
-    """A sweep whose runs are submitted; :meth:`result` collects, measures and stores them."""
+    """A sweep whose runs are submitted; :meth:`result` collects, measures and stores them.
+
+    With an executor a thread collects the runs as they finish, measures them and stores each
+    at once, so a run is stored when it ends, not when :meth:`result` is first asked for (a
+    report asks for its sweeps in order, and a report killed before it reached one keeps the
+    runs of that sweep that had finished). The thread stops at the first run that raises;
+    :meth:`result` raises its exception."""
 
     def __init__(self, scene: Scene, overrides, method: str, options, resolutions, store,
                  executor, reference=None, progress: bool = False):
@@ -177,20 +184,53 @@ class PendingSweep:
             reference = submit(executor, reference_job, scene.name, dict(overrides))
         self.reference = reference
         self.progress = progress
+        self._error: BaseException | None = None
+        self._thread = None
+        futures = [future for _, future in self.pending.values()]
+        if futures and all(isinstance(f, Future) for f in futures + [reference or futures[0]]):
+            self._thread = threading.Thread(target=self._collect_or_keep_error, daemon=True)
+            self._thread.start()
 
-    def result(self) -> Sweep:
+    def _collect(self) -> None:
+        """Measure and store every pending run as it finishes."""
         reference = self.reference.result() if self.pending and self.reference else None
         bar = tqdm(total=len(self.resolutions), initial=len(self.records),
                    desc=f"{self.scene.name} {self.method}", disable=not self.progress,
                    leave=False)
-        for n, key, future in _as_finished(self.pending):
-            record = record_of(future.result(), self.scene, reference)
-            if self.store is not None:
-                self.store.put(key, record)  # stored as each finishes: a kill loses none
-            self.records[n] = {**record, "reused": False}
-            bar.update(1)
-        bar.close()
+        try:
+            for n, key, future in _as_finished(self.pending):
+                self._keep(n, key, future.result(), reference)
+                bar.update(1)
+        except BaseException:
+            # the runs that had ended well beside the one that raised are stored too
+            for n, (key, future) in self.pending.items():
+                if (n not in self.records and isinstance(future, Future) and future.done()
+                        and not future.cancelled() and future.exception() is None):
+                    self._keep(n, key, future.result(), reference)
+            raise
+        finally:
+            bar.close()
         self.pending = {}
+
+    def _keep(self, n: int, key: str, solution: Solution, reference) -> None:
+        record = record_of(solution, self.scene, reference)
+        if self.store is not None:
+            self.store.put(key, record)  # stored as each finishes: a kill loses none
+        self.records[n] = {**record, "reused": False}
+
+    def _collect_or_keep_error(self) -> None:
+        try:
+            self._collect()
+        except BaseException as err:  # raised again by result()
+            self._error = err
+
+    def result(self) -> Sweep:
+        if self._thread is not None:
+            self._thread.join()
+            if self._error is not None:
+                raise self._error
+        else:
+            self._collect()
         return Sweep(scene=self.scene.name, method=self.method,
                      runs=tuple(self.records[n] for n in self.resolutions),
                      options=dict(self.options))

@@ -6,6 +6,22 @@ its scene states; figures show profiles against the reference, log-log error aga
 reference slopes, and error against wall time. The free-surface and stellar sections
 (:mod:`sphverify.report.surface`, :mod:`sphverify.report.stellar`) run beside the sweeps; the
 SPH sphere's convergence study (:mod:`sphverify.report.sphere`) submits its sweeps first.
+
+A section beside the sweeps is an entry ``(title, section)`` of :data:`SECTIONS`, where
+``section(fig_dir, quick)`` writes its figures into ``fig_dir`` and returns its markdown (it
+runs in the pool). Its heavy computations are functions of plain arguments that return data,
+decorated with :func:`sphverify.store.stored`::
+
+    from sphverify.store import stored
+
+    @stored
+    def _luminosities(resolutions: list[int]) -> dict: ...
+
+The report runs each section inside :func:`sphverify.store.using_values` with the values of
+its store for the current code, and puts the values a section computed into the store as soon
+as the section ends; a report re-rendered from a filled store with the same code then
+recomputes nothing and only formats the tables and draws the figures from the stored data. A
+section without stored functions still works; it is recomputed every time.
 """
 
 from __future__ import annotations
@@ -34,7 +50,7 @@ from sphverify.report.sphere import finish_sphere_study, start_sphere_study
 from sphverify.report.stability import stability_section
 from sphverify.report.stellar import stellar_section
 from sphverify.report.surface import surface_section
-from sphverify.store import ResultStore, software_versions
+from sphverify.store import ResultStore, StoredValues, software_versions, using_values
 from sphverify.sweep import submit
 
 __all__ = ["write_report", "cases_with_methods", "SECTIONS"]
@@ -51,6 +67,31 @@ def _stellar(fig_dir: Path, quick: bool) -> str:
 #: the sections beside the sweeps: (title, section(fig_dir, quick) -> markdown)
 SECTIONS = (("Radiative free surface", _surface), ("Stellar references", _stellar),
             ("Stability", stability_section))
+
+
+def _section_job(section, fig_dir: Path, quick: bool, values: StoredValues):
+    """Run ``section`` reading the stored ``values``; its markdown and the values it computed."""
+    with using_values(values):
+        markdown = section(fig_dir, quick)
+    return markdown, values
+
+
+def _start_section(executor, store: ResultStore | None, section, fig_dir: Path, quick: bool):
+    """Submit a section; its new values go into ``store`` as soon as it ends (a report killed
+    later keeps them)."""
+    values = store.values() if store is not None else StoredValues()
+    future = submit(executor, _section_job, section, fig_dir, quick, values)
+    if store is not None and isinstance(future, Future):
+        future.add_done_callback(lambda f: f.exception() is None
+                                 and store.put_values(f.result()[1].new))
+    return future
+
+
+def _finish_section(future, store: ResultStore | None) -> str:
+    markdown, values = future.result()
+    if store is not None and not isinstance(future, Future):
+        store.put_values(values.new)  # computed in this process, on demand
+    return markdown
 
 
 #: thread counts of the BLAS libraries in the report's worker processes: the workers already
@@ -253,7 +294,7 @@ def write_report(out: Path, *, quick: bool = False, store: ResultStore | None = 
     executor = shared
     try:
         # the stellar and surface sections run in the pool while the sweeps go on
-        pending = [(name, submit(executor, section, fig_dir, quick))
+        pending = [(name, _start_section(executor, store, section, fig_dir, quick))
                    for name, section in sections_beside]
         # the sphere study's largest runs go to the pool first: they take longest
         study = start_sphere_study(quick, store, executor) if sphere_study else None
@@ -282,7 +323,7 @@ def write_report(out: Path, *, quick: bool = False, store: ResultStore | None = 
                 extra.append(_error_section("The SPH sphere", err))
         for name, future in pending:
             try:
-                section = future.result()
+                section = _finish_section(future, store)
             except Exception as err:
                 broken.append(f"{name}: {type(err).__name__}: {err}")
                 section = f"## {name}\n\n**ERROR**: `{type(err).__name__}: {err}`\n"

@@ -6,6 +6,10 @@ eigen-limit of the assembled operator, the limit measured by bisection on marche
 Gershgorin's bound, all as :math:`\\Delta t_{max}\\kappa/\\Delta^2`
 (:mod:`sphverify.stability`); then the double summation against Brookshaw's operator, the
 continuum prediction's error against h/spacing, and the paper's claims judged from the numbers.
+
+Each table row's numbers come from a function of plain arguments kept in the report's store
+(:func:`sphverify.store.stored`), so a report re-rendered with the same code recomputes none
+of them, and a row added to a table computes only itself.
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ from sphverify.stability import (eigen_limit, gershgorin_limit, max_rate, measur
                                  symbol_limit)
 from sphverify.stability.contact import contact_error
 from sphverify.stability.regions import explicit_integrators
+from sphverify.store import stored
 
 __all__ = ["stability_section"]
 
@@ -46,38 +51,60 @@ def _limits_table(kernels, integrators, quick, steps):
                 if quick:
                     continue  # 1000 particles: most of the section's time
                 n = 10  # the Gaussian's reach of 4.5 spacings needs a larger periodic box
-            pset = particle_set(placement, n, dim)
-            A, m = operator_matrix(pset, kernel=kernel, h_factor=H_FACTOR)
-            for integrator in integrators:
-                sym = dict(kernel=kernel, dim=dim, h_factor=H_FACTOR, integrator=integrator)
-                eigen = eigen_limit(A, m, integrator, symmetric=True)
-                measured = measured_limit(A, m, integrator, steps=steps, rtol=1e-3)
+            for integrator, lim in zip(integrators, _limits(kernel, placement, dim, n,
+                                                             integrators, steps)):
+                eigen, measured = lim["eigen"], lim["measured"]
                 worst = max(worst, abs(measured / eigen - 1))
-                rows.append([kernel, dim, integrator, placement, pset.n,
-                             _f(symbol_limit(**sym, symbol="continuum")),
-                             _f(symbol_limit(**sym)), _f(eigen), _f(measured),
-                             f"{measured / eigen:.4f}", _f(gershgorin_limit(A, integrator))])
+                rows.append([kernel, dim, integrator, placement, lim["particles"],
+                             _f(lim["continuum"]), _f(lim["lattice"]), _f(eigen), _f(measured),
+                             f"{measured / eigen:.4f}", _f(lim["gershgorin"])])
     header = ["kernel", "d", "integrator", "placement", "N", "continuum", "lattice", "eigen",
               "measured", "measured/eigen", "Gershgorin"]
     return table(header, rows), worst
+
+
+@stored
+def _limits(kernel, placement, dim, n, integrators, steps):
+    """Per integrator: the continuum, lattice, eigen, measured and Gershgorin limits on the
+    particle set, and its particle count."""
+    pset = particle_set(placement, n, dim)
+    A, m = operator_matrix(pset, kernel=kernel, h_factor=H_FACTOR)
+    out = []
+    for integrator in integrators:
+        sym = dict(kernel=kernel, dim=dim, h_factor=H_FACTOR, integrator=integrator)
+        out.append({"particles": pset.n, "continuum": symbol_limit(**sym, symbol="continuum"),
+                    "lattice": symbol_limit(**sym),
+                    "eigen": eigen_limit(A, m, integrator, symmetric=True),
+                    "measured": measured_limit(A, m, integrator, steps=steps, rtol=1e-3),
+                    "gershgorin": gershgorin_limit(A, integrator)})
+    return out
+
+
+@stored
+def _operators(kernel, placement, dim, n, steps):
+    """Brookshaw's operator and the double summation on one set (modified Euler): per
+    operator the eigen-limit, the measured limit and max Re(lambda)/|lambda|; the count."""
+    pset = particle_set(placement, n, dim)
+    found = {"particles": pset.n}
+    for operator in ("brookshaw", "double-sum"):
+        A, m = operator_matrix(pset, kernel=kernel, h_factor=H_FACTOR, operator=operator)
+        eig = spectrum(A, m, symmetric=operator == "brookshaw")
+        found[operator] = (spectrum_limit(eig, "modified-euler"),
+                           measured_limit(A, m, "modified-euler", steps=steps, rtol=1e-3),
+                           eig.real.max() / abs(eig).max())
+    return found
 
 
 def _double_sum_table(cases, steps):
     """The table, and the (kernel, d, placement) whose double summation grows."""
     rows, growing = [], []
     for kernel, placement, dim, n in cases:
-        pset = particle_set(placement, n, dim)
-        found = {}
-        for operator in ("brookshaw", "double-sum"):
-            A, m = operator_matrix(pset, kernel=kernel, h_factor=H_FACTOR, operator=operator)
-            eig = spectrum(A, m, symmetric=operator == "brookshaw")
-            found[operator] = (spectrum_limit(eig, "modified-euler"),
-                               measured_limit(A, m, "modified-euler", steps=steps, rtol=1e-3),
-                               eig.real.max() / abs(eig).max())
-        (b_eigen, b_measured, _), (d_eigen, d_measured, d_real) = found.values()
+        found = _operators(kernel, placement, dim, n, steps)
+        (b_eigen, b_measured, _), (d_eigen, d_measured, d_real) = (found["brookshaw"],
+                                                                     found["double-sum"])
         if d_eigen == 0.0:
             growing.append(f"{kernel} {dim}D {placement}")
-        rows.append([kernel, dim, placement, pset.n, _f(b_eigen), _f(b_measured), _f(d_eigen),
+        rows.append([kernel, dim, placement, found["particles"], _f(b_eigen), _f(b_measured), _f(d_eigen),
                      _f(d_measured), f"{d_real:.1e}", f"{d_measured / b_measured:.2f}"])
     header = ["kernel", "d", "placement", "N", "Brookshaw eigen", "Brookshaw measured",
               "double-sum eigen", "double-sum measured", "double-sum max Re(lambda)/|lambda|",
@@ -85,23 +112,31 @@ def _double_sum_table(cases, steps):
     return table(header, rows), growing
 
 
+@stored
+def _continuum_errors(kernel, dim, ratios):
+    """The continuum limit's relative error against the lattice symbol's at each h/spacing."""
+    return [symbol_limit(kernel=kernel, dim=dim, h_factor=r, symbol="continuum")
+            / symbol_limit(kernel=kernel, dim=dim, h_factor=r) - 1 for r in ratios]
+
+
 def _convergence_table(dims):
     ratios = (1.0, 1.5, 2.0, 3.0)
     rows = []
     for kernel in kernel_names():
         for dim in dims:
-            errors = [symbol_limit(kernel=kernel, dim=dim, h_factor=r, symbol="continuum")
-                      / symbol_limit(kernel=kernel, dim=dim, h_factor=r) - 1 for r in ratios]
+            errors = _continuum_errors(kernel, dim, ratios)
             rows.append([kernel, dim] + [f"{100 * e:+.2f}" for e in errors])
     return table(["kernel", "d"] + [f"h/dx={r}" for r in ratios], rows)
 
 
+@stored
 def _continuum_sup(kernel, dim):
     """:math:`\\Delta t\\,\\kappa/h^2` of modified Euler from the continuum over all k."""
     rate, k = max_rate(kernel=kernel, dim=dim, h_factor=1.0, symbol="continuum", zone=False)
-    return 2.0 / rate, k[0]
+    return 2.0 / rate, float(k[0])
 
 
+@stored
 def _variance(kernel):
     """:math:`\\int x^2 W dx / h^2` of the 1D kernel by quadrature: its width."""
     kern = get_kernel(kernel)
@@ -110,13 +145,34 @@ def _variance(kernel):
     return value
 
 
+@stored
+def _symbol_limit(kernel, dim, h_factor):
+    return symbol_limit(kernel=kernel, dim=dim, h_factor=h_factor)
+
+
+@stored
+def _glass_densities():
+    """The lowest and highest summation density of the glass tile a kernel support from its
+    edges (no periodic images: the interior)."""
+    glass = particle_set("glass", 8, 3)
+    rho = summation_density(glass.x, 1.0, H_FACTOR, kernel="cubic")
+    inner = np.all((glass.x > 3.0) & (glass.x < 5.0), axis=1)  # a kernel support from the box
+    return [rho[inner].min(), rho[inner].max()]
+
+
+@stored
+def _contact_errors(n):
+    """max |T - T_exact| at a 1e6 contact, arithmetic and harmonic pair means."""
+    return [contact_error(n, 1e6), contact_error(n, 1e6, mean="harmonic")]
+
+
 def _claims_text(growing, steps):
     g_sup, g_k = _continuum_sup("gaussian", 1)
     c_sup, c_k = _continuum_sup("cubic", 1)
     g_var, c_var = _variance("gaussian"), _variance("cubic")
     g_width, c_width = g_sup / (2 * g_var), c_sup / (2 * c_var)
-    g_lat = symbol_limit(kernel="gaussian", dim=1, h_factor=1.0)
-    c_lat = symbol_limit(kernel="cubic", dim=1, h_factor=1.0)
+    g_lat = _symbol_limit("gaussian", 1, 1.0)
+    c_lat = _symbol_limit("cubic", 1, 1.0)
     fd = abs(g_sup - 0.5) < 5e-3
     restrictive_h, restrictive_width = c_sup < g_sup, c_width < g_width
     return [
@@ -164,9 +220,7 @@ def stability_section(outdir: Path, quick: bool) -> str:
     integrators = ("modified-euler",) if quick else tuple(explicit_integrators())
     steps = STEPS
     limits, worst = _limits_table(kernels, integrators, quick, steps)
-    glass = particle_set("glass", 8, 3)
-    rho = summation_density(glass.x, 1.0, H_FACTOR, kernel="cubic")  # (no images: interior)
-    inner = np.all((glass.x > 3.0) & (glass.x < 5.0), axis=1)  # a kernel support from the box
+    rho_low, rho_high = _glass_densities()
     md = ["## Stability: explicit time-step limits (Brookshaw 1994, linear stability)", "",
           f"Every limit is dt_max kappa / spacing^2 (kappa = k/(rho c_v), spacing = (V/N)^(1/d)), "
           f"Brookshaw's operator (both means coincide for constant k), h = {H_FACTOR} spacings. "
@@ -188,7 +242,7 @@ def stability_section(outdir: Path, quick: bool) -> str:
           "their growth factors, 1 + 2e and 1 + 2e + 2e^2 for a step (1 + e) times the limit, "
           "differ at second order, so their measured limits agree too. On the glass the "
           "summation densities away from the tile's edges lie between "
-          f"{rho[inner].min():.3f} and {rho[inner].max():.3f}, and Brookshaw's pair weight "
+          f"{rho_low:.3f} and {rho_high:.3f}, and Brookshaw's pair weight "
           "goes as 1/(rho_i rho_j): its limit is set by its densest, closest pairs.",
           ""]
     cases = [(k, p, 1, 64) for k in ("cubic", "gaussian") for p in ("lattice", "jitter", "frac")]
@@ -204,8 +258,7 @@ def stability_section(outdir: Path, quick: bool) -> str:
            ds_table, ""]
     md += ["### Continuum prediction against the lattice symbol (% error of the limit)", "",
            _convergence_table((1,) if quick else (1, 2, 3)), ""]
-    rows = [[n, f"{contact_error(n, 1e6):.3e}", f"{contact_error(n, 1e6, mean='harmonic'):.3e}"]
-            for n in (50, 100, 200)]
+    rows = [[n, *(f"{e:.3e}" for e in _contact_errors(n))] for n in (50, 100, 200)]
     md += ["### Extreme: conductivity contrast 1e6 across a contact", "",
            "Steady heat flow through two slabs in series (k = 1 and 1e6, T = 0 and 1 at the "
            "ends, uniform particles, cubic, h = 1.5 spacings): max |T - T_exact|. The "
@@ -214,5 +267,5 @@ def stability_section(outdir: Path, quick: bool) -> str:
            "(Cleary & Monaghan 1999) conducts like the poor one.", "",
            table(["N", "arithmetic", "harmonic"], rows), ""]
     md += _claims_text(growing, steps)
-    md += [f"Section computed in {time.perf_counter() - start:.1f} s.", ""]
+    md += [f"Section built in {time.perf_counter() - start:.1f} s.", ""]
     return "\n".join(md)

@@ -1,4 +1,9 @@
-"""Report section of the stellar references: constants, tolerance study, radiative star."""
+"""Report section of the stellar references: constants, tolerance study, radiative star.
+
+The star models are the section's heavy computation: :func:`_star_data` keeps each model's
+profiles and eigenvalues in the report's store (:func:`sphverify.store.stored`), and the
+figures and tables are drawn from them.
+"""
 
 from __future__ import annotations
 
@@ -6,12 +11,14 @@ import csv
 import math
 from importlib.resources import files
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 
 from sphverify.report.figures import plt
 from sphverify.stellar import DEFAULT_STAR, radiative_star, structure_residuals
 from sphverify.stellar.lane_emden import lane_emden
+from sphverify.store import stored
 
 __all__ = ["stellar_section"]
 
@@ -115,17 +122,38 @@ def _star_figures(outdir: Path, plt, stars) -> tuple[str, str]:
     return "stellar_radiative_profiles.png", "stellar_gradients.png"
 
 
+#: the profiles and numbers of a star model the section draws and prints
+_STAR_PROFILES = ("r", "rho", "P", "T", "m", "L", "grad_rad")
+_STAR_NUMBERS = ("P_c", "T_c", "rho_c", "L_s", "eps0", "convective_core_radius")
+
+
+@stored
+def _star_data(**kwargs) -> dict:
+    """A radiative star's profiles, eigenvalues and structure residuals (``kwargs`` go to
+    :func:`~sphverify.stellar.radiative_star`)."""
+    star = radiative_star(**kwargs)
+    return {**{name: getattr(star, name) for name in _STAR_PROFILES + _STAR_NUMBERS},
+            "residuals": structure_residuals(star)}
+
+
+def _star(**kwargs) -> SimpleNamespace:
+    """:func:`_star_data` with its profiles as arrays, read like a star's attributes."""
+    data = _star_data(**kwargs)
+    return SimpleNamespace(**{k: np.asarray(v) if k in _STAR_PROFILES else v
+                              for k, v in data.items()})
+
+
 def stellar_section(outdir: Path) -> str:
     """Write the stellar figures into ``outdir`` and return the markdown section."""
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
-    stars = {"default": radiative_star(), f"nu = {HIGH_NU:g}": radiative_star(nu=HIGH_NU)}
-    bvp = radiative_star(route="bvp")
+    stars = {"default": _star(), f"nu = {HIGH_NU:g}": _star(nu=HIGH_NU)}
+    bvp = _star(route="bvp")
     le_png = _lane_emden_figure(outdir, plt)
     tol_png, tol_table = _tolerance_study(outdir, plt)
     prof_png, grad_png = _star_figures(outdir, plt, stars)
     star, hot = stars["default"], stars[f"nu = {HIGH_NU:g}"]
-    res = structure_residuals(star)
+    res = star.residuals
     route_rows = "\n".join(
         f"| {q} | {getattr(star, q):.12g} | {getattr(bvp, q):.12g} | "
         f"{abs(getattr(star, q) / getattr(bvp, q) - 1):.1e} |"

@@ -5,6 +5,10 @@ vectors on a slice of a ball (the paper's figure 3), the flat-surface flux error
 h/spacing for every kernel, the ball luminosity's convergence with its observed order, normal
 angle errors, the false-positive table at a 10:1 contact, and SPH profiles against the grid
 references on the slab and sphere scenes.
+
+The SPH runs and lattice sums behind the figures and tables are functions of plain arguments
+that return data, kept in the report's store (:func:`sphverify.store.stored`); the figures are
+drawn from that data, so a report re-rendered with the same code recomputes none of them.
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ from sphverify.report.render import table
 from sphverify.scene import make_scene
 from sphverify.sph.bodies import ball_lattice
 from sphverify.sph.kernels import kernel_names
+from sphverify.store import stored
 from sphverify.sph.surface import (DEFAULT_H_FACTOR, SURFACE_FORMS, calibration_constant,
                                    lattice_flux, outward_normals, second_moment,
                                    surface_function, surface_vector)
@@ -33,15 +38,23 @@ PROFILE_SCENES = {"slab-radiative": "skfem-p2", "slab-robin": "exact",
                   "sphere-kramers": "skfem-p2"}
 
 
-def _normals_figure(outdir, n):
+@stored
+def _normal_slice(n):
+    """Positions, first-moment vectors and q of a ball's particles within h of z = 0."""
     x, d = ball_lattice(n)
     h = DEFAULT_H_FACTOR["cubic"] * d
     vec = surface_vector(x, d**3, h)
     q = surface_function(vec)
     near = np.abs(x[:, 2]) < h
+    return {"x": x[near, 0], "y": x[near, 1], "u": -vec[near, 0], "v": -vec[near, 1],
+            "q": q[near]}
+
+
+def _normals_figure(outdir, n):
+    s = _normal_slice(n)
     fig, ax = plt.subplots(figsize=(5, 5))
-    ax.quiver(x[near, 0], x[near, 1], -vec[near, 0], -vec[near, 1], q[near], cmap="viridis",
-              scale=12.0, width=0.004)
+    ax.quiver(s["x"], s["y"], s["u"], s["v"], s["q"], cmap="viridis", scale=12.0,
+              width=0.004)
     ax.add_patch(plt.Circle((0, 0), 1.0, fill=False, ls="--", color="grey"))
     ax.set_aspect("equal")
     ax.set_title(f"-n (first moment), |z| < h, ball n = {n}")
@@ -51,6 +64,7 @@ def _normals_figure(outdir, n):
     return path.name
 
 
+@stored
 def _normal_angles(kernel, form, n):
     x, d = ball_lattice(n)
     normals = outward_normals(surface_vector(x, d**3, DEFAULT_H_FACTOR[kernel] * d, form=form,
@@ -61,19 +75,29 @@ def _normal_angles(kernel, form, n):
     return float(np.median(np.degrees(np.arccos(cosine))))
 
 
+@stored
+def _luminosity_ratios(form, resolutions):
+    """The uniform ball's L / (4 pi R^2 sigma T^4) with the paper's calibration and the
+    corrected one, and the particle counts, at each resolution."""
+    scene = make_scene("surface-luminosity-ball")
+    sols = [solve(scene, "sph", n, {"form": form}) for n in resolutions]
+    return {"particles": [s.meta["particles"] for s in sols],
+            "paper": [s.meta["ratio_paper"] for s in sols],
+            "corrected": [s.fields["luminosity_ratio"][0] for s in sols]}
+
+
 def _luminosity_figure(outdir, resolutions):
     rows, fig = [], plt.figure(figsize=(5, 4))
     ax = fig.gca()
     for form in SURFACE_FORMS:
-        scene = make_scene("surface-luminosity-ball")
-        sols = [solve(scene, "sph", n, {"form": form}) for n in resolutions]
-        paper = [abs(1 - s.meta["ratio_paper"]) for s in sols]
-        corrected = [abs(1 - s.fields["luminosity_ratio"][0]) for s in sols]
+        ratios = _luminosity_ratios(form, resolutions)
+        paper = [abs(1 - r) for r in ratios["paper"]]
+        corrected = [abs(1 - r) for r in ratios["corrected"]]
         ax.loglog(resolutions, paper, "o-", label=f"{form}, paper's calibration")
         ax.loglog(resolutions, corrected, "s--", label=f"{form}, lattice + curvature")
-        for n, s in zip(resolutions, sols):
-            rows.append((form, n, s.meta["particles"], f"{s.meta['ratio_paper']:.4f}",
-                         f"{s.fields['luminosity_ratio'][0]:.4f}"))
+        for n, count, r_paper, r_corrected in zip(resolutions, ratios["particles"],
+                                                   ratios["paper"], ratios["corrected"]):
+            rows.append((form, n, count, f"{r_paper:.4f}", f"{r_corrected:.4f}"))
         rows.append((form, "order", "", f"{fit_order(resolutions, paper).order:.2f}",
                      f"{fit_order(resolutions, corrected).order:.2f}"))
     n = np.asarray(resolutions, float)
@@ -87,26 +111,37 @@ def _luminosity_figure(outdir, resolutions):
     return path.name, rows
 
 
+@stored
+def _profile_runs(name, ref_method, resolutions):
+    """SPH runs of scene ``name`` against ``ref_method`` at 128 cells: each run's particles,
+    L2 error, energy error and wall time, and the finest run's and the reference's profiles."""
+    scene = make_scene(name)
+    ref = solve(scene, ref_method, 128)
+    runs = []
+    for n in resolutions:
+        sol = solve(scene, "sph", n)
+        runs.append({"dof": sol.cost.dof, "l2": errors_against(sol, reference=ref)["l2"],
+                     "energy_error": sol.energy_error, "wall_s": sol.cost.wall_s})
+    return {"runs": runs, "x": sol.x, "T": sol.T, "ref_x": ref.x, "ref_T": ref.T}
+
+
 def _profiles(outdir, quick):
     rows = []
     fig, axes = plt.subplots(1, len(PROFILE_SCENES), figsize=(4 * len(PROFILE_SCENES), 3.4))
     for ax, (name, ref_method) in zip(axes, PROFILE_SCENES.items()):
-        scene = make_scene(name)
-        slab = scene.kind == "slab"
+        slab = make_scene(name).kind == "slab"
         res = ((25, 50) if quick else (25, 50, 100)) if slab else ((5, 7) if quick else (6, 8, 10))
         if quick and ref_method == "skfem-p2":
             ref_method = "skfem"  # P1 at 128 elements: O(1e-5), far below the SPH errors
-        ref = solve(scene, ref_method, 128)
+        data = _profile_runs(name, ref_method, res)
         errors = []
-        for n in res:
-            sol = solve(scene, "sph", n)
-            err = errors_against(sol, reference=ref)["l2"]
-            errors.append(err)
-            rows.append((name, n, sol.cost.dof, f"{err:.3e}", f"{sol.energy_error:.1e}",
-                         f"{sol.cost.wall_s:.2f}"))
+        for n, run in zip(res, data["runs"]):
+            errors.append(run["l2"])
+            rows.append((name, n, run["dof"], f"{run['l2']:.3e}", f"{run['energy_error']:.1e}",
+                         f"{run['wall_s']:.2f}"))
         rows.append((name, "order", "", f"{fit_order(res, errors).order:.2f}", "", ""))
-        ax.plot(sol.x, sol.T, ".", ms=2, label=f"sph n={res[-1]}")
-        ax.plot(ref.x, ref.T, "k-", lw=1, label=ref_method)
+        ax.plot(data["x"], data["T"], ".", ms=2, label=f"sph n={res[-1]}")
+        ax.plot(data["ref_x"], data["ref_T"], "k-", lw=1, label=ref_method)
         ax.set_title(name, fontsize=9)
         ax.set_xlabel("x" if slab else "r")
         ax.legend(fontsize=7)
@@ -114,6 +149,31 @@ def _profiles(outdir, quick):
     fig.savefig(path, dpi=100, bbox_inches="tight")
     plt.close(fig)
     return path.name, rows
+
+
+@stored
+def _calibration(kernel):
+    """The first-moment calibration constant C and 2/mu2 in 1, 2 and 3 dimensions."""
+    return {"C": [calibration_constant(kernel, d) for d in (1, 2, 3)],
+            "2/mu2": [2 / second_moment(kernel, d) for d in (1, 2, 3)]}
+
+
+@stored
+def _lattice_fluxes(kernel, dim, ratios, form):
+    """The flat lattice surface's flux (1 is exact) at each h/spacing in ``ratios``."""
+    return [lattice_flux(kernel, dim, r, form) for r in ratios]
+
+
+_CONTACT_META = ("contact_particles", "false_positives_first_moment",
+                 "false_positives_colour_gradient", "false_positives", "lambda_min_contact",
+                 "ball_recall_eigenvalue", "ball_recall_first_moment")
+
+
+@stored
+def _contact(n):
+    """The surface-contact run's detection counts at ``n`` (:data:`_CONTACT_META`)."""
+    meta = solve(make_scene("surface-contact"), "sph", n).meta
+    return {key: meta[key] for key in _CONTACT_META}
 
 
 def surface_section(outdir: pathlib.Path, quick: bool) -> str:
@@ -128,8 +188,9 @@ def surface_section(outdir: pathlib.Path, quick: bool) -> str:
           "C = 2).", ""]
     rows = []
     for kernel in kernel_names():
-        rows.append((kernel, *[f"{calibration_constant(kernel, d):.5f}" for d in (1, 2, 3)],
-                     *[f"{2 / second_moment(kernel, d):.5f}" for d in (1, 2, 3)]))
+        constants = _calibration(kernel)
+        rows.append((kernel, *[f"{c:.5f}" for c in constants["C"]],
+                     *[f"{c:.5f}" for c in constants["2/mu2"]]))
     md += ["### Calibration constants (first moment)", "",
            table(["kernel", "C 1D", "C 2D", "C 3D", "2/mu2 1D", "2/mu2 2D", "2/mu2 3D"], rows),
            ""]
@@ -139,8 +200,8 @@ def surface_section(outdir: pathlib.Path, quick: bool) -> str:
     for kernel in kernel_names():
         for form in SURFACE_FORMS:
             for dim in (1, 2, 3):
-                rows.append((kernel, form, dim, *[f"{100 * (lattice_flux(kernel, dim, r, form) - 1):+.2f}"
-                                                  for r in ratios]))
+                rows.append((kernel, form, dim, *[f"{100 * (flux - 1):+.2f}" for flux in
+                                                  _lattice_fluxes(kernel, dim, ratios, form)]))
     md += ["### Flat lattice surface: flux error (%) against h/spacing", "",
            f"Defaults h/spacing: {DEFAULT_H_FACTOR}.", "",
            table(["kernel", "form", "d", *[f"h/dx={r}" for r in ratios]], rows), ""]
@@ -169,7 +230,7 @@ def surface_section(outdir: pathlib.Path, quick: bool) -> str:
 
     rows = []
     for n in ((12,) if quick else (12, 16)):
-        meta = solve(make_scene("surface-contact"), "sph", n).meta
+        meta = _contact(n)
         rows.append((n, meta["contact_particles"], meta["false_positives_first_moment"],
                      meta["false_positives_colour_gradient"],
                      meta["false_positives"], f"{meta['lambda_min_contact']:.3f}",
