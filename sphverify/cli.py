@@ -24,6 +24,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from sphverify.store import DEFAULT_STORE, _jsonable
+from sphverify.cluster import WorkerLost
 
 __all__ = ["main"]
 
@@ -246,7 +247,7 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         return args.func(args)
-    except (ValueError, FloatingPointError, OSError) as err:
+    except (ValueError, FloatingPointError, OSError, WorkerLost) as err:
         return _fail(str(err))
 
 

@@ -15,9 +15,10 @@ on the fourth death) the client raises dask's ``KilledWorker`` for it.
 
 from __future__ import annotations
 
+from concurrent.futures import BrokenExecutor
 from contextlib import contextmanager
 
-__all__ = ["CONNECT_TIMEOUT", "cluster_executor"]
+__all__ = ["CONNECT_TIMEOUT", "cluster_executor", "WorkerLost", "worker_lost"]
 
 #: seconds to wait for a scheduler before giving up with a one-line error
 CONNECT_TIMEOUT = 10.0
@@ -57,3 +58,23 @@ def cluster_executor(address: str, *, workers: int = 2, timeout: float = CONNECT
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+class WorkerLost(RuntimeError):
+    """A run whose worker died while running it (a process pool's worker, or a Dask worker
+    killed as often as the scheduler's ``allowed-failures`` allows): one line naming it."""
+
+
+def worker_lost(err: BaseException, scene: str, method: str, n: int) -> WorkerLost | None:
+    """The one-line error of a run lost with its worker, or None for any other error."""
+    where = f"run {scene} {method} n={n}"
+    if type(err).__name__ == "KilledWorker":  # dask.distributed's, imported only with dask
+        tries = getattr(err, "allowed_failures", None)
+        worker = getattr(getattr(err, "last_worker", None), "address", "?")
+        times = f"{tries + 1} times" if isinstance(tries, int) else "repeatedly"
+        return WorkerLost(f"{where} failed: the Dask workers running it died {times} "
+                          f"(KilledWorker; the last was {worker})")
+    if isinstance(err, BrokenExecutor):
+        return WorkerLost(f"{where} failed: a worker process died running it "
+                          f"({type(err).__name__})")
+    return None

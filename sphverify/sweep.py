@@ -17,6 +17,7 @@ from typing import Any, Mapping
 
 from tqdm import tqdm
 
+from sphverify.cluster import worker_lost
 from sphverify.methods import resolve_options, solve
 from sphverify.pinned import load_pinned
 from sphverify.scene import Scene, make_scene
@@ -25,7 +26,8 @@ from sphverify.store import ResultStore, run_key
 from sphverify.verify import errors_against, fit_order
 
 __all__ = ["record_of", "run_case", "sweep", "start_sweep", "PendingSweep", "Sweep",
-           "reference_for", "reference_job", "reference_resolution", "submit"]
+           "reference_for", "reference_job", "reference_resolution", "submit",
+           "SharedReference"]
 
 
 def reference_resolution(scene: Scene, quick: bool = False) -> int:
@@ -131,6 +133,27 @@ def _as_finished(pending: Mapping[int, tuple[str, Any]]):
             yield n, pending[n][0], future
 
 
+class SharedReference:
+    """A scene's reference run, submitted when a sweep first needs it: the sweeps of one scene
+    share it, and sweeps whose runs are all stored (a re-rendered report) never compute it."""
+
+    def __init__(self, executor: Executor | None, name: str, overrides: Mapping[str, Any],
+                 quick: bool = False):
+        self._job = (executor, name, dict(overrides), quick)
+        self._future = None
+        self._lock = threading.Lock()
+
+    def future(self):
+        with self._lock:
+            if self._future is None:
+                executor, name, overrides, quick = self._job
+                self._future = submit(executor, reference_job, name, overrides, quick)
+            return self._future
+
+    def result(self):
+        return self.future().result()
+
+
 @dataclass(frozen=True)
 class Sweep:
     scene: str
@@ -182,6 +205,8 @@ class PendingSweep:
                 self.pending[n] = (key, submit(executor, _solve_job, job))
         if self.pending and scene.exact is None and reference is None:
             reference = submit(executor, reference_job, scene.name, dict(overrides))
+        if self.pending and isinstance(reference, SharedReference):
+            reference = reference.future()
         self.reference = reference
         self.progress = progress
         self._error: BaseException | None = None
@@ -199,7 +224,14 @@ class PendingSweep:
                    leave=False)
         try:
             for n, key, future in _as_finished(self.pending):
-                self._keep(n, key, future.result(), reference)
+                try:
+                    solution = future.result()
+                except Exception as err:
+                    lost = worker_lost(err, self.scene.name, self.method, n)
+                    if lost is None:
+                        raise
+                    raise lost from err
+                self._keep(n, key, solution, reference)
                 bar.update(1)
         except BaseException:
             # the runs that had ended well beside the one that raised are stored too

@@ -14,7 +14,7 @@ from sphverify.report.cases import ReportCase
 from sphverify.report.figures import convergence_figure, cost_figure, profile_figure
 from sphverify.report.render import table
 from sphverify.scene import make_scene
-from sphverify.sweep import Sweep, reference_job, start_sweep, submit
+from sphverify.sweep import SharedReference, Sweep, start_sweep
 from sphverify.verify import check_band, observed_orders
 
 __all__ = ["CaseResult", "StartedCase", "start_case", "finish_case"]
@@ -88,7 +88,7 @@ def start_case(case: ReportCase, quick: bool, store, executor) -> StartedCase:
     methods = case.methods or tuple(m for m in scene.methods if m != "exact")
     reference = None
     if scene.exact is None:
-        reference = submit(executor, reference_job, case.scene, overrides, quick)
+        reference = SharedReference(executor, case.scene, overrides, quick)
     pending = []
     for m in methods:
         options = resolve_options(scene, m, case.options if m == "sph" else None)

@@ -20,7 +20,7 @@ from pathlib import Path
 from sphverify.report.figures import convergence_figure, cost_figure
 from sphverify.report.render import table
 from sphverify.scene import make_scene
-from sphverify.sweep import reference_job, start_sweep, submit
+from sphverify.sweep import SharedReference, start_sweep
 from sphverify.verify import fit_order
 
 __all__ = ["SPHERE_SCENES", "VARIANTS", "IMPLICIT", "start_sphere_study",
@@ -72,8 +72,8 @@ def start_sphere_study(quick: bool, store, executor) -> list[_Started]:
         # runs (measured against the quick reference) are stored apart from the full ones
         overrides = dict(make_scene(name).quick_params) if quick else {}
         scene = make_scene(name, overrides)
-        reference = None if scene.exact is not None else submit(executor, reference_job,
-                                                                  name, overrides, quick)
+        reference = (None if scene.exact is not None
+                     else SharedReference(executor, name, overrides, quick))
         sweeps = {}
         for variant in VARIANTS:
             resolutions = QUICK if quick else variant.resolutions[name]

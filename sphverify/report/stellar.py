@@ -1,8 +1,8 @@
 """Report section of the stellar references: constants, tolerance study, radiative star.
 
-The star models are the section's heavy computation: :func:`_star_data` keeps each model's
-profiles and eigenvalues in the report's store (:func:`sphverify.store.stored`), and the
-figures and tables are drawn from them.
+The star models and polytropes are the section's computation: :func:`_star_data`,
+:func:`_polytrope_data` and :func:`_theta_curve` keep their profiles and numbers in the report's
+store (:func:`sphverify.store.stored`), and the figures and tables are drawn from them.
 """
 
 from __future__ import annotations
@@ -26,6 +26,24 @@ TABLE = files("sphverify.references") / "lane_emden_constants.csv"
 HIGH_NU = 18.0
 
 
+@stored
+def _polytrope_data(n, rtol=None) -> dict:
+    """The Lane-Emden constants of index ``n`` (at the integrator's ``rtol`` if given)."""
+    p = lane_emden(n) if rtol is None else lane_emden(n, rtol=rtol)
+    return {"xi1": p.xi1, "mass_constant": p.mass_constant,
+            "central_condensation": p.central_condensation}
+
+
+def _polytrope(n, rtol=None) -> SimpleNamespace:
+    return SimpleNamespace(**_polytrope_data(n, rtol))
+
+
+@stored
+def _theta_curve(n, xi_max, points=300) -> list:
+    """theta(xi) of index ``n`` at ``points`` radii from 0 to ``xi_max``."""
+    return lane_emden(n).theta(np.linspace(0, xi_max, points))
+
+
 def _table_rows():
     with TABLE.open() as f:
         return list(csv.DictReader(line for line in f if not line.startswith("#")))
@@ -37,16 +55,16 @@ def _constants_table() -> str:
     closed = {0.0: (math.sqrt(6), 2 * math.sqrt(6), 1.0), 1.0: (math.pi, math.pi,
                                                                 math.pi**2 / 3)}
     for n, (x1, mc, cc) in closed.items():
-        p = lane_emden(n)
+        p = _polytrope(n)
         lines.append(f"| {n:g} | {x1:.10f} (closed) | {p.xi1:.10f} | {mc:.10f} (closed) | "
                      f"{p.mass_constant:.10f} | {cc:.10f} (closed) | "
                      f"{p.central_condensation:.10f} |")
     for row in _table_rows():
-        p = lane_emden(float(row["n"]))
+        p = _polytrope(float(row["n"]))
         lines.append(f"| {row['n']} | {row['xi1']} | {p.xi1:.10f} | {row['mass_constant']} | "
                      f"{p.mass_constant:.10f} | {row['central_condensation']} | "
                      f"{p.central_condensation:.6f} |")
-    p5 = lane_emden(5.0)
+    p5 = _polytrope(5.0)
     lines.append(f"| 5 | inf (closed) | {p5.xi1} | sqrt(3) (limit) | {p5.mass_constant:.10f} "
                  "| inf | inf |")
     return "\n".join(lines)
@@ -54,10 +72,10 @@ def _constants_table() -> str:
 
 def _tolerance_study(outdir: Path, plt) -> tuple[str, str]:
     ks = np.arange(3, 14)
-    errors = {n: [abs(lane_emden(n, rtol=10.0**-k).xi1 - ref) for k in ks]
+    errors = {n: [abs(_polytrope(n, rtol=10.0**-k).xi1 - ref) for k in ks]
               for n, ref in ((0.0, math.sqrt(6)), (1.0, math.pi))}
-    ref3 = lane_emden(3.0, rtol=1e-13).xi1
-    errors[3.0] = [abs(lane_emden(3.0, rtol=10.0**-k).xi1 - ref3) for k in ks[:-1]]
+    ref3 = _polytrope(3.0, rtol=1e-13).xi1
+    errors[3.0] = [abs(_polytrope(3.0, rtol=10.0**-k).xi1 - ref3) for k in ks[:-1]]
     fig, ax = plt.subplots(figsize=(5, 3.6))
     for n, err in errors.items():
         rt = 10.0 ** -ks[: len(err)]
@@ -80,12 +98,9 @@ def _tolerance_study(outdir: Path, plt) -> tuple[str, str]:
 def _lane_emden_figure(outdir: Path, plt) -> str:
     fig, ax = plt.subplots(figsize=(5, 3.6))
     for n in (0.0, 1.0, 1.5, 3.0, 4.0):
-        p = lane_emden(n)
-        xi = np.linspace(0, p.xi1, 300)
-        ax.plot(xi, p.theta(xi), label=f"n = {n:g}")
-    p5 = lane_emden(5.0)
-    xi = np.linspace(0, 16, 300)
-    ax.plot(xi, p5.theta(xi), "--", label="n = 5 (no surface)")
+        xi1 = _polytrope(n).xi1
+        ax.plot(np.linspace(0, xi1, 300), _theta_curve(n, xi1), label=f"n = {n:g}")
+    ax.plot(np.linspace(0, 16, 300), _theta_curve(5.0, 16.0), "--", label="n = 5 (no surface)")
     ax.set_xlim(0, 16)
     ax.set_ylim(0, 1.02)
     ax.set_xlabel("xi")

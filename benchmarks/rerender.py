@@ -1,0 +1,90 @@
+"""Time a report re-rendered from a filled store, phase by phase, in this process.
+
+Fill a store first with ``sphverify report [--quick] --store STORE`` (the same code), then
+
+    python benchmarks/rerender.py --store STORE [--quick] [--out DIR]
+
+builds the report once more without a pool (every section and case in this process, so that
+each phase's time is its own) and prints: the wall time; each section beside the sweeps; the
+case sections (tables and figures); the SPH sphere study; the HTML page; the time matplotlib
+spent in ``savefig``; how many runs and section values were computed rather than read (0 and
+0 when the store is filled with this code: nothing recomputed). Figures are seconds on this
+machine; other jobs on it change them, so the load average is printed before and after.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from collections import defaultdict
+from pathlib import Path
+
+from matplotlib.figure import Figure
+
+import sphverify.report.build as build
+import sphverify.sweep as sweep_module
+from sphverify.store import ResultStore
+
+TIMES: dict[str, float] = defaultdict(float)
+COUNTS: dict[str, int] = defaultdict(int)
+
+
+def _timed(label, fn):
+    def wrapper(*args, **kwargs):
+        start = time.perf_counter()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            TIMES[label] += time.perf_counter() - start
+            COUNTS[label] += 1
+    return wrapper
+
+
+def _instrument() -> list:
+    """Wrap the report's phases with timers; the stored values computed are counted."""
+    computed = []
+    build.SECTIONS = tuple((title, _timed(f"section: {title}", fn))
+                           for title, fn in build.SECTIONS)
+    build.finish_case = _timed("case sections (tables, figures)", build.finish_case)
+    build.start_case = _timed("case sweeps submitted (store reads)", build.start_case)
+    build.finish_sphere_study = _timed("SPH sphere study (tables, figures)",
+                                       build.finish_sphere_study)
+    build.start_sphere_study = _timed("SPH sphere study submitted (store reads)",
+                                      build.start_sphere_study)
+    build.to_html = _timed("HTML page", build.to_html)
+    Figure.savefig = _timed("matplotlib savefig (in the phases above)", Figure.savefig)
+    sweep_module.solve = _timed("runs solved", sweep_module.solve)
+    finish = build._finish_section
+
+    def finish_section(future, store):
+        computed.extend(future.result()[1].computed)
+        return finish(future, store)
+
+    build._finish_section = finish_section
+    return computed
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--store", required=True)
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--out", default="/tmp/sphverify-rerender")
+    args = parser.parse_args()
+    if not Path(args.store).exists():
+        parser.error(f"no store at {args.store!r}: fill one with sphverify report first")
+    computed = _instrument()
+    print(f"load average before: {os.getloadavg()[0]:.2f}")
+    start = time.perf_counter()
+    build.write_report(Path(args.out), quick=args.quick, store=ResultStore(args.store),
+                       workers=1)
+    wall = time.perf_counter() - start
+    print(f"re-render wall time: {wall:.1f} s (quick={args.quick}, one process)")
+    for label, seconds in TIMES.items():
+        print(f"  {label}: {seconds:.2f} s ({COUNTS[label]} calls)")
+    print(f"runs solved: {COUNTS['runs solved']}; section values computed: {len(computed)}")
+    print(f"load average after: {os.getloadavg()[0]:.2f}")
+
+
+if __name__ == "__main__":
+    main()
