@@ -179,20 +179,17 @@ def dying_cluster(tmp_path_factory):
         procs.append(subprocess.Popen(
             [sys.executable, "-m", "distributed.cli.dask_worker", "--nworkers", "2",
              "--nthreads", "1", *common], env=env, cwd=where, stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL))
+            stderr=subprocess.DEVNULL, start_new_session=True))  # one group: nanny, workers
         address = json.loads(info.read_text())["address"]
         with distributed.Client(address, timeout=30) as client:
             client.wait_for_workers(2, timeout=60)
         yield address, env, where / "started.log"
     finally:
-        for proc in reversed(procs):
-            proc.terminate()
+        if len(procs) > 1:  # the workers' whole group, so that no restarted worker is left
+            os.killpg(procs[1].pid, signal.SIGKILL)
+        procs[0].terminate()
         for proc in procs:
-            try:
-                proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:  # a nanny still restarting a killed worker
-                proc.kill()
-                proc.wait(timeout=30)
+            proc.wait(timeout=30)
 
 
 def _started(log):
