@@ -306,8 +306,8 @@ def write_report(out: Path, *, quick: bool = False, store: ResultStore | None = 
                 broken.append(f"{case.title}: {type(err).__name__}: {err}")
                 sections.append(_error_section(case.title, err))
         for item in started:
-            try:
-                result = finish_case(item, fig_dir)
+            try:  # the report's own pool draws the figures (a cluster's may not see --out)
+                result = finish_case(item, fig_dir, executor if own_pool else None)
             except Exception as err:
                 broken.append(f"{item.case.title}: {type(err).__name__}: {err}")
                 sections.append(_error_section(item.case.title, err))
@@ -329,6 +329,12 @@ def write_report(out: Path, *, quick: bool = False, store: ResultStore | None = 
                 section = f"## {name}\n\n**ERROR**: `{type(err).__name__}: {err}`\n"
             # sections name their figures by bare file name in fig_dir; the report sits above
             extra.append(re.sub(r"\]\(([^)/]+\.png)\)", r"](fig/\1)", section))
+        for result in results.values():
+            try:
+                for figure in result.figures:
+                    figure.result()
+            except Exception as err:
+                broken.append(f"{result.case.title}: figures: {type(err).__name__}: {err}")
     finally:
         if shared is not None:
             shared.close()

@@ -1,9 +1,13 @@
-"""One case of the report: submit its sweeps, then render its tables, verdicts and figures."""
+"""One case of the report: submit its sweeps, then render its tables, verdicts and figures.
+
+The figures are drawn by ``figures`` (an executor, the report's process pool) when one is
+given, so that a report re-rendered from its store draws them on every core; the futures are
+in :attr:`CaseResult.figures`."""
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -14,7 +18,7 @@ from sphverify.report.cases import ReportCase
 from sphverify.report.figures import convergence_figure, cost_figure, profile_figure
 from sphverify.report.render import table
 from sphverify.scene import make_scene
-from sphverify.sweep import SharedReference, Sweep, start_sweep
+from sphverify.sweep import SharedReference, Sweep, start_sweep, submit
 from sphverify.verify import check_band, observed_orders
 
 __all__ = ["CaseResult", "StartedCase", "start_case", "finish_case"]
@@ -26,6 +30,7 @@ class CaseResult:
     sweeps: list[Sweep]
     markdown: str
     summary: list[list[Any]]
+    figures: list = field(default_factory=list)  # futures of the figures being drawn
 
 
 def _fmt(value, spec=".3e") -> str:
@@ -98,7 +103,7 @@ def start_case(case: ReportCase, quick: bool, store, executor) -> StartedCase:
     return StartedCase(case, scene, overrides, preview, pending)
 
 
-def finish_case(started: StartedCase, fig_dir: Path) -> CaseResult:
+def finish_case(started: StartedCase, fig_dir: Path, figures=None) -> CaseResult:
     case, scene, overrides, preview = (started.case, started.scene, started.overrides,
                                        started.preview)
     sweeps = [p.result() for p in started.pending]
@@ -170,13 +175,18 @@ def finish_case(started: StartedCase, fig_dir: Path) -> CaseResult:
     if scene.exact is not None:
         x, y = _dense_exact(scene, finest)
         reference = ("exact", x, y)
-    profile_figure(fig_dir / f"{stem}-profile.png", case.title, curves, reference, field_name)
-    convergence_figure(fig_dir / f"{stem}-convergence.png", case.title,
-                       [(sw.method, sw.resolutions, sw.errors("l2")) for sw in sweeps])
-    cost_figure(fig_dir / f"{stem}-cost.png", case.title,
-                [(sw.method, [r["wall_s"] for r in sw.runs], sw.errors("l2")) for sw in sweeps])
+    drawn = [submit(figures, profile_figure, fig_dir / f"{stem}-profile.png", case.title,
+                    curves, reference, field_name),
+             submit(figures, convergence_figure, fig_dir / f"{stem}-convergence.png",
+                    case.title, [(sw.method, sw.resolutions, sw.errors("l2")) for sw in sweeps]),
+             submit(figures, cost_figure, fig_dir / f"{stem}-cost.png", case.title,
+                    [(sw.method, [r["wall_s"] for r in sw.runs], sw.errors("l2"))
+                     for sw in sweeps])]
+    if figures is None:
+        for figure in drawn:
+            figure.result()  # drawn here, now
     lines += [f"![profile](fig/{stem}-profile.png) ![convergence](fig/{stem}-convergence.png) "
               f"![cost](fig/{stem}-cost.png)", ""]
-    return CaseResult(case, sweeps, "\n".join(lines), summary)
+    return CaseResult(case, sweeps, "\n".join(lines), summary, drawn)
 
 
