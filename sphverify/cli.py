@@ -60,6 +60,24 @@ def _scene(name: str, pairs: list[str]):
     return make_scene(name, overrides)
 
 
+def _scene_and_options(args):
+    """The scene with its ``--set`` overrides, and the method's options: ``--option``, and a
+    ``--set`` key that is no parameter of the scene but an option of the method (the grid
+    methods' time settings, ``--set n_steps=400``), which goes to the method."""
+    from sphverify.methods import get_method
+    from sphverify.scene import load_scene, make_scene
+
+    pairs = _overrides(args.set)
+    base = load_scene(args.scene) if args.scene.endswith(".toml") else make_scene(args.scene)
+    options = {}
+    if any(key not in base.params for key in pairs) and args.method in base.methods:
+        defaults = get_method(args.method).defaults(base)
+        options = {key: pairs.pop(key) for key in list(pairs)
+                   if key not in base.params and key in defaults}
+    options.update(_overrides(args.option, "--option"))
+    return _scene(args.scene, [f"{k}={v}" for k, v in pairs.items()]), options
+
+
 def _print_json(obj) -> None:
     print(json.dumps(_jsonable(obj)))
 
@@ -103,8 +121,8 @@ def _cmd_cases(args) -> int:
 def _cmd_run(args) -> int:
     from sphverify.sweep import run_case
 
-    scene = _scene(args.scene, args.set)
-    record = run_case(scene, args.method, args.n, _overrides(args.option, "--option"))
+    scene, options = _scene_and_options(args)
+    record = run_case(scene, args.method, args.n, options)
     if args.json:
         _print_json(record)
     else:
@@ -119,10 +137,9 @@ def _cmd_sweep(args) -> int:
     from sphverify.sweep import sweep
 
     store = None if args.no_store else ResultStore(args.store)
-    scene = _scene(args.scene, args.set)
+    scene, options = _scene_and_options(args)
     with _executor(args) as executor:
-        result = sweep(scene.name, args.method, args.n, dict(scene.params),
-                       _overrides(args.option, "--option"), store=store,
+        result = sweep(scene.name, args.method, args.n, dict(scene.params), options, store=store,
                        workers=args.workers, progress=not args.json, executor=executor)
     if args.json:
         _print_json(result.as_json())

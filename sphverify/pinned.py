@@ -6,16 +6,19 @@ stored once as a small JSON file (``references/pinned-SCENE.json``) holding
 
 - ``profile`` {``x``, ``T``}: the final temperature at the run's sample points (skfem-p2: four
   Gauss points per element), and ``luminosity`` {``t``, ``L``} (every ``stride``-th level);
-- the scene ``params``, ``method``, ``resolution``, time settings and the code version
-  (``code``: the package's source fingerprint and the git commit) that made it;
+- the scene ``params``, ``method``, its ``options`` (the grid method's time settings:
+  scheme, grading, step count, 0 for one chosen by the resolution), ``resolution``, the steps
+  taken (``n_steps``, ``time_scheme``, ``time_grading``) and the code version (``code``: the
+  package's source fingerprint and the git commit) that made it;
 - ``estimated_error``: the time error (the run's half-step Richardson estimate), the spatial
   error :math:`\\|T_N - T_{N/2}\\|/(2^p - 1)` (relative L2; :math:`p` the observed order of the
   three finest runs), and Roache's GCI (fine grid, safety factor 1.25) of the final luminosity
   (or, where the three agree to round-off and no order can be observed, their spread).
 
 :func:`load_pinned` returns it as a :class:`~sphverify.solution.Solution` when the scene's
-parameters are the pinned ones, so :func:`sphverify.sweep.reference_for` uses it instead of
-a new run. ``python -m sphverify.pinned SCENE`` regenerates a file (slow: minutes).
+parameters are the pinned ones and the reference method's default options the pinned
+options, so :func:`sphverify.sweep.reference_for` uses it instead of a new run.
+``python -m sphverify.pinned SCENE`` regenerates a file (slow: minutes).
 """
 
 from __future__ import annotations
@@ -65,6 +68,10 @@ def load_pinned(scene: Scene, min_resolution: int = 0) -> Solution | None:
     data = json.loads(path.read_text())
     if not _same(dict(scene.params), data["params"]) or data["resolution"] < min_resolution:
         return None
+    from sphverify.methods import resolve_options
+
+    if not _same(resolve_options(scene, data["method"]), data["options"]):
+        return None  # the reference method's defaults are not the pinned run's
     x = np.asarray(data["profile"]["x"], dtype=float)
     t, L = (np.asarray(data["luminosity"][k], dtype=float) for k in ("t", "L"))
     return Solution(
@@ -114,7 +121,8 @@ def make_pinned(name: str, resolution: int = PINNED_RESOLUTION, solutions=None) 
     keep = np.r_[np.arange(0, len(t) - 1, _LUMINOSITY_STRIDE), len(t) - 1]
     return {
         "scene": name, "params": dict(scene.params), "method": fine.method,
-        "resolution": fine.resolution, "dof": fine.cost.dof, "t": fine.t,
+        "options": dict(fine.options), "resolution": fine.resolution, "dof": fine.cost.dof,
+        "t": fine.t,
         "n_steps": fine.meta["n_steps"], "time_scheme": fine.meta["time_scheme"],
         "time_grading": fine.meta["time_grading"],
         "code": {"fingerprint": code_fingerprint(), "git_commit": commit},

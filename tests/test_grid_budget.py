@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 
 from sphverify.cases.diffusion import biot_number
+from sphverify.methods import resolve_options
+from sphverify.methods.grid import time_options
 from sphverify.scene import make_scene
 from sphverify.verify import errors_against, richardson
 from tests.test_grid_helpers import run
@@ -42,7 +44,7 @@ def test_lumped_limit_error_scales_with_biot(method):
     temperature drop is q R/(k) ~ Bi T (Incropera & DeWitt, section 5.2). Slope 1 +- 0.1."""
     biots, errors = [], []
     for k in (100.0, 200.0, 400.0):
-        scene = make_scene("lumped-cooling", {"k": k, "n_steps": 100, "n_steps_p2": 100})
+        scene = make_scene("lumped-cooling", {"k": k})
         solution = run("lumped-cooling", method, 8, k=k, n_steps=100)
         lumped = scene.exact(solution.x, scene.t_end)
         biots.append(biot_number(scene.params))
@@ -82,10 +84,9 @@ def test_fipy_and_skfem_agree_within_gci(scene_name):
 
 BAD = [("slab-robin", "k", 0.0), ("slab-robin", "k", -1.0), ("sphere-robin", "T0", -1.0),
        ("zeldovich-planar", "n", -1.0), ("sphere-radiative", "R", 0.0),
-       ("slab-radiative", "L", -1.0), ("slab-robin", "n_steps", -1),
-       ("slab-robin", "time_grading", 0.5), ("sphere-robin", "time_grading", math.inf),
+       ("slab-radiative", "L", -1.0),
        ("sphere-robin", "H", -0.5), ("lumped-cooling", "t_end", 0.0),
-       ("slab-robin", "time_scheme", "euler"), ("sphere-kramers", "kappa0", 0.0),
+       ("sphere-kramers", "kappa0", 0.0),
        ("zeldovich-spherical", "t0", 0.0), ("slab-radiative", "T_ext", math.nan),
        ("sphere-radiative", "sigma", -1.0), ("zeldovich-planar", "Q", 100.0)]
 
@@ -95,3 +96,49 @@ def test_bad_parameters_raise_naming_the_value(scene_name, key, value):
     # the message names the parameter (or, for a front beyond the domain, the front)
     with pytest.raises(ValueError, match=key if key != "Q" else "front"):
         make_scene(scene_name, {key: value})
+
+
+BAD_OPTIONS = [("slab-robin", "skfem", "n_steps", -1), ("slab-robin", "fipy", "n_steps", 1.5),
+               ("zeldovich-planar", "skfem-p2", "n_steps_p2", -3),
+               ("slab-robin", "skfem", "time_grading", 0.5),
+               ("sphere-robin", "fipy", "time_grading", math.inf),
+               ("slab-robin", "skfem-p2", "time_scheme", "euler")]
+
+
+@pytest.mark.parametrize("scene_name,method,key,value", BAD_OPTIONS)
+def test_bad_time_options_raise_naming_the_value(scene_name, method, key, value):
+    with pytest.raises(ValueError, match=f"{key}.*{value}"):
+        resolve_options(make_scene(scene_name), method, {key: value})
+
+
+def test_time_settings_are_method_options_not_scene_parameters():
+    """The scene states physics: its parameters hold no time step; each grid method's options
+    hold them, with the defaults of the scene's kind, and the step count a method does not
+    read keeps its default (one run, one set of options)."""
+    for name in ("slab-robin", "sphere-kramers", "zeldovich-planar", "lumped-cooling"):
+        scene = make_scene(name)
+        assert not {"time_scheme", "time_grading", "n_steps", "n_steps_p2"} & set(scene.params)
+        assert resolve_options(scene, "fipy") == time_options(scene)
+    # the lumped sphere is a sphere, but keeps its fixed Crank-Nicolson steps
+    assert time_options(make_scene("lumped-cooling"))["n_steps"] == 200
+    assert time_options(make_scene("sphere-robin"))["n_steps"] == 0
+    p1 = resolve_options(make_scene("zeldovich-planar"), "skfem", {"n_steps_p2": 7})
+    p2 = resolve_options(make_scene("zeldovich-planar"), "skfem-p2", {"n_steps": 7})
+    assert (p1["n_steps_p2"], p2["n_steps"]) == (400, 100)
+
+
+def test_the_command_routes_a_time_setting_given_as_a_parameter_to_the_method(capsys):
+    """``--set n_steps=12`` on a grid method is the method's option (a scene parameter before
+    the time settings became options): the run records it there, and takes those steps."""
+    import json
+
+    from sphverify.cli import main
+
+    assert main(["run", "slab-robin", "--method", "skfem", "--n", "8", "--set", "n_steps=12",
+                 "--set", "H=3", "--json"]) == 0
+    record = json.loads(capsys.readouterr().out)
+    assert record["options"]["n_steps"] == 12 and record["meta"]["n_steps"] == 12
+    assert record["params"]["H"] == 3.0 and "n_steps" not in record["params"]
+    assert main(["run", "slab-robin", "--method", "skfem", "--n", "8", "--set",
+                 "steps=12"]) == 2  # neither a parameter nor an option: one line naming it
+    assert "steps" in capsys.readouterr().err

@@ -24,5 +24,12 @@ def observed_order(resolutions, errors) -> float:
     return fit_order(resolutions, errors).order
 
 
-def run(scene_name, method, resolution, **overrides):
-    return solve(make_scene(scene_name, overrides), method, resolution)
+def run(scene_name, method, resolution, **settings):
+    """A run of ``method``; each of ``settings`` is a grid time option
+    (:data:`sphverify.methods.grid.TIME_OPTIONS`) or a scene parameter."""
+    from sphverify.methods.grid import TIME_OPTIONS
+
+    time_keys = set(next(iter(TIME_OPTIONS.values())))
+    options = {k: v for k, v in settings.items() if k in time_keys}
+    overrides = {k: v for k, v in settings.items() if k not in time_keys}
+    return solve(make_scene(scene_name, overrides), method, resolution, options)

@@ -72,7 +72,7 @@ def test_in_band_uses_the_scenes_band():
 def test_in_band_fails_naming_the_band_and_its_reason():
     # ten time steps (the quick preview's) leave a time error that flattens the order
     with pytest.raises(AssertionError, match=r"order 1\.\d\d outside 2 \+- 0\.2.*P1 Galerkin"):
-        assert_in_band("slab-robin", "skfem", quick=True, overrides={"n_steps": 10})
+        assert_in_band("slab-robin", "skfem", {"n_steps": 10}, quick=True)
 
 
 def test_in_band_needs_a_band():

@@ -5,8 +5,9 @@ Units are dimensionless (:math:`\\rho = c_v = k = \\sigma = 1` by default), so a
 of size 1 has a diffusion time of order 1. Every scene has ``L`` (slab, planar) or ``R``
 (sphere, spherical, lumped) for :func:`sphverify.methods.exact.sample_points`.
 
-Time error: the cooling scenes march with the three-stage SDIRK on graded steps whose number
-follows the resolution (``n_steps = 0``: :func:`sphverify.methods.grid.auto_steps`), so the
+A scene states physics only: how the grid methods march in time (scheme, step grading and
+count) are their options, :func:`sphverify.methods.grid.time_options`. The cooling scenes
+march with the three-stage SDIRK on graded steps whose number follows the resolution, so the
 time error stays a fixed fraction (1-8 %) of the spatial error at every resolution; each run
 records its estimate. The Zel'dovich and lumped scenes keep Crank-Nicolson with fixed steps
 (``tests/test_grid_convergence.py`` measures the time orders).
@@ -26,15 +27,12 @@ from sphverify.exact.zeldovich import front_radius, zeldovich_temperature
 from sphverify.scene import Band, Scene, choice, non_negative, positive, register_scene
 
 GRID_METHODS = ("fipy", "fipy-naive", "skfem", "skfem-p2")
-TIME_SCHEMES = ("backward-euler", "crank-nicolson", "sdirk3")
 
 RESOLUTIONS = (8, 16, 32, 64)
 QUICK = (8, 16, 32)
 
 _COMMON = {
-    "rho": 1.0, "c_v": 1.0, "T0": 1.0, "T_ext": 0.1,
-    "time_scheme": "crank-nicolson", "time_grading": 1.0, "nonlinear_tol": 1e-10,
-    "max_iter": 50,
+    "rho": 1.0, "c_v": 1.0, "T0": 1.0, "T_ext": 0.1, "nonlinear_tol": 1e-10, "max_iter": 50,
 }
 
 
@@ -47,18 +45,9 @@ def _validate(params, size_key: str) -> None:
         non_negative(params, "H")
     if "sigma" in params:
         positive(params, "sigma")
-    for key in ("n_steps", "n_steps_p2"):
-        n_steps = params.get(key, 1)
-        if isinstance(n_steps, bool) or not isinstance(n_steps, int) or n_steps < 0:
-            raise ValueError(f"parameter {key!r} must be a positive integer (or 0: chosen "
-                             f"by the resolution), got {n_steps!r}")
-    if not params["time_grading"] >= 1.0 or not np.isfinite(params["time_grading"]):
-        raise ValueError(f"parameter 'time_grading' must be finite and at least 1, got "
-                         f"{params['time_grading']!r}")
     positive(params, "nonlinear_tol")
     if params["max_iter"] < 1:
         raise ValueError(f"parameter 'max_iter' must be at least 1, got {params['max_iter']!r}")
-    choice(params, "time_scheme", TIME_SCHEMES)
 
 
 def _bands(fipy_naive_reason: str, finest: dict) -> dict:
@@ -154,9 +143,8 @@ class CoolingCase:
         )
 
 
-_STEPS = {"time_scheme": "sdirk3", "time_grading": 2.0, "n_steps": 0, "n_steps_p2": 0}
-_ROBIN = {**_COMMON, **_STEPS, "k": 1.0, "H": 2.0}
-_RADIATIVE = {**_COMMON, **_STEPS, "k": 1.0, "sigma": 1.0}
+_ROBIN = {**_COMMON, "k": 1.0, "H": 2.0}
+_RADIATIVE = {**_COMMON, "k": 1.0, "sigma": 1.0}
 
 COOLING_CASES = (
     CoolingCase("slab-robin", {**_ROBIN, "L": 1.0, "t_end": 0.2}, "slab", "robin-boundary",
@@ -172,7 +160,7 @@ COOLING_CASES = (
                 "radiative-boundary", None, _FINEST, 2e-2,
                 lambda p: "sphere cooling by black-body radiation; " + _NO_CLOSED_FORM),
     CoolingCase("sphere-kramers",
-                {**_COMMON, **_STEPS, "R": 1.0, "sigma": 1.0, "kappa0": 16.0 / 3.0,
+                {**_COMMON, "R": 1.0, "sigma": 1.0, "kappa0": 16.0 / 3.0,
                  "T_ext": 0.5, "conductivity": "kramers", "t_end": 0.1},
                 "sphere", "radiative-boundary", None,
                 {"fipy": 1e-3, "fipy-naive": 3e-2, "skfem": 1e-3, "skfem-p2": 1e-4}, 4.5e-2,
@@ -190,10 +178,7 @@ for _case in COOLING_CASES:
 
 # -- Zel'dovich heat waves --------------------------------------------------------------------
 
-# P2 Newton from the previous step needs 400 steps to converge on the steep initial front at
-# 200 elements (it fails in the first steps with 100)
-_ZELDOVICH = {**_COMMON, "k0": 1.0, "n": 2.5, "Q": 1.0, "conductivity": "power-law",
-              "n_steps": 100, "n_steps_p2": 400}
+_ZELDOVICH = {**_COMMON, "k0": 1.0, "n": 2.5, "Q": 1.0, "conductivity": "power-law"}
 _FRONT = ("the front T ~ (r_f - r)^(1/n) is not smooth: the cells at the front carry an "
           "L2 error of h^(1/n + 1/2) = h^0.9 for n = 2.5: order about 0.9, not 2")
 
@@ -243,8 +228,7 @@ def zeldovich_spherical_scene(params) -> Scene:
 # -- lumped cooling ---------------------------------------------------------------------------
 
 @register_scene("lumped-cooling", defaults={
-    **_COMMON, "R": 1.0, "k": 100.0, "sigma": 1.0, "t_end": 0.5, "n_steps": 200,
-    "n_steps_p2": 200})
+    **_COMMON, "R": 1.0, "k": 100.0, "sigma": 1.0, "t_end": 0.5})
 def lumped_cooling_scene(params) -> Scene:
     """Sphere at small Biot number radiating, against the lumped Stefan-Boltzmann law."""
     _validate(params, "R")

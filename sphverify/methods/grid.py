@@ -3,10 +3,14 @@
 Each reads a diffusion scene into a :class:`~sphverify.grid.problem.DiffusionProblem` (laws
 from :mod:`sphverify.physics`, boundary from the scene's terms) and solves it on
 ``resolution`` cells or elements with :mod:`sphverify.grid.fipy_solver` or
-:mod:`sphverify.grid.skfem_solver`. The time discretisation (``time_scheme``, ``time_grading``,
-``n_steps``, ``n_steps_p2``, ``nonlinear_tol``, ``max_iter``) is read from the scene; a step
-count of 0 is chosen from the resolution by :func:`auto_steps`. Every run repeats its march
-with half the steps and records the estimated time error as ``meta["time_error_l2"]``.
+:mod:`sphverify.grid.skfem_solver`. The time discretisation is the methods' options
+(:func:`time_options`: by scene kind, :data:`TIME_OPTIONS`, or by scene,
+:data:`SCENE_TIME_OPTIONS`): ``time_scheme``, ``time_grading`` (steps graded as
+:math:`t_i = t_{end} (i/N)^g`), ``n_steps`` and ``n_steps_p2`` (the step count of P2, whose
+O(h^3) error needs a finer time resolution); a step count of 0 is chosen from the resolution
+by :func:`auto_steps`. The Newton tolerance and iteration cap (``nonlinear_tol``,
+``max_iter``) are read from the scene. Every run repeats its march with half the steps and
+records the estimated time error as ``meta["time_error_l2"]``.
 """
 
 from __future__ import annotations
@@ -25,7 +29,8 @@ from sphverify.methods import register_method
 from sphverify.scene import Scene
 from sphverify.solution import Cost, Solution
 
-__all__ = ["problem_from_scene"]
+__all__ = ["problem_from_scene", "time_options", "TIME_OPTIONS", "SCENE_TIME_OPTIONS",
+           "TIME_SCHEMES"]
 
 GRID_KINDS = ("slab", "sphere", "planar", "spherical", "lumped")
 
@@ -63,14 +68,75 @@ def auto_steps(space_order: int, time_order: int, resolution: int) -> int:
     return max(MIN_STEPS, math.ceil(c * resolution ** (space_order / time_order)))
 
 
-def problem_from_scene(scene: Scene, n_steps_key: str = "n_steps", resolution: int = 0,
-                       space_order: int = 2) -> DiffusionProblem:
-    """Read a diffusion scene (kinds slab, sphere, planar, spherical, lumped).
+TIME_SCHEMES = ("backward-euler", "crank-nicolson", "sdirk3")
+_GRADED_SDIRK = {"time_scheme": "sdirk3", "time_grading": 2.0, "n_steps": 0, "n_steps_p2": 0}
+_LUMPED = {"time_scheme": "crank-nicolson", "time_grading": 1.0, "n_steps": 200,
+           "n_steps_p2": 200}
+#: the grid methods' options, by scene kind. The cooling scenes (slab, sphere) march with the
+#: three-stage SDIRK on steps graded towards the start, their number following the resolution
+#: (0: :func:`auto_steps`), so the time error stays a fixed fraction of the spatial error. The
+#: Zel'dovich waves keep Crank-Nicolson with fixed steps; P2 Newton from the previous step
+#: needs 400 steps to converge on the heat wave's steep initial front at 200 elements (it
+#: fails in the first steps with 100).
+TIME_OPTIONS = {
+    "slab": _GRADED_SDIRK, "sphere": _GRADED_SDIRK,
+    "planar": {"time_scheme": "crank-nicolson", "time_grading": 1.0, "n_steps": 100,
+               "n_steps_p2": 400},
+    "spherical": {"time_scheme": "crank-nicolson", "time_grading": 1.0, "n_steps": 100,
+                  "n_steps_p2": 400},
+    "lumped": _LUMPED,
+}
+#: scenes whose options are not their kind's: the lumped-cooling sphere keeps Crank-Nicolson
+#: with 200 fixed steps (its error is the O(Bi) of the lumped law, not a discretisation error)
+SCENE_TIME_OPTIONS = {"lumped-cooling": _LUMPED}
+
+
+def time_options(scene: Scene) -> dict:
+    """The grid methods' options on ``scene`` with their defaults."""
+    if scene.name in SCENE_TIME_OPTIONS:
+        return dict(SCENE_TIME_OPTIONS[scene.name])
+    if scene.kind not in TIME_OPTIONS:
+        raise ValueError(f"grid solvers do not handle scene kind {scene.kind!r}")
+    return dict(TIME_OPTIONS[scene.kind])
+
+
+def _checked(scene: Scene, options: dict, steps_key: str) -> dict:
+    """Validate the time options; the step count the method does not read (``n_steps_p2`` for
+    all but P2, ``n_steps`` for P2) takes its default, so one run is stored under one set."""
+    for key in ("n_steps", "n_steps_p2"):
+        n_steps = options[key]
+        if isinstance(n_steps, bool) or not isinstance(n_steps, int) or n_steps < 0:
+            raise ValueError(f"grid option {key!r} must be a positive integer (or 0: chosen "
+                             f"by the resolution), got {n_steps!r}")
+    grading = options["time_grading"]
+    if not grading >= 1.0 or not math.isfinite(grading):
+        raise ValueError(f"grid option 'time_grading' must be finite and at least 1, got "
+                         f"{grading!r}")
+    if options["time_scheme"] not in TIME_SCHEMES:
+        raise ValueError(f"grid option 'time_scheme' must be one of {TIME_SCHEMES}, got "
+                         f"{options['time_scheme']!r}")
+    unused = "n_steps" if steps_key == "n_steps_p2" else "n_steps_p2"
+    return {**options, unused: time_options(scene)[unused]}
+
+
+def _check_steps(scene: Scene, options: dict) -> dict:
+    return _checked(scene, options, "n_steps")
+
+
+def _check_steps_p2(scene: Scene, options: dict) -> dict:
+    return _checked(scene, options, "n_steps_p2")
+
+
+def problem_from_scene(scene: Scene, options=None, n_steps_key: str = "n_steps",
+                       resolution: int = 0, space_order: int = 2) -> DiffusionProblem:
+    """Read a diffusion scene (kinds slab, sphere, planar, spherical, lumped) with the time
+    options ``options`` (by default :data:`TIME_OPTIONS` of its kind).
 
     A step count of 0 (the cooling scenes' default) means :func:`auto_steps` for a method of
     ``space_order`` on ``resolution`` cells.
     """
     p = scene.params
+    t = {**time_options(scene), **(options or {})}
     if scene.kind not in GRID_KINDS:
         raise ValueError(f"grid solvers do not handle scene kind {scene.kind!r}")
     radial = scene.kind in ("sphere", "spherical", "lumped")
@@ -79,8 +145,8 @@ def problem_from_scene(scene: Scene, n_steps_key: str = "n_steps", resolution: i
     if not law.constant:
         conductivity, conductivity_dT = _cold_clipped(law.k), _cold_clipped(law.k_dT)
     flux, flux_dT = _boundary_laws(scene)
-    scheme = p["time_scheme"]
-    n_steps = p.get(n_steps_key, p["n_steps"])
+    scheme = t["time_scheme"]
+    n_steps = t[n_steps_key]
     if n_steps == 0:
         n_steps = auto_steps(space_order, ORDER[scheme], resolution)
     exact = scene.exact
@@ -104,7 +170,7 @@ def problem_from_scene(scene: Scene, n_steps_key: str = "n_steps", resolution: i
         flux=flux, flux_dT=flux_dT, linear_flux=not scene.has("radiative-boundary"),
         initial=initial, t0=t0, t_end=scene.t_end,
         n_steps=n_steps, scheme=scheme,
-        grading=p.get("time_grading", 1.0), tol=p.get("nonlinear_tol", 1e-12),
+        grading=t["time_grading"], tol=p.get("nonlinear_tol", 1e-12),
         max_iter=p.get("max_iter", 50), estimate_time_error=True,
     )
 
@@ -120,41 +186,41 @@ def _solution(scene: Scene, method: str, n: int, run: GridRun, problem: Diffusio
         energy_error=march.energy_error, meta=run.meta)
 
 
-def _fipy(scene: Scene, n: int, face_rule: str, method: str) -> Solution:
+def _fipy(scene: Scene, n: int, face_rule: str, method: str, options) -> Solution:
     start = time.perf_counter()
-    problem = problem_from_scene(scene, resolution=n,
+    problem = problem_from_scene(scene, options, resolution=n,
                                  space_order=1 if face_rule == "cell" else 2)
     return _solution(scene, method, n, solve_fipy(problem, n, face_rule), problem, start)
 
 
-def _skfem(scene: Scene, n: int, order: int, method: str) -> Solution:
+def _skfem(scene: Scene, n: int, order: int, method: str, options) -> Solution:
     start = time.perf_counter()
     # the O(h^3) error of P2 needs a finer time resolution to stay above the O(dt^2) one
-    problem = problem_from_scene(scene, "n_steps_p2" if order == 2 else "n_steps",
+    problem = problem_from_scene(scene, options, "n_steps_p2" if order == 2 else "n_steps",
                                  resolution=n, space_order=order + 1)
     return _solution(scene, method, n, solve_skfem(problem, n, order), problem, start)
 
 
-@register_method("fipy")
+@register_method("fipy", defaults=time_options, check=_check_steps)
 def fipy_second_order(scene: Scene, resolution: int, options) -> Solution:
     """FiPy finite volumes with the boundary face value from the half-cell balance
     (second order)."""
-    return _fipy(scene, resolution, "half-cell", "fipy")
+    return _fipy(scene, resolution, "half-cell", "fipy", options)
 
 
-@register_method("fipy-naive")
+@register_method("fipy-naive", defaults=time_options, check=_check_steps)
 def fipy_naive(scene: Scene, resolution: int, options) -> Solution:
     """FiPy finite volumes with the boundary cell's value on the face (first order)."""
-    return _fipy(scene, resolution, "cell", "fipy-naive")
+    return _fipy(scene, resolution, "cell", "fipy-naive", options)
 
 
-@register_method("skfem")
+@register_method("skfem", defaults=time_options, check=_check_steps)
 def skfem_p1(scene: Scene, resolution: int, options) -> Solution:
     """scikit-fem P1 Galerkin with Newton per step."""
-    return _skfem(scene, resolution, 1, "skfem")
+    return _skfem(scene, resolution, 1, "skfem", options)
 
 
-@register_method("skfem-p2")
+@register_method("skfem-p2", defaults=time_options, check=_check_steps_p2)
 def skfem_p2(scene: Scene, resolution: int, options) -> Solution:
     """scikit-fem P2 Galerkin with Newton per step."""
-    return _skfem(scene, resolution, 2, "skfem-p2")
+    return _skfem(scene, resolution, 2, "skfem-p2", options)
