@@ -60,20 +60,24 @@ def _scene(name: str, pairs: list[str]):
     return make_scene(name, overrides)
 
 
+#: the grid methods' time settings, scene parameters once: ``--set`` passes them to the method
+_TIME_SETTINGS = ("time_scheme", "time_grading", "n_steps", "n_steps_p2")
+
+
 def _scene_and_options(args):
     """The scene with its ``--set`` overrides, and the method's options: ``--option``, and a
-    ``--set`` key that is no parameter of the scene but an option of the method (the grid
-    methods' time settings, ``--set n_steps=400``), which goes to the method."""
+    grid time setting given with ``--set`` (``--set n_steps=400``), which goes to the method;
+    any other ``--set`` key is a scene parameter (physics)."""
     from sphverify.methods import get_method
     from sphverify.scene import load_scene, make_scene
 
     pairs = _overrides(args.set)
     base = load_scene(args.scene) if args.scene.endswith(".toml") else make_scene(args.scene)
     options = {}
-    if any(key not in base.params for key in pairs) and args.method in base.methods:
+    moved = [k for k in pairs if k in _TIME_SETTINGS and k not in base.params]
+    if moved and args.method in base.methods:
         defaults = get_method(args.method).defaults(base)
-        options = {key: pairs.pop(key) for key in list(pairs)
-                   if key not in base.params and key in defaults}
+        options = {key: pairs.pop(key) for key in moved if key in defaults}
     options.update(_overrides(args.option, "--option"))
     return _scene(args.scene, [f"{k}={v}" for k, v in pairs.items()]), options
 
