@@ -24,6 +24,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from sphverify.store import DEFAULT_STORE, _jsonable
+from sphverify.cluster import WorkerLost
 
 __all__ = ["main"]
 
@@ -57,6 +58,28 @@ def _scene(name: str, pairs: list[str]):
         base = load_scene(name)
         return make_scene(base.name, {**base.params, **overrides}) if overrides else base
     return make_scene(name, overrides)
+
+
+#: the grid methods' time settings, scene parameters once: ``--set`` passes them to the method
+_TIME_SETTINGS = ("time_scheme", "time_grading", "n_steps", "n_steps_p2")
+
+
+def _scene_and_options(args):
+    """The scene with its ``--set`` overrides, and the method's options: ``--option``, and a
+    grid time setting given with ``--set`` (``--set n_steps=400``), which goes to the method;
+    any other ``--set`` key is a scene parameter (physics)."""
+    from sphverify.methods import get_method
+    from sphverify.scene import load_scene, make_scene
+
+    pairs = _overrides(args.set)
+    base = load_scene(args.scene) if args.scene.endswith(".toml") else make_scene(args.scene)
+    options = {}
+    moved = [k for k in pairs if k in _TIME_SETTINGS and k not in base.params]
+    if moved and args.method in base.methods:
+        defaults = get_method(args.method).defaults(base)
+        options = {key: pairs.pop(key) for key in moved if key in defaults}
+    options.update(_overrides(args.option, "--option"))
+    return _scene(args.scene, [f"{k}={v}" for k, v in pairs.items()]), options
 
 
 def _print_json(obj) -> None:
@@ -102,8 +125,8 @@ def _cmd_cases(args) -> int:
 def _cmd_run(args) -> int:
     from sphverify.sweep import run_case
 
-    scene = _scene(args.scene, args.set)
-    record = run_case(scene, args.method, args.n, _overrides(args.option, "--option"))
+    scene, options = _scene_and_options(args)
+    record = run_case(scene, args.method, args.n, options)
     if args.json:
         _print_json(record)
     else:
@@ -118,10 +141,9 @@ def _cmd_sweep(args) -> int:
     from sphverify.sweep import sweep
 
     store = None if args.no_store else ResultStore(args.store)
-    scene = _scene(args.scene, args.set)
+    scene, options = _scene_and_options(args)
     with _executor(args) as executor:
-        result = sweep(scene.name, args.method, args.n, dict(scene.params),
-                       _overrides(args.option, "--option"), store=store,
+        result = sweep(scene.name, args.method, args.n, dict(scene.params), options, store=store,
                        workers=args.workers, progress=not args.json, executor=executor)
     if args.json:
         _print_json(result.as_json())
@@ -250,7 +272,7 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         return args.func(args)
-    except (ValueError, FloatingPointError, OSError) as err:
+    except (ValueError, FloatingPointError, OSError, WorkerLost) as err:
         return _fail(str(err))
 
 

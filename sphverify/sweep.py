@@ -10,12 +10,14 @@ sweep killed at any moment loses no finished run (``tests/test_resume.py``).
 from __future__ import annotations
 
 import math
+import threading
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from typing import Any, Mapping
 
 from tqdm import tqdm
 
+from sphverify.cluster import worker_lost
 from sphverify.methods import resolve_options, solve
 from sphverify.pinned import load_pinned
 from sphverify.scene import Scene, make_scene
@@ -24,7 +26,8 @@ from sphverify.store import ResultStore, run_key
 from sphverify.verify import errors_against, fit_order
 
 __all__ = ["record_of", "run_case", "sweep", "start_sweep", "PendingSweep", "Sweep",
-           "reference_for", "reference_job", "reference_resolution", "submit"]
+           "reference_for", "reference_job", "reference_resolution", "submit",
+           "SharedReference"]
 
 
 def reference_resolution(scene: Scene, quick: bool = False) -> int:
@@ -164,6 +167,27 @@ def _as_finished(pending: Mapping[int, tuple[str, Any]]):
             yield n, pending[n][0], future
 
 
+class SharedReference:
+    """A scene's reference run, submitted when a sweep first needs it: the sweeps of one scene
+    share it, and sweeps whose runs are all stored (a re-rendered report) never compute it."""
+
+    def __init__(self, executor: Executor | None, name: str, overrides: Mapping[str, Any],
+                 quick: bool = False):
+        self._job = (executor, name, dict(overrides), quick)
+        self._future = None
+        self._lock = threading.Lock()
+
+    def future(self):
+        with self._lock:
+            if self._future is None:
+                executor, name, overrides, quick = self._job
+                self._future = submit(executor, reference_job, name, overrides, quick)
+            return self._future
+
+    def result(self):
+        return self.future().result()
+
+
 @dataclass(frozen=True)
 class Sweep:
     scene: str
@@ -191,7 +215,13 @@ class Sweep:
 
 
 class PendingSweep:
-    """A sweep whose runs are submitted; :meth:`result` collects, measures and stores them."""
+    """A sweep whose runs are submitted; :meth:`result` collects, measures and stores them.
+
+    With an executor a thread collects the runs as they finish, measures them and stores each
+    at once, so a run is stored when it ends, not when :meth:`result` is first asked for (a
+    report asks for its sweeps in order, and a report killed before it reached one keeps the
+    runs of that sweep that had finished). The thread stops at the first run that raises;
+    :meth:`result` raises its exception."""
 
     def __init__(self, scene: Scene, overrides, method: str, options, resolutions, store,
                  executor, reference=None, progress: bool = False):
@@ -209,22 +239,64 @@ class PendingSweep:
                 self.pending[n] = (key, submit(executor, _solve_job, job))
         if self.pending and scene.exact is None and reference is None:
             reference = submit(executor, reference_job, scene.name, dict(overrides))
+        if self.pending and isinstance(reference, SharedReference):
+            reference = reference.future()
         self.reference = reference
         self.progress = progress
+        self._error: BaseException | None = None
+        self._thread = None
+        futures = [future for _, future in self.pending.values()]
+        if futures and all(isinstance(f, Future) for f in futures + [reference or futures[0]]):
+            self._thread = threading.Thread(target=self._collect_or_keep_error, daemon=True)
+            self._thread.start()
 
-    def result(self) -> Sweep:
+    def _collect(self) -> None:
+        """Measure and store every pending run as it finishes."""
         reference = self.reference.result() if self.pending and self.reference else None
         bar = tqdm(total=len(self.resolutions), initial=len(self.records),
                    desc=f"{self.scene.name} {self.method}", disable=not self.progress,
                    leave=False)
-        for n, key, future in _as_finished(self.pending):
-            record = record_of(future.result(), self.scene, reference)
-            if self.store is not None:
-                self.store.put(key, record)  # stored as each finishes: a kill loses none
-            self.records[n] = {**record, "reused": False}
-            bar.update(1)
-        bar.close()
+        try:
+            for n, key, future in _as_finished(self.pending):
+                try:
+                    solution = future.result()
+                except Exception as err:
+                    lost = worker_lost(err, self.scene.name, self.method, n)
+                    if lost is None:
+                        raise
+                    raise lost from err
+                self._keep(n, key, solution, reference)
+                bar.update(1)
+        except BaseException:
+            # the runs that had ended well beside the one that raised are stored too
+            for n, (key, future) in self.pending.items():
+                if (n not in self.records and isinstance(future, Future) and future.done()
+                        and not future.cancelled() and future.exception() is None):
+                    self._keep(n, key, future.result(), reference)
+            raise
+        finally:
+            bar.close()
         self.pending = {}
+
+    def _keep(self, n: int, key: str, solution: Solution, reference) -> None:
+        record = record_of(solution, self.scene, reference)
+        if self.store is not None:
+            self.store.put(key, record)  # stored as each finishes: a kill loses none
+        self.records[n] = {**record, "reused": False}
+
+    def _collect_or_keep_error(self) -> None:
+        try:
+            self._collect()
+        except BaseException as err:  # raised again by result()
+            self._error = err
+
+    def result(self) -> Sweep:
+        if self._thread is not None:
+            self._thread.join()
+            if self._error is not None:
+                raise self._error
+        else:
+            self._collect()
         return Sweep(scene=self.scene.name, method=self.method,
                      runs=tuple(self.records[n] for n in self.resolutions),
                      options=dict(self.options))
