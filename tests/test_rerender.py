@@ -95,7 +95,8 @@ def test_report_built_twice_from_one_store_recomputes_nothing(tmp_path, monkeypa
         executor = ThreadPoolExecutor(2) if pool else None
         try:
             build.write_report(tmp_path / out, quick=True, store=store, workers=1, cases=TINY,
-                               sphere_study=False, executor=executor)
+                               sphere_study=False, star_study=False,
+                                   executor=executor)
         finally:
             if executor is not None:
                 executor.shutdown()

@@ -7,7 +7,7 @@ import pytest
 
 from sphverify.methods import resolve_options, solve
 from sphverify.scene import make_scene
-from sphverify.sph.integrate import explicit_step, march, rkl2_step
+from sphverify.sph.integrate import explicit_step, march, real_stability_interval, rkl2_step
 from sphverify.stability import (eigen_limit, measured_limit, operator_matrix, particle_set,
                                  stability_limits)
 from sphverify.stability.regions import real_interval, rkl2_polynomial
@@ -110,3 +110,15 @@ def test_report_rows_are_data_and_render_as_tables():
     assert rows[0]["eigen"] / rows[0]["euler"] == pytest.approx(4.5, rel=1e-9)
     lines = render_rkl2_limits(rows).splitlines()
     assert len({line.count("|") for line in lines}) == 1 and "4.500" in lines[2]
+
+
+@pytest.mark.parametrize("integrator, stages", [("euler", None), ("modified-euler", None),
+                                                ("rkl2", 4), ("rkl2", 10), ("rkl2", 11)])
+def test_the_sph_step_keeps_within_the_exact_real_interval(integrator, stages):
+    # the SPH step choice uses the guaranteed interval (no import of the stability analysis):
+    # equal to the exact one for Euler, Heun and even s, below it (by < 5/s^2) for odd s
+    guaranteed = real_stability_interval(integrator, stages)
+    exact = real_interval(integrator, stages)
+    assert guaranteed <= exact * (1 + 1e-9)
+    if integrator != "rkl2" or stages % 2 == 0:
+        assert guaranteed == pytest.approx(exact, rel=1e-9)

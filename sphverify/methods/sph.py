@@ -24,13 +24,12 @@ from sphverify.sph.bar import solve_bar
 from sphverify.sph.bodies import ball_lattice, mass_contact, true_surface
 from sphverify.sph.glass import glass_ball
 from sphverify.sph.density import summation_density
-from sphverify.sph.integrate import INTEGRATORS, RKL2_STAGES
+from sphverify.sph.integrate import INTEGRATORS, RKL2_STAGES, real_stability_interval
 from sphverify.sph.kernels import kernel_names
 from sphverify.sph.neighbours import find_neighbours
 from sphverify.sph.particles import place_on_interval
 from sphverify.sph.radiating import (FLUX_AT, RadiatingBody, ball_body, march_cooling,
                                      slab_body)
-from sphverify.stability.regions import real_interval
 from sphverify.methods.star import STAR_OPTIONS, check_star_options, solve_star
 from sphverify.sph.surface import (SURFACE_FORMS, SurfaceTerm, detect_surface, lattice_flux,
                                    number_density_volume, renormalisation_eigenvalue)
@@ -297,7 +296,7 @@ def _explicit_step(body: RadiatingBody, T_max: float, o, stages) -> float:
     cfl <= 1 is below the sharp limit whatever the particles (Gershgorin's discs contain the
     spectrum). A cfl above 1 is checked against the sharp limit of the Jacobian at the hottest
     state (:meth:`RadiatingBody.sharp_step`) and refused beyond it unless ``allow_unstable``."""
-    interval = real_interval(o["integrator"], stages)
+    interval = real_stability_interval(o["integrator"], stages)
     dt = body.stable_step(T_max, o["cfl"], interval=interval)
     if o["cfl"] > 1.0 and not o["allow_unstable"]:
         sharp = body.sharp_step(T_max, interval=interval)

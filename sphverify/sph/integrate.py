@@ -44,7 +44,7 @@ from sphverify.march import March
 from sphverify.sph.implicit import backward_euler_step, tr_bdf2_step
 
 __all__ = ["Integrator", "INTEGRATORS", "register_integrator", "march", "rkl2_step",
-           "RKL2_STAGES", "explicit_step"]
+           "RKL2_STAGES", "explicit_step", "real_stability_interval"]
 
 #: RKL2's default number of stages (a stable step 27 times forward Euler's)
 RKL2_STAGES = 10
@@ -135,6 +135,18 @@ def explicit_step(integrator: str, stages: int | None = None) -> Callable:
     def step(rate, T, dt):
         return rkl2_step(rate, T, dt, stages)
     return step
+
+
+def real_stability_interval(integrator: str, stages: int | None = None) -> float:
+    """The guaranteed real stability interval :math:`[-\\beta, 0]` of an explicit integrator,
+    :math:`\\beta`: 2 for ``euler`` and ``modified-euler``, :math:`(s^2 + s - 2)/2` for
+    ``rkl2`` (exact for even s; for odd s the interval reaches a little further, found by
+    :func:`sphverify.stability.regions.real_interval`; the step choice keeps the bound)."""
+    explicit_step(integrator, stages)  # checks the name and the stages
+    if integrator != "rkl2":
+        return 2.0
+    s = RKL2_STAGES if stages is None else int(stages)
+    return (s * s + s - 2.0) / 2.0
 
 
 def march(rate: Rate, T0: np.ndarray, t_end: float, dt: float, *, integrator: str = "euler",
