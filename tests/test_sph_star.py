@@ -111,3 +111,89 @@ def test_relaxed_star_inner_half_against_the_ode(record, field):
     err = float(np.sqrt(np.sum(w[inner] * (values[inner] - ode) ** 2) /
                         np.sum(w[inner] * ode ** 2)))
     assert err < ERROR_BOUND[field], err
+
+
+# -- the thermal equilibrium of frozen particles (sphverify.sph.hydro.thermal) ----------------
+
+@pytest.fixture(scope="module")
+def frozen_star():
+    """A 300-particle SPH star at its initial state (ODE T on a stretched glass, densities
+    from the smoothing iteration), frozen: the particles the steady solve works on."""
+    from sphverify.methods.star import StarLaws
+    from sphverify.sph.hydro import adapt_smoothing, stretched_ball
+    scene = make_scene("sph-star")
+    ref, p = scene.exact, scene.params
+    x, m = stretched_ball(300, lambda r: 0.0 if r <= 0 else float(ref.profile([r])["m"][0]),
+                          ref.radius, seed=0, samples=400)
+    sol = adapt_smoothing(x, m, np.full(len(x), 0.2))
+    T0 = ref(np.linalg.norm(x, axis=1))
+    T0 = np.maximum(T0, 1e-3 * T0.max())
+    laws = StarLaws(p, ref.eps0)
+    c_v = p["gas_constant"] / ((5.0 / 3.0 - 1.0) * p["mu"])
+    return x, m, sol.rho, sol.h, T0, c_v, laws, laws.frozen(x, m, sol.rho, sol.h)
+
+
+def _dt0(star):
+    x, m, rho, h, T0, c_v, laws, frozen = star
+    return 10.0 * float(np.min(0.1 * h**2 * rho * c_v / laws.conductivity(T0, rho)))
+
+
+def test_frozen_operator_is_the_moving_particles_conduction(frozen_star):
+    from sphverify.sph.conduction import conduction_rate
+    from sphverify.sph.hydro.thermal import FrozenThermal
+    x, m, rho, h, T0, c_v, laws, frozen = frozen_star
+    system = FrozenThermal(x, m, rho, h, c_v, frozen)
+    expected = conduction_rate(x, m, rho, h, T0, laws.conductivity(T0, rho))
+    # the same pairs and weights summed in another order: round-off only
+    assert np.max(np.abs(system.heating(T0) - expected)) < 1e-12 * np.max(np.abs(expected))
+
+
+def test_frozen_energy_sum_is_generation_minus_luminosity(frozen_star):
+    # sum_i m_i F_i = int eps dm - L at ANY T: the pair term is antisymmetric (m_i c_ij = m_j
+    # c_ji), so it cancels in the mass-weighted sum to round-off
+    from sphverify.sph.hydro.thermal import FrozenThermal
+    x, m, rho, h, T0, c_v, laws, frozen = frozen_star
+    system = FrozenThermal(x, m, rho, h, c_v, frozen)
+    T = T0 * (1.0 + 0.3 * np.sin(7.0 * x[:, 0]))
+    total = float(np.dot(m, system.residual(T)))
+    generated = float(np.dot(m, laws.generation(rho, T)))
+    radiated = float(np.dot(m / rho, frozen.cooling(T)))
+    scale = float(np.dot(m, np.abs(system.heating(T))))
+    assert abs(total - (generated - radiated)) < 1e-12 * scale
+
+
+def test_thermal_steady_state_radiates_what_it_generates(frozen_star):
+    from sphverify.sph.hydro.thermal import thermal_equilibrium
+    x, m, rho, h, T0, c_v, laws, frozen = frozen_star
+    tol = 1e-8
+    eq = thermal_equilibrium(x, m, rho, h, T0, c_v, frozen, dt0=_dt0(frozen_star), tol=tol)
+    # L and int eps dm computed here from the laws, not taken from the solver: at the steady
+    # state sum m|F| <= tol int eps dm bounds |L / int eps dm - 1| by tol (module doc)
+    generated = float(np.dot(m, laws.generation(rho, eq.T)))
+    radiated = float(np.dot(m / rho, frozen.cooling(eq.T)))
+    assert eq.residual <= tol
+    assert abs(radiated / generated - 1.0) <= tol
+    assert np.all(eq.T > 0) and np.all(np.isfinite(eq.T))
+    # the steady state is a zero of the rate: one more pseudo-step changes nothing
+    assert np.max(np.abs(eq.T - thermal_equilibrium(x, m, rho, h, eq.T, c_v, frozen,
+                                                    dt0=1.0, tol=tol).T)) <= 1e-6 * eq.T.max()
+
+
+@pytest.mark.parametrize("bad", [0.0, -1.0, np.nan])
+def test_thermal_solve_refuses_a_non_positive_temperature(frozen_star, bad):
+    from sphverify.sph.hydro.thermal import ThermalNotConverged, thermal_equilibrium
+    x, m, rho, h, T0, c_v, laws, frozen = frozen_star
+    T = T0.copy()
+    T[5] = bad
+    with pytest.raises(ThermalNotConverged, match="positive and finite"):
+        thermal_equilibrium(x, m, rho, h, T, c_v, frozen, dt0=_dt0(frozen_star))
+
+
+def test_thermal_solve_out_of_budget_raises_with_its_history(frozen_star):
+    from sphverify.sph.hydro.thermal import ThermalNotConverged, thermal_equilibrium
+    x, m, rho, h, T0, c_v, laws, frozen = frozen_star
+    # two pseudo-steps from the ODE T cannot reach a 1e-8 residual (about seven are needed)
+    with pytest.raises(ThermalNotConverged, match="did not converge") as err:
+        thermal_equilibrium(x, m, rho, h, T0, c_v, frozen, dt0=_dt0(frozen_star), max_steps=2)
+    history = err.value.history
+    assert len(history["dt"]) == 2 and np.all(np.isfinite(history["residual"]))

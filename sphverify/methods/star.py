@@ -26,18 +26,22 @@ reaches the SPH library only. The run:
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
 
 from sphverify.scene import Scene
 from sphverify.solution import Cost, Solution
-from sphverify.sph.hydro import (Particles, Physics, RelaxationNotConverged, SelfGravity,
-                                 Viscosity, energies, relax)
+from sphverify.sph.hydro import (Particles, Physics, Relaxation, RelaxationNotConverged,
+                                 SelfGravity, Viscosity, energies, relax)
 from sphverify.sph.hydro.initial import stretched_ball
+from sphverify.sph.hydro.model import phase
+from sphverify.sph.hydro.thermal import ThermalLaws, ThermalNotConverged, thermal_equilibrium
 from sphverify.sph.surface import SurfaceTerm, detect_surface
 
-__all__ = ["STAR_OPTIONS", "check_star_options", "solve_star", "StarLaws", "StarNotRelaxed"]
+__all__ = ["STAR_OPTIONS", "check_star_options", "solve_star", "StarLaws", "StarNotRelaxed",
+           "profile_errors", "PROFILE_BIN", "PROFILE_THRESHOLD"]
 
 
 class StarNotRelaxed(RelaxationNotConverged, ValueError):
@@ -54,9 +58,12 @@ STAR_OPTIONS = {
                                   # the same equilibrium, reached in a 1/factor thermal time
     "kinetic_fraction": 1e-4,     # stop: K / |Omega| below this
     "virial_tolerance": 0.01,     # stop: |2K + 3 int P dV + Omega| / |Omega| below this
-    "balance_tolerance": 0.1,     # stop: |L_surface / int eps dm - 1| below this; the 1% of
-                                  # the paper's equilibrium is not reached within the budget
-                                  # (docs/hydro.md, "The SPH star")
+    "balance_tolerance": 0.01,    # stop: |L_surface / int eps dm - 1| below this
+    "thermal": "solve",           # solve: alternate damped hydro with the thermal equilibrium
+                                  # of the frozen particles | explicit: the hydro's explicit
+                                  # terms only (1% not reached in budget: docs/hydro.md)
+    "max_alternations": 12,       # thermal solves at most, before StarNotRelaxed
+    "resume_damping": 2.0,        # after a thermal solve, relax at least this many t_damp
     "t_max": 40.0,                # budget: time, in dynamical times
     "max_steps": 20_000,          # budget: steps
     "q_floor": 0.1,               # surface function floor (interior noise of a glass)
@@ -65,7 +72,7 @@ STAR_OPTIONS = {
     "seed": 0,                    # glass seed
     "progress": False,            # tqdm bar on the relaxation
 }
-_CHOICES = {"masses": ("equal", "variable"), "gravity": ("auto", "direct", "tree"),
+_CHOICES = {"masses": ("equal", "variable"), "thermal": ("solve", "explicit"), "gravity": ("auto", "direct", "tree"),
             "kernel": ("cubic",)}
 #: above this particle count the tree replaces the direct sum (docs/hydro.md: cost)
 DIRECT_MAX = 5000
@@ -75,7 +82,8 @@ def check_star_options(options: dict) -> dict:
     for key, valid in _CHOICES.items():
         if options.get(key, valid[0]) not in valid:
             raise ValueError(f"sph option {key!r} must be one of {valid}, got {options[key]!r}")
-    for key in ("t_damp", "t_max", "max_steps", "thermal_speedup"):
+    for key in ("t_damp", "t_max", "max_steps", "thermal_speedup", "max_alternations",
+                "resume_damping"):
         if key in options and not options[key] > 0:
             raise ValueError(f"sph option {key!r} must be positive, got {options[key]!r}")
     for key in ("kinetic_fraction", "virial_tolerance", "balance_tolerance"):
@@ -99,15 +107,24 @@ class StarLaws:
         self.kernel, self.q_floor = kernel, q_floor
         self.luminosity = float("nan")   # of the last cooling evaluation
         self.surface_particles = 0
+        self.surface_mask = None         # radiating particles of the last evaluation
 
     def conductivity(self, T, rho):
         """:math:`k = 16\\sigma T^3/(3\\kappa\\rho)`, Kramers :math:`\\kappa_0\\rho^aT^b`."""
         kappa = self.kappa0 * rho**self.a * T**self.b
         return 16.0 * self.sigma * T**3 / (3.0 * kappa * rho)
 
+    def conductivity_dT(self, T, rho):
+        """:math:`\\partial k/\\partial T = (3 - b)\\,k/T` at fixed rho."""
+        return (3.0 - self.b) * self.conductivity(T, rho) / T
+
     def generation(self, rho, T):
         """:math:`\\varepsilon = \\varepsilon_0\\rho^\\lambda T^\\nu` per unit mass."""
         return self.eps0 * rho**self.lam * T**self.nu
+
+    def generation_dT(self, rho, T):
+        """:math:`\\partial\\varepsilon/\\partial T = \\nu\\varepsilon/T`."""
+        return self.nu * self.generation(rho, T) / T
 
     def cooling(self, x, m, rho, h, T):
         """Free-surface loss per unit volume, :math:`q\\sigma T^4/h` (Brookshaw 1994,
@@ -116,19 +133,179 @@ class StarLaws:
         centrally condensed star the density gradient makes the first moment non-zero
         throughout the interior, which would radiate seven times the star's luminosity at
         1000 particles (docs/hydro.md)."""
+        with phase("surface vector"):
+            term = SurfaceTerm.build(x, m / rho, h, kernel=self.kernel, form="first-moment",
+                                     law="radiative", coefficient=self.sigma,
+                                     q_floor=self.q_floor)
+        with phase("surface detector"):
+            surface = detect_surface(x, h, method="eigenvalue", kernel=self.kernel)
+        loss = np.where(surface, term.rate(T), 0.0)
+        self.luminosity = float(np.dot(term.volume, loss))
+        self.surface_particles = int(np.count_nonzero(surface & (term.q > 0)))
+        self.surface_mask = surface & (term.q > 0)
+        return loss
+
+    def frozen(self, x, m, rho, h) -> ThermalLaws:
+        """The thermal laws on frozen particles: the surface term and the detector's mask
+        computed once, here, and kept for the whole steady solve."""
         term = SurfaceTerm.build(x, m / rho, h, kernel=self.kernel, form="first-moment",
                                  law="radiative", coefficient=self.sigma,
                                  q_floor=self.q_floor)
         surface = detect_surface(x, h, method="eigenvalue", kernel=self.kernel)
-        loss = np.where(surface, term.rate(T), 0.0)
-        self.luminosity = float(np.dot(term.volume, loss))
-        self.surface_particles = int(np.count_nonzero(surface & (term.q > 0)))
-        return loss
+        return ThermalLaws(conductivity=self.conductivity,
+                           conductivity_dT=self.conductivity_dT,
+                           generation=self.generation, generation_dT=self.generation_dT,
+                           cooling=lambda T: np.where(surface, term.rate(T), 0.0),
+                           cooling_dT=lambda T: np.where(surface, term.rate_dT(T), 0.0))
 
     def balance(self, particles, rates, c_v):
         """:math:`L_\\mathrm{surface}/\\int\\varepsilon\\,dm - 1` at the current state."""
         generated = float(np.sum(particles.m * self.generation(rates.rho, particles.u / c_v)))
         return self.luminosity / generated - 1.0
+
+
+#: relative residual sum m|F| / int eps dm at which a thermal solve stops (bounds the balance)
+THERMAL_TOLERANCE = 1e-8
+
+
+def _joined(histories):
+    """Relaxation histories one after the other, each one's time shifted to the end of the
+    last (the run's time is the sum of the relaxations' times)."""
+    out, offset = {}, 0.0
+    for hist in histories:
+        for key, value in hist.items():
+            value = np.asarray(value, dtype=float)
+            out.setdefault(key, []).append(value + offset if key == "t" else value)
+        if len(hist["t"]):
+            offset += float(hist["t"][-1])
+    return {key: np.concatenate(parts) for key, parts in out.items()}
+
+
+def _thermal_solve(particles, rates, laws, physics, c_v):
+    """Replace u by c_v times the thermal equilibrium of the frozen particles; return the
+    record of the solve (balance before and after, pseudo-steps, Newton iterations, wall)."""
+    T = particles.u / c_v
+    before = laws.balance(particles, rates, c_v)
+    frozen = laws.frozen(particles.x, particles.m, rates.rho, rates.h)
+    k = laws.conductivity(T, rates.rho)
+    # first pseudo-step: ten explicit diffusion limits (the solve grows it from there)
+    dt0 = 10.0 * float(np.min(0.1 * rates.h**2 * rates.rho * c_v / k))
+    eq = thermal_equilibrium(particles.x, particles.m, rates.rho, rates.h, T, c_v, frozen,
+                             dt0=dt0, kernel=physics.kernel, tol=THERMAL_TOLERANCE)
+    particles.u = c_v * eq.T
+    return {"balance_before": float(before), "balance_after": float(eq.balance),
+            "residual": float(eq.residual), "pseudo_steps": int(eq.steps),
+            "newton_iterations": int(eq.iterations), "wall_s": float(eq.wall),
+            "T_change_max": float(np.max(np.abs(eq.T / T - 1.0)))}
+
+
+def _relax_star(particles, physics, laws, c_v, o, t_dyn):
+    """Damped relaxation to the hydro criteria; with ``thermal = solve``, alternated with the
+    thermal equilibrium of the frozen particles (:mod:`sphverify.sph.hydro.thermal`) until the
+    hydro criteria and the balance hold at one state, the end of a relaxation. Returns the
+    last relaxation (its history the joined one) and the thermal solves' records."""
+    tol = o["balance_tolerance"]
+    alternate = o["thermal"] == "solve"
+    t_budget, step_budget = o["t_max"] * t_dyn, int(o["max_steps"])
+    histories, solves, t_used, steps_used, t_min = [], [], 0.0, 0, None
+    n = len(particles.m)
+    while True:
+        try:
+            run = relax(particles, physics, kinetic_fraction=o["kinetic_fraction"],
+                        virial_tolerance=o["virial_tolerance"], t_min=t_min,
+                        t_max=t_budget - t_used, max_steps=step_budget - steps_used,
+                        progress=o["progress"],
+                        balance=lambda q, rates: laws.balance(q, rates, c_v),
+                        balance_tolerance=math.inf if alternate else tol)
+        except RelaxationNotConverged as err:
+            history = _joined(histories + [err.history])
+            history["thermal_solves"] = solves
+            raise StarNotRelaxed(f"sph-star, {n} particles: {err}", history) from None
+        histories.append(run.history)
+        t_used, steps_used = t_used + run.time, steps_used + run.steps
+        off = float(run.history["balance"][-1])
+        if abs(off) < tol:
+            break
+        if len(solves) >= o["max_alternations"]:
+            history = _joined(histories)
+            history["thermal_solves"] = solves
+            raise StarNotRelaxed(
+                f"sph-star, {n} particles: thermal balance {off:.3e} (tolerance {tol:.1e}) "
+                f"after {len(solves)} thermal solves; did not converge", history)
+        try:
+            solves.append(_thermal_solve(run.particles, run.rates, laws, physics, c_v))
+        except ThermalNotConverged as err:
+            history = _joined(histories)
+            history["thermal_solves"] = solves
+            history["thermal_failed"] = {k: np.asarray(v).tolist()
+                                         for k, v in err.history.items()}
+            raise StarNotRelaxed(f"sph-star, {n} particles, thermal solve "
+                                 f"{len(solves) + 1}: {err}", history) from None
+        t_min = o["resume_damping"] * physics.damping
+    joined = _joined(histories)
+    run = Relaxation(run.particles, run.rates, t_used, steps_used, joined)
+    return run, solves
+
+
+#: width of the radial bins of :func:`profile_errors`, in units of the ODE radius
+PROFILE_BIN = 0.05
+#: a bin departs from the ODE profile when its median relative error exceeds this
+PROFILE_THRESHOLD = 0.05
+
+
+def _profile_errors(r, fields, weights, reference):
+    R = reference.radius
+    edges = np.arange(0.0, 1.0 + 0.5 * PROFILE_BIN, PROFILE_BIN) * R
+    ode = reference.profile(r)
+    which = np.digitize(r, edges) - 1
+    out = {"bin_edges": edges.tolist(), "median": {}, "within_5pct": {}, "depart_radius": {},
+           "l2_inner": {}}
+    inner = r < 0.5 * R
+    for name in ("T", "rho"):
+        values, exact = np.asarray(fields[name], dtype=float), ode[name]
+        inside = r < R
+        rel = np.full(len(r), np.inf)
+        rel[inside] = np.abs(values[inside] / exact[inside] - 1.0)
+        medians = [float(np.median(rel[which == b])) if np.any(which == b) else float("nan")
+                   for b in range(len(edges) - 1)]
+        depart = R
+        for b, med in enumerate(medians):
+            if not med <= PROFILE_THRESHOLD:          # also an empty bin (NaN): not modelled
+                depart = float(edges[b])
+                break
+        out["median"][name] = medians
+        out["depart_radius"][name] = depart
+        out["within_5pct"][name] = depart / R
+        w = weights[inner]
+        out["l2_inner"][name] = float(np.sqrt(np.sum(w * (values[inner] - exact[inner])**2)
+                                              / np.sum(w * exact[inner]**2)))
+    return out
+
+
+def profile_errors(solution: Solution, reference) -> dict:
+    r"""The SPH star's T and rho against the ODE star, by radius.
+
+    ``solution``: a ``sph-star`` :class:`~sphverify.solution.Solution` (radii ``x`` from the
+    centre of mass, ``fields`` T and rho, ``weights`` the particle volumes m/rho);
+    ``reference``: the scene's :class:`~sphverify.cases.star.StarReference` (``scene.exact``).
+
+    Returns a dict of
+
+    - ``bin_edges``: radii 0, 0.05 R, ..., R (R the ODE radius, bins of :data:`PROFILE_BIN`);
+    - ``median[f]``: per bin, the median over its particles of :math:`|f/f_\mathrm{ODE}-1|`
+      (NaN for an empty bin; a particle at or beyond R counts as an infinite error);
+    - ``depart_radius[f]``: the inner edge of the first bin, counted from the centre, whose
+      median exceeds :data:`PROFILE_THRESHOLD` (5%) or that holds no particle; R if none;
+    - ``within_5pct[f]``: ``depart_radius[f] / R``, the fraction of the ODE radius over which
+      f is within 5% from the centre out;
+    - ``l2_inner[f]``: the relative L2 error, volume weighted,
+      :math:`\sqrt{\sum_i V_i (f_i - f_\mathrm{ODE})^2 / \sum_i V_i f_\mathrm{ODE}^2}`
+      over the particles with r < R/2,
+
+    for f in T and rho.
+    """
+    return _profile_errors(np.asarray(solution.x, dtype=float), solution.fields,
+                           np.asarray(solution.weights, dtype=float), reference)
 
 
 def solve_star(scene: Scene, n: int, o) -> Solution:
@@ -159,14 +336,7 @@ def solve_star(scene: Scene, n: int, o) -> Solution:
                       cooling=lambda *state: f * laws.cooling(*state), kernel=o["kernel"])
     particles = Particles.create(x, m, c_v * np.maximum(T0, 1e-6 * float(T0.max())))
     t_dyn = float(np.sqrt(R**3 / (p["G"] * p["M"])))
-    try:
-        run = relax(particles, physics, kinetic_fraction=o["kinetic_fraction"],
-                    virial_tolerance=o["virial_tolerance"], t_max=o["t_max"] * t_dyn,
-                    max_steps=int(o["max_steps"]), progress=o["progress"],
-                    balance=lambda q, rates: laws.balance(q, rates, c_v),
-                    balance_tolerance=o["balance_tolerance"])
-    except RelaxationNotConverged as err:
-        raise StarNotRelaxed(f"sph-star, {len(x)} particles: {err}", err.history) from None
+    run, solves = _relax_star(particles, physics, laws, c_v, o, t_dyn)
     fin = run.particles
     rates = run.rates
     e = energies(fin, rates, physics)
@@ -181,11 +351,20 @@ def solve_star(scene: Scene, n: int, o) -> Solution:
             "U": e["U"], "virial": e["virial"], "steps": run.steps, "time": run.time,
             "particles": int(len(r)), "surface_particles": laws.surface_particles,
             "gravity": method,
-            "history": {key: np.asarray(value).tolist() for key, value in run.history.items()}}
+            "history": {key: np.asarray(value).tolist() for key, value in run.history.items()},
+            "thermal_solves": solves, "thermal": o["thermal"]}
     # the run record's profile holds x and T (the scene's field): rho and m travel in meta
     meta["rho"] = rates.rho[order].tolist()
     meta["m"] = fin.m[order].tolist()
     weights = fin.m[order] / rates.rho[order]
+    errors = _profile_errors(r[order], {"T": T[order], "rho": rates.rho[order]}, weights, ref)
+    meta.update({key: errors[key] for key in ("within_5pct", "depart_radius", "l2_inner")})
+    meta["profile_median"] = errors["median"]
+    # detector false positives: marked surface deeper than two smoothing lengths below the
+    # outermost particle
+    mask = laws.surface_mask if laws.surface_mask is not None else np.zeros(len(r), bool)
+    meta["interior_surface_particles"] = int(np.count_nonzero(mask & (r < meta["radius"]
+                                                                      - 2.0 * fin.h)))
     return Solution(scene=scene.name, method="sph", resolution=n, params=dict(p),
                     x=r[order], fields={"T": T[order], "rho": rates.rho[order],
                                         "m": fin.m[order]},

@@ -19,6 +19,9 @@ The gas is ideal: :math:`P = (\\gamma - 1)\\rho u`, :math:`c = \\sqrt{\\gamma P/
 
 from __future__ import annotations
 
+import time
+from collections import defaultdict
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Callable
 
@@ -30,7 +33,22 @@ from sphverify.sph.hydro.gravity import GRAVITY_METHODS, gravity, softening_corr
 from sphverify.sph.hydro.smoothing import adapt_smoothing
 from sphverify.sph.validate import as_particle_field, as_positions
 
-__all__ = ["Viscosity", "SelfGravity", "Physics", "Particles", "Rates", "evaluate", "energies"]
+__all__ = ["Viscosity", "SelfGravity", "Physics", "Particles", "Rates", "evaluate", "energies",
+           "PHASE_SECONDS", "phase"]
+
+#: wall seconds spent in each phase of :func:`evaluate` (and in the phases callers name with
+#: :func:`phase`) since the last ``PHASE_SECONDS.clear()``: the cost profile of a run
+PHASE_SECONDS: dict[str, float] = defaultdict(float)
+
+
+@contextmanager
+def phase(name: str):
+    """Add the wall time of the ``with`` block to ``PHASE_SECONDS[name]``."""
+    start = time.perf_counter()
+    try:
+        yield
+    finally:
+        PHASE_SECONDS[name] += time.perf_counter() - start
 
 
 @dataclass(frozen=True)
@@ -125,36 +143,42 @@ def evaluate(p: Particles, physics: Physics) -> Rates:
 
     Updates ``p.h`` to the converged smoothing lengths (the next call's starting guess).
     """
-    sol = adapt_smoothing(p.x, p.m, p.h, eta=physics.eta, kernel=physics.kernel)
+    with phase("smoothing"):
+        sol = adapt_smoothing(p.x, p.m, p.h, eta=physics.eta, kernel=physics.kernel)
     p.h = sol.h
     rho = sol.rho
     P = (physics.gamma - 1.0) * rho * p.u
     c = np.sqrt(physics.gamma * P / rho)
     visc = physics.viscosity or Viscosity(0.0, 0.0)
     zeta = None
-    if physics.gravity is not None:
-        zeta = softening_correction(p.x, p.m, sol.h, rho, sol.indptr, sol.indices,
-                                    physics.gravity.G)
-    a, dudt, mu_max = hydro_forces(p.x, p.v, p.m, sol.h, rho, sol.omega, P, c, sol.indptr,
-                                   sol.indices, alpha=visc.alpha, beta=visc.beta,
-                                   kernel=physics.kernel, zeta=zeta)
+    with phase("forces"):
+        if physics.gravity is not None:
+            zeta = softening_correction(p.x, p.m, sol.h, rho, sol.indptr, sol.indices,
+                                        physics.gravity.G)
+        a, dudt, mu_max = hydro_forces(p.x, p.v, p.m, sol.h, rho, sol.omega, P, c,
+                                       sol.indptr, sol.indices, alpha=visc.alpha,
+                                       beta=visc.beta, kernel=physics.kernel, zeta=zeta)
     potential = None
     if physics.gravity is not None:
         g = physics.gravity
-        ag, potential = gravity(p.x, p.m, sol.h, G=g.G, method=g.method, theta=g.theta)
+        with phase("gravity"):
+            ag, potential = gravity(p.x, p.m, sol.h, G=g.G, method=g.method, theta=g.theta)
         a = a + ag
     diffusivity = None
     if (physics.conductivity is not None or physics.generation is not None
             or physics.cooling is not None):
         T = p.u / physics.c_v
     if physics.conductivity is not None:
-        k = np.asarray(physics.conductivity(T, rho), dtype=float)
-        dudt = dudt + conduction_rate(p.x, p.m, rho, sol.h, T, k, kernel=physics.kernel)
+        with phase("conduction"):
+            k = np.asarray(physics.conductivity(T, rho), dtype=float)
+            dudt = dudt + conduction_rate(p.x, p.m, rho, sol.h, T, k, kernel=physics.kernel)
         diffusivity = np.broadcast_to(k, rho.shape) / (rho * physics.c_v)
     if physics.generation is not None:
         dudt = dudt + np.asarray(physics.generation(rho, T), dtype=float)
     if physics.cooling is not None:
-        dudt = dudt - np.asarray(physics.cooling(p.x, p.m, rho, sol.h, T), dtype=float) / rho
+        with phase("cooling"):
+            loss = np.asarray(physics.cooling(p.x, p.m, rho, sol.h, T), dtype=float)
+        dudt = dudt - loss / rho
     return Rates(a=a, dudt=dudt, rho=rho, h=sol.h, P=P, c=c, mu_max=mu_max,
                  potential=potential, diffusivity=diffusivity)
 

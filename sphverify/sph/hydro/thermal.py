@@ -1,0 +1,207 @@
+"""Thermal equilibrium on frozen particles: the steady energy equation solved for T.
+
+With positions, masses, densities and smoothing lengths fixed, the SPH energy equation of the
+radiating star is
+
+.. math::
+
+    c_v \\dot T_i = F_i(T) = \\sum_j c_{ij}(k_i + k_j)(T_j - T_i) + \\varepsilon_i(T_i)
+    - \\frac{\\Lambda_i(T_i)}{\\rho_i},
+
+Brookshaw's pair operator with the arithmetic mean (the same operator, pairs and weights as
+:func:`sphverify.sph.conduction_rate`, which the moving particles use), :math:`k = k(T,\\rho)`,
+generation :math:`\\varepsilon(\\rho, T)` per unit mass and a loss :math:`\\Lambda(T)` per
+unit volume (the free-surface term, its surface frozen with the particles).
+:func:`thermal_equilibrium` solves :math:`F(T) = 0` by pseudo-transient continuation:
+backward-Euler steps :math:`T^{n+1} - \\Delta t\\,F(T^{n+1})/c_v = T^n`, each by Newton's
+method on the sparse Jacobian (:class:`sphverify.sph.implicit.Newton`, the pair entries of
+:func:`sphverify.sph.radiating._jacobian_entries` with :math:`k'(T)`, and the diagonal
+:math:`\\varepsilon' - \\Lambda'/\\rho`), with :math:`\\Delta t` growing by
+:data:`GROWTH` after every converged step and cut by :data:`CUT` after a failed one (a step
+whose Newton iteration diverges, or leaves T non-positive, is retried from its start). A small
+:math:`\\Delta t` follows the physical transient, which is robust where Newton's method alone
+is not (:math:`\\varepsilon \\propto T^\\nu` with large :math:`\\nu`, and the stiff surface
+term :math:`q\\sigma T^4/h`); as :math:`\\Delta t \\to \\infty` the step becomes Newton's
+method on :math:`F = 0`, converging quadratically.
+
+Conservation: :math:`m_i c_{ij}` is symmetric in i and j (:math:`c_{ij} \\propto m_j/(\\rho_i
+\\rho_j)\\,W'_{ij}/r_{ij}`), so the pair term drops out of :math:`\\sum_i m_i F_i`, and
+
+.. math::
+
+    \\sum_i m_i F_i = \\sum_i m_i\\varepsilon_i - \\sum_i V_i\\Lambda_i
+    = \\int\\varepsilon\\,dm - L, \\qquad V_i = m_i/\\rho_i .
+
+The solve stops when :math:`\\sum_i m_i|F_i| \\le` ``tol`` :math:`\\int\\varepsilon\\,dm`,
+so at its end :math:`|L/\\int\\varepsilon\\,dm - 1| \\le` ``tol``: the luminosity equals the
+generation to the solve's tolerance (tested). A solve that does not get there within its
+budget raises :class:`ThermalNotConverged` with its history, never returns NaN.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+from scipy import sparse
+
+from sphverify.sph.conduction import ConductionOperator
+from sphverify.sph.hydro.relax import RelaxationNotConverged
+from sphverify.sph.implicit import ImplicitSolveError, Newton, SplitJacobian
+from sphverify.sph.radiating import _jacobian_entries
+
+__all__ = ["ThermalLaws", "ThermalEquilibrium", "ThermalNotConverged", "FrozenThermal",
+           "thermal_equilibrium", "GROWTH", "CUT"]
+
+#: pseudo-time step growth after a converged backward-Euler step
+GROWTH = 4.0
+#: pseudo-time step cut after a step whose Newton iteration failed
+CUT = 0.25
+
+
+class ThermalNotConverged(RelaxationNotConverged):
+    """The steady solve did not converge (``history``: per step dt, residual, iterations)."""
+
+
+@dataclass(frozen=True)
+class ThermalLaws:
+    """The thermal terms, each with its T-derivative at fixed density.
+
+    ``conductivity(T, rho)``, ``conductivity_dT(T, rho)``; ``generation(rho, T)``,
+    ``generation_dT(rho, T)`` per unit mass; ``cooling(T)``, ``cooling_dT(T)`` per unit
+    volume on the frozen particles (a surface detected once, kept for the whole solve).
+    """
+
+    conductivity: Callable
+    conductivity_dT: Callable
+    generation: Callable
+    generation_dT: Callable
+    cooling: Callable
+    cooling_dT: Callable
+
+
+@dataclass(frozen=True)
+class ThermalEquilibrium:
+    """A converged steady solve: T, L, :math:`\\int\\varepsilon\\,dm`, the residual
+    :math:`\\sum m|F|/\\int\\varepsilon dm`, pseudo-time steps, Newton iterations, wall."""
+
+    T: np.ndarray
+    luminosity: float
+    generation: float
+    residual: float
+    steps: int
+    iterations: int
+    wall: float
+    history: dict = field(repr=False)
+
+    @property
+    def balance(self) -> float:
+        return self.luminosity / self.generation - 1.0
+
+
+class FrozenThermal:
+    """:math:`F(T)/c_v` and its sparse Jacobian on fixed particles (module doc)."""
+
+    def __init__(self, x, m, rho, h, c_v: float, laws: ThermalLaws, *, kernel="cubic"):
+        self.n = len(m)
+        self.m, self.rho, self.c_v, self.laws = np.asarray(m, float), np.asarray(rho, float), \
+            float(c_v), laws
+        self.volume = self.m / self.rho
+        op = ConductionOperator(x, self.m, h, kernel=kernel, mean="arithmetic")
+        # k = 1/2 makes k_i + k_j = 1: the geometric weights c_ij of the module doc
+        i, j, c = op.brookshaw_coefficients(np.full(self.n, 0.5), self.rho)
+        by_row = np.lexsort((j, i))
+        self.i, self.j, self.c = i[by_row], j[by_row], c[by_row]
+        self.indptr = np.concatenate([[0], np.cumsum(np.bincount(self.i, minlength=self.n))])
+
+    def heating(self, T):
+        """:math:`\\sum_j c_{ij}(k_i + k_j)(T_j - T_i)` (per unit mass)."""
+        k = self.laws.conductivity(T, self.rho)
+        terms = self.c * (k[self.i] + k[self.j]) * (T[self.j] - T[self.i])
+        return np.bincount(self.i, weights=terms, minlength=self.n)
+
+    def residual(self, T):
+        """:math:`F_i(T)` (per unit mass and time)."""
+        return (self.heating(T) + self.laws.generation(self.rho, T)
+                - self.laws.cooling(T) / self.rho)
+
+    def rate(self, T):
+        """:math:`\\dot T = F/c_v`; NaN where T is not positive (Newton then fails cleanly
+        and the step is retried shorter)."""
+        if not np.all(T > 0):
+            return np.full(self.n, np.nan)
+        return self.residual(T) / self.c_v
+
+    def jacobian(self, T):
+        T = np.ascontiguousarray(T, dtype=float)
+        k = np.ascontiguousarray(self.laws.conductivity(T, self.rho), dtype=float)
+        dk = np.ascontiguousarray(self.laws.conductivity_dT(T, self.rho), dtype=float)
+        off, diag = _jacobian_entries(self.i, self.j, self.c, T, k, dk, False, self.n)
+        matrix = sparse.csr_matrix((off / self.c_v, self.j, self.indptr),
+                                   shape=(self.n, self.n))
+        local = (self.laws.generation_dT(self.rho, T)
+                 - self.laws.cooling_dT(T) / self.rho)
+        return SplitJacobian(matrix, (diag + local) / self.c_v), np.zeros((0, self.n))
+
+    def luminosity(self, T) -> float:
+        return float(np.dot(self.volume, self.laws.cooling(T)))
+
+    def generated(self, T) -> float:
+        return float(np.dot(self.m, self.laws.generation(self.rho, T)))
+
+    def relative_residual(self, T) -> float:
+        """:math:`\\sum_i m_i|F_i| / \\int\\varepsilon\\,dm`, a bound on the balance."""
+        return float(np.dot(self.m, np.abs(self.residual(T)))) / self.generated(T)
+
+
+def thermal_equilibrium(x, m, rho, h, T0, c_v: float, laws: ThermalLaws, *, dt0: float,
+                        kernel: str = "cubic", tol: float = 1e-8, max_steps: int = 200,
+                        dt_max: float = 1e12) -> ThermalEquilibrium:
+    """Steady T of the frozen particles (module doc), from ``T0``, first pseudo-step ``dt0``.
+
+    Raises :class:`ThermalNotConverged` (with the per-step history) when the residual is not
+    below ``tol`` within ``max_steps`` pseudo-time steps (accepted and rejected), when the
+    step falls below ``1e-8 dt0``, or when ``T0`` is not positive and finite.
+    """
+    start = time.perf_counter()
+    T = np.array(T0, dtype=float)
+    history = {key: [] for key in ("dt", "residual", "accepted", "iterations")}
+    if not (np.all(np.isfinite(T)) and np.all(T > 0)):
+        raise ThermalNotConverged("thermal solve: the starting temperature must be positive "
+                                  "and finite", history)
+    if not (dt0 > 0 and math.isfinite(dt0)):
+        raise ValueError(f"first pseudo-time step must be positive, got {dt0!r}")
+    system = FrozenThermal(x, m, rho, h, c_v, laws, kernel=kernel)
+    newton = Newton(system.rate, system.jacobian, tol=1e-12, max_iter=12)
+    dt, steps = float(dt0), 0
+    res = system.relative_residual(T)
+    while res > tol:
+        if steps >= max_steps or dt < 1e-8 * dt0:
+            raise ThermalNotConverged(
+                f"thermal solve did not converge: residual {res:.3e} (tolerance {tol:.1e}) "
+                f"after {steps} pseudo-time steps, last step {dt:.3g}", history)
+        steps += 1
+        before = newton.iterations
+        try:
+            with np.errstate(all="ignore"):
+                new = newton.solve(T, dt, T)
+            ok = bool(np.all(new > 0) and np.all(np.isfinite(new)))
+        except ImplicitSolveError:
+            ok = False
+        history["dt"].append(dt)
+        history["iterations"].append(newton.iterations - before)
+        history["accepted"].append(ok)
+        if ok:
+            T = new
+            res = system.relative_residual(T)
+            dt = min(GROWTH * dt, dt_max)
+        else:
+            dt *= CUT
+        history["residual"].append(res)
+    L, G = system.luminosity(T), system.generated(T)
+    return ThermalEquilibrium(T=T, luminosity=L, generation=G, residual=res, steps=steps,
+                              iterations=newton.iterations, wall=time.perf_counter() - start,
+                              history={k: np.asarray(v) for k, v in history.items()})
