@@ -2,6 +2,13 @@
 gravity) and the tree's accuracy against the direct sum by opening angle.
 
     PYTHONPATH=. python benchmarks/bench_hydro.py [N ...]
+    PYTHONPATH=. python benchmarks/bench_hydro.py --star N [--option key=value ...]
+
+``--star N``: relax the ``sph-star`` scene with about N particles (the default options, or
+those given) and print the relaxation's wall time and its phases (smoothing with the
+neighbour search, pressure forces with the softening term, gravity, conduction, the surface
+vector and detector, the thermal solves), summed over the run by
+:data:`sphverify.sph.hydro.model.PHASE_SECONDS`.
 
 Particles: an n = 1.5 polytrope (G = M = R = 1) on a stretched glass, equal masses. Each
 figure is the best of ``REPEAT`` calls after a warm-up call (numba compilation excluded).
@@ -67,5 +74,37 @@ def main(sizes):
               f"{np.abs(pt - phi).max() / np.abs(phi).max():>9.2e} {t:>8.4f}")
 
 
+def star(n, options):
+    from sphverify.methods import solve
+    from sphverify.scene import make_scene
+    from sphverify.sph.hydro.model import PHASE_SECONDS
+
+    PHASE_SECONDS.clear()
+    t0 = time.perf_counter()
+    s = solve(make_scene("sph-star"), "sph", n, options)
+    wall = time.perf_counter() - t0
+    m = s.meta
+    solves = m["thermal_solves"]
+    phases = dict(PHASE_SECONDS)
+    phases["thermal solves"] = sum(r["wall_s"] for r in solves)
+    print(f"sph-star, {m['particles']} particles, options {options}: wall {wall:.1f} s, "
+          f"{m['steps']} steps to t = {m['time']:.3f}, {len(solves)} thermal solves, balance "
+          f"{m['luminosity'] / m['generation'] - 1:+.2e}, K/|Omega| {m['K'] / abs(m['Omega']):.1e}, "
+          f"virial {m['virial']:+.1e}")
+    print(f"{'phase':>18} {'s':>8} {'share':>6}")
+    for name, sec in sorted(phases.items(), key=lambda item: -item[1]):
+        print(f"{name:>18} {sec:>8.2f} {sec / wall:>6.1%}")
+
+
 if __name__ == "__main__":
-    main([int(a) for a in sys.argv[1:]] or [1000, 2000, 4000])
+    args = sys.argv[1:]
+    if args and args[0] == "--star":
+        opts = {}
+        for pair in args[2:]:
+            if pair != "--option":
+                key, _, value = pair.partition("=")
+                opts[key] = type(__import__("sphverify.methods.star", fromlist=["x"])
+                                 .STAR_OPTIONS[key])(value)
+        star(int(args[1]), opts)
+    else:
+        main([int(a) for a in args] or [1000, 2000, 4000])

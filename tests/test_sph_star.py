@@ -197,3 +197,52 @@ def test_thermal_solve_out_of_budget_raises_with_its_history(frozen_star):
         thermal_equilibrium(x, m, rho, h, T0, c_v, frozen, dt0=_dt0(frozen_star), max_steps=2)
     history = err.value.history
     assert len(history["dt"]) == 2 and np.all(np.isfinite(history["residual"]))
+
+
+def test_thermal_solve_from_far_off_ends_converged_or_with_its_error(frozen_star):
+    # a first pseudo-step of 1e8 (Newton's method from the start) from a tenth of the ODE T:
+    # iterates with T <= 0 must cut the step, not reach the laws (which refuse T < 0)
+    from sphverify.sph.hydro.thermal import ThermalNotConverged, thermal_equilibrium
+    x, m, rho, h, T0, c_v, laws, frozen = frozen_star
+    try:
+        eq = thermal_equilibrium(x, m, rho, h, 0.1 * T0, c_v, frozen, dt0=1e8)
+    except ThermalNotConverged as err:
+        assert "did not converge" in str(err)
+    else:
+        assert abs(eq.balance) <= 1e-8 and np.all(eq.T > 0)
+        assert np.any(~eq.history["accepted"])      # some step was cut on the way
+
+
+# -- profile errors by radius (the report's figures of merit) ---------------------------------
+
+def _profile(ref, r, T_factor, rho_factor):
+    from types import SimpleNamespace
+    ode = ref.profile(r)
+    return SimpleNamespace(x=r, fields={"T": ode["T"] * T_factor, "rho": ode["rho"] * rho_factor},
+                           weights=np.full(len(r), 1.0 / len(r)))
+
+
+def test_profile_errors_of_the_ode_itself_are_zero_over_the_whole_radius():
+    from sphverify.methods.star import profile_errors
+    ref = make_scene("sph-star").exact
+    r = (np.arange(400) + 0.5) / 400 * ref.radius
+    errors = profile_errors(_profile(ref, r, 1.0, 1.0), ref)
+    assert errors["within_5pct"] == {"T": 1.0, "rho": 1.0}
+    assert errors["l2_inner"]["T"] < 1e-14 and errors["l2_inner"]["rho"] < 1e-14
+
+
+def test_profile_errors_depart_at_the_first_bin_beyond_five_percent():
+    from sphverify.methods.star import profile_errors
+    ref = make_scene("sph-star").exact
+    R = ref.radius
+    r = (np.arange(400) + 0.5) / 400 * R
+    # T 3% low inside 0.6 R and 10% high outside; rho 4% high everywhere
+    T_factor = np.where(r < 0.6 * R, 0.97, 1.10)
+    errors = profile_errors(_profile(ref, r, T_factor, 1.04), ref)
+    assert errors["depart_radius"]["T"] == pytest.approx(0.6 * R)
+    assert errors["within_5pct"] == pytest.approx({"T": 0.6, "rho": 1.0})
+    assert errors["l2_inner"]["T"] == pytest.approx(0.03, rel=1e-9)   # a uniform 3% inside R/2
+    # an empty shell (0.30-0.35 R) is not modelled: both fields depart at its inner edge
+    keep = (r < 0.3 * R) | (r >= 0.35 * R)
+    errors = profile_errors(_profile(ref, r[keep], T_factor[keep], 1.04), ref)
+    assert errors["depart_radius"] == pytest.approx({"T": 0.3 * R, "rho": 0.3 * R})

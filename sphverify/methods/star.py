@@ -18,23 +18,38 @@ reaches the SPH library only. The run:
    thermal terms are multiplied by ``thermal_speedup`` f: hydrostatic and thermal equilibrium
    (each term's balance) are unchanged, the Kelvin-Helmholtz time (~80 dynamical times for
    the default star) is divided by f;
-4. stops when :math:`K/|\\Omega|`, the virial residual and the thermal balance
-   :math:`|L_\\mathrm{surface}/\\int\\varepsilon\\,dm - 1|` are all below their tolerances,
-   or raises :class:`~sphverify.sph.hydro.RelaxationNotConverged` with the history at the
-   budget (``t_max``, ``max_steps``).
+4. with ``thermal = solve`` (the default), pauses every ``thermal_every`` steps and, unless
+   the criteria hold there, replaces T by the thermal equilibrium of the frozen particles
+   (x, m, rho, h and the detected surface fixed; :mod:`sphverify.sph.hydro.thermal`:
+   pseudo-transient backward Euler and Newton's method on the sparse Jacobian), at which
+   :math:`L = \\int\\varepsilon\\,dm` to the solve's tolerance (1e-8); the damped hydro then
+   resumes with :math:`u = c_v T`. ``thermal = explicit`` keeps the explicit terms only
+   (the Kelvin-Helmholtz time, ~80 dynamical times, is then beyond the budget);
+5. stops at a pause (every step with ``explicit``) where :math:`K/|\\Omega|`, the virial
+   residual and the thermal balance :math:`|L_\\mathrm{surface}/\\int\\varepsilon\\,dm - 1|`
+   are all below their tolerances, on the state the march reached (its T evolved by the
+   explicit terms since the last solve), or raises :class:`StarNotRelaxed` with the history
+   (and the thermal solves') at the budget (``t_max``, ``max_steps``, ``max_alternations``)
+   or when a thermal solve fails.
+
+``meta`` adds to the relaxation's figures the profile errors of :func:`profile_errors`
+(``within_5pct``, ``depart_radius``, ``l2_inner``, ``profile_median``), ``thermal_solves``
+(per solve: balance before and after, pseudo-steps, Newton iterations, wall) and
+``interior_surface_particles``: particles the detector marks as surface (and that radiate)
+with :math:`r < R_\\mathrm{sph} - 2h_i`, :math:`R_\\mathrm{sph}` the outermost particle's
+radius from the centre of mass.
 """
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
 
 from sphverify.scene import Scene
 from sphverify.solution import Cost, Solution
-from sphverify.sph.hydro import (Particles, Physics, Relaxation, RelaxationNotConverged,
-                                 SelfGravity, Viscosity, energies, relax)
+from sphverify.sph.hydro import (Particles, Physics, RelaxationNotConverged, SelfGravity,
+                                 Viscosity, energies, relax)
 from sphverify.sph.hydro.initial import stretched_ball
 from sphverify.sph.hydro.model import phase
 from sphverify.sph.hydro.thermal import ThermalLaws, ThermalNotConverged, thermal_equilibrium
@@ -62,8 +77,8 @@ STAR_OPTIONS = {
     "thermal": "solve",           # solve: alternate damped hydro with the thermal equilibrium
                                   # of the frozen particles | explicit: the hydro's explicit
                                   # terms only (1% not reached in budget: docs/hydro.md)
-    "max_alternations": 12,       # thermal solves at most, before StarNotRelaxed
-    "resume_damping": 2.0,        # after a thermal solve, relax at least this many t_damp
+    "thermal_every": 25,          # steps between thermal solves (and criteria tests)
+    "max_alternations": 400,      # thermal solves at most, before StarNotRelaxed
     "t_max": 40.0,                # budget: time, in dynamical times
     "max_steps": 20_000,          # budget: steps
     "q_floor": 0.1,               # surface function floor (interior noise of a glass)
@@ -83,7 +98,7 @@ def check_star_options(options: dict) -> dict:
         if options.get(key, valid[0]) not in valid:
             raise ValueError(f"sph option {key!r} must be one of {valid}, got {options[key]!r}")
     for key in ("t_damp", "t_max", "max_steps", "thermal_speedup", "max_alternations",
-                "resume_damping"):
+                "thermal_every"):
         if key in options and not options[key] > 0:
             raise ValueError(f"sph option {key!r} must be positive, got {options[key]!r}")
     for key in ("kinetic_fraction", "virial_tolerance", "balance_tolerance"):
@@ -168,19 +183,6 @@ class StarLaws:
 THERMAL_TOLERANCE = 1e-8
 
 
-def _joined(histories):
-    """Relaxation histories one after the other, each one's time shifted to the end of the
-    last (the run's time is the sum of the relaxations' times)."""
-    out, offset = {}, 0.0
-    for hist in histories:
-        for key, value in hist.items():
-            value = np.asarray(value, dtype=float)
-            out.setdefault(key, []).append(value + offset if key == "t" else value)
-        if len(hist["t"]):
-            offset += float(hist["t"][-1])
-    return {key: np.concatenate(parts) for key, parts in out.items()}
-
-
 def _thermal_solve(particles, rates, laws, physics, c_v):
     """Replace u by c_v times the thermal equilibrium of the frozen particles; return the
     record of the solve (balance before and after, pseudo-steps, Newton iterations, wall)."""
@@ -200,51 +202,50 @@ def _thermal_solve(particles, rates, laws, physics, c_v):
 
 
 def _relax_star(particles, physics, laws, c_v, o, t_dyn):
-    """Damped relaxation to the hydro criteria; with ``thermal = solve``, alternated with the
-    thermal equilibrium of the frozen particles (:mod:`sphverify.sph.hydro.thermal`) until the
-    hydro criteria and the balance hold at one state, the end of a relaxation. Returns the
-    last relaxation (its history the joined one) and the thermal solves' records."""
+    """Damped relaxation to the hydro criteria and the thermal balance. With ``thermal =
+    solve``, every ``thermal_every`` steps the march pauses; if the criteria do not hold at
+    that state (the one the march reached, its T evolved by the explicit terms since the last
+    solve), u is reset to c_v times the thermal equilibrium of the frozen particles
+    (:mod:`sphverify.sph.hydro.thermal`), so T follows the structure as it settles and the
+    balance is tested on a state the dynamics produced, never on a state just solved for.
+    Returns the relaxation and the thermal solves' records."""
     tol = o["balance_tolerance"]
-    alternate = o["thermal"] == "solve"
-    t_budget, step_budget = o["t_max"] * t_dyn, int(o["max_steps"])
-    histories, solves, t_used, steps_used, t_min = [], [], 0.0, 0, None
     n = len(particles.m)
-    while True:
-        try:
-            run = relax(particles, physics, kinetic_fraction=o["kinetic_fraction"],
-                        virial_tolerance=o["virial_tolerance"], t_min=t_min,
-                        t_max=t_budget - t_used, max_steps=step_budget - steps_used,
-                        progress=o["progress"],
-                        balance=lambda q, rates: laws.balance(q, rates, c_v),
-                        balance_tolerance=math.inf if alternate else tol)
-        except RelaxationNotConverged as err:
-            history = _joined(histories + [err.history])
-            history["thermal_solves"] = solves
-            raise StarNotRelaxed(f"sph-star, {n} particles: {err}", history) from None
-        histories.append(run.history)
-        t_used, steps_used = t_used + run.time, steps_used + run.steps
-        off = float(run.history["balance"][-1])
-        if abs(off) < tol:
-            break
+    solves = []
+
+    def thermal(q, rates):
         if len(solves) >= o["max_alternations"]:
-            history = _joined(histories)
-            history["thermal_solves"] = solves
-            raise StarNotRelaxed(
-                f"sph-star, {n} particles: thermal balance {off:.3e} (tolerance {tol:.1e}) "
-                f"after {len(solves)} thermal solves; did not converge", history)
-        try:
-            solves.append(_thermal_solve(run.particles, run.rates, laws, physics, c_v))
-        except ThermalNotConverged as err:
-            history = _joined(histories)
-            history["thermal_solves"] = solves
-            history["thermal_failed"] = {k: np.asarray(v).tolist()
-                                         for k, v in err.history.items()}
-            raise StarNotRelaxed(f"sph-star, {n} particles, thermal solve "
-                                 f"{len(solves) + 1}: {err}", history) from None
-        t_min = o["resume_damping"] * physics.damping
-    joined = _joined(histories)
-    run = Relaxation(run.particles, run.rates, t_used, steps_used, joined)
+            raise _TooManySolves()
+        solves.append(_thermal_solve(q, rates, laws, physics, c_v))
+        return True
+
+    def failed(message, history):
+        history = {k: np.asarray(v).tolist() for k, v in history.items()}
+        history["thermal_solves"] = solves
+        return StarNotRelaxed(f"sph-star, {n} particles: {message}", history)
+
+    alternate = o["thermal"] == "solve"
+    try:
+        run = relax(particles, physics, kinetic_fraction=o["kinetic_fraction"],
+                    virial_tolerance=o["virial_tolerance"], t_max=o["t_max"] * t_dyn,
+                    max_steps=int(o["max_steps"]), progress=o["progress"],
+                    balance=lambda q, rates: laws.balance(q, rates, c_v),
+                    balance_tolerance=tol, hook=thermal if alternate else None,
+                    every=int(o["thermal_every"]))
+    except ThermalNotConverged as err:
+        history = {k: np.asarray(v).tolist() for k, v in err.history.items()}
+        raise failed(f"thermal solve {len(solves) + 1}: {err}", history) from None
+    except RelaxationNotConverged as err:
+        raise failed(str(err), err.history) from None
+    except _TooManySolves:
+        raise failed(f"the criteria did not hold after {len(solves)} thermal solves "
+                     f"(max_alternations); did not converge (last balance before a solve "
+                     f"{solves[-1]['balance_before']:.3e}, tolerance {tol:.1e})", {}) from None
     return run, solves
+
+
+class _TooManySolves(Exception):
+    """Raised by the thermal hook past ``max_alternations`` solves."""
 
 
 #: width of the radial bins of :func:`profile_errors`, in units of the ODE radius

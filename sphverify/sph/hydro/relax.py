@@ -12,6 +12,11 @@ the thermal balance :math:`L_\\mathrm{surface}/\\int\\varepsilon\\,dm - 1`), als
 :math:`|\\mathrm{balance}| <` ``balance_tolerance``. ``t_min`` (default five damping times) keeps the run from stopping at its start, where a
 state set up at rest has K = 0 whatever its forces. A run that reaches ``max_steps`` or
 ``t_max`` first raises :class:`RelaxationNotConverged` carrying the history, never hangs.
+
+With a ``hook`` (``hook(particles, rates) -> bool``, e.g. a thermal equilibrium solve on the
+frozen particles that resets u), the run pauses every ``every`` steps: the stopping criteria
+are tested there only, on the state the march reached (before the hook touches it), and if
+they fail the hook is called and the rates re-evaluated when it reports a change.
 """
 
 from __future__ import annotations
@@ -49,7 +54,7 @@ class RelaxationNotConverged(RuntimeError):
 def relax(particles: Particles, physics: Physics, *, kinetic_fraction: float = 1e-4,
           virial_tolerance: float = 0.01, t_min: float | None = None, t_max: float = 50.0,
           max_steps: int = 20_000, progress: bool = False, balance=None,
-          balance_tolerance: float = 0.01) -> Relaxation:
+          balance_tolerance: float = 0.01, hook=None, every: int = 1) -> Relaxation:
     """Relax ``particles`` (changed in place) under ``physics``, which must name damping and
     gravity (the criteria are measured against :math:`|\\Omega|`)."""
     if physics.damping is None or physics.gravity is None:
@@ -57,6 +62,8 @@ def relax(particles: Particles, physics: Physics, *, kinetic_fraction: float = 1
     if not 0 < kinetic_fraction < 1 or not 0 < virial_tolerance < 1:
         raise ValueError(f"criteria must lie in (0, 1): kinetic_fraction={kinetic_fraction!r}, "
                          f"virial_tolerance={virial_tolerance!r}")
+    if not (isinstance(every, int) and every >= 1):
+        raise ValueError(f"hook interval 'every' must be a positive integer, got {every!r}")
     t_min = 5.0 * physics.damping if t_min is None else t_min
     history = {key: [] for key in ("t", "dt", "K", "U", "Omega", "E", "virial", "balance")}
     rates = evaluate(particles, physics)
@@ -73,12 +80,15 @@ def relax(particles: Particles, physics: Physics, *, kinetic_fraction: float = 1
             kinetic = e["K"] / abs(e["Omega"])
             bar.set_postfix(t=f"{t:.3g}", K=f"{kinetic:.1e}", virial=f"{e['virial']:.1e}",
                             balance=f"{off:.1e}")
-            if (t >= t_min and kinetic < kinetic_fraction and abs(e["virial"]) < virial_tolerance
-                    and abs(off) < balance_tolerance):
+            pause = hook is None or (step > 0 and step % every == 0)
+            if (pause and t >= t_min and kinetic < kinetic_fraction
+                    and abs(e["virial"]) < virial_tolerance and abs(off) < balance_tolerance):
                 return Relaxation(particles, rates, t, step,
                                   {k: np.asarray(v) for k, v in history.items()})
             if t >= t_max or step == max_steps:
                 break
+            if hook is not None and pause and hook(particles, rates):
+                rates = evaluate(particles, physics)
             dt = min(time_step_limits(rates, physics).values())
             history["dt"].append(dt)
             rates = kdk_step(particles, rates, physics, dt)

@@ -137,6 +137,8 @@ class FrozenThermal:
 
     def jacobian(self, T):
         T = np.ascontiguousarray(T, dtype=float)
+        if not np.all(T > 0):    # a Newton iterate left the physical range: cut the step
+            raise ImplicitSolveError("thermal solve: a Newton iterate has T <= 0")
         k = np.ascontiguousarray(self.laws.conductivity(T, self.rho), dtype=float)
         dk = np.ascontiguousarray(self.laws.conductivity_dT(T, self.rho), dtype=float)
         off, diag = _jacobian_entries(self.i, self.j, self.c, T, k, dk, False, self.n)
