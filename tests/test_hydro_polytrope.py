@@ -102,3 +102,21 @@ def test_relaxation_out_of_budget_raises_with_history():
     with pytest.raises(RelaxationNotConverged, match="did not converge") as info:
         relax(p, Physics(gravity=DIRECT, damping=0.1), max_steps=3)
     assert len(info.value.history["K"]) == 4  # the initial state and three steps
+
+
+def test_relaxation_hook_runs_at_its_pauses_only():
+    # a hook that reports no change: it runs every 4 steps (steps 4, 8, ...), never at the
+    # start, and the budget's end is still a RelaxationNotConverged with its history
+    p = polytrope_particles(500, POLY)
+    calls = []
+    with pytest.raises(RelaxationNotConverged):
+        relax(p, Physics(gravity=DIRECT, damping=0.1), max_steps=10,
+              hook=lambda q, rates: calls.append(len(calls)) and False, every=4)
+    assert len(calls) == 2      # after steps 4 and 8 (step 10 is the budget's end)
+
+
+@pytest.mark.parametrize("every", [0, 2.5])
+def test_relaxation_hook_interval_must_be_a_positive_integer(every):
+    with pytest.raises(ValueError, match="every"):
+        relax(polytrope_particles(200, POLY), Physics(gravity=DIRECT, damping=0.1),
+              hook=lambda q, rates: False, every=every)
