@@ -57,14 +57,14 @@ def test_cli_not_relaxed_is_one_line_and_exit_2(capsys, tmp_path, monkeypatch):
     assert not list(tmp_path.iterdir())
 
 
-#: the slow run: 1000 requested particles (909 after the glass cut), equal masses, thermal
-#: balance to 10%, the default (1% is not reached within the budget: docs/hydro.md)
+#: the slow run: 1000 requested particles (909 after the glass cut), equal masses, the
+#: defaults: thermal solves every 25 steps, balance to 1% (1575 s on 2 loaded cores)
 SLOW_RUN = ["run", "sph-star", "--method", "sph", "--n", "1000", "--json"]
 
 
 @pytest.fixture(scope="module")
 def record(tmp_path_factory):
-    """The CLI's run object of the relaxed 1000-particle star (about 40 s on one core)."""
+    """The CLI's run object of the relaxed 1000-particle star (docs/hydro.md: 1950 steps)."""
     import contextlib
     import io
     import os
@@ -89,14 +89,36 @@ def test_cli_run_prints_the_run_object(record):
 @pytest.mark.slow
 def test_relaxed_star_meets_its_criteria(record):
     meta = record["meta"]
-    # measured 0.954 (L 7.70e-3, int eps dm 8.07e-3) at 909 particles: the 10% asked
-    assert abs(meta["luminosity"] / meta["generation"] - 1.0) < 0.1
+    # the stop's own criteria, at the stored state (a state the march reached, not one just
+    # solved for): balance 1%, K/|Omega| 1e-4, virial 1e-2
+    assert abs(meta["luminosity"] / meta["generation"] - 1.0) < 0.01
     assert meta["K"] / abs(meta["Omega"]) < 1e-4 and abs(meta["virial"]) < 0.01
 
 
-#: relative L2 error (volume-weighted) in the inner half: measured T 0.048, rho 0.105 at 909
-#: particles (docs/hydro.md); the bound leaves 25% over the measured values
-ERROR_BOUND = {"T": 0.06, "rho": 0.13}
+@pytest.mark.slow
+def test_every_thermal_solve_balanced_its_frozen_star(record):
+    solves = record["meta"]["thermal_solves"]
+    assert solves, "1% is not reached by the explicit terms alone (docs/hydro.md)"
+    # each solve stops at sum m|F| <= 1e-8 int eps dm, which bounds |L / int eps dm - 1|
+    assert all(abs(s["balance_after"]) <= 1e-8 for s in solves)
+    assert all(s["residual"] <= 1e-8 for s in solves)
+
+
+@pytest.mark.slow
+def test_profile_figures_of_merit_are_in_meta(record):
+    meta = record["meta"]
+    for key in ("within_5pct", "depart_radius", "l2_inner"):
+        assert set(meta[key]) == {"T", "rho"}
+    R = record["meta"]["radius_ode"]
+    assert all(0 <= meta["depart_radius"][f] <= R for f in ("T", "rho"))
+    # the detector's false positives deeper than 2h: 2 of 82 radiating particles measured;
+    # the bound says most radiating particles are at the surface
+    assert 0 <= meta["interior_surface_particles"] <= 0.25 * meta["surface_particles"]
+
+
+#: relative L2 error (volume-weighted) in the inner half: measured T 0.077, rho 0.075 at 909
+#: particles, thermally balanced (docs/hydro.md); the bound leaves 25% over the measured values
+ERROR_BOUND = {"T": 0.096, "rho": 0.094}
 
 
 @pytest.mark.slow

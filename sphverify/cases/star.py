@@ -86,7 +86,8 @@ def build_sph_star(params: Mapping[str, Any]) -> Scene:
                                   "equal-mass particles; the envelope is unresolved (the "
                                   "paper: half the radius modelled), so no order is claimed; "
                                   "the inner-half bound is in tests/test_sph_star.py")},
-        # one star in the report (76 s at 1000 particles; 3544 took 1048 s on shared cores): the
+        # one star in the report (1575 s at 1000 particles with the thermal solves, 2 loaded
+        # cores; docs/hydro.md): the
         # sweep over particle number belongs to the star's own report section, not built yet
         resolutions=(1000,), quick_resolutions=(1000,), reference=None, field="T",
         description=f"SPH radiating star, nu = {params['nu']:g}",
