@@ -141,19 +141,21 @@ class StarLaws:
         """:math:`\\partial\\varepsilon/\\partial T = \\nu\\varepsilon/T`."""
         return self.nu * self.generation(rho, T) / T
 
-    def cooling(self, x, m, rho, h, T):
+    def cooling(self, x, m, rho, h, T, neighbours=None):
         """Free-surface loss per unit volume, :math:`q\\sigma T^4/h` (Brookshaw 1994,
         sec. 5), with q from the current particles, kept only on the particles the
-        renormalisation-eigenvalue detector (Marrone et al. 2010) marks as surface: in a
+        renormalisation-eigenvalue detector (Marrone et al. 2010) marks as surface (both on
+        ``neighbours``, the list of (x, h) when given, else built here): in a
         centrally condensed star the density gradient makes the first moment non-zero
         throughout the interior, which would radiate seven times the star's luminosity at
         1000 particles (docs/hydro.md)."""
         with phase("surface vector"):
             term = SurfaceTerm.build(x, m / rho, h, kernel=self.kernel, form="first-moment",
                                      law="radiative", coefficient=self.sigma,
-                                     q_floor=self.q_floor)
+                                     q_floor=self.q_floor, neighbours=neighbours)
         with phase("surface detector"):
-            surface = detect_surface(x, h, method="eigenvalue", kernel=self.kernel)
+            surface = detect_surface(x, h, method="eigenvalue", kernel=self.kernel,
+                                     neighbours=neighbours)
         loss = np.where(surface, term.rate(T), 0.0)
         self.luminosity = float(np.dot(term.volume, loss))
         self.surface_particles = int(np.count_nonzero(surface & (term.q > 0)))

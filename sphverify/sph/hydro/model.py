@@ -9,9 +9,12 @@ A :class:`Physics` names the terms a scene pays for; a term left ``None`` is not
 - ``conductivity``: a callable ``k(T, rho)``, conduction by Brookshaw's operator
   (:func:`sphverify.sph.conduction_rate`, rebuilt on the moving particles);
 - ``generation``: a callable ``eps(rho, T)``, energy generation per unit mass;
-- ``cooling``: a callable ``Lambda(x, m, rho, h, T)``, a loss per unit volume (the free-surface
-  term of :class:`sphverify.sph.surface.SurfaceTerm`, rebuilt on the moving particles), so
-  :math:`\\dot u \\mathrel{-}= \\Lambda/\\rho`.
+- ``cooling``: a callable ``Lambda(x, m, rho, h, T, neighbours)``, a loss per unit volume (the
+  free-surface term of :class:`sphverify.sph.surface.SurfaceTerm`, rebuilt on the moving
+  particles), so :math:`\\dot u \\mathrel{-}= \\Lambda/\\rho`; ``neighbours`` is the
+  :class:`~sphverify.sph.neighbours.NeighbourList` of (x, h) the evaluation built for
+  conduction, to be passed on to the surface vector and detector (one cKDTree search per
+  evaluation instead of three: the search costs more than the sums, docs/hydro.md).
 
 The gas is ideal: :math:`P = (\\gamma - 1)\\rho u`, :math:`c = \\sqrt{\\gamma P/\\rho}`,
 :math:`T = u/c_v`. Pressure is always on: it is what makes the particles a gas.
@@ -31,6 +34,7 @@ from sphverify.sph.conduction import conduction_rate
 from sphverify.sph.hydro.forces import hydro_forces
 from sphverify.sph.hydro.gravity import GRAVITY_METHODS, gravity, softening_correction
 from sphverify.sph.hydro.smoothing import adapt_smoothing
+from sphverify.sph.neighbours import find_neighbours
 from sphverify.sph.validate import as_particle_field, as_positions
 
 __all__ = ["Viscosity", "SelfGravity", "Physics", "Particles", "Rates", "evaluate", "energies",
@@ -168,16 +172,22 @@ def evaluate(p: Particles, physics: Physics) -> Rates:
     if (physics.conductivity is not None or physics.generation is not None
             or physics.cooling is not None):
         T = p.u / physics.c_v
+    neighbours = None
+    if physics.conductivity is not None or physics.cooling is not None:
+        with phase("neighbours"):
+            neighbours = find_neighbours(p.x, sol.h, kernel=physics.kernel)
     if physics.conductivity is not None:
         with phase("conduction"):
             k = np.asarray(physics.conductivity(T, rho), dtype=float)
-            dudt = dudt + conduction_rate(p.x, p.m, rho, sol.h, T, k, kernel=physics.kernel)
+            dudt = dudt + conduction_rate(p.x, p.m, rho, sol.h, T, k, kernel=physics.kernel,
+                                          neighbours=neighbours)
         diffusivity = np.broadcast_to(k, rho.shape) / (rho * physics.c_v)
     if physics.generation is not None:
         dudt = dudt + np.asarray(physics.generation(rho, T), dtype=float)
     if physics.cooling is not None:
         with phase("cooling"):
-            loss = np.asarray(physics.cooling(p.x, p.m, rho, sol.h, T), dtype=float)
+            loss = np.asarray(physics.cooling(p.x, p.m, rho, sol.h, T, neighbours),
+                              dtype=float)
         dudt = dudt - loss / rho
     return Rates(a=a, dudt=dudt, rho=rho, h=sol.h, P=P, c=c, mu_max=mu_max,
                  potential=potential, diffusivity=diffusivity)
