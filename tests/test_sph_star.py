@@ -58,7 +58,7 @@ def test_cli_not_relaxed_is_one_line_and_exit_2(capsys, tmp_path, monkeypatch):
 
 
 #: the slow run: 1000 requested particles (909 after the glass cut), equal masses, the
-#: defaults: thermal solves every 25 steps, balance to 1% (1575 s on 2 loaded cores)
+#: defaults: thermal solves every 25 steps, balance to 1% (460 s on 2 shared cores)
 SLOW_RUN = ["run", "sph-star", "--method", "sph", "--n", "1000", "--json"]
 
 

@@ -86,7 +86,7 @@ def build_sph_star(params: Mapping[str, Any]) -> Scene:
                                   "equal-mass particles; the envelope is unresolved (the "
                                   "paper: half the radius modelled), so no order is claimed; "
                                   "the inner-half bound is in tests/test_sph_star.py")},
-        # one star in the report (1575 s at 1000 particles with the thermal solves, 2 loaded
+        # one star in the report (460 s at 1000 particles with the thermal solves, 2 shared
         # cores; docs/hydro.md): the
         # sweep over particle number belongs to the star's own report section, not built yet
         resolutions=(1000,), quick_resolutions=(1000,), reference=None, field="T",
