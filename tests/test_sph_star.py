@@ -57,14 +57,14 @@ def test_cli_not_relaxed_is_one_line_and_exit_2(capsys, tmp_path, monkeypatch):
     assert not list(tmp_path.iterdir())
 
 
-#: the slow run: 1000 requested particles (909 after the glass cut), equal masses, thermal
-#: balance to 10%, the default (1% is not reached within the budget: docs/hydro.md)
+#: the slow run: 1000 requested particles (909 after the glass cut), equal masses, the
+#: defaults: thermal solves every 25 steps, balance to 1% (460 s on 2 shared cores)
 SLOW_RUN = ["run", "sph-star", "--method", "sph", "--n", "1000", "--json"]
 
 
 @pytest.fixture(scope="module")
 def record(tmp_path_factory):
-    """The CLI's run object of the relaxed 1000-particle star (about 40 s on one core)."""
+    """The CLI's run object of the relaxed 1000-particle star (docs/hydro.md: 1950 steps)."""
     import contextlib
     import io
     import os
@@ -89,14 +89,36 @@ def test_cli_run_prints_the_run_object(record):
 @pytest.mark.slow
 def test_relaxed_star_meets_its_criteria(record):
     meta = record["meta"]
-    # measured 0.954 (L 7.70e-3, int eps dm 8.07e-3) at 909 particles: the 10% asked
-    assert abs(meta["luminosity"] / meta["generation"] - 1.0) < 0.1
+    # the stop's own criteria, at the stored state (a state the march reached, not one just
+    # solved for): balance 1%, K/|Omega| 1e-4, virial 1e-2
+    assert abs(meta["luminosity"] / meta["generation"] - 1.0) < 0.01
     assert meta["K"] / abs(meta["Omega"]) < 1e-4 and abs(meta["virial"]) < 0.01
 
 
-#: relative L2 error (volume-weighted) in the inner half: measured T 0.048, rho 0.105 at 909
-#: particles (docs/hydro.md); the bound leaves 25% over the measured values
-ERROR_BOUND = {"T": 0.06, "rho": 0.13}
+@pytest.mark.slow
+def test_every_thermal_solve_balanced_its_frozen_star(record):
+    solves = record["meta"]["thermal_solves"]
+    assert solves, "1% is not reached by the explicit terms alone (docs/hydro.md)"
+    # each solve stops at sum m|F| <= 1e-8 int eps dm, which bounds |L / int eps dm - 1|
+    assert all(abs(s["balance_after"]) <= 1e-8 for s in solves)
+    assert all(s["residual"] <= 1e-8 for s in solves)
+
+
+@pytest.mark.slow
+def test_profile_figures_of_merit_are_in_meta(record):
+    meta = record["meta"]
+    for key in ("within_5pct", "depart_radius", "l2_inner"):
+        assert set(meta[key]) == {"T", "rho"}
+    R = record["meta"]["radius_ode"]
+    assert all(0 <= meta["depart_radius"][f] <= R for f in ("T", "rho"))
+    # the detector's false positives deeper than 2h: 2 of 82 radiating particles measured;
+    # the bound says most radiating particles are at the surface
+    assert 0 <= meta["interior_surface_particles"] <= 0.25 * meta["surface_particles"]
+
+
+#: relative L2 error (volume-weighted) in the inner half: measured T 0.077, rho 0.075 at 909
+#: particles, thermally balanced (docs/hydro.md); the bound leaves 25% over the measured values
+ERROR_BOUND = {"T": 0.096, "rho": 0.094}
 
 
 @pytest.mark.slow
@@ -111,3 +133,138 @@ def test_relaxed_star_inner_half_against_the_ode(record, field):
     err = float(np.sqrt(np.sum(w[inner] * (values[inner] - ode) ** 2) /
                         np.sum(w[inner] * ode ** 2)))
     assert err < ERROR_BOUND[field], err
+
+
+# -- the thermal equilibrium of frozen particles (sphverify.sph.hydro.thermal) ----------------
+
+@pytest.fixture(scope="module")
+def frozen_star():
+    """A 300-particle SPH star at its initial state (ODE T on a stretched glass, densities
+    from the smoothing iteration), frozen: the particles the steady solve works on."""
+    from sphverify.methods.star import StarLaws
+    from sphverify.sph.hydro import adapt_smoothing, stretched_ball
+    scene = make_scene("sph-star")
+    ref, p = scene.exact, scene.params
+    x, m = stretched_ball(300, lambda r: 0.0 if r <= 0 else float(ref.profile([r])["m"][0]),
+                          ref.radius, seed=0, samples=400)
+    sol = adapt_smoothing(x, m, np.full(len(x), 0.2))
+    T0 = ref(np.linalg.norm(x, axis=1))
+    T0 = np.maximum(T0, 1e-3 * T0.max())
+    laws = StarLaws(p, ref.eps0)
+    c_v = p["gas_constant"] / ((5.0 / 3.0 - 1.0) * p["mu"])
+    return x, m, sol.rho, sol.h, T0, c_v, laws, laws.frozen(x, m, sol.rho, sol.h)
+
+
+def _dt0(star):
+    x, m, rho, h, T0, c_v, laws, frozen = star
+    return 10.0 * float(np.min(0.1 * h**2 * rho * c_v / laws.conductivity(T0, rho)))
+
+
+def test_frozen_operator_is_the_moving_particles_conduction(frozen_star):
+    from sphverify.sph.conduction import conduction_rate
+    from sphverify.sph.hydro.thermal import FrozenThermal
+    x, m, rho, h, T0, c_v, laws, frozen = frozen_star
+    system = FrozenThermal(x, m, rho, h, c_v, frozen)
+    expected = conduction_rate(x, m, rho, h, T0, laws.conductivity(T0, rho))
+    # the same pairs and weights summed in another order: round-off only
+    assert np.max(np.abs(system.heating(T0) - expected)) < 1e-12 * np.max(np.abs(expected))
+
+
+def test_frozen_energy_sum_is_generation_minus_luminosity(frozen_star):
+    # sum_i m_i F_i = int eps dm - L at ANY T: the pair term is antisymmetric (m_i c_ij = m_j
+    # c_ji), so it cancels in the mass-weighted sum to round-off
+    from sphverify.sph.hydro.thermal import FrozenThermal
+    x, m, rho, h, T0, c_v, laws, frozen = frozen_star
+    system = FrozenThermal(x, m, rho, h, c_v, frozen)
+    T = T0 * (1.0 + 0.3 * np.sin(7.0 * x[:, 0]))
+    total = float(np.dot(m, system.residual(T)))
+    generated = float(np.dot(m, laws.generation(rho, T)))
+    radiated = float(np.dot(m / rho, frozen.cooling(T)))
+    scale = float(np.dot(m, np.abs(system.heating(T))))
+    assert abs(total - (generated - radiated)) < 1e-12 * scale
+
+
+def test_thermal_steady_state_radiates_what_it_generates(frozen_star):
+    from sphverify.sph.hydro.thermal import thermal_equilibrium
+    x, m, rho, h, T0, c_v, laws, frozen = frozen_star
+    tol = 1e-8
+    eq = thermal_equilibrium(x, m, rho, h, T0, c_v, frozen, dt0=_dt0(frozen_star), tol=tol)
+    # L and int eps dm computed here from the laws, not taken from the solver: at the steady
+    # state sum m|F| <= tol int eps dm bounds |L / int eps dm - 1| by tol (module doc)
+    generated = float(np.dot(m, laws.generation(rho, eq.T)))
+    radiated = float(np.dot(m / rho, frozen.cooling(eq.T)))
+    assert eq.residual <= tol
+    assert abs(radiated / generated - 1.0) <= tol
+    assert np.all(eq.T > 0) and np.all(np.isfinite(eq.T))
+    # the steady state is a zero of the rate: one more pseudo-step changes nothing
+    assert np.max(np.abs(eq.T - thermal_equilibrium(x, m, rho, h, eq.T, c_v, frozen,
+                                                    dt0=1.0, tol=tol).T)) <= 1e-6 * eq.T.max()
+
+
+@pytest.mark.parametrize("bad", [0.0, -1.0, np.nan])
+def test_thermal_solve_refuses_a_non_positive_temperature(frozen_star, bad):
+    from sphverify.sph.hydro.thermal import ThermalNotConverged, thermal_equilibrium
+    x, m, rho, h, T0, c_v, laws, frozen = frozen_star
+    T = T0.copy()
+    T[5] = bad
+    with pytest.raises(ThermalNotConverged, match="positive and finite"):
+        thermal_equilibrium(x, m, rho, h, T, c_v, frozen, dt0=_dt0(frozen_star))
+
+
+def test_thermal_solve_out_of_budget_raises_with_its_history(frozen_star):
+    from sphverify.sph.hydro.thermal import ThermalNotConverged, thermal_equilibrium
+    x, m, rho, h, T0, c_v, laws, frozen = frozen_star
+    # two pseudo-steps from the ODE T cannot reach a 1e-8 residual (about seven are needed)
+    with pytest.raises(ThermalNotConverged, match="did not converge") as err:
+        thermal_equilibrium(x, m, rho, h, T0, c_v, frozen, dt0=_dt0(frozen_star), max_steps=2)
+    history = err.value.history
+    assert len(history["dt"]) == 2 and np.all(np.isfinite(history["residual"]))
+
+
+def test_thermal_solve_from_far_off_ends_converged_or_with_its_error(frozen_star):
+    # a first pseudo-step of 1e8 (Newton's method from the start) from a tenth of the ODE T:
+    # iterates with T <= 0 must cut the step, not reach the laws (which refuse T < 0)
+    from sphverify.sph.hydro.thermal import ThermalNotConverged, thermal_equilibrium
+    x, m, rho, h, T0, c_v, laws, frozen = frozen_star
+    try:
+        eq = thermal_equilibrium(x, m, rho, h, 0.1 * T0, c_v, frozen, dt0=1e8)
+    except ThermalNotConverged as err:
+        assert "did not converge" in str(err)
+    else:
+        assert abs(eq.balance) <= 1e-8 and np.all(eq.T > 0)
+        assert np.any(~eq.history["accepted"])      # some step was cut on the way
+
+
+# -- profile errors by radius (the report's figures of merit) ---------------------------------
+
+def _profile(ref, r, T_factor, rho_factor):
+    from types import SimpleNamespace
+    ode = ref.profile(r)
+    return SimpleNamespace(x=r, fields={"T": ode["T"] * T_factor, "rho": ode["rho"] * rho_factor},
+                           weights=np.full(len(r), 1.0 / len(r)))
+
+
+def test_profile_errors_of_the_ode_itself_are_zero_over_the_whole_radius():
+    from sphverify.methods.star import profile_errors
+    ref = make_scene("sph-star").exact
+    r = (np.arange(400) + 0.5) / 400 * ref.radius
+    errors = profile_errors(_profile(ref, r, 1.0, 1.0), ref)
+    assert errors["within_5pct"] == {"T": 1.0, "rho": 1.0}
+    assert errors["l2_inner"]["T"] < 1e-14 and errors["l2_inner"]["rho"] < 1e-14
+
+
+def test_profile_errors_depart_at_the_first_bin_beyond_five_percent():
+    from sphverify.methods.star import profile_errors
+    ref = make_scene("sph-star").exact
+    R = ref.radius
+    r = (np.arange(400) + 0.5) / 400 * R
+    # T 3% low inside 0.6 R and 10% high outside; rho 4% high everywhere
+    T_factor = np.where(r < 0.6 * R, 0.97, 1.10)
+    errors = profile_errors(_profile(ref, r, T_factor, 1.04), ref)
+    assert errors["depart_radius"]["T"] == pytest.approx(0.6 * R)
+    assert errors["within_5pct"] == pytest.approx({"T": 0.6, "rho": 1.0})
+    assert errors["l2_inner"]["T"] == pytest.approx(0.03, rel=1e-9)   # a uniform 3% inside R/2
+    # an empty shell (0.30-0.35 R) is not modelled: both fields depart at its inner edge
+    keep = (r < 0.3 * R) | (r >= 0.35 * R)
+    errors = profile_errors(_profile(ref, r[keep], T_factor[keep], 1.04), ref)
+    assert errors["depart_radius"] == pytest.approx({"T": 0.3 * R, "rho": 0.3 * R})
