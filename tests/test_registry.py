@@ -21,12 +21,19 @@ def _quick(name):
     return make_scene(name, dict(make_scene(name).quick_params))
 
 
+#: the SPH star's default thermal-equilibrium solve takes minutes and balances an envelope
+#: that runs hot (docs/hydro.md, "The SPH star"; tests/test_sph_star.py covers it): here the
+#: hydrostatic relaxation at the ODE's temperature, as the report's star section runs it
+SMOKE_OPTIONS = {("sph-star", "sph"): {"thermal": "explicit", "balance_tolerance": 0.99}}
+
+
 @pytest.mark.parametrize("name,method", PAIRS, ids=[f"{s}-{m}" for s, m in PAIRS])
 def test_every_scene_and_method_runs_and_is_measured(name, method, tmp_path):
     scene = _quick(name)
-    options = resolve_options(scene, method)
+    given = SMOKE_OPTIONS.get((name, method), {})
+    options = resolve_options(scene, method, given)
     n = scene.sweep_resolutions(method, quick=True, options=options)[0]
-    solution = solve(scene, method, n)
+    solution = solve(scene, method, n, given)
     assert solution.method == method and solution.resolution == n
     assert dict(solution.options) == options
     values = solution.fields[scene.field]

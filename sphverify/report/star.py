@@ -13,12 +13,13 @@ show equal and variable masses (``masses = variable``: particle mass following r
 ``mass_floor``) at :data:`HEADLINE`. ``--quick`` runs both mass laws at :data:`QUICK` only.
 
 Stopping criteria (:data:`OPTIONS`): K/|Omega| < 1e-4 and the virial residual < 1 % as by
-default, but the thermal balance :math:`|L_\\mathrm{surface}/\\int\\varepsilon\\,dm - 1|`
-relaxed to 0.99, i.e. hydrostatic criteria only. With the default 0.1 the 515-particle star
-took 3174 steps (195 s) to come into balance and the 3053-particle one is at a ratio 0.38 when
-the hydro criteria hold (docs/hydro.md, "The SPH star"), so the default stops the sweep's
-stars at different physical states, or not within the budget. Every run's balance at the stop
-is tabulated beside its errors.
+default, with the explicit thermal terms (``thermal = explicit``) and the thermal balance
+:math:`|L_\\mathrm{surface}/\\int\\varepsilon\\,dm - 1|` relaxed to 0.99, i.e. the hydrostatic
+figure at the ODE's temperature. The scene's default (``thermal = solve``: thermal
+equilibrium of the frozen particles every 25 steps, balance within 1 %) reaches the balance
+but costs about 460 s at 909 particles against 76 s (docs/hydro.md, "The SPH star"), beyond
+the report's budget for a sweep. Every run's balance at the stop is tabulated beside its
+errors.
 
 Figures of merit, computed here from each run's particles (radius r_i, T_i, rho_i, m_i) and
 the ODE profile (:class:`sphverify.cases.star.StarReference`):
@@ -89,7 +90,7 @@ HEADLINE = 1000
 QUICK = (500,)
 MASSES = ("equal", "variable")
 #: hydrostatic criteria only (module doc): the thermal balance is tabulated, not required
-OPTIONS = {"balance_tolerance": 0.99}
+OPTIONS = {"thermal": "explicit", "balance_tolerance": 0.99}
 #: the relative error a bin may have to count as matching the ODE, and the bin width / R_ode
 WITHIN, BIN = 0.05, 0.05
 #: "about one half of the radius" (Brookshaw 1994, equal masses): one bin short of 0.5
@@ -437,13 +438,14 @@ def render_star_section(data: StarData, fig_dir: Path) -> str:
              "",
              f"Stopping criteria: K/|Omega| < {crit['kinetic_fraction']:g}, virial residual < "
              f"{crit['virial_tolerance']:g} and thermal balance |L/int eps dm - 1| < "
-             f"{crit['balance_tolerance']:g}: the balance tolerance is relaxed from the "
-             "default 0.1 (SPH option `balance_tolerance`), i.e. the hydrostatic criteria "
-             "alone stop the run: with 0.1 the 515-particle star took 3174 steps to come "
-             "into balance (docs/hydro.md, \"The SPH star\") and the larger stars are tens "
-             "of per cent out of balance when the hydrostatic criteria hold (the balance "
-             "column), so the default would stop the stars at different physical states, or "
-             "not within the budget.",
+             f"{crit['balance_tolerance']:g}, with the thermal terms explicit in the hydro "
+             "step (SPH options `thermal = explicit`, `balance_tolerance`): the hydrostatic "
+             "criteria alone stop the run, at the ODE's temperature (the balance column). "
+             "The scene's default, a thermal-equilibrium solve of the frozen particles every "
+             "25 steps, brings the 909-particle star into balance within 1 % (-0.010) in "
+             "about 460 s against 76 s here, and its envelope then runs hot: inner-half L2 "
+             "error T 7.7 %, rho 7.5 %, R_sph/R_ode 0.89 (docs/hydro.md, \"The SPH star\"; "
+             "beyond this report's budget for a sweep).",
              "",
              f"Figures of merit: the median |relative error| per {BIN:g} R_ode bin; *within "
              f"5 %* is the fraction of R_ode from the centre out to the first bin whose median "
