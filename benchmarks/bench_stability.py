@@ -120,35 +120,16 @@ def rkl2_cost(ns=(64, 128), stages=(4, 10, 20)):
 
 
 def implicit(ns=(32, 64)):
-    from sphverify.methods import resolve_options
-    from sphverify.methods.sph import _body
+    from sphverify.report.stability import implicit_rows
     print("## slab-radiative, SPH: Heun at its sharp limit against TR-BDF2 at equal time error")
-    scene = make_scene("slab-radiative")
-    for n in ns:
-        ref = solve(scene, "sph", n, {"integrator": "modified-euler", "cfl": 0.05}).fields["T"]
-        body = _body(scene, n, resolve_options(scene, "sph", {}))
-        T_max = max(scene.params["T0"], scene.params["T_ext"])
-        cfl = 0.999 * body.sharp_step(T_max) / body.stable_step(T_max, 1.0)
-
-        def error(run):
-            return float(np.linalg.norm(run.fields["T"] - ref) / np.linalg.norm(ref))
-
-        start = time.perf_counter()
-        heun = solve(scene, "sph", n, {"integrator": "modified-euler", "cfl": cfl})
-        wall = time.perf_counter() - start
-        target = error(heun)
-        print(f"N={n:3d} Heun cfl {cfl:.3f}: steps {heun.cost.steps:6d} evaluations "
-              f"{2 * heun.cost.steps:6d} wall {wall:.3f} s time error {target:.2e}")
-        steps = 2
-        while True:
-            start = time.perf_counter()
-            run = solve(scene, "sph", n, {"integrator": "tr-bdf2", "steps": steps})
-            wall = time.perf_counter() - start
-            e = error(run)
-            print(f"N={n:3d} TR-BDF2 steps {steps:5d} wall {wall:.3f} s time error {e:.2e}")
-            if e <= target or steps >= 4096:
-                break
-            steps *= 2
+    for row in implicit_rows(ns, max_steps=4096):
+        n = row["n"]
+        print(f"N={n:3d} Heun cfl {row['cfl']:.3f}: steps {row['explicit_steps']:6d} "
+              f"evaluations {2 * row['explicit_steps']:6d} wall {row['explicit_wall_s']:.3f} s "
+              f"time error {row['explicit_error']:.2e}")
+        for run in row["implicit"]:
+            print(f"N={n:3d} TR-BDF2 steps {run['steps']:5d} wall {run['wall_s']:.3f} s "
+                  f"time error {run['error']:.2e}")
 
 
 def main():
