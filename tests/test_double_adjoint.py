@@ -11,9 +11,9 @@ from sphverify.scene import make_scene
 from sphverify.sph import conduction_rate
 from sphverify.stability import (eigen_limit, operator_matrix, particle_set, spectrum,
                                  spectrum_limit)
-from sphverify.stability.particles import _images
 from sphverify.verify import errors_against
 from tests.test_conduction import random_particles
+from tests.test_stability_helpers import assert_matrix_is_the_library_rate
 
 BAR = make_scene("bar-steady")
 
@@ -44,15 +44,8 @@ def test_adjoint_pair_is_self_adjoint_and_dissipative_on_random_particles(rng, d
 
 
 def test_adjoint_matrix_is_the_library_rate(rng):
-    # as for the first double summation: images two supports deep, the same numbers
-    pset = particle_set("jitter", 12, 2, seed=3)
-    A, _ = operator_matrix(pset, kernel="cubic", h_factor=1.3, operator="double-adjoint")
-    x_all, source = _images(pset, 2.02 * 2 * 1.3)
-    T = rng.standard_normal(pset.n)
-    from sphverify.sph.density import summation_density
-    rho = summation_density(x_all, 1.0, 1.3, kernel="cubic")[: pset.n][source]
-    rate = conduction_rate(x_all, 1.0, rho, 1.3, T[source], 1.0, operator="double-adjoint")
-    np.testing.assert_allclose(A @ T, rate[: pset.n], atol=1e-12 * abs(rate).max())
+    # as for the first double summation (tests/test_stability.py): the same numbers
+    assert_matrix_is_the_library_rate(rng, "double-adjoint")
 
 
 @pytest.mark.parametrize("kernel,placement", [("cubic", "frac"), ("gaussian", "jitter")])

@@ -8,15 +8,14 @@ import math
 import numpy as np
 import pytest
 
-from sphverify.sph import conduction_rate, kernel_names
-from sphverify.sph.density import summation_density
+from sphverify.sph import kernel_names
 from sphverify.sph.integrate import INTEGRATORS
 from sphverify.stability import (amplification, continuum_symbol, eigen_limit, gershgorin_limit,
                                  lattice_symbol, max_rate, measured_limit, operator_matrix,
                                  particle_set, ray_limit, spectrum, spectrum_limit,
                                  stability_limits, symbol_limit)
-from sphverify.stability.particles import _images
 from sphverify.stability.regions import STABILITY_POLYNOMIALS, explicit_integrators, real_interval
+from tests.test_stability_helpers import assert_matrix_is_the_library_rate
 
 EXPLICIT = explicit_integrators()
 
@@ -112,15 +111,8 @@ def test_continuum_approaches_the_lattice_as_h_grows(kernel, dim):
 
 def test_double_summation_matrix_is_the_library_rate(rng):
     # the periodic double-sum matrix against conduction_rate on the set with images two
-    # supports deep (so each image's own flux is complete): the same numbers to round-off
-    pset = particle_set("jitter", 12, 2, seed=3)
-    A, _ = operator_matrix(pset, kernel="cubic", h_factor=1.3, operator="double-sum")
-    x_all, source = _images(pset, 2.02 * 2 * 1.3)
-    T = rng.standard_normal(pset.n)
-    from sphverify.sph.density import summation_density
-    rho = summation_density(x_all, 1.0, 1.3, kernel="cubic")[: pset.n][source]
-    rate = conduction_rate(x_all, 1.0, rho, 1.3, T[source], 1.0, operator="double-sum")
-    np.testing.assert_allclose(A @ T, rate[: pset.n], atol=1e-12 * abs(rate).max())
+    # supports deep: the same numbers to round-off
+    assert_matrix_is_the_library_rate(rng, "double-sum")
 
 
 def test_arithmetic_and_harmonic_means_agree_on_constant_k():
