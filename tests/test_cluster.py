@@ -7,6 +7,7 @@ Slow (marked): starting a scheduler and its workers takes seconds. Skipped only 
 dask.distributed is not installed (it is in the test extra, so CI runs these).
 """
 
+import contextlib
 import json
 import os
 import signal
@@ -27,13 +28,14 @@ from tests.entry_points import ROOT  # noqa: E402
 pytestmark = pytest.mark.slow
 
 
-@pytest.fixture(scope="module")
-def scheduler(tmp_path_factory):
-    """The address of a scheduler with two single-threaded workers, each its own process."""
-    where = tmp_path_factory.mktemp("dask")
+@contextlib.contextmanager
+def _start_cluster(where, env, *, group=False):
+    """A scheduler and a ``dask worker`` running two single-threaded workers, each its own
+    process, started in ``where`` with the environment ``env``; yields the scheduler's address
+    once both workers have joined. ``group``: the workers start in their own process group
+    (with their nanny) and are all killed at the end, so that none restarted by the nanny is
+    left; otherwise they are terminated."""
     info = where / "scheduler.json"
-    old = os.environ.get("PYTHONPATH")
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT)] + ([old] if old else []))}
     common = ["--scheduler-file", str(info), "--no-dashboard"]
     procs = [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler",
                                "--host", "127.0.0.1", "--port", "0", *common], env=env,
@@ -46,16 +48,35 @@ def scheduler(tmp_path_factory):
         procs.append(subprocess.Popen(
             [sys.executable, "-m", "distributed.cli.dask_worker", "--nworkers", "2",
              "--nthreads", "1", *common], env=env, cwd=where, stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL))
+            stderr=subprocess.DEVNULL, start_new_session=group))
         address = json.loads(info.read_text())["address"]
         with distributed.Client(address, timeout=30) as client:
             client.wait_for_workers(2, timeout=60)
         yield address
     finally:
-        for proc in reversed(procs):
-            proc.terminate()
+        if group and len(procs) > 1:  # the workers' whole group: nanny and workers
+            os.killpg(procs[1].pid, signal.SIGKILL)
+            procs[0].terminate()
+        else:
+            for proc in reversed(procs):
+                proc.terminate()
         for proc in procs:
             proc.wait(timeout=30)
+
+
+def _environment(*paths, **extra):
+    """The test's environment with ``paths`` (the repository first) ahead of PYTHONPATH."""
+    old = os.environ.get("PYTHONPATH")
+    path = [str(ROOT), *map(str, paths)] + ([old] if old else [])
+    return {**os.environ, "PYTHONPATH": os.pathsep.join(path), **extra}
+
+
+@pytest.fixture(scope="module")
+def scheduler(tmp_path_factory):
+    """The address of a scheduler with two single-threaded workers, each its own process."""
+    where = tmp_path_factory.mktemp("dask")
+    with _start_cluster(where, _environment()) as address:
+        yield address
 
 
 def _sweep(capsys, *args):
@@ -162,34 +183,10 @@ def dying_cluster(tmp_path_factory):
     (where / "src").mkdir()
     (where / "src" / "dying.py").write_text(textwrap.dedent(_DYING))
     write_distribution(where / "site", "dying", {"dying": "dying:METHOD"})
-    old = os.environ.get("PYTHONPATH")
-    path = [str(ROOT), str(where / "site"), str(where / "src")] + ([old] if old else [])
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(path), "DYING_DIR": str(where),
-           "DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "1"}
-    info = where / "scheduler.json"
-    common = ["--scheduler-file", str(info), "--no-dashboard"]
-    procs = [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler",
-                               "--host", "127.0.0.1", "--port", "0", *common], env=env,
-                              cwd=where, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
-    try:
-        deadline = time.monotonic() + 60
-        while not info.exists():
-            assert time.monotonic() < deadline, "the scheduler wrote no scheduler file"
-            time.sleep(0.1)
-        procs.append(subprocess.Popen(
-            [sys.executable, "-m", "distributed.cli.dask_worker", "--nworkers", "2",
-             "--nthreads", "1", *common], env=env, cwd=where, stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL, start_new_session=True))  # one group: nanny, workers
-        address = json.loads(info.read_text())["address"]
-        with distributed.Client(address, timeout=30) as client:
-            client.wait_for_workers(2, timeout=60)
+    env = _environment(where / "site", where / "src", DYING_DIR=str(where),
+                       DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES="1")
+    with _start_cluster(where, env, group=True) as address:
         yield address, env, where / "started.log"
-    finally:
-        if len(procs) > 1:  # the workers' whole group, so that no restarted worker is left
-            os.killpg(procs[1].pid, signal.SIGKILL)
-        procs[0].terminate()
-        for proc in procs:
-            proc.wait(timeout=30)
 
 
 def _started(log):
