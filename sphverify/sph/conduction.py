@@ -160,34 +160,22 @@ def _brookshaw_parallel(x, m, rho, h, T, k, indptr, indices, kid, dim, sigma, ha
 
 
 @numba.njit(cache=True)
-def _flux_row(i, out, x, m, rho, h, T, k, indptr, indices, kid, dim, sigma):
+def _flux_row(i, out, x, m, rho, h, T, k, indptr, indices, kid, dim, sigma, adjoint):
+    # G_i: the gradient weighted by V_j = m_j / rho_j (first double summation) or, adjoint,
+    # the differenced gradient with 1/rho_i outside the sum (the symmetric divergence's adjoint)
     for a in range(dim):
         out[i, a] = 0.0
     xi0, xi1, xi2 = _coordinates(x, i, dim)
     for p in range(indptr[i], indptr[i + 1]):
         j = indices[p]
         factor = _pair_factor(xi0, xi1, xi2, h[i], x, h, j, kid, dim, sigma)
-        weight = m[j] / rho[j] * (T[j] - T[i]) * factor
+        mass = m[j] if adjoint else m[j] / rho[j]
+        weight = mass * (T[j] - T[i]) * factor
         for a in range(dim):
             out[i, a] += weight * (x[i, a] - x[j, a])
+    scale = k[i] / rho[i] if adjoint else k[i]
     for a in range(dim):
-        out[i, a] *= k[i]
-
-
-@numba.njit(cache=True)
-def _adjoint_flux_row(i, out, x, m, rho, h, T, k, indptr, indices, kid, dim, sigma):
-    # the differenced gradient with 1/rho_i outside the sum: the symmetric divergence's adjoint
-    for a in range(dim):
-        out[i, a] = 0.0
-    xi0, xi1, xi2 = _coordinates(x, i, dim)
-    for p in range(indptr[i], indptr[i + 1]):
-        j = indices[p]
-        factor = _pair_factor(xi0, xi1, xi2, h[i], x, h, j, kid, dim, sigma)
-        weight = m[j] * (T[j] - T[i]) * factor
-        for a in range(dim):
-            out[i, a] += weight * (x[i, a] - x[j, a])
-    for a in range(dim):
-        out[i, a] *= k[i] / rho[i]
+        out[i, a] *= scale
 
 
 @numba.njit(cache=True)
@@ -205,11 +193,11 @@ def _divergence_row(i, G, x, m, rho, h, indptr, indices, kid, dim, sigma):
 
 
 @numba.njit(cache=True)
-def _double_sum_serial(x, m, rho, h, T, k, indptr, indices, kid, dim, sigma):
+def _double_sum_serial(x, m, rho, h, T, k, indptr, indices, kid, dim, sigma, adjoint):
     n = x.shape[0]
     G = np.empty((n, dim))
     for i in range(n):
-        _flux_row(i, G, x, m, rho, h, T, k, indptr, indices, kid, dim, sigma)
+        _flux_row(i, G, x, m, rho, h, T, k, indptr, indices, kid, dim, sigma, adjoint)
     out = np.empty(n)
     for i in range(n):
         out[i] = _divergence_row(i, G, x, m, rho, h, indptr, indices, kid, dim, sigma)
@@ -217,35 +205,11 @@ def _double_sum_serial(x, m, rho, h, T, k, indptr, indices, kid, dim, sigma):
 
 
 @numba.njit(cache=True, parallel=True)
-def _double_sum_parallel(x, m, rho, h, T, k, indptr, indices, kid, dim, sigma):
+def _double_sum_parallel(x, m, rho, h, T, k, indptr, indices, kid, dim, sigma, adjoint):
     n = x.shape[0]
     G = np.empty((n, dim))
     for i in numba.prange(n):
-        _flux_row(i, G, x, m, rho, h, T, k, indptr, indices, kid, dim, sigma)
-    out = np.empty(n)
-    for i in numba.prange(n):
-        out[i] = _divergence_row(i, G, x, m, rho, h, indptr, indices, kid, dim, sigma)
-    return out
-
-
-@numba.njit(cache=True)
-def _double_adjoint_serial(x, m, rho, h, T, k, indptr, indices, kid, dim, sigma):
-    n = x.shape[0]
-    G = np.empty((n, dim))
-    for i in range(n):
-        _adjoint_flux_row(i, G, x, m, rho, h, T, k, indptr, indices, kid, dim, sigma)
-    out = np.empty(n)
-    for i in range(n):
-        out[i] = _divergence_row(i, G, x, m, rho, h, indptr, indices, kid, dim, sigma)
-    return out
-
-
-@numba.njit(cache=True, parallel=True)
-def _double_adjoint_parallel(x, m, rho, h, T, k, indptr, indices, kid, dim, sigma):
-    n = x.shape[0]
-    G = np.empty((n, dim))
-    for i in numba.prange(n):
-        _adjoint_flux_row(i, G, x, m, rho, h, T, k, indptr, indices, kid, dim, sigma)
+        _flux_row(i, G, x, m, rho, h, T, k, indptr, indices, kid, dim, sigma, adjoint)
     out = np.empty(n)
     for i in numba.prange(n):
         out[i] = _divergence_row(i, G, x, m, rho, h, indptr, indices, kid, dim, sigma)
@@ -362,10 +326,9 @@ class ConductionOperator:
             def evaluate(Ts):
                 return loop(x, m, rho, h, Ts, k, *args)
         else:
-            loops = {"double-sum": (_double_sum_serial, _double_sum_parallel),
-                     "double-adjoint": (_double_adjoint_serial, _double_adjoint_parallel)}
-            loop = loops[self.operator][1 if self.parallel else 0]
-            args = (nl.indptr, nl.indices, self.kernel.kid, self.dim, self._sigma)
+            loop = _double_sum_parallel if self.parallel else _double_sum_serial
+            args = (nl.indptr, nl.indices, self.kernel.kid, self.dim, self._sigma,
+                    self.operator == "double-adjoint")
 
             def evaluate(Ts):
                 return loop(x, m, rho, h, Ts, k, *args)
