@@ -22,10 +22,11 @@ A call gathers T (and a per-particle k) into space order and checks the gathered
 the row loop, and scatters the rows back to the caller's order; the particles' geometry is not
 checked again. Each of these exists as a serial and a parallel jitted function; the two row
 loops share one jitted row function, which sums a row in CSR order, so a row's sum is the same
-whatever the thread count. A numpy twin computes the same numbers. With a constant k the row
-sums :math:`\\sum_j c_{ij} (T_j - T_i)` and multiplies it by :math:`\\kappa(k, k) = 2k`; for a
-per-particle k fixed between calls, :meth:`BrookshawOperator.rate_function` multiplies the
-weights by :math:`\\kappa(k_i, k_j)` once and then runs that same row.
+whatever the thread count. A numpy twin (:mod:`sphverify.sph.operator_numpy`) computes the
+same numbers. With a constant k the row sums :math:`\\sum_j c_{ij} (T_j - T_i)` and multiplies
+it by :math:`\\kappa(k, k) = 2k`; for a per-particle k fixed between calls,
+:meth:`BrookshawOperator.rate_function` multiplies the weights by :math:`\\kappa(k_i, k_j)`
+once and then runs that same row.
 
 References
 ----------
@@ -41,6 +42,7 @@ import numba
 import numpy as np
 import scipy.sparse
 
+from sphverify.sph import operator_numpy as twin
 from sphverify.sph.conduction import MEANS
 from sphverify.sph.kernels import shape_derivative_scalar
 from sphverify.sph.neighbours import NeighbourList, neighbours_for
@@ -252,38 +254,6 @@ def _premultiplied(ks, indptr, indices, c, harmonic):
     return w
 
 
-# -- numpy twins -----------------------------------------------------------------------------
-
-def _rows_of(indptr):
-    return np.repeat(np.arange(indptr.size - 1), np.diff(indptr))
-
-
-def _weights_numpy(x, m, rho, h, indptr, indices, kernel, dim):
-    i, j = _rows_of(indptr), indices
-    r = np.sqrt(np.sum((x[i] - x[j]) ** 2, axis=1))
-    hinv = 2.0 / (h[i] + h[j])
-    power = hinv.copy()
-    for _ in range(dim):
-        power *= hinv
-    factor = kernel.shape_derivative(r * hinv, dim) * power / r
-    return (-kernel.sigma(dim) / rho)[i] * (m / rho)[j] * factor
-
-
-def _kappa_numpy(ki, kj, harmonic):
-    return 4.0 * ki * kj / (ki + kj) if harmonic else ki + kj
-
-
-def _rate_numpy(Ts, ks, indptr, indices, c, harmonic):
-    """The rate in space order; ``ks`` a per-particle array or a float (constant k)."""
-    i, j = _rows_of(indptr), indices
-    if np.ndim(ks) == 0:
-        kappa = float(_kappa_numpy(ks, ks, harmonic))
-        terms = c * (Ts[j] - Ts[i])
-        return kappa * np.bincount(i, weights=terms, minlength=Ts.size)
-    terms = c * _kappa_numpy(ks[i], ks[j], harmonic) * (Ts[j] - Ts[i])
-    return np.bincount(i, weights=terms, minlength=Ts.size)
-
-
 # -- front end -------------------------------------------------------------------------------
 
 class BrookshawOperator:
@@ -332,8 +302,8 @@ class BrookshawOperator:
             self._c = _weights(xs, ms, rhos, hs, self._indptr, self._indices, self.kernel.kid,
                                self.dim, self.kernel.sigma(self.dim))
         else:
-            self._c = _weights_numpy(xs, ms, rhos, hs, self._indptr, self._indices,
-                                     self.kernel, self.dim)
+            self._c = twin.weights(xs, ms, rhos, hs, self._indptr, self._indices,
+                                   self.kernel, self.dim)
 
     @property
     def nbytes(self) -> int:
@@ -481,8 +451,8 @@ class BrookshawOperator:
         if not np.isfinite(T).all() or not (scalar or ((k > 0.0) & (k < np.inf)).all()):
             self._raise_bad(T, k)
         out = np.empty(self.n)
-        out[order] = _rate_numpy(T[order], k if scalar else k[order], self._indptr,
-                                 self._indices, self._c, self._harmonic)
+        out[order] = twin.rate(T[order], k if scalar else k[order], self._indptr,
+                               self._indices, self._c, self._harmonic)
         return out
 
     def pairs(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -496,7 +466,7 @@ class BrookshawOperator:
             :math:`c_{ij} \\ge 0` without the conductivity:
             :math:`\\dot u_i = \\sum_j c_{ij}\\, \\kappa(k_i, k_j)\\, (T_j - T_i)`.
         """
-        rows = _rows_of(self._indptr)
+        rows = twin.rows_of(self._indptr)
         return self._order[rows], self._order[self._indices], self._c.copy()
 
     def matrix(self, k) -> scipy.sparse.csr_matrix:
@@ -515,14 +485,14 @@ class BrookshawOperator:
         scipy.sparse.csr_matrix, shape (N, N)
         """
         k = self._conductivity(k)
-        rows = _rows_of(self._indptr)
+        rows = twin.rows_of(self._indptr)
         if isinstance(k, float):
             w = self._kappa(k) * self._c
         else:
             if not ((k > 0.0) & (k < np.inf)).all():
                 self._raise_bad(np.zeros(self.n), k)
             ks = k[self._order]
-            w = self._c * _kappa_numpy(ks[rows], ks[self._indices], self._harmonic)
+            w = self._c * twin.kappa(ks[rows], ks[self._indices], self._harmonic)
         diagonal = -np.bincount(rows, weights=w, minlength=self.n)
         space = np.arange(self.n)
         data = np.concatenate([w, diagonal])
