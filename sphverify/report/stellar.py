@@ -49,33 +49,46 @@ def _table_rows():
         return list(csv.DictReader(line for line in f if not line.startswith("#")))
 
 
+def _constants_row(n, published, p, condensation_digits) -> str:
+    """A row of the constants table: index ``n``, then each of xi1, -xi1^2 theta'(xi1) and
+    rho_c/rho_mean as ``published`` (text) beside the integrated ``p``."""
+    xi1, mass, condensation = published
+    return (f"| {n} | {xi1} | {p.xi1:.10f} | {mass} | {p.mass_constant:.10f} | "
+            f"{condensation} | {p.central_condensation:.{condensation_digits}f} |")
+
+
 def _constants_table() -> str:
     lines = ["| n | xi1 (table) | xi1 (ode) | -xi1^2 theta'1 (table) | (ode) | rho_c/rho_mean "
              "(table) | (ode) |", "|---|---|---|---|---|---|---|"]
     closed = {0.0: (math.sqrt(6), 2 * math.sqrt(6), 1.0), 1.0: (math.pi, math.pi,
                                                                 math.pi**2 / 3)}
-    for n, (x1, mc, cc) in closed.items():
-        p = _polytrope(n)
-        lines.append(f"| {n:g} | {x1:.10f} (closed) | {p.xi1:.10f} | {mc:.10f} (closed) | "
-                     f"{p.mass_constant:.10f} | {cc:.10f} (closed) | "
-                     f"{p.central_condensation:.10f} |")
+    for n, values in closed.items():
+        lines.append(_constants_row(f"{n:g}", [f"{v:.10f} (closed)" for v in values],
+                                    _polytrope(n), 10))
     for row in _table_rows():
-        p = _polytrope(float(row["n"]))
-        lines.append(f"| {row['n']} | {row['xi1']} | {p.xi1:.10f} | {row['mass_constant']} | "
-                     f"{p.mass_constant:.10f} | {row['central_condensation']} | "
-                     f"{p.central_condensation:.6f} |")
+        published = [row[q] for q in ("xi1", "mass_constant", "central_condensation")]
+        lines.append(_constants_row(row["n"], published, _polytrope(float(row["n"])), 6))
     p5 = _polytrope(5.0)
     lines.append(f"| 5 | inf (closed) | {p5.xi1} | sqrt(3) (limit) | {p5.mass_constant:.10f} "
                  "| inf | inf |")
     return "\n".join(lines)
 
 
+def _save(fig, outdir: Path, name: str) -> str:
+    """Lay out, write ``outdir / name`` at 110 dpi and close ``fig``; its file name."""
+    fig.tight_layout()
+    fig.savefig(outdir / name, dpi=110)
+    plt.close(fig)
+    return name
+
+
 def _tolerance_study(outdir: Path, plt) -> tuple[str, str]:
     ks = np.arange(3, 14)
-    errors = {n: [abs(_polytrope(n, rtol=10.0**-k).xi1 - ref) for k in ks]
-              for n, ref in ((0.0, math.sqrt(6)), (1.0, math.pi))}
-    ref3 = _polytrope(3.0, rtol=1e-13).xi1
-    errors[3.0] = [abs(_polytrope(3.0, rtol=10.0**-k).xi1 - ref3) for k in ks[:-1]]
+    # n = 0 and 1 against their closed forms; n = 3 against its own run at rtol 1e-13
+    references = {0.0: (math.sqrt(6), ks), 1.0: (math.pi, ks),
+                  3.0: (_polytrope(3.0, rtol=1e-13).xi1, ks[:-1])}
+    errors = {n: [abs(_polytrope(n, rtol=10.0**-k).xi1 - ref) for k in rtols]
+              for n, (ref, rtols) in references.items()}
     fig, ax = plt.subplots(figsize=(5, 3.6))
     for n, err in errors.items():
         rt = 10.0 ** -ks[: len(err)]
@@ -85,14 +98,12 @@ def _tolerance_study(outdir: Path, plt) -> tuple[str, str]:
     ax.set_xlabel("integrator rtol")
     ax.set_ylabel("|xi1 - reference|")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(outdir / "stellar_xi1_tolerance.png", dpi=110)
-    plt.close(fig)
+    png = _save(fig, outdir, "stellar_xi1_tolerance.png")
     rows = ["| rtol | n = 1: xi1 - pi | n = 3: xi1 - xi1(1e-13) |", "|---|---|---|"]
     for i, k in enumerate(ks):
         e3 = f"{errors[3.0][i]:.2e}" if i < len(errors[3.0]) else "(reference)"
         rows.append(f"| 1e-{k} | {errors[1.0][i]:.2e} | {e3} |")
-    return "stellar_xi1_tolerance.png", "\n".join(rows)
+    return png, "\n".join(rows)
 
 
 def _lane_emden_figure(outdir: Path, plt) -> str:
@@ -106,10 +117,7 @@ def _lane_emden_figure(outdir: Path, plt) -> str:
     ax.set_xlabel("xi")
     ax.set_ylabel("theta")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(outdir / "stellar_lane_emden.png", dpi=110)
-    plt.close(fig)
-    return "stellar_lane_emden.png"
+    return _save(fig, outdir, "stellar_lane_emden.png")
 
 
 def _star_figures(outdir: Path, plt, stars) -> tuple[str, str]:
@@ -121,9 +129,7 @@ def _star_figures(outdir: Path, plt, stars) -> tuple[str, str]:
     ax.set_xlabel("r / R")
     ax.legend(fontsize=8)
     ax.set_title(f"default radiative star (nu = {DEFAULT_STAR['nu']:g})", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(outdir / "stellar_radiative_profiles.png", dpi=110)
-    plt.close(fig)
+    profiles = _save(fig, outdir, "stellar_radiative_profiles.png")
     fig, ax = plt.subplots(figsize=(5.5, 3.8))
     for label, s in stars.items():
         ax.plot(s.r[:-1], s.grad_rad[:-1], label=f"grad_rad, {label}")
@@ -131,10 +137,7 @@ def _star_figures(outdir: Path, plt, stars) -> tuple[str, str]:
     ax.set_xlabel("r / R")
     ax.set_ylabel("dlnT/dlnP")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(outdir / "stellar_gradients.png", dpi=110)
-    plt.close(fig)
-    return "stellar_radiative_profiles.png", "stellar_gradients.png"
+    return profiles, _save(fig, outdir, "stellar_gradients.png")
 
 
 #: the profiles and numbers of a star model the section draws and prints
