@@ -17,7 +17,8 @@ from scipy.spatial import cKDTree
 from sphverify.sph.kernels import get_kernel
 from sphverify.sph.validate import as_positions, as_smoothing_length
 
-__all__ = ["NeighbourList", "find_neighbours", "neighbours_for", "spatial_order", "pairs_to_csr"]
+__all__ = ["NeighbourList", "find_neighbours", "neighbours_for", "spatial_order", "pairs_to_csr",
+           "neighbours_from_pairs"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -150,6 +151,57 @@ def find_neighbours(x, h, *, kernel: str = "cubic") -> NeighbourList:
     indptr, indices = pairs_to_csr(len(x), first, second)
     return NeighbourList(order=order, indptr=indptr, indices=indices, kernel=get_kernel(kernel).name,
                          n=len(x), dim=x.shape[1], h=h)
+
+
+@numba.njit(cache=True)
+def _within_mean_support(xs, hs, indptr, indices, support):
+    n, dim = xs.shape
+    counts = np.zeros(n + 1, dtype=np.int64)
+    keep = np.zeros(indices.size, dtype=np.bool_)
+    for a in range(n):
+        for p in range(indptr[a], indptr[a + 1]):
+            b = indices[p]
+            r2 = 0.0
+            for k in range(dim):
+                d = xs[a, k] - xs[b, k]
+                r2 += d * d
+            if np.sqrt(r2) < support * 0.5 * (hs[a] + hs[b]):
+                keep[p] = True
+                counts[a + 1] += 1
+    out_ptr = np.cumsum(counts)
+    out = np.empty(out_ptr[-1], dtype=np.int64)
+    q = 0
+    for p in range(indices.size):
+        if keep[p]:
+            out[q] = indices[p]
+            q += 1
+    return out_ptr, out
+
+
+def neighbours_from_pairs(x, h, order, indptr, indices, *, kernel: str = "cubic") -> NeighbourList:
+    """The list of :func:`find_neighbours` filtered out of a wider symmetric pair list.
+
+    ``indptr``, ``indices`` are CSR rows over the particles ``x[order]`` holding (at least)
+    every pair with :math:`|x_a - x_b| < q_s (h_a + h_b)/2`, such as the force pairs
+    :math:`q_s \\max(h_a, h_b)` of :func:`sphverify.sph.hydro.adapt_smoothing`; the pairs
+    within the mean support are kept (the distance test of :func:`find_neighbours`), in their
+    rows' order. The result is the same pair set as ``find_neighbours(x, h)`` over the
+    permutation ``order``, without a second search.
+    """
+    x = as_positions(x)
+    n = len(x)
+    h = as_smoothing_length(h, n)
+    order = np.ascontiguousarray(order, dtype=np.int64)
+    indptr = np.ascontiguousarray(indptr, dtype=np.int64)
+    if order.shape != (n,) or indptr.shape != (n + 1,):
+        raise ValueError(f"pairs for {n} particles need an order of length {n} and an indptr "
+                         f"of length {n + 1}, got {order.shape} and {indptr.shape}")
+    kern = get_kernel(kernel)
+    first, second = _within_mean_support(
+        np.ascontiguousarray(x[order]), np.ascontiguousarray(h[order]), indptr,
+        np.ascontiguousarray(indices, dtype=np.int64), float(kern.support))
+    return NeighbourList(order=order, indptr=first, indices=second, kernel=kern.name, n=n,
+                         dim=x.shape[1], h=h)
 
 
 def neighbours_for(x, h, kernel: str = "cubic", neighbours: NeighbourList | None = None):

@@ -23,7 +23,12 @@ the moving system depends on solving this pair, not just approximating it. The s
 which enters the pressure force (:mod:`sphverify.sph.hydro.forces`).
 
 The neighbour list the forces need holds every pair within the support of either particle,
-:math:`|r_{ij}| < q_s \\max(h_i, h_j)`; it is built here, from scipy's cKDTree, in CSR form.
+:math:`|r_{ij}| < q_s \\max(h_i, h_j)`; it is built here in CSR form from the compiled cell search
+of :mod:`sphverify.sph.hydro.search`: candidates within ``REACH`` times each particle's own
+support (their squared distances kept for the Newton sums), over particles renumbered in
+cell order so the sums read memory nearly in sequence. The pairs within the mean support
+:math:`q_s (h_i + h_j)/2`, which conduction and the surface terms use, are a subset of these:
+:meth:`SmoothingSolution.neighbour_list` filters them out without a second search.
 """
 
 from __future__ import annotations
@@ -32,10 +37,10 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
-from scipy import sparse
-from scipy.spatial import cKDTree
 
+from sphverify.sph.hydro.search import candidates, cell_grid, force_pairs, to_caller_order
 from sphverify.sph.kernels import get_kernel, shape_derivative_scalar, shape_scalar
+from sphverify.sph.neighbours import NeighbourList, neighbours_from_pairs
 from sphverify.sph.validate import as_particle_field, as_positions
 
 __all__ = ["SmoothingSolution", "adapt_smoothing", "SmoothingNotConverged"]
@@ -44,8 +49,6 @@ __all__ = ["SmoothingSolution", "adapt_smoothing", "SmoothingNotConverged"]
 H_TOLERANCE = 1e-8
 #: candidate neighbours are searched within this factor times the support of the current h
 REACH = 1.1
-#: particles whose search radii lie within this factor share one search
-GROUP = 1.3
 
 
 class SmoothingNotConverged(RuntimeError):
@@ -59,8 +62,12 @@ class SmoothingSolution:
     Attributes
     ----------
     h, rho, omega : smoothing length, summation density, grad-h factor :math:`\\Omega_i`.
-    indptr, indices : symmetric CSR pairs with :math:`|r_{ij}| < q_s \\max(h_i, h_j)`.
+    indptr, indices : symmetric CSR pairs with :math:`|r_{ij}| < q_s \\max(h_i, h_j)`, each
+        row's indices sorted.
     iterations : largest number of Newton iterations any particle took.
+    order : the search's cell order (``x[order]``: particles in space order).
+    space_indptr, space_indices : the same pairs over the space-ordered particles.
+    kernel : name of the kernel.
     """
 
     h: np.ndarray
@@ -69,11 +76,21 @@ class SmoothingSolution:
     indptr: np.ndarray
     indices: np.ndarray
     iterations: int
+    order: np.ndarray
+    space_indptr: np.ndarray
+    space_indices: np.ndarray
+    kernel: str
+
+    def neighbour_list(self, x) -> NeighbourList:
+        """The :class:`~sphverify.sph.neighbours.NeighbourList` of (x, h): the force pairs
+        within the mean support :math:`q_s (h_i + h_j)/2`, over the search's space order."""
+        return neighbours_from_pairs(x, self.h, self.order, self.space_indptr,
+                                     self.space_indices, kernel=self.kernel)
 
 
 @numba.njit(cache=True)
-def _newton(x, m, h0, reach, indptr, indices, eta, kid, dim, sigma, support, tol, max_iter):
-    n = x.shape[0]
+def _newton(m, h0, reach, indptr, indices, r2, eta, kid, dim, sigma, support, tol, max_iter):
+    n = m.shape[0]
     h = h0.copy()
     rho = np.empty(n)
     omega = np.empty(n)
@@ -89,11 +106,7 @@ def _newton(x, m, h0, reach, indptr, indices, eta, kid, dim, sigma, support, tol
             dacc = -m[i] * dim * w0
             for p in range(indptr[i], indptr[i + 1]):
                 j = indices[p]
-                r2 = 0.0
-                for a in range(dim):
-                    d = x[i, a] - x[j, a]
-                    r2 += d * d
-                q = np.sqrt(r2) * hinv
+                q = np.sqrt(r2[p]) * hinv
                 if q < support:
                     f = shape_scalar(q, kid, dim)
                     acc += m[j] * f
@@ -128,41 +141,13 @@ def _newton(x, m, h0, reach, indptr, indices, eta, kid, dim, sigma, support, tol
     return h, rho, omega, status, worst
 
 
-def _candidates(x, radius):
-    """Directed pairs (i, j), j != i, with |r_ij| < radius_i, as CSR.
-
-    Particles are grouped by radius (within a factor ``GROUP`` of each other) so that each
-    group's search uses its own largest radius, not the global one: in a star h varies several
-    times over, and one global radius would multiply the core's candidates by its cube.
-    """
-    n = len(x)
-    tree = cKDTree(x)
-    order = np.argsort(radius, kind="stable")
-    rows, cols = [], []
-    start = 0
-    while start < n:
-        stop = int(np.searchsorted(radius[order], GROUP * radius[order[start]], side="right"))
-        idx = order[start:stop]
-        found = cKDTree(x[idx]).sparse_distance_matrix(tree, float(radius[idx].max()),
-                                                         output_type="ndarray")
-        i, j = idx[found["i"]], found["j"].astype(np.int64)
-        keep = (found["v"] < radius[i]) & (i != j)
-        rows.append(i[keep])
-        cols.append(j[keep])
-        start = stop
-    rows, cols = np.concatenate(rows), np.concatenate(cols)
-    matrix = sparse.csr_matrix((np.ones(rows.size), (rows, cols)), shape=(n, n))
-    matrix.sort_indices()
-    return matrix
-
-
 def adapt_smoothing(x, m, h_guess, *, eta: float = 1.2, kernel: str = "cubic",
                     max_rebuilds: int = 20, max_iterations: int = 50) -> SmoothingSolution:
     """Solve :math:`\\rho_i = \\sum_j m_j W(r_{ij}, h_i)`, :math:`h_i = \\eta (m_i/\\rho_i)^{1/d}`.
 
     ``h_guess`` (scalar or per particle) starts the iteration: the previous step's h in a time
-    march. Candidate neighbours are searched within ``REACH`` times the support of the guess; a
-    particle whose h grows beyond that is searched again with the larger h.
+    march. Candidate neighbours are searched within ``REACH`` times the support of the guess; if
+    any particle's h grows beyond that, the search is made again with the larger h.
 
     Examples
     --------
@@ -180,14 +165,19 @@ def adapt_smoothing(x, m, h_guess, *, eta: float = 1.2, kernel: str = "cubic",
         raise ValueError(f"eta must be positive, got {eta!r}")
     kern = get_kernel(kernel)
     sigma = kern.sigma(dim)
+    support = kern.support
     for _ in range(max_rebuilds):
-        reach = REACH * kern.support * h
-        cand = _candidates(x, reach)
-        h, rho, omega, status, worst = _newton(
-            x, m, h, reach, cand.indptr.astype(np.int64), cand.indices.astype(np.int64),
-            float(eta), kern.kid, dim, sigma, kern.support, H_TOLERANCE, max_iterations)
+        reach = REACH * support * h
+        grid = cell_grid(x, reach)
+        order = grid.order
+        cand_ptr, cand_idx, cand_r2 = candidates(grid, reach[order])
+        hs, rho_s, omega_s, status, worst = _newton(
+            m[order], h[order], reach[order], cand_ptr, cand_idx, cand_r2, float(eta),
+            kern.kid, dim, sigma, support, H_TOLERANCE, max_iterations)
+        h = np.empty(n)
+        h[order] = hs
         if (status == 2).any():
-            i = int(np.argmax(status == 2))
+            i = int(order[np.argmax(status == 2)])
             raise SmoothingNotConverged(
                 f"smoothing length of particle {i} at {x[i].tolist()} did not converge in "
                 f"{max_iterations} Newton iterations (h = {h[i]:.3e})")
@@ -197,15 +187,11 @@ def adapt_smoothing(x, m, h_guess, *, eta: float = 1.2, kernel: str = "cubic",
         raise SmoothingNotConverged(
             f"smoothing lengths still outgrow their neighbour search after {max_rebuilds} "
             f"searches (largest h {h.max():.3e})")
+    rho, omega = np.empty(n), np.empty(n)
+    rho[order], omega[order] = rho_s, omega_s
     # the force pairs: within the support of either particle, symmetric
-    rows = np.repeat(np.arange(n), np.diff(cand.indptr))
-    cols = cand.indices
-    r = np.linalg.norm(x[rows] - x[cols], axis=1)
-    keep = r < kern.support * h[rows]
-    gather = sparse.csr_matrix((np.ones(int(keep.sum())), (rows[keep], cols[keep])),
-                               shape=(n, n))
-    pairs = (gather + gather.T).tocsr()
-    pairs.sort_indices()
-    return SmoothingSolution(h=h, rho=rho, omega=omega,
-                             indptr=pairs.indptr.astype(np.int64),
-                             indices=pairs.indices.astype(np.int64), iterations=int(worst))
+    space_ptr, space_idx = force_pairs(cand_ptr, cand_idx, cand_r2, hs, support)
+    indptr, indices = to_caller_order(space_ptr, space_idx, order)
+    return SmoothingSolution(h=h, rho=rho, omega=omega, indptr=indptr, indices=indices,
+                             iterations=int(worst), order=order, space_indptr=space_ptr,
+                             space_indices=space_idx, kernel=kern.name)

@@ -1,0 +1,229 @@
+"""Compiled neighbour search for variable smoothing lengths: a cell grid, a per-particle search
+radius, and the symmetric force pairs, all in CSR form without scipy.sparse.
+
+The search (:func:`candidates`) gathers, for each particle i, every j != i with
+:math:`|r_{ij}| < R_i`, ``R_i`` the particle's own search radius, and stores j with
+:math:`r_{ij}^2` so the Newton iteration on h and rho does not recompute distances.
+
+Design:
+
+- **Cells set by the small radii.** Particles are binned by a counting sort into cubic cells of
+  side ``CELL_FRACTION`` times the *smallest* search radius, cells in row-major order (the last
+  axis fastest), and renumbered in that order: the particles of a run of cells along the last
+  axis are contiguous in memory, and neighbours sit close, whatever order the caller's
+  particles come in. Each particle scans only the cells its own radius reaches,
+  ``floor((x - R - lo)/c)`` to ``floor((x + R - lo)/c)`` per axis, each row of cells as one
+  contiguous range. In a star h varies several times between the condensed core and the
+  envelope: cells sized by the largest h would make every core particle test the cube of that
+  ratio more candidates (25 to 125 times at a ratio 3 to 5), while cells sized by the small h
+  make an envelope particle visit more cells, each nearly empty there (the envelope is
+  sparse), so its distance tests stay within a constant factor of its neighbours. The
+  candidate tests per particle are the volume of its cell box over its sphere: with
+  ``CELL_FRACTION = 1/2``, at most (4 + 1)^3 / (4 pi/3 * 2^3) = 3.7 times its neighbours, and
+  about 2 on average.
+- **The cell count is bounded**: a particle far from the rest (an escaped one) would make a
+  grid of tiny cells over a huge box; the cell side grows until the grid has at most
+  ``MAX_CELLS_PER_PARTICLE`` cells a particle (the cost then moves to the distance tests,
+  never to memory).
+- **Serial, deterministic.** Every loop is serial; each particle's candidates come in cell
+  order, the same for any thread count.
+
+The force pairs (:func:`force_pairs`): the symmetric pairs :math:`|r_{ij}| < q_s\\max(h_i,
+h_j)`. Row i keeps its gather pairs :math:`|r_{ij}| < q_s h_i` and adds i to row j when j's own
+support does not reach i (then j has not listed i itself), so each pair of the union is
+written once per row; the rows are counted first, then filled. The caller's CSR
+(:func:`to_caller_order`) is one counting-sort pass that visits the caller's rows in ascending
+order and appends each row's index to its partners' rows: the pairs being symmetric, every row
+comes out complete and with sorted column indices.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+__all__ = ["CellGrid", "cell_grid", "candidates", "force_pairs", "to_caller_order"]
+
+#: cell side over the smallest search radius
+CELL_FRACTION = 0.5
+#: the cell side grows until the grid has at most this many cells a particle
+MAX_CELLS_PER_PARTICLE = 8
+
+
+class CellGrid:
+    """Particles binned into cells: ``order`` (space order: ``x[order]``), ``x`` the ordered
+    positions, ``start`` the first ordered particle of each cell (length cells + 1), ``lo``,
+    ``side``, ``shape`` the grid (three axes; 1 cell on axes beyond the dimension)."""
+
+    def __init__(self, order, x, start, lo, side, shape):
+        self.order, self.x, self.start = order, x, start
+        self.lo, self.side, self.shape = lo, side, shape
+
+
+@numba.njit(cache=True)
+def _bin(x, lo, side, shape):
+    n, dim = x.shape
+    ncell = shape[0] * shape[1] * shape[2]
+    cell = np.empty(n, dtype=np.int64)
+    counts = np.zeros(ncell + 1, dtype=np.int64)
+    for i in range(n):
+        flat = 0
+        for a in range(3):
+            k = 0
+            if a < dim:
+                k = int(np.floor((x[i, a] - lo[a]) / side))
+                k = min(max(k, 0), shape[a] - 1)
+            flat = flat * shape[a] + k
+        cell[i] = flat
+        counts[flat + 1] += 1
+    start = np.cumsum(counts)
+    fill = start[:-1].copy()
+    order = np.empty(n, dtype=np.int64)
+    for i in range(n):  # stable: within a cell the caller's order
+        order[fill[cell[i]]] = i
+        fill[cell[i]] += 1
+    return order, start
+
+
+def cell_grid(x: np.ndarray, radius: np.ndarray) -> CellGrid:
+    """Bin particles ``x`` (N, d), d <= 3, into cells of side ``CELL_FRACTION`` times the
+    smallest of ``radius`` (grown if the grid would exceed ``MAX_CELLS_PER_PARTICLE`` cells a
+    particle)."""
+    n, dim = x.shape
+    if dim > 3:
+        raise ValueError(f"the cell search handles 1 to 3 dimensions, got {dim}")
+    lo = np.zeros(3)
+    lo[:dim] = x.min(axis=0)
+    extent = np.zeros(3)
+    extent[:dim] = x.max(axis=0) - lo[:dim]
+    side = CELL_FRACTION * float(radius.min())
+    while True:
+        shape = np.ones(3, dtype=np.int64)
+        shape[:dim] = np.floor(extent[:dim] / side).astype(np.int64) + 1
+        if shape.prod() <= MAX_CELLS_PER_PARTICLE * n + 27:
+            break
+        side *= 1.25
+    order, start = _bin(x, lo, side, shape)
+    return CellGrid(order, np.ascontiguousarray(x[order]), start, lo, side, shape)
+
+
+@numba.njit(cache=True)
+def _candidates(xs, radius, start, lo, side, shape):
+    n, dim = xs.shape
+    cap = 64 * n + 16
+    idx = np.empty(cap, dtype=np.int64)
+    r2s = np.empty(cap)
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    k_lo = np.zeros(3, dtype=np.int64)
+    k_hi = np.zeros(3, dtype=np.int64)
+    fill = 0
+    for i in range(n):
+        ri = radius[i]
+        for a in range(3):
+            if a < dim:
+                k_lo[a] = max(int(np.floor((xs[i, a] - ri - lo[a]) / side)), 0)
+                k_hi[a] = min(int(np.floor((xs[i, a] + ri - lo[a]) / side)), shape[a] - 1)
+            else:
+                k_lo[a] = 0
+                k_hi[a] = 0
+        for c0 in range(k_lo[0], k_hi[0] + 1):
+            for c1 in range(k_lo[1], k_hi[1] + 1):
+                row = (c0 * shape[1] + c1) * shape[2]
+                # the cells k_lo[2]..k_hi[2] of this row hold contiguous particles
+                for j in range(start[row + k_lo[2]], start[row + k_hi[2] + 1]):
+                    if j == i:
+                        continue
+                    r2 = 0.0
+                    for a in range(dim):
+                        d = xs[i, a] - xs[j, a]
+                        r2 += d * d
+                    if np.sqrt(r2) < ri:
+                        if fill == cap:
+                            cap *= 2
+                            grown = np.empty(cap, dtype=np.int64)
+                            grown[:fill] = idx[:fill]
+                            idx = grown
+                            grown_r2 = np.empty(cap)
+                            grown_r2[:fill] = r2s[:fill]
+                            r2s = grown_r2
+                        idx[fill] = j
+                        r2s[fill] = r2
+                        fill += 1
+        indptr[i + 1] = fill
+    return indptr, idx[:fill].copy(), r2s[:fill].copy()
+
+
+def candidates(grid: CellGrid, radius: np.ndarray):
+    """Directed candidate pairs over the grid's ordered particles: row a lists every b != a
+    with :math:`|x_a - x_b| <` ``radius[a]`` (``radius`` in the grid's order), in cell order.
+
+    Returns ``(indptr, indices, r2)``, ``r2`` the squared distances.
+    """
+    radius = np.ascontiguousarray(radius, dtype=float)
+    return _candidates(grid.x, radius, grid.start, grid.lo, float(grid.side), grid.shape)
+
+
+@numba.njit(cache=True)
+def _force_pairs(indptr, indices, r2, h, support):
+    n = h.size
+    counts = np.zeros(n + 1, dtype=np.int64)
+    for i in range(n):
+        si = support * h[i]
+        for p in range(indptr[i], indptr[i + 1]):
+            r = np.sqrt(r2[p])
+            if r < si:
+                counts[i + 1] += 1
+                j = indices[p]
+                if not r < support * h[j]:
+                    counts[j + 1] += 1
+    out_ptr = np.cumsum(counts)
+    fill = out_ptr[:-1].copy()
+    out = np.empty(out_ptr[-1], dtype=np.int64)
+    for i in range(n):
+        si = support * h[i]
+        for p in range(indptr[i], indptr[i + 1]):
+            r = np.sqrt(r2[p])
+            if r < si:
+                j = indices[p]
+                out[fill[i]] = j
+                fill[i] += 1
+                if not r < support * h[j]:
+                    out[fill[j]] = i
+                    fill[j] += 1
+    return out_ptr, out
+
+
+def force_pairs(indptr, indices, r2, h, support: float):
+    """The symmetric pairs :math:`|r_{ij}| < q_s\\max(h_i, h_j)` from candidates that hold
+    every :math:`|r_{ij}| < q_s h_i` of row i (same particle order as ``h``), as CSR; a row's
+    indices are not sorted."""
+    return _force_pairs(indptr, indices, r2, np.ascontiguousarray(h, dtype=float),
+                        float(support))
+
+
+@numba.njit(cache=True)
+def _to_caller_order(indptr, indices, order):
+    n = order.size
+    inverse = np.empty(n, dtype=np.int64)
+    for a in range(n):
+        inverse[order[a]] = a
+    counts = np.zeros(n + 1, dtype=np.int64)
+    for j in range(n):
+        a = inverse[j]
+        counts[j + 1] = indptr[a + 1] - indptr[a]
+    out_ptr = np.cumsum(counts)
+    fill = out_ptr[:-1].copy()
+    out = np.empty(out_ptr[-1], dtype=np.int64)
+    for i in range(n):  # ascending i: every row receives its indices sorted
+        a = inverse[i]
+        for p in range(indptr[a], indptr[a + 1]):
+            j = order[indices[p]]
+            out[fill[j]] = i
+            fill[j] += 1
+    return out_ptr, out
+
+
+def to_caller_order(indptr, indices, order):
+    """Symmetric CSR over ordered particles (``x[order]``) as CSR over the caller's particles,
+    each row's indices sorted. The pairs must be symmetric (row a holds b iff row b holds a)."""
+    return _to_caller_order(indptr, indices, np.ascontiguousarray(order, dtype=np.int64))
