@@ -13,8 +13,12 @@ A :class:`Physics` names the terms a scene pays for; a term left ``None`` is not
   free-surface term of :class:`sphverify.sph.surface.SurfaceTerm`, rebuilt on the moving
   particles), so :math:`\\dot u \\mathrel{-}= \\Lambda/\\rho`; ``neighbours`` is the
   :class:`~sphverify.sph.neighbours.NeighbourList` of (x, h) the evaluation built for
-  conduction, to be passed on to the surface vector and detector (one cKDTree search per
-  evaluation instead of three: the search costs more than the sums, docs/hydro.md).
+  conduction, to be passed on to the surface vector and detector. It is not searched for:
+  its pairs, :math:`|r_{ij}| < q_s (h_i + h_j)/2`, are filtered out of the smoothing's force
+  pairs :math:`q_s \\max(h_i, h_j)`
+  (:meth:`~sphverify.sph.hydro.smoothing.SmoothingSolution.neighbour_list`), so one
+  evaluation makes one neighbour search, the smoothing's (a search costs more than these
+  sums, docs/hydro.md).
 
 The gas is ideal: :math:`P = (\\gamma - 1)\\rho u`, :math:`c = \\sqrt{\\gamma P/\\rho}`,
 :math:`T = u/c_v`. Pressure is always on: it is what makes the particles a gas.
@@ -34,7 +38,6 @@ from sphverify.sph.conduction import conduction_rate
 from sphverify.sph.hydro.forces import hydro_forces
 from sphverify.sph.hydro.gravity import GRAVITY_METHODS, gravity, softening_correction
 from sphverify.sph.hydro.smoothing import adapt_smoothing
-from sphverify.sph.neighbours import find_neighbours
 from sphverify.sph.validate import as_particle_field, as_positions
 
 __all__ = ["Viscosity", "SelfGravity", "Physics", "Particles", "Rates", "evaluate", "energies",
@@ -175,7 +178,7 @@ def evaluate(p: Particles, physics: Physics) -> Rates:
     neighbours = None
     if physics.conductivity is not None or physics.cooling is not None:
         with phase("neighbours"):
-            neighbours = find_neighbours(p.x, sol.h, kernel=physics.kernel)
+            neighbours = sol.neighbour_list(p.x)
     if physics.conductivity is not None:
         with phase("conduction"):
             k = np.asarray(physics.conductivity(T, rho), dtype=float)

@@ -46,6 +46,9 @@ __all__ = ["CellGrid", "cell_grid", "candidates", "force_pairs", "to_caller_orde
 
 #: cell side over the smallest search radius
 CELL_FRACTION = 0.5
+#: candidate buffers start at this many a particle (grown when a search needs more): h
+#: adapts to about 58 neighbours, and REACH = 1.1 makes it 77 candidates
+CANDIDATES_PER_PARTICLE = 96
 #: the cell side grows until the grid has at most this many cells a particle
 MAX_CELLS_PER_PARTICLE = 8
 
@@ -108,16 +111,15 @@ def cell_grid(x: np.ndarray, radius: np.ndarray) -> CellGrid:
 
 
 @numba.njit(cache=True)
-def _candidates(xs, radius, start, lo, side, shape):
+def _candidates(xs, radius, start, lo, side, shape, first, indptr, idx, r2s):
+    # fills rows first, first + 1, ... while the buffers idx, r2s hold them; returns the first
+    # row not filled (n when done)
     n, dim = xs.shape
-    cap = 64 * n + 16
-    idx = np.empty(cap, dtype=np.int64)
-    r2s = np.empty(cap)
-    indptr = np.zeros(n + 1, dtype=np.int64)
+    cap = idx.size
     k_lo = np.zeros(3, dtype=np.int64)
     k_hi = np.zeros(3, dtype=np.int64)
-    fill = 0
-    for i in range(n):
+    fill = indptr[first]
+    for i in range(first, n):
         ri = radius[i]
         for a in range(3):
             if a < dim:
@@ -126,6 +128,7 @@ def _candidates(xs, radius, start, lo, side, shape):
             else:
                 k_lo[a] = 0
                 k_hi[a] = 0
+        row_start = fill
         for c0 in range(k_lo[0], k_hi[0] + 1):
             for c1 in range(k_lo[1], k_hi[1] + 1):
                 row = (c0 * shape[1] + c1) * shape[2]
@@ -139,18 +142,12 @@ def _candidates(xs, radius, start, lo, side, shape):
                         r2 += d * d
                     if np.sqrt(r2) < ri:
                         if fill == cap:
-                            cap *= 2
-                            grown = np.empty(cap, dtype=np.int64)
-                            grown[:fill] = idx[:fill]
-                            idx = grown
-                            grown_r2 = np.empty(cap)
-                            grown_r2[:fill] = r2s[:fill]
-                            r2s = grown_r2
+                            return i  # row i does not fit: the caller grows the buffers
                         idx[fill] = j
                         r2s[fill] = r2
                         fill += 1
         indptr[i + 1] = fill
-    return indptr, idx[:fill].copy(), r2s[:fill].copy()
+    return n
 
 
 def candidates(grid: CellGrid, radius: np.ndarray):
@@ -160,7 +157,21 @@ def candidates(grid: CellGrid, radius: np.ndarray):
     Returns ``(indptr, indices, r2)``, ``r2`` the squared distances.
     """
     radius = np.ascontiguousarray(radius, dtype=float)
-    return _candidates(grid.x, radius, grid.start, grid.lo, float(grid.side), grid.shape)
+    n = len(radius)
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    cap = CANDIDATES_PER_PARTICLE * n + 64
+    idx, r2s = np.empty(cap, dtype=np.int64), np.empty(cap)
+    row = 0
+    while True:
+        row = _candidates(grid.x, radius, grid.start, grid.lo, float(grid.side), grid.shape,
+                          row, indptr, idx, r2s)
+        if row == n:
+            break
+        cap = 2 * cap
+        idx = np.concatenate([idx, np.empty(cap - idx.size, dtype=np.int64)])
+        r2s = np.concatenate([r2s, np.empty(cap - r2s.size)])
+    used = int(indptr[n])
+    return indptr, idx[:used], r2s[:used]
 
 
 @numba.njit(cache=True)

@@ -1,0 +1,187 @@
+"""The compiled variable-h neighbour search against the scipy path it replaced (cKDTree
+candidates, scipy.sparse force pairs, kept here as the reference), the neighbour list derived
+from the force pairs against a fresh search, and the rates an evaluation gets from it."""
+
+import numpy as np
+import pytest
+from scipy import sparse
+from scipy.spatial import cKDTree
+
+from sphverify.sph.conduction import conduction_rate
+from sphverify.sph.glass import glass_ball
+from sphverify.sph.hydro import Particles, Physics, adapt_smoothing, evaluate, search, smoothing
+from sphverify.sph.hydro.smoothing import SmoothingSolution
+from sphverify.sph.kernels import get_kernel
+from sphverify.sph.neighbours import find_neighbours
+from sphverify.sph.surface import SurfaceTerm, detect_surface
+
+KERNEL = get_kernel("cubic")
+
+
+def reference_smoothing(x, m, h_guess, eta=1.2):
+    """The former path: candidates from cKDTree.sparse_distance_matrix (all particles at the
+    largest radius: slower than the grouped search, the same pairs), CSR by scipy.sparse, the
+    same Newton iteration, force pairs as gather + gather.T."""
+    n, dim = x.shape
+    h = np.broadcast_to(np.asarray(h_guess, dtype=float), (n,)).copy()
+    tree = cKDTree(x)
+    for _ in range(20):
+        reach = smoothing.REACH * KERNEL.support * h
+        found = tree.sparse_distance_matrix(tree, float(reach.max()), output_type="ndarray")
+        i, j = found["i"].astype(np.int64), found["j"].astype(np.int64)
+        keep = (found["v"] < reach[i]) & (i != j)
+        cand = sparse.csr_matrix((np.ones(int(keep.sum())), (i[keep], j[keep])), shape=(n, n))
+        cand.sort_indices()
+        rows = np.repeat(np.arange(n), np.diff(cand.indptr))
+        r2 = np.sum((x[rows] - x[cand.indices]) ** 2, axis=1)
+        h, rho, omega, status, _ = smoothing._newton(
+            m, h, reach, cand.indptr.astype(np.int64), cand.indices.astype(np.int64), r2, eta,
+            KERNEL.kid, dim, KERNEL.sigma(dim), KERNEL.support, smoothing.H_TOLERANCE, 50)
+        assert not (status == 2).any()
+        if not (status == 1).any():
+            break
+    r = np.sqrt(r2)
+    keep = r < KERNEL.support * h[rows]
+    gather = sparse.csr_matrix((np.ones(int(keep.sum())), (rows[keep], cand.indices[keep])),
+                               shape=(n, n))
+    pairs = (gather + gather.T).tocsr()
+    pairs.sort_indices()
+    return h, rho, omega, pairs.indptr, pairs.indices
+
+
+def star_like():
+    """A glass ball condensed towards its centre (r -> r^2): h varies ~10x, centre to edge."""
+    x, d = glass_ball(8)
+    x = x * np.linalg.norm(x, axis=1, keepdims=True)
+    m = np.random.default_rng(5).uniform(0.8, 1.2, len(x)) / len(x)
+    return x, m, d
+
+
+def jittered_lattice(side, dim, shuffle):
+    dx = 1.0 / side
+    axis = (np.arange(side) + 0.5) * dx
+    x = np.stack(np.meshgrid(*[axis] * dim, indexing="ij"), axis=-1).reshape(-1, dim)
+    rng = np.random.default_rng(11)
+    x = x + rng.uniform(-0.1, 0.1, x.shape) * dx
+    if shuffle:
+        x = x[rng.permutation(len(x))]
+    return x, np.full(len(x), dx**dim), 1.2 * dx
+
+
+CASES = {
+    "star-like": star_like,
+    "lattice-ordered": lambda: jittered_lattice(14, 3, False),
+    "lattice-shuffled": lambda: jittered_lattice(14, 3, True),
+    "lattice-2d": lambda: jittered_lattice(40, 2, True),
+}
+
+
+@pytest.fixture(scope="module", params=list(CASES))
+def solved(request):
+    x, m, h0 = CASES[request.param]()
+    return request.param, x, m, adapt_smoothing(x, m, h0), reference_smoothing(x, m, h0)
+
+
+def test_search_matches_the_scipy_path(solved):
+    name, x, m, sol, (h, rho, omega, indptr, indices) = solved
+    if name == "star-like":
+        assert sol.h.max() / sol.h.min() > 5.0  # the case does exercise strongly varying h
+    # the pair set is decided by the same distance tests: identical, row by row, sorted
+    np.testing.assert_array_equal(sol.indptr, indptr)
+    np.testing.assert_array_equal(sol.indices, indices)
+    # the two sum the same terms in another order (cell order against index order), so they
+    # differ by round-off, amplified only by where Newton stops: each stops at a relative step
+    # below 1e-8, the step shrinking quadratically, so h agrees to ~1e-8 and rho ~ h^-d to
+    # d times that; omega the same (a ratio of the same sums)
+    np.testing.assert_allclose(sol.h, h, rtol=1e-8, atol=0)
+    np.testing.assert_allclose(sol.rho, rho, rtol=3e-8, atol=0)
+    np.testing.assert_allclose(sol.omega, omega, rtol=3e-8, atol=0)
+
+
+def test_force_pairs_in_space_order_are_the_caller_pairs(solved):
+    _, x, _, sol, _ = solved
+    n = len(x)
+    rows = np.repeat(np.arange(n), np.diff(sol.space_indptr))
+    space = sparse.csr_matrix((np.ones(rows.size), (sol.order[rows],
+                                                    sol.order[sol.space_indices])), (n, n))
+    caller = sparse.csr_matrix((np.ones(sol.indices.size), sol.indices, sol.indptr), (n, n))
+    assert (space != caller).nnz == 0
+    assert space.max() == 1.0  # no pair written twice in a row
+
+
+def test_derived_neighbour_list_is_the_fresh_search(solved):
+    _, x, _, sol, _ = solved
+    nl = sol.neighbour_list(x)
+    nl.check(x, sol.h)  # built for these x and h: the operators accept it
+    fresh = find_neighbours(x, sol.h)
+    got = set(zip(*(a.tolist() for a in nl.pairs())))
+    want = set(zip(*(a.tolist() for a in fresh.pairs())))
+    # the same test |r_ij| < q_s (h_i + h_j)/2 on the same floats: the same set; pairs exactly
+    # at the edge have zero weight and random reals never land there
+    assert got == want
+    assert nl.n_pairs == fresh.n_pairs
+
+
+def test_candidates_survive_the_buffer_growing(monkeypatch):
+    x, m, d = star_like()
+    sol = adapt_smoothing(x, m, d)
+    monkeypatch.setattr(search, "CANDIDATES_PER_PARTICLE", 1)  # regrow several times
+    again = adapt_smoothing(x, m, sol.h)
+    np.testing.assert_array_equal(again.indices, sol.indices)
+    # the same sums in the same order from the same start: bit-identical
+    np.testing.assert_array_equal(again.h, adapt_smoothing(x, m, sol.h).h)
+
+
+def test_far_particle_bounds_the_grid_and_keeps_the_pairs():
+    # one particle 1e6 spacings away would ask for 1e18 cells at the small radius: the grid is
+    # capped at MAX_CELLS_PER_PARTICLE cells a particle, the pairs stay exact (brute force)
+    rng = np.random.default_rng(2)
+    x = np.vstack([rng.random((400, 3)), [[1e6, 0.0, 0.0]]])
+    radius = np.full(len(x), 0.15)
+    grid = search.cell_grid(x, radius)
+    assert grid.shape.prod() <= search.MAX_CELLS_PER_PARTICLE * len(x) + 27
+    indptr, indices, r2 = search.candidates(grid, radius[grid.order])
+    xs = x[grid.order]
+    d = np.linalg.norm(xs[:, None] - xs[None], axis=-1)
+    want = (d < 0.15) & ~np.eye(len(x), dtype=bool)
+    np.testing.assert_array_equal(np.diff(indptr), want.sum(axis=1))
+    rows = np.repeat(np.arange(len(x)), np.diff(indptr))
+    assert want[rows, indices].all()
+    np.testing.assert_allclose(r2, d[rows, indices] ** 2, rtol=1e-14)
+
+
+def test_search_rejects_four_dimensions():
+    with pytest.raises(ValueError, match="got 4"):
+        search.cell_grid(np.zeros((5, 4)), np.ones(5))
+
+
+def test_evaluation_rates_with_the_derived_list_equal_a_fresh_search(monkeypatch):
+    """Conduction, the surface vector and the detector on the list derived from the force
+    pairs against the same terms on find_neighbours' list: the same pairs, summed in another
+    order, so the rates agree to round-off."""
+    x, m, d = star_like()
+    u = 1.0 + np.linalg.norm(x, axis=1) ** 2
+
+    def cooling(x, m, rho, h, T, neighbours):
+        term = SurfaceTerm.build(x, m / rho, h, form="first-moment", law="radiative",
+                                 q_floor=0.1, neighbours=neighbours)
+        surface = detect_surface(x, h, method="eigenvalue", neighbours=neighbours)
+        return np.where(surface, term.rate(T), 0.0)
+
+    physics = Physics(viscosity=None, conductivity=lambda T, rho: T**3 / rho, cooling=cooling)
+    shared = evaluate(Particles.create(x, m, u, h=d), physics)
+    monkeypatch.setattr(SmoothingSolution, "neighbour_list",
+                        lambda self, x: find_neighbours(x, self.h, kernel=self.kernel))
+    fresh = evaluate(Particles.create(x, m, u, h=d), physics)
+    np.testing.assert_array_equal(shared.rho, fresh.rho)
+    scale = np.abs(fresh.dudt).max()
+    # sums of ~60 terms in another order: relative round-off ~1e-15 of the largest term
+    np.testing.assert_allclose(shared.dudt, fresh.dudt, rtol=0, atol=1e-12 * scale)
+    # the conduction part alone, on each list, against each other
+    sol = adapt_smoothing(x, m, d)
+    T = u
+    k = T**3 / sol.rho
+    a = conduction_rate(x, m, sol.rho, sol.h, T, k, neighbours=sol.neighbour_list(x))
+    b = conduction_rate(x, m, sol.rho, sol.h, T, k)
+    np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * np.abs(b).max())
+    assert np.abs(b).max() > 0  # the case does conduct
