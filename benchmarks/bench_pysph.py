@@ -20,8 +20,8 @@ sphverify:
 
 - rebuild: ``find_neighbours`` (cKDTree pairs over space-ordered particles, CSR), fixed h;
 - density: ``summation_density`` over that list;
-- moving step: ``adapt_smoothing`` (the variable-h path: candidate search, Newton-Raphson on
-  h and rho to 1e-8, the force pairs' CSR) and ``hydro_forces`` (pressure, viscosity, du/dt),
+- moving step: ``adapt_smoothing`` (the variable-h path: the compiled cell search for
+  candidates, Newton-Raphson on h and rho to 1e-8, the force pairs' CSR) and ``hydro_forces`` (pressure, viscosity, du/dt),
   started from the converged h as in a time march.
 
 Each figure is one call after a warm-up call (compilation excluded), repeated ``repeat`` times;
@@ -221,13 +221,14 @@ def _cpu(fun) -> float:
 
 def profile(side: int, shuffle: bool) -> None:
     """Where sphverify's rebuild spends its CPU time: the phases of find_neighbours and of
-    adapt_smoothing (its candidate search and CSR, the Newton iteration on h and rho, and the
-    rest: the force pairs' distances and symmetric CSR), each timed once after a warm-up, the
-    private phases called with the arguments adapt_smoothing gives them. cProfile cannot see
-    inside cKDTree's or numba's compiled code, so the phases are timed directly."""
+    adapt_smoothing (the cell grid, the candidate search, the Newton iteration on h and rho,
+    the force pairs and their caller-order CSR) and the mean-support list derived from the
+    force pairs, each timed once after a warm-up, the private phases called with the arguments
+    adapt_smoothing gives them. cProfile cannot see inside cKDTree's or numba's compiled code,
+    so the phases are timed directly."""
     from scipy.spatial import cKDTree
 
-    from sphverify.sph.hydro import smoothing
+    from sphverify.sph.hydro import search, smoothing
     from sphverify.sph.kernels import get_kernel
 
     x, dx = particles(side, shuffle)
@@ -237,49 +238,34 @@ def profile(side: int, shuffle: bool) -> None:
     sol = adapt_smoothing(x, m, h, eta=H_FACTOR)
     reach = smoothing.REACH * kern.support * sol.h
     tree = cKDTree(x)
-    cand = smoothing._candidates(x, reach)
-    indptr, indices = cand.indptr.astype(np.int64), cand.indices.astype(np.int64)
-
-    def newton():
-        smoothing._newton(x, m, sol.h, reach, indptr, indices, H_FACTOR, kern.kid, 3,
-                          kern.sigma(3), kern.support, smoothing.H_TOLERANCE, 50)
-
-    def groups():
-        # _candidates' grouping: particles whose search radii lie within GROUP of the
-        # smallest radius not yet searched share one search at their largest radius
-        order = np.argsort(reach, kind="stable")
-        start, out = 0, []
-        while start < n:
-            stop = int(np.searchsorted(reach[order], smoothing.GROUP * reach[order[start]],
-                                       side="right"))
-            out.append(order[start:stop])
-            start = stop
-        return out
-
-    def distance_matrices():
-        return [cKDTree(x[idx]).sparse_distance_matrix(tree, float(reach[idx].max()),
-                                                       output_type="ndarray")
-                for idx in groups()]
-
-    found = np.concatenate([f["i"] for f in distance_matrices()])
-    newton()
-    searched = len(found)
+    grid = search.cell_grid(x, reach)
+    order = grid.order
+    cand = search.candidates(grid, reach[order])
+    hs = sol.h[order]
+    space = search.force_pairs(*cand, hs, kern.support)
     phases = {
         "find_neighbours (total)": lambda: find_neighbours(x, h, kernel="cubic"),
         "  cKDTree(x) build": lambda: cKDTree(x),
         "  cKDTree.query_pairs(2h)": lambda: tree.query_pairs(kern.support * float(h.max()),
                                                               output_type="ndarray"),
         "adapt_smoothing (total)": lambda: adapt_smoothing(x, m, sol.h, eta=H_FACTOR),
-        "  _candidates (total)": lambda: smoothing._candidates(x, reach),
-        "    sparse_distance_matrix, per group": distance_matrices,
-        "  _newton (numba)": newton,
+        "  cell grid (counting sort)": lambda: search.cell_grid(x, reach),
+        "  candidates (r < 1.1 q_s h_i, with r^2)": lambda: search.candidates(grid,
+                                                                            reach[order]),
+        "  _newton (h and rho to 1e-8)": lambda: smoothing._newton(
+            m[order], hs, reach[order], *cand, H_FACTOR, kern.kid, 3, kern.sigma(3),
+            kern.support, smoothing.H_TOLERANCE, 50),
+        "  force pairs (space order)": lambda: search.force_pairs(*cand, hs, kern.support),
+        "  force pairs to caller order": lambda: search.to_caller_order(*space, order),
+        "mean-support list from the force pairs": lambda: sol.neighbour_list(x),
     }
     cpu = {name: (fun(), _cpu(fun))[1] for name, fun in phases.items()}
-    cpu["  rest: force pairs' r_ij, symmetric CSR"] = (
-        cpu["adapt_smoothing (total)"] - cpu["  _candidates (total)"] - cpu["  _newton (numba)"])
-    print(f"\n{'shuffled' if shuffle else 'spatially ordered'}, N = {n}: {len(groups())} "
-          f"search groups, {searched / n:.1f} pairs a particle searched, {cand.nnz / n:.1f} "
-          f"candidates kept (|r_ij| < 1.1 q_s h_i), h from {sol.h.min() / dx:.2f} to "
+    named = [k for k in cpu if k.startswith("  ") and not k.startswith("  cKDTree")]
+    cpu["  rest: reordering, checks"] = cpu["adapt_smoothing (total)"] - sum(cpu[k] for k in named)
+    print(f"\n{'shuffled' if shuffle else 'spatially ordered'}, N = {n}: cells "
+          f"{'x'.join(str(int(k)) for k in grid.shape)} of {grid.side / dx:.2f} spacings, "
+          f"{len(cand[1]) / n:.1f} candidates a particle (|r_ij| < 1.1 q_s h_i), "
+          f"{len(space[1]) / n:.1f} force pairs, h from {sol.h.min() / dx:.2f} to "
           f"{sol.h.max() / dx:.2f} spacings; CPU s")
     for name, value in cpu.items():
         print(f"{name:44s} {value:7.3f}")

@@ -66,17 +66,18 @@ class CellGrid:
 @numba.njit(cache=True)
 def _bin(x, lo, side, shape):
     n, dim = x.shape
+    off = 3 - dim  # grid axis g holds the particles' axis g - off; the first off have 1 cell
     ncell = shape[0] * shape[1] * shape[2]
     cell = np.empty(n, dtype=np.int64)
     counts = np.zeros(ncell + 1, dtype=np.int64)
     for i in range(n):
         flat = 0
-        for a in range(3):
+        for g in range(3):
             k = 0
-            if a < dim:
-                k = int(np.floor((x[i, a] - lo[a]) / side))
-                k = min(max(k, 0), shape[a] - 1)
-            flat = flat * shape[a] + k
+            if g >= off:
+                k = int(np.floor((x[i, g - off] - lo[g]) / side))
+                k = min(max(k, 0), shape[g] - 1)
+            flat = flat * shape[g] + k
         cell[i] = flat
         counts[flat + 1] += 1
     start = np.cumsum(counts)
@@ -91,18 +92,20 @@ def _bin(x, lo, side, shape):
 def cell_grid(x: np.ndarray, radius: np.ndarray) -> CellGrid:
     """Bin particles ``x`` (N, d), d <= 3, into cells of side ``CELL_FRACTION`` times the
     smallest of ``radius`` (grown if the grid would exceed ``MAX_CELLS_PER_PARTICLE`` cells a
-    particle)."""
+    particle). Below three dimensions the grid's leading axes have one cell, so the last
+    (contiguous) axis is always one of the particles'."""
     n, dim = x.shape
     if dim > 3:
         raise ValueError(f"the cell search handles 1 to 3 dimensions, got {dim}")
+    off = 3 - dim
     lo = np.zeros(3)
-    lo[:dim] = x.min(axis=0)
+    lo[off:] = x.min(axis=0)
     extent = np.zeros(3)
-    extent[:dim] = x.max(axis=0) - lo[:dim]
+    extent[off:] = x.max(axis=0) - lo[off:]
     side = CELL_FRACTION * float(radius.min())
     while True:
         shape = np.ones(3, dtype=np.int64)
-        shape[:dim] = np.floor(extent[:dim] / side).astype(np.int64) + 1
+        shape[off:] = np.floor(extent[off:] / side).astype(np.int64) + 1
         if shape.prod() <= MAX_CELLS_PER_PARTICLE * n + 27:
             break
         side *= 1.25
@@ -115,25 +118,27 @@ def _candidates(xs, radius, start, lo, side, shape, first, indptr, idx, r2s):
     # fills rows first, first + 1, ... while the buffers idx, r2s hold them; returns the first
     # row not filled (n when done)
     n, dim = xs.shape
+    off = 3 - dim
     cap = idx.size
     k_lo = np.zeros(3, dtype=np.int64)
     k_hi = np.zeros(3, dtype=np.int64)
     fill = indptr[first]
     for i in range(first, n):
         ri = radius[i]
-        for a in range(3):
-            if a < dim:
-                k_lo[a] = max(int(np.floor((xs[i, a] - ri - lo[a]) / side)), 0)
-                k_hi[a] = min(int(np.floor((xs[i, a] + ri - lo[a]) / side)), shape[a] - 1)
+        for g in range(3):
+            if g >= off:
+                xg = xs[i, g - off]
+                k_lo[g] = max(int(np.floor((xg - ri - lo[g]) / side)), 0)
+                k_hi[g] = min(int(np.floor((xg + ri - lo[g]) / side)), shape[g] - 1)
             else:
-                k_lo[a] = 0
-                k_hi[a] = 0
-        row_start = fill
+                k_lo[g] = 0
+                k_hi[g] = 0
         for c0 in range(k_lo[0], k_hi[0] + 1):
             for c1 in range(k_lo[1], k_hi[1] + 1):
                 row = (c0 * shape[1] + c1) * shape[2]
-                # the cells k_lo[2]..k_hi[2] of this row hold contiguous particles
-                for j in range(start[row + k_lo[2]], start[row + k_hi[2] + 1]):
+                a2, b2 = k_lo[2], k_hi[2]
+                # the cells a2..b2 of this row hold contiguous particles
+                for j in range(start[row + a2], start[row + b2 + 1]):
                     if j == i:
                         continue
                     r2 = 0.0
@@ -178,6 +183,8 @@ def candidates(grid: CellGrid, radius: np.ndarray):
 def _force_pairs(indptr, indices, r2, h, support):
     n = h.size
     counts = np.zeros(n + 1, dtype=np.int64)
+    # per candidate: 0 not a force pair; 1 in row i only (j lists i itself); 2 in both rows
+    kind = np.zeros(indices.size, dtype=np.uint8)
     for i in range(n):
         si = support * h[i]
         for p in range(indptr[i], indptr[i + 1]):
@@ -185,20 +192,21 @@ def _force_pairs(indptr, indices, r2, h, support):
             if r < si:
                 counts[i + 1] += 1
                 j = indices[p]
-                if not r < support * h[j]:
+                if r < support * h[j]:
+                    kind[p] = 1
+                else:
+                    kind[p] = 2
                     counts[j + 1] += 1
     out_ptr = np.cumsum(counts)
     fill = out_ptr[:-1].copy()
     out = np.empty(out_ptr[-1], dtype=np.int64)
     for i in range(n):
-        si = support * h[i]
         for p in range(indptr[i], indptr[i + 1]):
-            r = np.sqrt(r2[p])
-            if r < si:
+            if kind[p] != 0:
                 j = indices[p]
                 out[fill[i]] = j
                 fill[i] += 1
-                if not r < support * h[j]:
+                if kind[p] == 2:
                     out[fill[j]] = i
                     fill[j] += 1
     return out_ptr, out
