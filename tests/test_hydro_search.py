@@ -89,13 +89,15 @@ def test_search_matches_the_scipy_path(solved):
     # the pair set is decided by the same distance tests: identical, row by row, sorted
     np.testing.assert_array_equal(sol.indptr, indptr)
     np.testing.assert_array_equal(sol.indices, indices)
-    # the two sum the same terms in another order (cell order against index order), so they
-    # differ by round-off, amplified only by where Newton stops: each stops at a relative step
-    # below 1e-8, the step shrinking quadratically, so h agrees to ~1e-8 and rho ~ h^-d to
-    # d times that; omega the same (a ratio of the same sums)
-    np.testing.assert_allclose(sol.h, h, rtol=1e-8, atol=0)
-    np.testing.assert_allclose(sol.rho, rho, rtol=3e-8, atol=0)
-    np.testing.assert_allclose(sol.omega, omega, rtol=3e-8, atol=0)
+    # the same equations to the same tolerance, but not the same iterates: the reference
+    # searches everyone again when one particle outgrows its reach (each restarting Newton
+    # from its converged h), the new search only that particle, and the sums run in another
+    # order. Each stops at a relative step below 1e-8 with quadratic convergence, so the two
+    # h agree to 2e-8; rho and omega are the sums at the h before the last step, rho ~ h^-d,
+    # so they may differ by d times the two last steps: 6e-8
+    np.testing.assert_allclose(sol.h, h, rtol=2e-8, atol=0)
+    np.testing.assert_allclose(sol.rho, rho, rtol=6e-8, atol=0)
+    np.testing.assert_allclose(sol.omega, omega, rtol=6e-8, atol=0)
 
 
 def test_force_pairs_in_space_order_are_the_caller_pairs(solved):
@@ -122,14 +124,17 @@ def test_derived_neighbour_list_is_the_fresh_search(solved):
     assert nl.n_pairs == fresh.n_pairs
 
 
-def test_candidates_survive_the_buffer_growing(monkeypatch):
+def test_pairs_survive_the_buffers_growing(monkeypatch):
     x, m, d = star_like()
     sol = adapt_smoothing(x, m, d)
-    monkeypatch.setattr(search, "CANDIDATES_PER_PARTICLE", 1)  # regrow several times
-    again = adapt_smoothing(x, m, sol.h)
+    # the per-particle candidate buffer (4 GATHER_PER_PARTICLE) and the pair buffers start
+    # 1 a particle: both regrow several times, each short particle done again from its start
+    monkeypatch.setattr(smoothing, "GATHER_PER_PARTICLE", 1)
+    again = adapt_smoothing(x, m, d)
     np.testing.assert_array_equal(again.indices, sol.indices)
     # the same sums in the same order from the same start: bit-identical
-    np.testing.assert_array_equal(again.h, adapt_smoothing(x, m, sol.h).h)
+    np.testing.assert_array_equal(again.h, sol.h)
+    np.testing.assert_array_equal(again.rho, sol.rho)
 
 
 def test_far_particle_bounds_the_grid_and_keeps_the_pairs():
@@ -185,3 +190,20 @@ def test_evaluation_rates_with_the_derived_list_equal_a_fresh_search(monkeypatch
     b = conduction_rate(x, m, sol.rho, sol.h, T, k)
     np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * np.abs(b).max())
     assert np.abs(b).max() > 0  # the case does conduct
+
+
+def test_search_is_thread_count_independent():
+    # every compiled loop of the search, the Newton iteration and the pair builds is serial:
+    # the same bits on one thread as on all
+    import numba
+
+    x, m, d = star_like()
+    old = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        one = adapt_smoothing(x, m, d)
+    finally:
+        numba.set_num_threads(old)
+    every = adapt_smoothing(x, m, d)
+    for name in ("h", "rho", "omega", "indptr", "indices", "order", "space_indices"):
+        np.testing.assert_array_equal(getattr(one, name), getattr(every, name))

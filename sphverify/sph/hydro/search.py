@@ -42,13 +42,11 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["CellGrid", "cell_grid", "candidates", "force_pairs", "to_caller_order"]
+__all__ = ["CellGrid", "cell_grid", "candidate_bound", "gather", "candidates", "force_pairs",
+           "to_caller_order"]
 
 #: cell side over the smallest search radius
 CELL_FRACTION = 0.5
-#: candidate buffers start at this many a particle (grown when a search needs more): h
-#: adapts to about 58 neighbours, and REACH = 1.1 makes it 77 candidates
-CANDIDATES_PER_PARTICLE = 96
 #: the cell side grows until the grid has at most this many cells a particle
 MAX_CELLS_PER_PARTICLE = 8
 
@@ -114,69 +112,108 @@ def cell_grid(x: np.ndarray, radius: np.ndarray) -> CellGrid:
 
 
 @numba.njit(cache=True)
-def _candidates(xs, radius, start, lo, side, shape, first, indptr, idx, r2s):
-    # fills rows first, first + 1, ... while the buffers idx, r2s hold them; returns the first
-    # row not filled (n when done)
-    n, dim = xs.shape
+def _cell_range(xs, i, reach, lo, side, shape, k_lo, k_hi):
+    dim = xs.shape[1]
     off = 3 - dim
-    cap = idx.size
-    k_lo = np.zeros(3, dtype=np.int64)
-    k_hi = np.zeros(3, dtype=np.int64)
-    fill = indptr[first]
-    for i in range(first, n):
-        ri = radius[i]
-        for g in range(3):
-            if g >= off:
-                xg = xs[i, g - off]
-                k_lo[g] = max(int(np.floor((xg - ri - lo[g]) / side)), 0)
-                k_hi[g] = min(int(np.floor((xg + ri - lo[g]) / side)), shape[g] - 1)
-            else:
-                k_lo[g] = 0
-                k_hi[g] = 0
+    for g in range(3):
+        if g >= off:
+            xg = xs[i, g - off]
+            k_lo[g] = max(int(np.floor((xg - reach - lo[g]) / side)), 0)
+            k_hi[g] = min(int(np.floor((xg + reach - lo[g]) / side)), shape[g] - 1)
+        else:
+            k_lo[g] = 0
+            k_hi[g] = 0
+
+
+@numba.njit(cache=True)
+def candidate_bound(xs, i, reach, start, lo, side, shape):
+    """Particles in the cells that particle i's search within ``reach`` visits (an upper
+    bound on its candidates, for sizing a buffer)."""
+    k_lo = np.empty(3, dtype=np.int64)
+    k_hi = np.empty(3, dtype=np.int64)
+    _cell_range(xs, i, reach, lo, side, shape, k_lo, k_hi)
+    total = 0
+    for c0 in range(k_lo[0], k_hi[0] + 1):
+        for c1 in range(k_lo[1], k_hi[1] + 1):
+            row = (c0 * shape[1] + c1) * shape[2]
+            total += start[row + k_hi[2] + 1] - start[row + k_lo[2]]
+    return total
+
+
+@numba.njit(cache=True)
+def gather(xs, i, reach, start, lo, side, shape, out_j, out_r2):
+    """The ordered particles j != i with :math:`r_{ij}^2 <` ``reach**2``, in cell order, into
+    ``out_j`` and their squared distances into ``out_r2`` (both at least
+    :func:`candidate_bound` long); returns their number. (The test on r^2 can differ from
+    :math:`r_{ij} <` reach only within a rounding of the reach, where the kernel, whose
+    support stays inside the reach, is zero.)"""
+    dim = xs.shape[1]
+    k_lo = np.empty(3, dtype=np.int64)
+    k_hi = np.empty(3, dtype=np.int64)
+    _cell_range(xs, i, reach, lo, side, shape, k_lo, k_hi)
+    reach2 = reach * reach
+    count = 0
+    if dim == 3:  # the same test, its components written out: twice as fast in 3D
+        x0, x1, x2 = xs[i, 0], xs[i, 1], xs[i, 2]
         for c0 in range(k_lo[0], k_hi[0] + 1):
             for c1 in range(k_lo[1], k_hi[1] + 1):
                 row = (c0 * shape[1] + c1) * shape[2]
-                a2, b2 = k_lo[2], k_hi[2]
-                # the cells a2..b2 of this row hold contiguous particles
-                for j in range(start[row + a2], start[row + b2 + 1]):
-                    if j == i:
-                        continue
-                    r2 = 0.0
-                    for a in range(dim):
-                        d = xs[i, a] - xs[j, a]
-                        r2 += d * d
-                    if np.sqrt(r2) < ri:
-                        if fill == cap:
-                            return i  # row i does not fit: the caller grows the buffers
-                        idx[fill] = j
-                        r2s[fill] = r2
-                        fill += 1
+                for j in range(start[row + k_lo[2]], start[row + k_hi[2] + 1]):
+                    d0 = x0 - xs[j, 0]
+                    d1 = x1 - xs[j, 1]
+                    d2 = x2 - xs[j, 2]
+                    r2 = d0 * d0 + d1 * d1 + d2 * d2
+                    out_j[count] = j
+                    out_r2[count] = r2
+                    count += (r2 < reach2) & (j != i)
+        return count
+    for c0 in range(k_lo[0], k_hi[0] + 1):
+        for c1 in range(k_lo[1], k_hi[1] + 1):
+            row = (c0 * shape[1] + c1) * shape[2]
+            # the cells k_lo[2]..k_hi[2] of this row hold contiguous particles
+            for j in range(start[row + k_lo[2]], start[row + k_hi[2] + 1]):
+                r2 = 0.0
+                for a in range(dim):
+                    d = xs[i, a] - xs[j, a]
+                    r2 += d * d
+                # written always, kept by advancing the count: no branch to mispredict on
+                # whether a tested particle is inside (about a third are)
+                out_j[count] = j
+                out_r2[count] = r2
+                count += (r2 < reach2) & (j != i)
+    return count
+
+
+@numba.njit(cache=True)
+def _candidates(xs, radius, start, lo, side, shape):
+    n = xs.shape[0]
+    counts = np.zeros(n + 1, dtype=np.int64)
+    size = 0
+    for i in range(n):
+        b = candidate_bound(xs, i, radius[i], start, lo, side, shape)
+        counts[i + 1] = b
+        size = max(size, b)
+    bound_ptr = np.cumsum(counts)
+    idx = np.empty(bound_ptr[-1], dtype=np.int64)
+    r2 = np.empty(bound_ptr[-1])
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    fill = 0
+    for i in range(n):
+        c = gather(xs, i, radius[i], start, lo, side, shape, idx[fill:], r2[fill:])
+        fill += c
         indptr[i + 1] = fill
-    return n
+    return indptr, idx[:fill].copy(), r2[:fill].copy()
 
 
 def candidates(grid: CellGrid, radius: np.ndarray):
-    """Directed candidate pairs over the grid's ordered particles: row a lists every b != a
-    with :math:`|x_a - x_b| <` ``radius[a]`` (``radius`` in the grid's order), in cell order.
-
-    Returns ``(indptr, indices, r2)``, ``r2`` the squared distances.
+    """Every particle's candidates (:func:`gather`) as CSR over the grid's ordered particles:
+    row a lists every b != a with :math:`|x_a - x_b| <` ``radius[a]`` (``radius`` in the
+    grid's order). Returns ``(indptr, indices, r2)``, ``r2`` the squared distances.
+    (:func:`~sphverify.sph.hydro.adapt_smoothing` gathers one particle at a time instead, and
+    keeps only its pairs within the support.)
     """
     radius = np.ascontiguousarray(radius, dtype=float)
-    n = len(radius)
-    indptr = np.zeros(n + 1, dtype=np.int64)
-    cap = CANDIDATES_PER_PARTICLE * n + 64
-    idx, r2s = np.empty(cap, dtype=np.int64), np.empty(cap)
-    row = 0
-    while True:
-        row = _candidates(grid.x, radius, grid.start, grid.lo, float(grid.side), grid.shape,
-                          row, indptr, idx, r2s)
-        if row == n:
-            break
-        cap = 2 * cap
-        idx = np.concatenate([idx, np.empty(cap - idx.size, dtype=np.int64)])
-        r2s = np.concatenate([r2s, np.empty(cap - r2s.size)])
-    used = int(indptr[n])
-    return indptr, idx[:used], r2s[:used]
+    return _candidates(grid.x, radius, grid.start, grid.lo, float(grid.side), grid.shape)
 
 
 @numba.njit(cache=True)

@@ -38,7 +38,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from sphverify.sph.hydro.search import candidates, cell_grid, force_pairs, to_caller_order
+from sphverify.sph.hydro.search import (candidate_bound, cell_grid, force_pairs, gather,
+                                        to_caller_order)
 from sphverify.sph.kernels import get_kernel, shape_derivative_scalar, shape_scalar
 from sphverify.sph.neighbours import NeighbourList, neighbours_from_pairs
 from sphverify.sph.validate import as_particle_field, as_positions
@@ -49,6 +50,9 @@ __all__ = ["SmoothingSolution", "adapt_smoothing", "SmoothingNotConverged"]
 H_TOLERANCE = 1e-8
 #: candidate neighbours are searched within this factor times the support of the current h
 REACH = 1.1
+#: the gather-pair buffers start at this many a particle (grown when a search needs more):
+#: h adapts to about 58 neighbours within q_s h (eta = 1.2, 3D)
+GATHER_PER_PARTICLE = 72
 
 
 class SmoothingNotConverged(RuntimeError):
@@ -89,56 +93,120 @@ class SmoothingSolution:
 
 
 @numba.njit(cache=True)
+def _solve_one(mi, hi, reach, mj, r2, count, eta, kid, dim, sigma, support, tol, max_iter, w0):
+    # Newton on f(h) = rho(h) - m_i (eta/h)^d over one particle's candidates (masses mj and
+    # squared distances r2, the first count); returns h, rho, omega, status (0 converged,
+    # 1 out of reach: h already widened by 1.5 for a new search, 2 no convergence), iterations
+    for it in range(max_iter):
+        hinv = 1.0 / hi
+        hd = hinv ** dim
+        acc = mi * w0
+        dacc = -mi * dim * w0
+        for p in range(count):
+            q = np.sqrt(r2[p]) * hinv
+            if q < support:
+                f = shape_scalar(q, kid, dim)
+                acc += mj[p] * f
+                dacc -= mj[p] * (dim * f + q * shape_derivative_scalar(q, kid, dim))
+        rho_sum = sigma * acc * hd
+        drho_dh = sigma * dacc * hd * hinv
+        rho_h = mi * (eta * hinv) ** dim
+        f_val = rho_sum - rho_h
+        f_der = drho_dh + dim * rho_h * hinv
+        # f > 0: more mass within the support than h_i asks for, so h is too large; where
+        # the Newton slope has the wrong sign (h far too large) step towards the root
+        if f_der > 0.0:
+            step = -f_val / f_der
+        else:
+            step = -0.2 * hi if f_val > 0.0 else 0.2 * hi
+        # keep a Newton step within a factor 1.2 either way: the iteration then cannot jump
+        # to the spurious root h -> 0 (where only the self term counts)
+        step = min(max(step, -hi / 6.0), 0.2 * hi)
+        hi += step
+        if support * hi > reach:
+            return hi * 1.5, 0.0, 0.0, 1, it + 1  # its neighbours are not all listed
+        if abs(step) < tol * hi:
+            return hi, rho_sum, 1.0 + hi / (dim * rho_sum) * drho_dh, 0, it + 1
+    return hi, 0.0, 0.0, 2, max_iter
+
+
+@numba.njit(cache=True)
 def _newton(m, h0, reach, indptr, indices, r2, eta, kid, dim, sigma, support, tol, max_iter):
+    # the iteration over given CSR candidates (the search's reference in the tests)
     n = m.shape[0]
     h = h0.copy()
     rho = np.empty(n)
     omega = np.empty(n)
-    status = np.zeros(n, dtype=np.int64)  # 0 converged, 1 out of reach, 2 no convergence
+    status = np.zeros(n, dtype=np.int64)
     worst = 0
     w0 = shape_scalar(0.0, kid, dim)
     for i in range(n):
-        hi = h[i]
-        for it in range(max_iter):
-            hinv = 1.0 / hi
-            hd = hinv ** dim
-            acc = m[i] * w0
-            dacc = -m[i] * dim * w0
-            for p in range(indptr[i], indptr[i + 1]):
-                j = indices[p]
-                q = np.sqrt(r2[p]) * hinv
-                if q < support:
-                    f = shape_scalar(q, kid, dim)
-                    acc += m[j] * f
-                    dacc -= m[j] * (dim * f + q * shape_derivative_scalar(q, kid, dim))
-            rho_sum = sigma * acc * hd
-            drho_dh = sigma * dacc * hd * hinv
-            rho_h = m[i] * (eta * hinv) ** dim
-            f_val = rho_sum - rho_h
-            f_der = drho_dh + dim * rho_h * hinv
-            # f > 0: more mass within the support than h_i asks for, so h is too large; where
-            # the Newton slope has the wrong sign (h far too large) step towards the root
-            if f_der > 0.0:
-                step = -f_val / f_der
-            else:
-                step = -0.2 * hi if f_val > 0.0 else 0.2 * hi
-            # keep a Newton step within a factor 1.2 either way: the iteration then cannot jump
-            # to the spurious root h -> 0 (where only the self term counts)
-            step = min(max(step, -hi / 6.0), 0.2 * hi)
-            hi += step
-            if support * hi > reach[i]:
-                status[i] = 1  # search again, wider: its neighbours are not all listed
-                hi *= 1.5
-                break
-            if abs(step) < tol * hi:
-                rho[i] = rho_sum
-                omega[i] = 1.0 + hi / (dim * rho_sum) * drho_dh
-                worst = max(worst, it + 1)
-                break
-        else:
-            status[i] = 2
-        h[i] = hi
+        lo, hi_p = indptr[i], indptr[i + 1]
+        mj = np.empty(hi_p - lo)
+        for p in range(lo, hi_p):
+            mj[p - lo] = m[indices[p]]
+        h[i], rho[i], omega[i], status[i], its = _solve_one(
+            m[i], h[i], reach[i], mj, r2[lo:hi_p], hi_p - lo, eta, kid, dim, sigma, support,
+            tol, max_iter, w0)
+        if status[i] == 0:
+            worst = max(worst, its)
     return h, rho, omega, status, worst
+
+
+@numba.njit(cache=True)
+def _search_and_solve(xs, ms, h, start, lo, side, shape, eta, kid, dim, sigma, support, tol,
+                      max_iter, max_searches, first, size, gptr, gidx, gr2, rho, omega, status,
+                      iterations):
+    # per ordered particle from `first`: gather the candidates within REACH times the support
+    # of its h into a local buffer of `size`, solve h and rho on them (widening and searching
+    # again if h outgrows the reach), and append its gather pairs |r_ij| < q_s h_i, with r^2,
+    # to gidx/gr2. Returns the first particle not done: n; or one that failed (status 2, 3);
+    # or one whose candidates (status 4) or pairs (status 5) did not fit, h[i] untouched: the
+    # caller grows the buffers and calls again from there. The buffers are never rebound here
+    # (a rebound array in the loop costs more than the search).
+    n = xs.shape[0]
+    w0 = shape_scalar(0.0, kid, dim)
+    cap = gidx.size
+    cj = np.empty(size, dtype=np.int64)
+    cr2 = np.empty(size)
+    cm = np.empty(size)
+    fill = gptr[first]
+    for i in range(first, n):
+        hi = h[i]
+        st = 3
+        count = 0
+        rho_i, omega_i, its = 0.0, 0.0, 0
+        for search in range(max_searches):
+            reach = REACH * support * hi
+            if candidate_bound(xs, i, reach, start, lo, side, shape) > size:
+                status[i] = 4
+                return i
+            count = gather(xs, i, reach, start, lo, side, shape, cj, cr2)
+            for p in range(count):
+                cm[p] = ms[cj[p]]
+            hi, rho_i, omega_i, st, its = _solve_one(
+                ms[i], hi, reach, cm, cr2, count, eta, kid, dim, sigma, support, tol,
+                max_iter, w0)
+            if st != 1:
+                break
+        if st == 1:
+            st = 3
+        if st != 0:
+            h[i] = hi
+            status[i] = st
+            return i
+        if fill + count > cap:
+            status[i] = 5
+            return i
+        si = support * hi
+        for p in range(count):  # written always, kept by advancing: no branch
+            gidx[fill] = cj[p]
+            gr2[fill] = cr2[p]
+            fill += np.sqrt(cr2[p]) < si
+        h[i] = hi
+        rho[i], omega[i], iterations[i] = rho_i, omega_i, its
+        gptr[i + 1] = fill
+    return n
 
 
 def adapt_smoothing(x, m, h_guess, *, eta: float = 1.2, kernel: str = "cubic",
@@ -166,32 +234,49 @@ def adapt_smoothing(x, m, h_guess, *, eta: float = 1.2, kernel: str = "cubic",
     kern = get_kernel(kernel)
     sigma = kern.sigma(dim)
     support = kern.support
-    for _ in range(max_rebuilds):
-        reach = REACH * support * h
-        grid = cell_grid(x, reach)
-        order = grid.order
-        cand_ptr, cand_idx, cand_r2 = candidates(grid, reach[order])
-        hs, rho_s, omega_s, status, worst = _newton(
-            m[order], h[order], reach[order], cand_ptr, cand_idx, cand_r2, float(eta),
-            kern.kid, dim, sigma, support, H_TOLERANCE, max_iterations)
-        h = np.empty(n)
-        h[order] = hs
-        if (status == 2).any():
-            i = int(order[np.argmax(status == 2)])
-            raise SmoothingNotConverged(
-                f"smoothing length of particle {i} at {x[i].tolist()} did not converge in "
-                f"{max_iterations} Newton iterations (h = {h[i]:.3e})")
-        if not (status == 1).any():
+    grid = cell_grid(x, REACH * support * h)
+    order = grid.order
+    hs, ms = h[order], m[order]
+    rho_s, omega_s = np.empty(n), np.empty(n)
+    status, iterations = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+    gptr = np.zeros(n + 1, dtype=np.int64)
+    cap = GATHER_PER_PARTICLE * n + 64
+    gidx, gr2 = np.empty(cap, dtype=np.int64), np.empty(cap)
+    size = 4 * GATHER_PER_PARTICLE
+    row = 0
+    while row < n:
+        row = _search_and_solve(grid.x, ms, hs, grid.start, grid.lo, float(grid.side),
+                                grid.shape, float(eta), kern.kid, dim, sigma, support,
+                                H_TOLERANCE, max_iterations, max_rebuilds, row, size, gptr,
+                                gidx, gr2, rho_s, omega_s, status, iterations)
+        if row == n:
             break
-    else:
-        raise SmoothingNotConverged(
-            f"smoothing lengths still outgrow their neighbour search after {max_rebuilds} "
-            f"searches (largest h {h.max():.3e})")
+        i = int(order[row])
+        if status[row] == 2:
+            raise SmoothingNotConverged(
+                f"smoothing length of particle {i} at {x[i].tolist()} did not converge "
+                f"in {max_iterations} Newton iterations (h = {hs[row]:.3e})")
+        if status[row] == 3:
+            raise SmoothingNotConverged(
+                f"smoothing length of particle {i} at {x[i].tolist()} still outgrows its "
+                f"neighbour search after {max_rebuilds} searches (h = {hs[row]:.3e})")
+        # a buffer was short: grow it, redo the particle from its start
+        if status[row] == 4:
+            size *= 4
+        else:
+            cap *= 2
+            gidx = np.concatenate([gidx, np.empty(cap - gidx.size, dtype=np.int64)])
+            gr2 = np.concatenate([gr2, np.empty(cap - gr2.size)])
+        status[row] = 0
+    used = int(gptr[n])
+    gidx, gr2 = gidx[:used], gr2[:used]
+    h = np.empty(n)
+    h[order] = hs
     rho, omega = np.empty(n), np.empty(n)
     rho[order], omega[order] = rho_s, omega_s
     # the force pairs: within the support of either particle, symmetric
-    space_ptr, space_idx = force_pairs(cand_ptr, cand_idx, cand_r2, hs, support)
+    space_ptr, space_idx = force_pairs(gptr, gidx, gr2, hs, support)
     indptr, indices = to_caller_order(space_ptr, space_idx, order)
     return SmoothingSolution(h=h, rho=rho, omega=omega, indptr=indptr, indices=indices,
-                             iterations=int(worst), order=order, space_indptr=space_ptr,
+                             iterations=int(iterations.max()), order=order, space_indptr=space_ptr,
                              space_indices=space_idx, kernel=kern.name)
