@@ -3,12 +3,18 @@ gravity) and the tree's accuracy against the direct sum by opening angle.
 
     PYTHONPATH=. python benchmarks/bench_hydro.py [N ...]
     PYTHONPATH=. python benchmarks/bench_hydro.py --star N [--option key=value ...]
+    PYTHONPATH=. python benchmarks/bench_hydro.py --evaluate N [repeat]
 
 ``--star N``: relax the ``sph-star`` scene with about N particles (the default options, or
 those given) and print the relaxation's wall time and its phases (smoothing with the
 neighbour search, pressure forces with the softening term, gravity, conduction, the surface
 vector and detector, the thermal solves), summed over the run by
 :data:`sphverify.sph.hydro.model.PHASE_SECONDS`.
+
+``--evaluate N``: the cost of one right-hand side of that star: the scene's initial particles
+and physics (as its adapter builds them), one warm-up evaluation, then ``repeat`` (default 5)
+evaluations of the same state, each phase's wall seconds per evaluation (the mean): what one
+step of the relaxation pays, twice per KDK step less the shared half-kick.
 
 Particles: an n = 1.5 polytrope (G = M = R = 1) on a stretched glass, equal masses. Each
 figure is the best of ``REPEAT`` calls after a warm-up call (numba compilation excluded).
@@ -96,9 +102,51 @@ def star(n, options):
         print(f"{name:>18} {sec:>8.2f} {sec / wall:>6.1%}")
 
 
+class _Captured(Exception):
+    pass
+
+
+def star_evaluations(n, repeat=5):
+    from sphverify.methods import solve
+    from sphverify.methods import star as star_method
+    from sphverify.scene import make_scene
+    from sphverify.sph.hydro.model import PHASE_SECONDS
+
+    state = {}
+
+    def capture(particles, physics, *args):
+        state["particles"], state["physics"] = particles, physics
+        raise _Captured
+
+    original = star_method._relax_star
+    star_method._relax_star = capture
+    try:
+        solve(make_scene("sph-star"), "sph", n, {"thermal": "explicit"})
+    except _Captured:
+        pass
+    finally:
+        star_method._relax_star = original
+    p, physics = state["particles"], state["physics"]
+    evaluate(p, physics)  # warm-up: compilation, h from the initial guess
+    h = p.h.copy()
+    PHASE_SECONDS.clear()
+    t0 = time.perf_counter()
+    for _ in range(repeat):
+        p.h = h.copy()
+        evaluate(p, physics)
+    wall = (time.perf_counter() - t0) / repeat
+    print(f"sph-star initial state, {len(p.x)} particles: one evaluation {wall:.4f} s "
+          f"(mean of {repeat}, wall)")
+    print(f"{'phase':>18} {'s':>8} {'share':>6}")
+    for name, sec in sorted(PHASE_SECONDS.items(), key=lambda item: -item[1]):
+        print(f"{name:>18} {sec / repeat:>8.4f} {sec / repeat / wall:>6.1%}")
+
+
 if __name__ == "__main__":
     args = sys.argv[1:]
-    if args and args[0] == "--star":
+    if args and args[0] == "--evaluate":
+        star_evaluations(int(args[1]), *(int(a) for a in args[2:3]))
+    elif args and args[0] == "--star":
         opts = {}
         for pair in args[2:]:
             if pair != "--option":

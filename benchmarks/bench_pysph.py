@@ -221,11 +221,12 @@ def _cpu(fun) -> float:
 
 def profile(side: int, shuffle: bool) -> None:
     """Where sphverify's rebuild spends its CPU time: the phases of find_neighbours and of
-    adapt_smoothing (the cell grid, the candidate search, the Newton iteration on h and rho,
-    the force pairs and their caller-order CSR) and the mean-support list derived from the
-    force pairs, each timed once after a warm-up, the private phases called with the arguments
-    adapt_smoothing gives them. cProfile cannot see inside cKDTree's or numba's compiled code,
-    so the phases are timed directly."""
+    adapt_smoothing (the cell grid; the per-particle search and Newton iteration, and within
+    it the search alone and the Newton sums alone over stored candidates; the force pairs and
+    their caller-order CSR) and the mean-support list derived from the force pairs, each
+    timed once after a warm-up, the private phases called with the arguments adapt_smoothing
+    gives them. cProfile cannot see inside cKDTree's or numba's compiled code, so the phases
+    are timed directly."""
     from scipy.spatial import cKDTree
 
     from sphverify.sph.hydro import search, smoothing
@@ -240,9 +241,25 @@ def profile(side: int, shuffle: bool) -> None:
     tree = cKDTree(x)
     grid = search.cell_grid(x, reach)
     order = grid.order
+    hs, ms = sol.h[order], m[order]
     cand = search.candidates(grid, reach[order])
-    hs = sol.h[order]
-    space = search.force_pairs(*cand, hs, kern.support)
+    sigma = kern.sigma(3)
+
+    def search_and_solve():
+        out = (hs.copy(), np.zeros(n + 1, dtype=np.int64),
+               np.empty(smoothing.GATHER_PER_PARTICLE * n), np.empty(n), np.empty(n),
+               np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64))
+        h_out, gptr, buf, rho, omega, status, its = out
+        gidx = np.empty(buf.size, dtype=np.int64)
+        row = smoothing._search_and_solve(
+            grid.x, ms, h_out, grid.start, grid.lo, float(grid.side), grid.shape, H_FACTOR,
+            kern.kid, 3, sigma, kern.support, smoothing.H_TOLERANCE, 50, 20, 0, 4096, gptr,
+            gidx, buf, rho, omega, status, its)
+        assert row == n, "buffers too small for the profile"
+        return gptr, gidx[:gptr[n]], buf[:gptr[n]]
+
+    gathered = search_and_solve()
+    space = search.force_pairs(*gathered, hs, kern.support)
     phases = {
         "find_neighbours (total)": lambda: find_neighbours(x, h, kernel="cubic"),
         "  cKDTree(x) build": lambda: cKDTree(x),
@@ -250,13 +267,13 @@ def profile(side: int, shuffle: bool) -> None:
                                                               output_type="ndarray"),
         "adapt_smoothing (total)": lambda: adapt_smoothing(x, m, sol.h, eta=H_FACTOR),
         "  cell grid (counting sort)": lambda: search.cell_grid(x, reach),
-        "  candidates (r < 1.1 q_s h_i, with r^2)": lambda: search.candidates(grid,
-                                                                            reach[order]),
-        "  _newton (h and rho to 1e-8)": lambda: smoothing._newton(
-            m[order], hs, reach[order], *cand, H_FACTOR, kern.kid, 3, kern.sigma(3),
-            kern.support, smoothing.H_TOLERANCE, 50),
-        "  force pairs (space order)": lambda: search.force_pairs(*cand, hs, kern.support),
+        "  search + Newton, per particle": search_and_solve,
+        "  force pairs (space order)": lambda: search.force_pairs(*gathered, hs, kern.support),
         "  force pairs to caller order": lambda: search.to_caller_order(*space, order),
+        "search alone, stored as CSR": lambda: search.candidates(grid, reach[order]),
+        "Newton sums alone, over that CSR": lambda: smoothing._newton(
+            ms, hs, reach[order], *cand, H_FACTOR, kern.kid, 3, sigma, kern.support,
+            smoothing.H_TOLERANCE, 50),
         "mean-support list from the force pairs": lambda: sol.neighbour_list(x),
     }
     cpu = {name: (fun(), _cpu(fun))[1] for name, fun in phases.items()}
@@ -265,8 +282,8 @@ def profile(side: int, shuffle: bool) -> None:
     print(f"\n{'shuffled' if shuffle else 'spatially ordered'}, N = {n}: cells "
           f"{'x'.join(str(int(k)) for k in grid.shape)} of {grid.side / dx:.2f} spacings, "
           f"{len(cand[1]) / n:.1f} candidates a particle (|r_ij| < 1.1 q_s h_i), "
-          f"{len(space[1]) / n:.1f} force pairs, h from {sol.h.min() / dx:.2f} to "
-          f"{sol.h.max() / dx:.2f} spacings; CPU s")
+          f"{len(gathered[1]) / n:.1f} gathered (q_s h_i), {len(space[1]) / n:.1f} force "
+          f"pairs, h from {sol.h.min() / dx:.2f} to {sol.h.max() / dx:.2f} spacings; CPU s")
     for name, value in cpu.items():
         print(f"{name:44s} {value:7.3f}")
 
