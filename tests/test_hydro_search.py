@@ -207,3 +207,21 @@ def test_search_is_thread_count_independent():
     every = adapt_smoothing(x, m, d)
     for name in ("h", "rho", "omega", "indptr", "indices", "order", "space_indices"):
         np.testing.assert_array_equal(getattr(one, name), getattr(every, name))
+
+
+def test_outgrowing_the_search_raises_naming_the_particle():
+    # a particle 100 spacings from the rest has no neighbour within reach: its h grows past
+    # every search, widened 1.5 times each, until the budget of searches is spent
+    x, m, d = jittered_lattice(6, 3, False)
+    x = np.vstack([x, [[100.0, 0.5, 0.5]]])
+    m = np.append(m, m[0])
+    with pytest.raises(smoothing.SmoothingNotConverged,
+                       match=r"particle 216 at \[100.0, 0.5, 0.5\].*after 2 searches"):
+        adapt_smoothing(x, m, d, max_rebuilds=2)
+
+
+def test_newton_budget_raises_naming_the_particle():
+    # from a guess 10 times too small the clamped steps (x1.2 each) need 13 iterations
+    x, m, d = jittered_lattice(6, 3, False)
+    with pytest.raises(smoothing.SmoothingNotConverged, match=r"did not converge in 3 Newton"):
+        adapt_smoothing(x, m, 0.1 * d, max_iterations=3)

@@ -1,9 +1,10 @@
 """Compiled neighbour search for variable smoothing lengths: a cell grid, a per-particle search
 radius, and the symmetric force pairs, all in CSR form without scipy.sparse.
 
-The search (:func:`candidates`) gathers, for each particle i, every j != i with
-:math:`|r_{ij}| < R_i`, ``R_i`` the particle's own search radius, and stores j with
-:math:`r_{ij}^2` so the Newton iteration on h and rho does not recompute distances.
+:func:`gather` lists, for one particle i, every j != i with :math:`r_{ij} < R_i`, ``R_i`` the
+particle's own search radius, with :math:`r_{ij}^2`, so the Newton iteration on h and rho
+(:func:`sphverify.sph.hydro.smoothing.adapt_smoothing`, which calls it one particle at a
+time) does not recompute distances; :func:`candidates` is the same for every particle, as CSR.
 
 Design:
 
@@ -18,9 +19,9 @@ Design:
   ratio more candidates (25 to 125 times at a ratio 3 to 5), while cells sized by the small h
   make an envelope particle visit more cells, each nearly empty there (the envelope is
   sparse), so its distance tests stay within a constant factor of its neighbours. The
-  candidate tests per particle are the volume of its cell box over its sphere: with
-  ``CELL_FRACTION = 1/2``, at most (4 + 1)^3 / (4 pi/3 * 2^3) = 3.7 times its neighbours, and
-  about 2 on average.
+  distance tests per particle are the volume of its cell box over its sphere: with
+  ``CELL_FRACTION = 1/2`` at most 5 cells an axis, (5/2)^3 / (4 pi/3) = 3.7 times its
+  candidates in a uniform region (measured 3.2 on a jittered lattice: 247 tests for 77).
 - **The cell count is bounded**: a particle far from the rest (an escaped one) would make a
   grid of tiny cells over a huge box; the cell side grows until the grid has at most
   ``MAX_CELLS_PER_PARTICLE`` cells a particle (the cost then moves to the distance tests,
@@ -29,7 +30,8 @@ Design:
   order, the same for any thread count.
 
 The force pairs (:func:`force_pairs`): the symmetric pairs :math:`|r_{ij}| < q_s\\max(h_i,
-h_j)`. Row i keeps its gather pairs :math:`|r_{ij}| < q_s h_i` and adds i to row j when j's own
+h_j)`, from rows that hold (at least) the gather pairs :math:`|r_{ij}| < q_s h_i`. Row i keeps
+its gather pairs :math:`|r_{ij}| < q_s h_i` and adds i to row j when j's own
 support does not reach i (then j has not listed i itself), so each pair of the union is
 written once per row; the rows are counted first, then filled. The caller's CSR
 (:func:`to_caller_order`) is one counting-sort pass that visits the caller's rows in ascending

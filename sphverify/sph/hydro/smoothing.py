@@ -23,12 +23,16 @@ the moving system depends on solving this pair, not just approximating it. The s
 which enters the pressure force (:mod:`sphverify.sph.hydro.forces`).
 
 The neighbour list the forces need holds every pair within the support of either particle,
-:math:`|r_{ij}| < q_s \\max(h_i, h_j)`; it is built here in CSR form from the compiled cell search
-of :mod:`sphverify.sph.hydro.search`: candidates within ``REACH`` times each particle's own
-support (their squared distances kept for the Newton sums), over particles renumbered in
-cell order so the sums read memory nearly in sequence. The pairs within the mean support
-:math:`q_s (h_i + h_j)/2`, which conduction and the surface terms use, are a subset of these:
-:meth:`SmoothingSolution.neighbour_list` filters them out without a second search.
+:math:`|r_{ij}| < q_s \\max(h_i, h_j)`; it is built here in CSR form with the compiled cell
+search of :mod:`sphverify.sph.hydro.search`, over particles renumbered in cell order so memory
+is read nearly in sequence. One particle at a time: its candidates within ``REACH`` times its
+own support are gathered into a small buffer with their squared distances, Newton runs on them
+while they are in cache, and only its gather pairs :math:`|r_{ij}| < q_s h_i` are written out
+(62 of 77 candidates a particle on a jittered lattice); a particle whose h outgrows the reach
+is widened by 1.5 and searched again alone. The force pairs are the symmetrised gather pairs.
+The pairs within the mean support :math:`q_s (h_i + h_j)/2`, which conduction and the surface
+terms use, are a subset of these: :meth:`SmoothingSolution.neighbour_list` filters them out
+without a second search.
 """
 
 from __future__ import annotations
@@ -214,8 +218,9 @@ def adapt_smoothing(x, m, h_guess, *, eta: float = 1.2, kernel: str = "cubic",
     """Solve :math:`\\rho_i = \\sum_j m_j W(r_{ij}, h_i)`, :math:`h_i = \\eta (m_i/\\rho_i)^{1/d}`.
 
     ``h_guess`` (scalar or per particle) starts the iteration: the previous step's h in a time
-    march. Candidate neighbours are searched within ``REACH`` times the support of the guess; if
-    any particle's h grows beyond that, the search is made again with the larger h.
+    march. Candidate neighbours are searched within ``REACH`` times the support of the guess; a
+    particle whose h grows beyond that is searched again with the larger h (1.5 times, up to
+    ``max_rebuilds`` searches).
 
     Examples
     --------
