@@ -223,8 +223,8 @@ def profile(side: int, shuffle: bool) -> None:
     """Where sphverify's rebuild spends its CPU time: the phases of find_neighbours and of
     adapt_smoothing (the cell grid; the per-particle search and Newton iteration, and within
     it the search alone and the Newton sums alone over stored candidates; the force pairs and
-    their caller-order CSR) and the mean-support list derived from the force pairs, each
-    timed once after a warm-up, the private phases called with the arguments adapt_smoothing
+    their caller-order CSR) and the mean-support list derived from the force pairs, each the
+    least CPU time of three calls after a warm-up, the private phases called with the arguments adapt_smoothing
     gives them. cProfile cannot see inside cKDTree's or numba's compiled code, so the phases
     are timed directly."""
     from scipy.spatial import cKDTree
@@ -276,7 +276,10 @@ def profile(side: int, shuffle: bool) -> None:
             smoothing.H_TOLERANCE, 50),
         "mean-support list from the force pairs": lambda: sol.neighbour_list(x),
     }
-    cpu = {name: (fun(), _cpu(fun))[1] for name, fun in phases.items()}
+    cpu = {}
+    for name, fun in phases.items():
+        fun()  # warm-up
+        cpu[name] = min(_cpu(fun) for _ in range(3))  # the least disturbed of three
     named = [k for k in cpu if k.startswith("  ") and not k.startswith("  cKDTree")]
     cpu["  rest: reordering, checks"] = cpu["adapt_smoothing (total)"] - sum(cpu[k] for k in named)
     print(f"\n{'shuffled' if shuffle else 'spatially ordered'}, N = {n}: cells "
