@@ -12,7 +12,7 @@ from sphverify.sph.glass import glass_ball
 from sphverify.sph.hydro import Particles, Physics, adapt_smoothing, evaluate, search, smoothing
 from sphverify.sph.hydro.smoothing import SmoothingSolution
 from sphverify.sph.kernels import get_kernel
-from sphverify.sph.neighbours import find_neighbours
+from sphverify.sph.neighbours import find_neighbours, neighbours_from_pairs
 from sphverify.sph.surface import SurfaceTerm, detect_surface
 
 KERNEL = get_kernel("cubic")
@@ -225,3 +225,14 @@ def test_newton_budget_raises_naming_the_particle():
     x, m, d = jittered_lattice(6, 3, False)
     with pytest.raises(smoothing.SmoothingNotConverged, match=r"did not converge in 3 Newton"):
         adapt_smoothing(x, m, 0.1 * d, max_iterations=3)
+
+
+def test_pairs_of_other_particles_are_refused():
+    x, m, d = jittered_lattice(5, 3, False)
+    sol = adapt_smoothing(x, m, d)
+    with pytest.raises(ValueError, match="indptr must rise"):
+        neighbours_from_pairs(x, sol.h, sol.order, sol.space_indptr, sol.space_indices[:-1])
+    bad = sol.space_indices.copy()
+    bad[0] = len(x)
+    with pytest.raises(ValueError, match=r"pair indices must lie in \[0, 125\)"):
+        neighbours_from_pairs(x, sol.h, sol.order, sol.space_indptr, bad)

@@ -186,7 +186,8 @@ def neighbours_from_pairs(x, h, order, indptr, indices, *, kernel: str = "cubic"
     :math:`q_s \\max(h_a, h_b)` of :func:`sphverify.sph.hydro.adapt_smoothing`; the pairs
     within the mean support are kept (the distance test of :func:`find_neighbours`), in their
     rows' order. The result is the same pair set as ``find_neighbours(x, h)`` over the
-    permutation ``order``, without a second search.
+    permutation ``order`` (but for pairs exactly at the support, of zero weight), without a
+    second search.
     """
     x = as_positions(x)
     n = len(x)
@@ -196,10 +197,17 @@ def neighbours_from_pairs(x, h, order, indptr, indices, *, kernel: str = "cubic"
     if order.shape != (n,) or indptr.shape != (n + 1,):
         raise ValueError(f"pairs for {n} particles need an order of length {n} and an indptr "
                          f"of length {n + 1}, got {order.shape} and {indptr.shape}")
+    indices = np.ascontiguousarray(indices, dtype=np.int64)
+    if indptr[0] != 0 or indptr[-1] != indices.size or (np.diff(indptr) < 0).any():
+        raise ValueError(f"indptr must rise from 0 to the {indices.size} indices, got "
+                         f"{indptr[0]} to {indptr[-1]}")
+    if indices.size and not (0 <= indices.min() and indices.max() < n):
+        raise ValueError(f"pair indices must lie in [0, {n}), got {indices.min()} to "
+                         f"{indices.max()}")
     kern = get_kernel(kernel)
     first, second = _within_mean_support(
-        np.ascontiguousarray(x[order]), np.ascontiguousarray(h[order]), indptr,
-        np.ascontiguousarray(indices, dtype=np.int64), float(kern.support))
+        np.ascontiguousarray(x[order]), np.ascontiguousarray(h[order]), indptr, indices,
+        float(kern.support))
     return NeighbourList(order=order, indptr=first, indices=second, kernel=kern.name, n=n,
                          dim=x.shape[1], h=h)
 

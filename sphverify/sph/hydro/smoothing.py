@@ -28,7 +28,7 @@ search of :mod:`sphverify.sph.hydro.search`, over particles renumbered in cell o
 is read nearly in sequence. One particle at a time: its candidates within ``REACH`` times its
 own support are gathered into a small buffer with their squared distances, Newton runs on them
 while they are in cache, and only its gather pairs :math:`|r_{ij}| < q_s h_i` are written out
-(62 of 77 candidates a particle on a jittered lattice); a particle whose h outgrows the reach
+(60 of 77 candidates a particle on a jittered lattice); a particle whose h outgrows the reach
 is widened by 1.5 and searched again alone. The force pairs are the symmetrised gather pairs.
 The pairs within the mean support :math:`q_s (h_i + h_j)/2`, which conduction and the surface
 terms use, are a subset of these: :meth:`SmoothingSolution.neighbour_list` filters them out
