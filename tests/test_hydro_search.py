@@ -236,3 +236,19 @@ def test_pairs_of_other_particles_are_refused():
     bad[0] = len(x)
     with pytest.raises(ValueError, match=r"pair indices must lie in \[0, 125\)"):
         neighbours_from_pairs(x, sol.h, sol.order, sol.space_indptr, bad)
+
+
+def test_candidate_csr_is_the_per_particle_gather():
+    # the all-particles CSR (used to time the search alone) lists what gather lists, row by row
+    x, m, d = star_like()
+    sol = adapt_smoothing(x, m, d)
+    reach = smoothing.REACH * KERNEL.support * sol.h
+    grid = search.cell_grid(x, reach)
+    radius = reach[grid.order]
+    indptr, indices, r2 = search.candidates(grid, radius)
+    buf_j, buf_r2 = np.empty(len(x), dtype=np.int64), np.empty(len(x))
+    for a in (0, len(x) // 2, len(x) - 1):
+        c = search.gather(grid.x, a, radius[a], grid.start, grid.lo, grid.side, grid.shape,
+                          buf_j, buf_r2)
+        np.testing.assert_array_equal(indices[indptr[a]:indptr[a + 1]], buf_j[:c])
+        np.testing.assert_array_equal(r2[indptr[a]:indptr[a + 1]], buf_r2[:c])

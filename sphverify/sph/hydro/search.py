@@ -187,24 +187,24 @@ def gather(xs, i, reach, start, lo, side, shape, out_j, out_r2):
 
 
 @numba.njit(cache=True)
-def _candidates(xs, radius, start, lo, side, shape):
+def _candidates(xs, radius, start, lo, side, shape, first, size, indptr, idx, r2s):
+    # rows first, first + 1, ... through a local buffer of `size`, while idx, r2s hold them;
+    # returns the first row not filled (n when done), negated when the local buffer was short
     n = xs.shape[0]
-    counts = np.zeros(n + 1, dtype=np.int64)
-    size = 0
-    for i in range(n):
-        b = candidate_bound(xs, i, radius[i], start, lo, side, shape)
-        counts[i + 1] = b
-        size = max(size, b)
-    bound_ptr = np.cumsum(counts)
-    idx = np.empty(bound_ptr[-1], dtype=np.int64)
-    r2 = np.empty(bound_ptr[-1])
-    indptr = np.zeros(n + 1, dtype=np.int64)
-    fill = 0
-    for i in range(n):
-        c = gather(xs, i, radius[i], start, lo, side, shape, idx[fill:], r2[fill:])
-        fill += c
+    cj = np.empty(size, dtype=np.int64)
+    cr2 = np.empty(size)
+    fill = indptr[first]
+    for i in range(first, n):
+        if candidate_bound(xs, i, radius[i], start, lo, side, shape) > size:
+            return -i - 1
+        count = gather(xs, i, radius[i], start, lo, side, shape, cj, cr2)
+        if fill + count > idx.size:
+            return i
+        idx[fill:fill + count] = cj[:count]
+        r2s[fill:fill + count] = cr2[:count]
+        fill += count
         indptr[i + 1] = fill
-    return indptr, idx[:fill].copy(), r2[:fill].copy()
+    return n
 
 
 def candidates(grid: CellGrid, radius: np.ndarray):
@@ -215,7 +215,22 @@ def candidates(grid: CellGrid, radius: np.ndarray):
     keeps only its pairs within the support.)
     """
     radius = np.ascontiguousarray(radius, dtype=float)
-    return _candidates(grid.x, radius, grid.start, grid.lo, float(grid.side), grid.shape)
+    n = len(radius)
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    cap, size = 96 * n + 64, 1024
+    idx, r2s = np.empty(cap, dtype=np.int64), np.empty(cap)
+    row = 0
+    while row < n:
+        row = _candidates(grid.x, radius, grid.start, grid.lo, float(grid.side), grid.shape,
+                          row, size, indptr, idx, r2s)
+        if row < 0:  # a particle's cells hold more than the local buffer
+            row, size = -row - 1, 4 * size
+        elif row < n:  # the rows so far fill the buffers: grow them, carry on from row
+            cap *= 2
+            idx = np.concatenate([idx, np.empty(cap - idx.size, dtype=np.int64)])
+            r2s = np.concatenate([r2s, np.empty(cap - r2s.size)])
+    used = int(indptr[n])
+    return indptr, idx[:used], r2s[:used]
 
 
 @numba.njit(cache=True)
