@@ -1,0 +1,302 @@
+"""Compiled neighbour search for variable smoothing lengths: a cell grid, a per-particle search
+radius, and the symmetric force pairs, all in CSR form without scipy.sparse.
+
+:func:`gather` lists, for one particle i, every j != i with :math:`r_{ij} < R_i`, ``R_i`` the
+particle's own search radius, with :math:`r_{ij}^2`, so the Newton iteration on h and rho
+(:func:`sphverify.sph.hydro.smoothing.adapt_smoothing`, which calls it one particle at a
+time) does not recompute distances; :func:`candidates` is the same for every particle, as CSR.
+
+Design:
+
+- **Cells set by the small radii.** Particles are binned by a counting sort into cubic cells of
+  side ``CELL_FRACTION`` times the *smallest* search radius, cells in row-major order (the last
+  axis fastest), and renumbered in that order: the particles of a run of cells along the last
+  axis are contiguous in memory, and neighbours sit close, whatever order the caller's
+  particles come in. Each particle scans only the cells its own radius reaches,
+  ``floor((x - R - lo)/c)`` to ``floor((x + R - lo)/c)`` per axis, each row of cells as one
+  contiguous range. In a star h varies several times between the condensed core and the
+  envelope: cells sized by the largest h would make every core particle test the cube of that
+  ratio more candidates (25 to 125 times at a ratio 3 to 5), while cells sized by the small h
+  make an envelope particle visit more cells, each nearly empty there (the envelope is
+  sparse), so its distance tests stay within a constant factor of its neighbours. The
+  distance tests per particle are the volume of its cell box over its sphere: with
+  ``CELL_FRACTION = 1/2`` at most 5 cells an axis, (5/2)^3 / (4 pi/3) = 3.7 times its
+  candidates in a uniform region (measured 3.2 on a jittered lattice: 247 tests for 77).
+- **The cell count is bounded**: a particle far from the rest (an escaped one) would make a
+  grid of tiny cells over a huge box; the cell side grows until the grid has at most
+  ``MAX_CELLS_PER_PARTICLE`` cells a particle (the cost then moves to the distance tests,
+  never to memory).
+- **Serial, deterministic.** Every loop is serial; each particle's candidates come in cell
+  order, the same for any thread count.
+
+The force pairs (:func:`force_pairs`): the symmetric pairs :math:`|r_{ij}| < q_s\\max(h_i,
+h_j)`, from rows that hold (at least) the gather pairs :math:`|r_{ij}| < q_s h_i`. Row i keeps
+its gather pairs :math:`|r_{ij}| < q_s h_i` and adds i to row j when j's own
+support does not reach i (then j has not listed i itself), so each pair of the union is
+written once per row; the rows are counted first, then filled. The caller's CSR
+(:func:`to_caller_order`) is one counting-sort pass that visits the caller's rows in ascending
+order and appends each row's index to its partners' rows: the pairs being symmetric, every row
+comes out complete and with sorted column indices.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+__all__ = ["CellGrid", "cell_grid", "candidate_bound", "gather", "candidates", "force_pairs",
+           "to_caller_order"]
+
+#: cell side over the smallest search radius
+CELL_FRACTION = 0.5
+#: the cell side grows until the grid has at most this many cells a particle
+MAX_CELLS_PER_PARTICLE = 8
+
+
+class CellGrid:
+    """Particles binned into cells: ``order`` (space order: ``x[order]``), ``x`` the ordered
+    positions, ``start`` the first ordered particle of each cell (length cells + 1), ``lo``,
+    ``side``, ``shape`` the grid (three axes; 1 cell on axes beyond the dimension)."""
+
+    def __init__(self, order, x, start, lo, side, shape):
+        self.order, self.x, self.start = order, x, start
+        self.lo, self.side, self.shape = lo, side, shape
+
+
+@numba.njit(cache=True)
+def _bin(x, lo, side, shape):
+    n, dim = x.shape
+    off = 3 - dim  # grid axis g holds the particles' axis g - off; the first off have 1 cell
+    ncell = shape[0] * shape[1] * shape[2]
+    cell = np.empty(n, dtype=np.int64)
+    counts = np.zeros(ncell + 1, dtype=np.int64)
+    for i in range(n):
+        flat = 0
+        for g in range(3):
+            k = 0
+            if g >= off:
+                k = int(np.floor((x[i, g - off] - lo[g]) / side))
+                k = min(max(k, 0), shape[g] - 1)
+            flat = flat * shape[g] + k
+        cell[i] = flat
+        counts[flat + 1] += 1
+    start = np.cumsum(counts)
+    fill = start[:-1].copy()
+    order = np.empty(n, dtype=np.int64)
+    for i in range(n):  # stable: within a cell the caller's order
+        order[fill[cell[i]]] = i
+        fill[cell[i]] += 1
+    return order, start
+
+
+def cell_grid(x: np.ndarray, radius: np.ndarray) -> CellGrid:
+    """Bin particles ``x`` (N, d), d <= 3, into cells of side ``CELL_FRACTION`` times the
+    smallest of ``radius`` (grown if the grid would exceed ``MAX_CELLS_PER_PARTICLE`` cells a
+    particle). Below three dimensions the grid's leading axes have one cell, so the last
+    (contiguous) axis is always one of the particles'."""
+    n, dim = x.shape
+    if dim > 3:
+        raise ValueError(f"the cell search handles 1 to 3 dimensions, got {dim}")
+    off = 3 - dim
+    lo = np.zeros(3)
+    lo[off:] = x.min(axis=0)
+    extent = np.zeros(3)
+    extent[off:] = x.max(axis=0) - lo[off:]
+    side = CELL_FRACTION * float(radius.min())
+    while True:
+        shape = np.ones(3, dtype=np.int64)
+        shape[off:] = np.floor(extent[off:] / side).astype(np.int64) + 1
+        if shape.prod() <= MAX_CELLS_PER_PARTICLE * n + 27:
+            break
+        side *= 1.25
+    order, start = _bin(x, lo, side, shape)
+    return CellGrid(order, np.ascontiguousarray(x[order]), start, lo, side, shape)
+
+
+@numba.njit(cache=True)
+def _cell_range(xs, i, reach, lo, side, shape, k_lo, k_hi):
+    dim = xs.shape[1]
+    off = 3 - dim
+    for g in range(3):
+        if g >= off:
+            xg = xs[i, g - off]
+            k_lo[g] = max(int(np.floor((xg - reach - lo[g]) / side)), 0)
+            k_hi[g] = min(int(np.floor((xg + reach - lo[g]) / side)), shape[g] - 1)
+        else:
+            k_lo[g] = 0
+            k_hi[g] = 0
+
+
+@numba.njit(cache=True)
+def candidate_bound(xs, i, reach, start, lo, side, shape):
+    """Particles in the cells that particle i's search within ``reach`` visits (an upper
+    bound on its candidates, for sizing a buffer)."""
+    k_lo = np.empty(3, dtype=np.int64)
+    k_hi = np.empty(3, dtype=np.int64)
+    _cell_range(xs, i, reach, lo, side, shape, k_lo, k_hi)
+    total = 0
+    for c0 in range(k_lo[0], k_hi[0] + 1):
+        for c1 in range(k_lo[1], k_hi[1] + 1):
+            row = (c0 * shape[1] + c1) * shape[2]
+            total += start[row + k_hi[2] + 1] - start[row + k_lo[2]]
+    return total
+
+
+@numba.njit(cache=True)
+def gather(xs, i, reach, start, lo, side, shape, out_j, out_r2):
+    """The ordered particles j != i with :math:`r_{ij}^2 <` ``reach**2``, in cell order, into
+    ``out_j`` and their squared distances into ``out_r2`` (both at least
+    :func:`candidate_bound` long); returns their number. (The test on r^2 can differ from
+    :math:`r_{ij} <` reach only within a rounding of the reach, where the kernel, whose
+    support stays inside the reach, is zero.)"""
+    dim = xs.shape[1]
+    k_lo = np.empty(3, dtype=np.int64)
+    k_hi = np.empty(3, dtype=np.int64)
+    _cell_range(xs, i, reach, lo, side, shape, k_lo, k_hi)
+    reach2 = reach * reach
+    count = 0
+    if dim == 3:  # the same test, its components written out: twice as fast in 3D
+        x0, x1, x2 = xs[i, 0], xs[i, 1], xs[i, 2]
+        for c0 in range(k_lo[0], k_hi[0] + 1):
+            for c1 in range(k_lo[1], k_hi[1] + 1):
+                row = (c0 * shape[1] + c1) * shape[2]
+                for j in range(start[row + k_lo[2]], start[row + k_hi[2] + 1]):
+                    d0 = x0 - xs[j, 0]
+                    d1 = x1 - xs[j, 1]
+                    d2 = x2 - xs[j, 2]
+                    r2 = d0 * d0 + d1 * d1 + d2 * d2
+                    out_j[count] = j
+                    out_r2[count] = r2
+                    count += (r2 < reach2) & (j != i)
+        return count
+    for c0 in range(k_lo[0], k_hi[0] + 1):
+        for c1 in range(k_lo[1], k_hi[1] + 1):
+            row = (c0 * shape[1] + c1) * shape[2]
+            # the cells k_lo[2]..k_hi[2] of this row hold contiguous particles
+            for j in range(start[row + k_lo[2]], start[row + k_hi[2] + 1]):
+                r2 = 0.0
+                for a in range(dim):
+                    d = xs[i, a] - xs[j, a]
+                    r2 += d * d
+                # written always, kept by advancing the count: no branch to mispredict on
+                # whether a tested particle is inside (about a third are)
+                out_j[count] = j
+                out_r2[count] = r2
+                count += (r2 < reach2) & (j != i)
+    return count
+
+
+@numba.njit(cache=True)
+def _candidates(xs, radius, start, lo, side, shape, first, size, indptr, idx, r2s):
+    # rows first, first + 1, ... through a local buffer of `size`, while idx, r2s hold them;
+    # returns the first row not filled (n when done), negated when the local buffer was short
+    n = xs.shape[0]
+    cj = np.empty(size, dtype=np.int64)
+    cr2 = np.empty(size)
+    fill = indptr[first]
+    for i in range(first, n):
+        if candidate_bound(xs, i, radius[i], start, lo, side, shape) > size:
+            return -i - 1
+        count = gather(xs, i, radius[i], start, lo, side, shape, cj, cr2)
+        if fill + count > idx.size:
+            return i
+        idx[fill:fill + count] = cj[:count]
+        r2s[fill:fill + count] = cr2[:count]
+        fill += count
+        indptr[i + 1] = fill
+    return n
+
+
+def candidates(grid: CellGrid, radius: np.ndarray):
+    """Every particle's candidates (:func:`gather`) as CSR over the grid's ordered particles:
+    row a lists every b != a with :math:`|x_a - x_b| <` ``radius[a]`` (``radius`` in the
+    grid's order). Returns ``(indptr, indices, r2)``, ``r2`` the squared distances.
+    (:func:`~sphverify.sph.hydro.adapt_smoothing` gathers one particle at a time instead, and
+    keeps only its pairs within the support.)
+    """
+    radius = np.ascontiguousarray(radius, dtype=float)
+    n = len(radius)
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    cap, size = 96 * n + 64, 1024
+    idx, r2s = np.empty(cap, dtype=np.int64), np.empty(cap)
+    row = 0
+    while row < n:
+        row = _candidates(grid.x, radius, grid.start, grid.lo, float(grid.side), grid.shape,
+                          row, size, indptr, idx, r2s)
+        if row < 0:  # a particle's cells hold more than the local buffer
+            row, size = -row - 1, 4 * size
+        elif row < n:  # the rows so far fill the buffers: grow them, carry on from row
+            cap *= 2
+            idx = np.concatenate([idx, np.empty(cap - idx.size, dtype=np.int64)])
+            r2s = np.concatenate([r2s, np.empty(cap - r2s.size)])
+    used = int(indptr[n])
+    return indptr, idx[:used], r2s[:used]
+
+
+@numba.njit(cache=True)
+def _force_pairs(indptr, indices, r2, h, support):
+    n = h.size
+    counts = np.zeros(n + 1, dtype=np.int64)
+    # per candidate: 0 not a force pair; 1 in row i only (j lists i itself); 2 in both rows
+    kind = np.zeros(indices.size, dtype=np.uint8)
+    for i in range(n):
+        si = support * h[i]
+        for p in range(indptr[i], indptr[i + 1]):
+            r = np.sqrt(r2[p])
+            if r < si:
+                counts[i + 1] += 1
+                j = indices[p]
+                if r < support * h[j]:
+                    kind[p] = 1
+                else:
+                    kind[p] = 2
+                    counts[j + 1] += 1
+    out_ptr = np.cumsum(counts)
+    fill = out_ptr[:-1].copy()
+    out = np.empty(out_ptr[-1], dtype=np.int64)
+    for i in range(n):
+        for p in range(indptr[i], indptr[i + 1]):
+            if kind[p] != 0:
+                j = indices[p]
+                out[fill[i]] = j
+                fill[i] += 1
+                if kind[p] == 2:
+                    out[fill[j]] = i
+                    fill[j] += 1
+    return out_ptr, out
+
+
+def force_pairs(indptr, indices, r2, h, support: float):
+    """The symmetric pairs :math:`|r_{ij}| < q_s\\max(h_i, h_j)` from candidates that hold
+    every :math:`|r_{ij}| < q_s h_i` of row i (same particle order as ``h``), as CSR; a row's
+    indices are not sorted."""
+    return _force_pairs(indptr, indices, r2, np.ascontiguousarray(h, dtype=float),
+                        float(support))
+
+
+@numba.njit(cache=True)
+def _to_caller_order(indptr, indices, order):
+    n = order.size
+    inverse = np.empty(n, dtype=np.int64)
+    for a in range(n):
+        inverse[order[a]] = a
+    counts = np.zeros(n + 1, dtype=np.int64)
+    for j in range(n):
+        a = inverse[j]
+        counts[j + 1] = indptr[a + 1] - indptr[a]
+    out_ptr = np.cumsum(counts)
+    fill = out_ptr[:-1].copy()
+    out = np.empty(out_ptr[-1], dtype=np.int64)
+    for i in range(n):  # ascending i: every row receives its indices sorted
+        a = inverse[i]
+        for p in range(indptr[a], indptr[a + 1]):
+            j = order[indices[p]]
+            out[fill[j]] = i
+            fill[j] += 1
+    return out_ptr, out
+
+
+def to_caller_order(indptr, indices, order):
+    """Symmetric CSR over ordered particles (``x[order]``) as CSR over the caller's particles,
+    each row's indices sorted. The pairs must be symmetric (row a holds b iff row b holds a)."""
+    return _to_caller_order(indptr, indices, np.ascontiguousarray(order, dtype=np.int64))
