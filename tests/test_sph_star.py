@@ -36,6 +36,50 @@ def test_non_positive_particle_masses_are_refused(floor):
         solve(make_scene("sph-star"), "sph", 500, {"masses": "variable", "mass_floor": floor})
 
 
+@pytest.mark.parametrize("key, value", [("eta", 0.0), ("eta", -1.2), ("mass_knee", 0.0),
+                                        ("mass_knee", 1.5)])
+def test_out_of_range_resolution_options_are_refused(key, value):
+    # eta <= 0 has no smoothing length; a knee above rho_c or at 0 has no equal-mass core
+    with pytest.raises(ValueError, match=rf"{key}.*{value!r}"):
+        solve(make_scene("sph-star"), "sph", 500, {"masses": "variable", key: value})
+
+
+def _ode_ball(n, **kwargs):
+    from sphverify.sph.hydro import stretched_ball
+    ref = make_scene("sph-star").exact
+    density = lambda r: float(ref.profile([r])["rho"][0])
+    x, m = stretched_ball(n, lambda r: 0.0 if r <= 0 else float(ref.profile([r])["m"][0]),
+                          ref.radius, density=density, seed=0, samples=400, **kwargs)
+    r = np.linalg.norm(x, axis=1)
+    return r, m, ref.profile(r)["rho"] / float(ref.profile([0.0])["rho"][0]), ref
+
+
+def test_knee_keeps_equal_masses_in_the_core_and_rho_below_it():
+    knee, floor = 0.3, 0.05
+    r, m, rho, ref = _ode_ball(500, floor=floor, knee=knee)
+    # the masses add up to the star's
+    assert m.sum() == pytest.approx(ref.params["M"], rel=1e-12)
+    mu = m / m.max()
+    # above the knee every particle has the core's (largest) mass; a grid sample of 400
+    # interpolates the law, so a particle within one sample of the knee may differ: keep 2%
+    core = rho > 1.02 * knee
+    assert core.sum() > 20 and np.allclose(mu[core], 1.0, rtol=1e-12)
+    # between the knee and floor * knee the mass follows rho (2% for the interpolation)
+    middle = (rho < 0.98 * knee) & (rho > 1.02 * floor * knee)
+    assert middle.sum() > 20
+    assert np.allclose(mu[middle], rho[middle] / knee, rtol=0.02)
+    assert mu.min() == pytest.approx(floor, rel=1e-9)
+
+
+def test_knee_one_is_mass_proportional_to_rho_from_the_centre():
+    # knee = 1 is the law without a knee: m / m_max = max(rho / rho_c, floor)
+    r, m, rho, _ = _ode_ball(500, floor=0.05, knee=1.0)
+    r0, m0, _, _ = _ode_ball(500, floor=0.05)
+    assert np.array_equal(m, m0) and np.array_equal(r, r0)
+    inside = rho > 0.06
+    assert np.allclose((m / m.max())[inside], rho[inside] / rho.max(), rtol=0.05)
+
+
 def test_radiation_pressure_is_refused():
     with pytest.raises(ValueError, match="a_rad"):
         solve(make_scene("sph-star", {"a_rad": 0.1}), "sph", 500)

@@ -68,6 +68,8 @@ class StarNotRelaxed(RelaxationNotConverged, ValueError):
 STAR_OPTIONS = {
     "masses": "equal",            # equal (the paper) | variable (mass ~ rho to mass_floor)
     "mass_floor": 0.05,           # variable masses: floor of m_i / m_max
+    "mass_knee": 1.0,             # variable masses: equal above this rho / rho_c, m ~ rho
+                                  # below (1: m ~ rho from the centre)
     "t_damp": 0.5,                # damping time, in units of sqrt(R^3/(G M))
     "thermal_speedup": 1.0,       # conduction, generation and surface loss times this factor:
                                   # the same equilibrium, reached in a 1/factor thermal time
@@ -84,6 +86,8 @@ STAR_OPTIONS = {
     "q_floor": 0.1,               # surface function floor (interior noise of a glass)
     "gravity": "auto",            # auto (direct up to 5000 particles, else tree) | direct | tree
     "kernel": "cubic",
+    "eta": 1.2,                   # h = eta (m/rho)^(1/3): 1.2 is ~58 neighbours in the
+                                  # support (docs/hydro.md: the centre's deficit against eta)
     "seed": 0,                    # glass seed
     "progress": False,            # tqdm bar on the relaxation
 }
@@ -98,7 +102,7 @@ def check_star_options(options: dict) -> dict:
         if options.get(key, valid[0]) not in valid:
             raise ValueError(f"sph option {key!r} must be one of {valid}, got {options[key]!r}")
     for key in ("t_damp", "t_max", "max_steps", "thermal_speedup", "max_alternations",
-                "thermal_every"):
+                "thermal_every", "eta"):
         if key in options and not options[key] > 0:
             raise ValueError(f"sph option {key!r} must be positive, got {options[key]!r}")
     for key in ("kinetic_fraction", "virial_tolerance", "balance_tolerance"):
@@ -107,6 +111,9 @@ def check_star_options(options: dict) -> dict:
     if "mass_floor" in options and not 0 < options["mass_floor"] <= 1:
         raise ValueError(f"sph option 'mass_floor' (non-positive masses otherwise) must lie in "
                          f"(0, 1], got {options['mass_floor']!r}")
+    if "mass_knee" in options and not 0 < options["mass_knee"] <= 1:
+        raise ValueError(f"sph option 'mass_knee' (a density in units of the central one) "
+                         f"must lie in (0, 1], got {options['mass_knee']!r}")
     if "q_floor" in options and not 0 <= options["q_floor"] < 1:
         raise ValueError(f"sph option 'q_floor' must lie in [0, 1), got {options['q_floor']!r}")
     return options
@@ -324,7 +331,8 @@ def solve_star(scene: Scene, n: int, o) -> Solution:
         else None
     floor = o["mass_floor"] if o["masses"] == "variable" else None
     x, m = stretched_ball(n, lambda r: 0.0 if r <= 0 else float(ref.profile([r])["m"][0]),
-                          R, density=density, floor=floor, seed=o["seed"], samples=800)
+                          R, density=density, floor=floor, knee=o["mass_knee"], seed=o["seed"],
+                          samples=800)
     c_v = p["gas_constant"] / ((5.0 / 3.0 - 1.0) * p["mu"])
     T0 = ref(np.linalg.norm(x, axis=1))
     laws = StarLaws(p, ref.eps0, kernel=o["kernel"], q_floor=o["q_floor"])
@@ -336,8 +344,10 @@ def solve_star(scene: Scene, n: int, o) -> Solution:
                       gravity=SelfGravity(G=p["G"], method=method), damping=o["t_damp"],
                       conductivity=lambda T, rho: f * laws.conductivity(T, rho),
                       generation=lambda rho, T: f * laws.generation(rho, T),
-                      cooling=lambda *state: f * laws.cooling(*state), kernel=o["kernel"])
-    particles = Particles.create(x, m, c_v * np.maximum(T0, 1e-6 * float(T0.max())))
+                      cooling=lambda *state: f * laws.cooling(*state), kernel=o["kernel"],
+                      eta=o["eta"])
+    particles = Particles.create(x, m, c_v * np.maximum(T0, 1e-6 * float(T0.max())),
+                                 eta=o["eta"])
     t_dyn = float(np.sqrt(R**3 / (p["G"] * p["M"])))
     run, solves = _relax_star(particles, physics, laws, c_v, o, t_dyn)
     fin = run.particles

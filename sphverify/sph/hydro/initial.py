@@ -5,12 +5,16 @@ glass particle radially from s to :math:`r(s)`, with :math:`N(r)/N_\\mathrm{tot}
 gives a particle count profile :math:`N(r)`, while keeping the glass's local order in angle.
 
 - Equal masses: :math:`N(r) \\propto m(r)`, every particle :math:`M/N`.
-- Variable masses (``floor`` given): particle mass follows the local density down to a floor,
-  :math:`\\mu(r) = \\max(\\rho(r)/\\rho_c, f)`, so particle number density follows
-  :math:`\\rho/\\mu` (uniform in the core, :math:`\\propto \\rho/f` in the envelope), i.e.
-  :math:`N(r) \\propto \\int_0^r 4\\pi r'^2 \\rho/\\mu\\, dr'`, and :math:`m_i \\propto \\mu(r_i)`,
-  scaled so the masses add up to M. The envelope then keeps particles it would lose with
-  equal masses.
+- Variable masses (``floor`` given): particle mass follows the local density below a knee
+  density :math:`k\\rho_c` down to a floor,
+  :math:`\\mu(r) = \\min(1, \\max(\\rho(r)/(k\\rho_c), f))`, so particle number density
+  follows :math:`\\rho/\\mu`: :math:`\\propto\\rho` (equal masses) where
+  :math:`\\rho > k\\rho_c`, uniform between :math:`fk\\rho_c` and :math:`k\\rho_c`,
+  :math:`\\propto \\rho/f` below, i.e. :math:`N(r) \\propto \\int_0^r 4\\pi r'^2 \\rho/\\mu\\,
+  dr'`, and :math:`m_i \\propto \\mu(r_i)`, scaled so the masses add up to M. The envelope then
+  keeps particles it would lose with equal masses. ``knee`` k = 1 is mass proportional to
+  density from the centre (the number density uniform in the core, so the core is *coarser*
+  than with equal masses, docs/hydro.md); k < 1 keeps the core's equal masses and resolution.
 """
 
 from __future__ import annotations
@@ -31,7 +35,8 @@ def glass_resolution(n_particles: int) -> int:
 
 
 def stretched_ball(n_particles: int, mass_profile, R: float, *, density=None,
-                   floor: float | None = None, seed: int = 0, samples: int = 4000):
+                   floor: float | None = None, knee: float = 1.0, seed: int = 0,
+                   samples: int = 4000):
     """Positions (N, 3) and masses (N,) matching the cumulative mass ``mass_profile(r)``.
 
     Parameters
@@ -39,7 +44,9 @@ def stretched_ball(n_particles: int, mass_profile, R: float, *, density=None,
     n_particles : about how many particles (the glass ball cut decides the exact count).
     mass_profile : callable m(r), increasing, m(0) = 0; M = m(R) the total mass.
     R : the radius. density : callable rho(r), needed for variable masses only.
-    floor : None for equal masses; else the floor f of :math:`\\rho/\\rho_c` on the masses.
+    floor : None for equal masses; else the floor f of the masses, in units of the largest.
+    knee : variable masses: the density, in units of the central rho_c, above which masses are
+        equal (module doc); 1 makes them proportional to rho from the centre.
     seed : the glass tile's seed.
 
     Examples
@@ -64,10 +71,13 @@ def stretched_ball(n_particles: int, mass_profile, R: float, *, density=None,
             raise ValueError("variable masses need the density profile rho(r)")
         if not 0 < floor <= 1:
             raise ValueError(f"mass floor must lie in (0, 1], got {floor!r}")
+        if not 0 < knee <= 1:
+            raise ValueError(f"mass knee (in units of the central density) must lie in (0, 1], "
+                             f"got {knee!r}")
         rho = np.asarray([density(ri) for ri in r], dtype=float)
         if np.any(rho < 0) or not rho[0] > 0:
             raise ValueError("density profile must be non-negative with rho(0) > 0")
-        weight = np.maximum(rho / rho[0], floor)
+        weight = np.minimum(1.0, np.maximum(rho / (knee * rho[0]), floor))
         count = integrate.cumulative_trapezoid(4.0 * np.pi * r**2 * rho / weight, r, initial=0)
     n_side = glass_resolution(n_particles)
     s, _ = glass_ball(n_side, 1.0, seed=seed)
