@@ -101,6 +101,38 @@ def test_cli_not_relaxed_is_one_line_and_exit_2(capsys, tmp_path, monkeypatch):
     assert not list(tmp_path.iterdir())
 
 
+def test_cli_thermal_runaway_is_one_line_exit_2_and_stores_nothing(capsys, tmp_path,
+                                                                   monkeypatch):
+    # nu = 20: eps ~ T^20, so a 1% excess in T raises the generation by 22% and the star has
+    # no stable thermal balance on the explicit path; thermal_speedup 1000 (Kelvin-Helmholtz
+    # time / 1000) makes the runaway happen within the first steps (the default nu = 4 with
+    # the same speedup does not run away). The run must end with the runaway named, not with
+    # T^20 overflowing into inf or NaN. (nu = 40 runs away too, but its ODE takes ~25 s.)
+    monkeypatch.chdir(tmp_path)
+    store = tmp_path / "store.json"
+    code = main(["sweep", "sph-star", "--method", "sph", "--n", "200", "--set", "nu=20",
+                 "--option", "thermal=explicit", "--option", "thermal_speedup=1000",
+                 "--workers", "1", "--store", str(store), "--json"])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1, err
+    assert "thermal runaway" in err and "nu = 20" in err and "Traceback" not in err
+    from sphverify.store import ResultStore
+    assert not store.exists() or ResultStore(store).count() == 0      # nothing stored
+    assert {path.name for path in tmp_path.iterdir()} <= {"store.json"}
+
+
+def test_runaway_guard_names_the_particle_and_refuses_nan():
+    from sphverify.methods.star import StarLaws
+    scene = make_scene("sph-star")
+    laws = StarLaws(scene.params, scene.exact.eps0)
+    laws.T_limit = 10.0
+    T = np.array([1.0, 2.0, 3.0])
+    assert laws.check_temperature(T) is not None
+    for bad in (11.0, np.nan, np.inf):
+        with pytest.raises(StarNotRelaxed, match=r"thermal runaway.*particle 1"):
+            laws.check_temperature(np.array([1.0, bad, 3.0]))
+
+
 #: the slow run: 1000 requested particles (909 after the glass cut), equal masses, the
 #: defaults: thermal solves every 25 steps, balance to 1% (460 s on 2 shared cores)
 SLOW_RUN = ["run", "sph-star", "--method", "sph", "--n", "1000", "--json"]

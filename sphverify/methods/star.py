@@ -119,8 +119,18 @@ def check_star_options(options: dict) -> dict:
     return options
 
 
+#: a particle hotter than this times the ODE's central temperature ends the run as a thermal
+#: runaway (generation eps0 rho^lam T^nu outgrowing the losses; with nu = 20 a 1% excess in T
+#: raises eps by 22%), before T^nu overflows
+RUNAWAY = 1e3
+
+
 class StarLaws:
-    """Kramers conductivity, power-law generation and the free-surface loss of one star."""
+    """Kramers conductivity, power-law generation and the free-surface loss of one star.
+
+    ``T_limit``: the temperature :meth:`check_temperature` allows (infinite unless set)."""
+
+    T_limit = float("inf")
 
     def __init__(self, params, eps0: float, *, kernel="cubic", q_floor=0.1):
         self.sigma, self.kappa0 = params["sigma"], params["kappa0"]
@@ -130,6 +140,19 @@ class StarLaws:
         self.luminosity = float("nan")   # of the last cooling evaluation
         self.surface_particles = 0
         self.surface_mask = None         # radiating particles of the last evaluation
+
+    def check_temperature(self, T):
+        """``T`` unchanged, or :class:`StarNotRelaxed` if a particle is not finite or hotter
+        than ``T_limit`` (a thermal runaway: the relaxation cannot converge)."""
+        T = np.asarray(T, dtype=float)
+        bad = ~np.isfinite(T) | (T > self.T_limit)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise StarNotRelaxed(
+                f"thermal runaway: T = {T[i]:.3e} at particle {i}, above {RUNAWAY:g} times the "
+                f"ODE's central temperature (limit {self.T_limit:.3e}; generation eps0 "
+                f"rho^lam T^nu with nu = {self.nu:g}); the star cannot relax", {})
+        return T
 
     def conductivity(self, T, rho):
         """:math:`k = 16\\sigma T^3/(3\\kappa\\rho)`, Kramers :math:`\\kappa_0\\rho^aT^b`."""
@@ -184,7 +207,8 @@ class StarLaws:
 
     def balance(self, particles, rates, c_v):
         """:math:`L_\\mathrm{surface}/\\int\\varepsilon\\,dm - 1` at the current state."""
-        generated = float(np.sum(particles.m * self.generation(rates.rho, particles.u / c_v)))
+        T = self.check_temperature(particles.u / c_v)
+        generated = float(np.sum(particles.m * self.generation(rates.rho, T)))
         return self.luminosity / generated - 1.0
 
 
@@ -336,14 +360,16 @@ def solve_star(scene: Scene, n: int, o) -> Solution:
     c_v = p["gas_constant"] / ((5.0 / 3.0 - 1.0) * p["mu"])
     T0 = ref(np.linalg.norm(x, axis=1))
     laws = StarLaws(p, ref.eps0, kernel=o["kernel"], q_floor=o["q_floor"])
+    laws.T_limit = RUNAWAY * float(ref.profile([0.0])["T"][0])
+    hot = laws.check_temperature
     f = float(o["thermal_speedup"])
     method = o["gravity"]
     if method == "auto":
         method = "direct" if len(x) <= DIRECT_MAX else "tree"
     physics = Physics(gamma=5.0 / 3.0, c_v=c_v, viscosity=Viscosity(),
                       gravity=SelfGravity(G=p["G"], method=method), damping=o["t_damp"],
-                      conductivity=lambda T, rho: f * laws.conductivity(T, rho),
-                      generation=lambda rho, T: f * laws.generation(rho, T),
+                      conductivity=lambda T, rho: f * laws.conductivity(hot(T), rho),
+                      generation=lambda rho, T: f * laws.generation(rho, hot(T)),
                       cooling=lambda *state: f * laws.cooling(*state), kernel=o["kernel"],
                       eta=o["eta"])
     particles = Particles.create(x, m, c_v * np.maximum(T0, 1e-6 * float(T0.max())),
