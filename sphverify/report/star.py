@@ -17,9 +17,18 @@ default, with the explicit thermal terms (``thermal = explicit``) and the therma
 :math:`|L_\\mathrm{surface}/\\int\\varepsilon\\,dm - 1|` relaxed to 0.99, i.e. the hydrostatic
 figure at the ODE's temperature. The scene's default (``thermal = solve``: thermal
 equilibrium of the frozen particles every 25 steps, balance within 1 %) reaches the balance
-but costs about 460 s at 909 particles against 76 s (docs/hydro.md, "The SPH star"), beyond
+but costs about 460 s at 909 particles against 25-45 s (docs/hydro.md, "The SPH star"), beyond
 the report's budget for a sweep. Every run's balance at the stop is tabulated beside its
 errors.
+
+Smoothing length: ``eta = 1.0`` (h = eta (m/rho)^(1/3), ~33 neighbours in the support)
+instead of the library's 1.2 (~58). The centre's deficit (rho low by 12 %, T by 8 % at 909
+particles with 1.2) is a smoothing-length error of the relaxed core, which expands nearly
+adiabatically (docs/hydro.md); with 1.0 it is 5.8 % and 4.4 % at 909, 2.3 % and 1.9 % at
+3053 particles. Variable masses keep the law m ~ rho from the centre (``mass_knee = 1``): a
+knee (equal masses in the core) was measured at 909 particles but not shown here, since at
+the same particle count every variable-mass law coarsens the core, and on the explicit path
+the finer envelope's diffusion limit made a knee of 0.05-0.2 cost more than 240 s.
 
 Figures of merit, computed here from each run's particles (radius r_i, T_i, rho_i, m_i) and
 the ODE profile (:class:`sphverify.cases.star.StarReference`):
@@ -30,8 +39,8 @@ the ODE profile (:class:`sphverify.cases.star.StarReference`):
   whose median exceeds :data:`WITHIN` (an empty bin inside the outermost particle is passed
   over; beyond it the SPH star has ended, which ends the region); the *departure radius* is
   that edge in units of r, given with the failing bin's median; the *5 % band* is the longest
-  run of consecutive bins within 5 % wherever it lies (the condensed centre is smoothed low
-  by the kernel, so the band may start off-centre);
+  run of consecutive bins within 5 % wherever it lies (the relaxed centre is low by a
+  smoothing-length error, so the band may start off-centre);
 - inner-half relative L2 error, volume-weighted by :math:`m_i/\\rho_i`:
   :math:`\\sqrt{\\sum_{r_i<R/2} w_i (f_i-f_\\mathrm{ODE})^2/\\sum_{r_i<R/2} w_i
   f_\\mathrm{ODE}^2}` (the region the paper models; tests/test_sph_star.py uses the same);
@@ -42,15 +51,13 @@ The observed order of the inner-half L2 error is fitted by least squares on log(
 against log(N), N the particles kept: error ~ N^-p. Against the mean spacing
 :math:`\\Delta\\propto N^{-1/3}` the same fit gives error ~ Delta^(3p); the section states both.
 
-Cost, measured on a shared 2-core machine under a load of 6-12 (other people's runs), so
-several times what an idle core takes: the whole section (``python benchmarks/bench_star.py
---section``, 2 workers) 549 s; per run 515 particles 69 s (301 steps), 909 266 s (366), 1450
-538 s (432), 909 variable 96 s (255); alone (``benchmarks/bench_star.py``) 2139 particles
-1021 s (509 steps). The same 909-particle run took 46 s in the committed report, 0.125 s a
-step; a step costs ~N^2 (direct gravity, docs/hydro.md), so in the report the section adds
-about 15 s (515), 137 s (1450) and 32 s (909 variable) of worker time; the 909-particle
-equal-mass run is the report's sph-star case's (:func:`sphverify.report.cases.report_cases`
-gives that case the section's options), so it adds nothing.
+Cost, measured on a shared 2-core machine (one thread per run, other people's work and a
+second run of the same kind beside it, so an upper bound): with ``eta = 1.0``, 515 particles
+12 s (391 steps), 909 25-43 s (468), 1450 96 s (545), 909 variable 46 s (613); 3053 particles
+(n = 3544) 957 s (973 steps), far beyond the ~150 s a report run may cost, so it is measured
+in docs/hydro.md, not run here. The 909-particle equal-mass run is the report's sph-star
+case's (:func:`sphverify.report.cases.report_cases` gives that case the section's options),
+so it adds nothing.
 
 Computation (runs -> :class:`StarData`, plain JSON-able values) is kept apart from
 rendering (data -> markdown and figures): :func:`collect_star_study` and
@@ -81,16 +88,18 @@ __all__ = ["RESOLUTIONS", "HEADLINE", "QUICK", "OPTIONS", "MASSES", "WITHIN", "B
 SCENE = "sph-star"
 TITLE = "The radiating star"
 #: requested particles of the equal-mass sweep over N (5, 6, 7 glass particles per radius),
-#: chosen by cost (module doc): 2000 (8 per radius, 2139 particles) took 1021 s on a loaded
-#: shared core, more than the report's budget leaves; 1000 is the report's sph-star case's
+#: chosen by cost (module doc): 2000 (8 per radius, 2139 particles) took 1021 s and 3544 (3053)
+#: 957 s on a loaded shared core, more than the report's budget leaves; 1000 is the report's
+#: sph-star case's
 RESOLUTIONS = (500, 1000, 1400)
 #: the resolution of the profile figures (equal and variable masses)
 HEADLINE = 1000
 #: ``--quick``: the smallest only, both mass laws
 QUICK = (500,)
 MASSES = ("equal", "variable")
-#: hydrostatic criteria only (module doc): the thermal balance is tabulated, not required
-OPTIONS = {"thermal": "explicit", "balance_tolerance": 0.99}
+#: hydrostatic criteria only (module doc): the thermal balance is tabulated, not required;
+#: eta = 1.0, the smoothing length that halves the centre's deficit (module doc)
+OPTIONS = {"thermal": "explicit", "balance_tolerance": 0.99, "eta": 1.0}
 #: the relative error a bin may have to count as matching the ODE, and the bin width / R_ode
 WITHIN, BIN = 0.05, 0.05
 #: "about one half of the radius" (Brookshaw 1994, equal masses): one bin short of 0.5
@@ -443,9 +452,23 @@ def render_star_section(data: StarData, fig_dir: Path) -> str:
              "criteria alone stop the run, at the ODE's temperature (the balance column). "
              "The scene's default, a thermal-equilibrium solve of the frozen particles every "
              "25 steps, brings the 909-particle star into balance within 1 % (-0.010) in "
-             "about 460 s against 76 s here, and its envelope then runs hot: inner-half L2 "
-             "error T 7.7 %, rho 7.5 %, R_sph/R_ode 0.89 (docs/hydro.md, \"The SPH star\"; "
-             "beyond this report's budget for a sweep).",
+             "about 460 s against 25-45 s here, and its envelope then runs hot: inner-half L2 "
+             "error T 7.7 %, rho 7.5 %, R_sph/R_ode 0.89 (eta 1.2; docs/hydro.md, \"The SPH "
+             "star\"; beyond this report's budget for a sweep).",
+             "",
+             f"Smoothing length h = {data.options.get('eta', 1.2):g} (m/rho)^(1/3) (SPH option "
+             "`eta`; the library's default is 1.2). The relaxed centre is low in rho and T by a "
+             "smoothing-length error of the condensed core, which expands nearly "
+             "adiabatically (ln(T/T_ode)/ln(rho/rho_ode) = 0.6-0.77 against 2/3 at fixed "
+             "entropy): at 909 particles the centre's median error is rho 12.3 %, T 7.8 % with "
+             "eta 1.2, 9.9 % and 6.6 % with 1.1, 5.8 % and 4.4 % with 1.0; at 3053 particles "
+             "(n = 3544, 957 s, too costly for this report) 6.5 % and 4.4 % with 1.2, 2.3 % and "
+             "1.9 % with 1.0, where T is within 5 % out to 0.55 R_ode and rho to 0.45 R_ode "
+             "(docs/hydro.md). The gravity softening's share was measured at 909 particles as "
+             "about 2 of the 12 points in rho. Variable masses (m ~ rho from the centre) "
+             "make h nearly uniform, so their core is coarser than with equal masses and "
+             "their centre lower (the variable row): at a given particle count they trade "
+             "the core for the envelope.",
              "",
              f"Figures of merit: the median |relative error| per {BIN:g} R_ode bin; *within "
              f"5 %* is the fraction of R_ode from the centre out to the first bin whose median "
