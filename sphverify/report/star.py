@@ -456,7 +456,7 @@ def render_star_section(data: StarData, fig_dir: Path) -> str:
              "error T 7.7 %, rho 7.5 %, R_sph/R_ode 0.89 (eta 1.2; docs/hydro.md, \"The SPH "
              "star\"; beyond this report's budget for a sweep).",
              "",
-             f"Smoothing length h = {data.options.get('eta', 1.2):g} (m/rho)^(1/3) (SPH option "
+             f"Smoothing length h = {float(data.options.get('eta', 1.2))} (m/rho)^(1/3) (SPH option "
              "`eta`; the library's default is 1.2). The relaxed centre is low in rho and T by a "
              "smoothing-length error of the condensed core, which expands nearly "
              "adiabatically (ln(T/T_ode)/ln(rho/rho_ode) = 0.6-0.77 against 2/3 at fixed "
