@@ -211,6 +211,20 @@ def test_relaxed_star_inner_half_against_the_ode(record, field):
     assert err < ERROR_BOUND[field], err
 
 
+@pytest.mark.slow
+def test_the_centre_deficit_shrinks_with_the_smoothing_length():
+    # the relaxed centre is low in rho by a smoothing-length error of the condensed core
+    # (docs/hydro.md, "The centre's deficit"): h ~ eta, so an error ~ h^2 falls by at least
+    # (1.0/1.2)^2 = 0.69 from eta 1.2 to 1.0 (measured 12.9% -> 4.4% at 515 particles, 12.3%
+    # -> 5.8% at 909, on the report's hydrostatic path; ~12 s each)
+    options = {"thermal": "explicit", "balance_tolerance": 0.99}
+    centre = {}
+    for eta in (1.2, 1.0):
+        meta = solve(make_scene("sph-star"), "sph", 500, {**options, "eta": eta}).meta
+        centre[eta] = meta["profile_median"]["rho"][0]      # first 0.05 R bin
+    assert 0 < centre[1.0] < (1.0 / 1.2) ** 2 * centre[1.2], centre
+
+
 # -- the thermal equilibrium of frozen particles (sphverify.sph.hydro.thermal) ----------------
 
 @pytest.fixture(scope="module")
