@@ -5,7 +5,9 @@ its radius, m(r), rho(r), T(r) and the eigenvalue :math:`\\varepsilon_0`, so thi
 reaches the SPH library only. The run:
 
 1. places about ``n`` particles with :func:`~sphverify.sph.hydro.stretched_ball` to the ODE's
-   m(r) (equal masses, or masses following rho to a floor: ``masses = variable``);
+   m(r) (equal masses, or masses following rho below ``mass_knee`` times the central density
+   down to ``mass_floor``: ``masses = variable``), with h = ``eta`` (m/rho)^(1/3) (the
+   relaxed centre's deficit is a smoothing-length error, docs/hydro.md);
 2. sets :math:`u = c_v T_\\mathrm{ODE}(r)`, :math:`c_v = \\mathcal R/((\\gamma-1)\\mu)`;
 3. relaxes under damped hydrodynamics (pressure, Monaghan viscosity, softened self-gravity,
    damping :math:`-\\mathbf v/t_\\mathrm{damp}`) with conduction by Brookshaw's operator,
@@ -30,7 +32,8 @@ reaches the SPH library only. The run:
    are all below their tolerances, on the state the march reached (its T evolved by the
    explicit terms since the last solve), or raises :class:`StarNotRelaxed` with the history
    (and the thermal solves') at the budget (``t_max``, ``max_steps``, ``max_alternations``)
-   or when a thermal solve fails.
+   or when a thermal solve fails, or at once on a thermal runaway (a particle hotter than
+   :data:`RUNAWAY` times the ODE's central T, before :math:`T^\\nu` overflows).
 
 ``meta`` adds to the relaxation's figures the profile errors of :func:`profile_errors`
 (``within_5pct``, ``depart_radius``, ``l2_inner``, ``profile_median``), ``thermal_solves``
