@@ -36,6 +36,50 @@ def test_non_positive_particle_masses_are_refused(floor):
         solve(make_scene("sph-star"), "sph", 500, {"masses": "variable", "mass_floor": floor})
 
 
+@pytest.mark.parametrize("key, value", [("eta", 0.0), ("eta", -1.2), ("mass_knee", 0.0),
+                                        ("mass_knee", 1.5)])
+def test_out_of_range_resolution_options_are_refused(key, value):
+    # eta <= 0 has no smoothing length; a knee above rho_c or at 0 has no equal-mass core
+    with pytest.raises(ValueError, match=rf"{key}.*{value!r}"):
+        solve(make_scene("sph-star"), "sph", 500, {"masses": "variable", key: value})
+
+
+def _ode_ball(n, **kwargs):
+    from sphverify.sph.hydro import stretched_ball
+    ref = make_scene("sph-star").exact
+    density = lambda r: float(ref.profile([r])["rho"][0])
+    x, m = stretched_ball(n, lambda r: 0.0 if r <= 0 else float(ref.profile([r])["m"][0]),
+                          ref.radius, density=density, seed=0, samples=400, **kwargs)
+    r = np.linalg.norm(x, axis=1)
+    return r, m, ref.profile(r)["rho"] / float(ref.profile([0.0])["rho"][0]), ref
+
+
+def test_knee_keeps_equal_masses_in_the_core_and_rho_below_it():
+    knee, floor = 0.3, 0.05
+    r, m, rho, ref = _ode_ball(500, floor=floor, knee=knee)
+    # the masses add up to the star's
+    assert m.sum() == pytest.approx(ref.params["M"], rel=1e-12)
+    mu = m / m.max()
+    # above the knee every particle has the core's (largest) mass; a grid sample of 400
+    # interpolates the law, so a particle within one sample of the knee may differ: keep 2%
+    core = rho > 1.02 * knee
+    assert core.sum() > 20 and np.allclose(mu[core], 1.0, rtol=1e-12)
+    # between the knee and floor * knee the mass follows rho (2% for the interpolation)
+    middle = (rho < 0.98 * knee) & (rho > 1.02 * floor * knee)
+    assert middle.sum() > 20
+    assert np.allclose(mu[middle], rho[middle] / knee, rtol=0.02)
+    assert mu.min() == pytest.approx(floor, rel=1e-9)
+
+
+def test_knee_one_is_mass_proportional_to_rho_from_the_centre():
+    # knee = 1 is the law without a knee: m / m_max = max(rho / rho_c, floor)
+    r, m, rho, _ = _ode_ball(500, floor=0.05, knee=1.0)
+    r0, m0, _, _ = _ode_ball(500, floor=0.05)
+    assert np.array_equal(m, m0) and np.array_equal(r, r0)
+    inside = rho > 0.06
+    assert np.allclose((m / m.max())[inside], rho[inside] / rho.max(), rtol=0.05)
+
+
 def test_radiation_pressure_is_refused():
     with pytest.raises(ValueError, match="a_rad"):
         solve(make_scene("sph-star", {"a_rad": 0.1}), "sph", 500)
@@ -55,6 +99,38 @@ def test_cli_not_relaxed_is_one_line_and_exit_2(capsys, tmp_path, monkeypatch):
     err = capsys.readouterr().err.strip()
     assert code == 2 and len(err.splitlines()) == 1 and "did not converge" in err
     assert not list(tmp_path.iterdir())
+
+
+def test_cli_thermal_runaway_is_one_line_exit_2_and_stores_nothing(capsys, tmp_path,
+                                                                   monkeypatch):
+    # nu = 20: eps ~ T^20, so a 1% excess in T raises the generation by 22% and the star has
+    # no stable thermal balance on the explicit path; thermal_speedup 1000 (Kelvin-Helmholtz
+    # time / 1000) makes the runaway happen within the first steps (the default nu = 4 with
+    # the same speedup does not run away). The run must end with the runaway named, not with
+    # T^20 overflowing into inf or NaN. (nu = 40 runs away too, but its ODE takes ~25 s.)
+    monkeypatch.chdir(tmp_path)
+    store = tmp_path / "store.json"
+    code = main(["sweep", "sph-star", "--method", "sph", "--n", "200", "--set", "nu=20",
+                 "--option", "thermal=explicit", "--option", "thermal_speedup=1000",
+                 "--workers", "1", "--store", str(store), "--json"])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1, err
+    assert "thermal runaway" in err and "nu = 20" in err and "Traceback" not in err
+    from sphverify.store import ResultStore
+    assert not store.exists() or ResultStore(store).count() == 0      # nothing stored
+    assert {path.name for path in tmp_path.iterdir()} <= {"store.json"}
+
+
+def test_runaway_guard_names_the_particle_and_refuses_nan():
+    from sphverify.methods.star import StarLaws
+    scene = make_scene("sph-star")
+    laws = StarLaws(scene.params, scene.exact.eps0)
+    laws.T_limit = 10.0
+    T = np.array([1.0, 2.0, 3.0])
+    assert laws.check_temperature(T) is not None
+    for bad in (11.0, np.nan, np.inf):
+        with pytest.raises(StarNotRelaxed, match=r"thermal runaway.*particle 1"):
+            laws.check_temperature(np.array([1.0, bad, 3.0]))
 
 
 #: the slow run: 1000 requested particles (909 after the glass cut), equal masses, the
@@ -133,6 +209,20 @@ def test_relaxed_star_inner_half_against_the_ode(record, field):
     err = float(np.sqrt(np.sum(w[inner] * (values[inner] - ode) ** 2) /
                         np.sum(w[inner] * ode ** 2)))
     assert err < ERROR_BOUND[field], err
+
+
+@pytest.mark.slow
+def test_the_centre_deficit_shrinks_with_the_smoothing_length():
+    # the relaxed centre is low in rho by a smoothing-length error of the condensed core
+    # (docs/hydro.md, "The centre's deficit"): h ~ eta, so an error ~ h^2 falls by at least
+    # (1.0/1.2)^2 = 0.69 from eta 1.2 to 1.0 (measured 12.9% -> 4.4% at 515 particles, 12.3%
+    # -> 5.8% at 909, on the report's hydrostatic path; ~12 s each)
+    options = {"thermal": "explicit", "balance_tolerance": 0.99}
+    centre = {}
+    for eta in (1.2, 1.0):
+        meta = solve(make_scene("sph-star"), "sph", 500, {**options, "eta": eta}).meta
+        centre[eta] = meta["profile_median"]["rho"][0]      # first 0.05 R bin
+    assert 0 < centre[1.0] < (1.0 / 1.2) ** 2 * centre[1.2], centre
 
 
 # -- the thermal equilibrium of frozen particles (sphverify.sph.hydro.thermal) ----------------

@@ -5,7 +5,9 @@ its radius, m(r), rho(r), T(r) and the eigenvalue :math:`\\varepsilon_0`, so thi
 reaches the SPH library only. The run:
 
 1. places about ``n`` particles with :func:`~sphverify.sph.hydro.stretched_ball` to the ODE's
-   m(r) (equal masses, or masses following rho to a floor: ``masses = variable``);
+   m(r) (equal masses, or masses following rho below ``mass_knee`` times the central density
+   down to ``mass_floor``: ``masses = variable``), with h = ``eta`` (m/rho)^(1/3) (the
+   relaxed centre's deficit is a smoothing-length error, docs/hydro.md);
 2. sets :math:`u = c_v T_\\mathrm{ODE}(r)`, :math:`c_v = \\mathcal R/((\\gamma-1)\\mu)`;
 3. relaxes under damped hydrodynamics (pressure, Monaghan viscosity, softened self-gravity,
    damping :math:`-\\mathbf v/t_\\mathrm{damp}`) with conduction by Brookshaw's operator,
@@ -30,7 +32,8 @@ reaches the SPH library only. The run:
    are all below their tolerances, on the state the march reached (its T evolved by the
    explicit terms since the last solve), or raises :class:`StarNotRelaxed` with the history
    (and the thermal solves') at the budget (``t_max``, ``max_steps``, ``max_alternations``)
-   or when a thermal solve fails.
+   or when a thermal solve fails, or at once on a thermal runaway (a particle hotter than
+   :data:`RUNAWAY` times the ODE's central T, before :math:`T^\\nu` overflows).
 
 ``meta`` adds to the relaxation's figures the profile errors of :func:`profile_errors`
 (``within_5pct``, ``depart_radius``, ``l2_inner``, ``profile_median``), ``thermal_solves``
@@ -68,6 +71,8 @@ class StarNotRelaxed(RelaxationNotConverged, ValueError):
 STAR_OPTIONS = {
     "masses": "equal",            # equal (the paper) | variable (mass ~ rho to mass_floor)
     "mass_floor": 0.05,           # variable masses: floor of m_i / m_max
+    "mass_knee": 1.0,             # variable masses: equal above this rho / rho_c, m ~ rho
+                                  # below (1: m ~ rho from the centre)
     "t_damp": 0.5,                # damping time, in units of sqrt(R^3/(G M))
     "thermal_speedup": 1.0,       # conduction, generation and surface loss times this factor:
                                   # the same equilibrium, reached in a 1/factor thermal time
@@ -84,6 +89,8 @@ STAR_OPTIONS = {
     "q_floor": 0.1,               # surface function floor (interior noise of a glass)
     "gravity": "auto",            # auto (direct up to 5000 particles, else tree) | direct | tree
     "kernel": "cubic",
+    "eta": 1.2,                   # h = eta (m/rho)^(1/3): 1.2 is ~58 neighbours in the
+                                  # support (docs/hydro.md: the centre's deficit against eta)
     "seed": 0,                    # glass seed
     "progress": False,            # tqdm bar on the relaxation
 }
@@ -98,7 +105,7 @@ def check_star_options(options: dict) -> dict:
         if options.get(key, valid[0]) not in valid:
             raise ValueError(f"sph option {key!r} must be one of {valid}, got {options[key]!r}")
     for key in ("t_damp", "t_max", "max_steps", "thermal_speedup", "max_alternations",
-                "thermal_every"):
+                "thermal_every", "eta"):
         if key in options and not options[key] > 0:
             raise ValueError(f"sph option {key!r} must be positive, got {options[key]!r}")
     for key in ("kinetic_fraction", "virial_tolerance", "balance_tolerance"):
@@ -107,13 +114,26 @@ def check_star_options(options: dict) -> dict:
     if "mass_floor" in options and not 0 < options["mass_floor"] <= 1:
         raise ValueError(f"sph option 'mass_floor' (non-positive masses otherwise) must lie in "
                          f"(0, 1], got {options['mass_floor']!r}")
+    if "mass_knee" in options and not 0 < options["mass_knee"] <= 1:
+        raise ValueError(f"sph option 'mass_knee' (a density in units of the central one) "
+                         f"must lie in (0, 1], got {options['mass_knee']!r}")
     if "q_floor" in options and not 0 <= options["q_floor"] < 1:
         raise ValueError(f"sph option 'q_floor' must lie in [0, 1), got {options['q_floor']!r}")
     return options
 
 
+#: a particle hotter than this times the ODE's central temperature ends the run as a thermal
+#: runaway (generation eps0 rho^lam T^nu outgrowing the losses; with nu = 20 a 1% excess in T
+#: raises eps by 22%), before T^nu overflows
+RUNAWAY = 1e3
+
+
 class StarLaws:
-    """Kramers conductivity, power-law generation and the free-surface loss of one star."""
+    """Kramers conductivity, power-law generation and the free-surface loss of one star.
+
+    ``T_limit``: the temperature :meth:`check_temperature` allows (infinite unless set)."""
+
+    T_limit = float("inf")
 
     def __init__(self, params, eps0: float, *, kernel="cubic", q_floor=0.1):
         self.sigma, self.kappa0 = params["sigma"], params["kappa0"]
@@ -123,6 +143,19 @@ class StarLaws:
         self.luminosity = float("nan")   # of the last cooling evaluation
         self.surface_particles = 0
         self.surface_mask = None         # radiating particles of the last evaluation
+
+    def check_temperature(self, T):
+        """``T`` unchanged, or :class:`StarNotRelaxed` if a particle is not finite or hotter
+        than ``T_limit`` (a thermal runaway: the relaxation cannot converge)."""
+        T = np.asarray(T, dtype=float)
+        bad = ~np.isfinite(T) | (T > self.T_limit)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise StarNotRelaxed(
+                f"thermal runaway: T = {T[i]:.3e} at particle {i}, above {RUNAWAY:g} times the "
+                f"ODE's central temperature (limit {self.T_limit:.3e}; generation eps0 "
+                f"rho^lam T^nu with nu = {self.nu:g}); the star cannot relax", {})
+        return T
 
     def conductivity(self, T, rho):
         """:math:`k = 16\\sigma T^3/(3\\kappa\\rho)`, Kramers :math:`\\kappa_0\\rho^aT^b`."""
@@ -177,7 +210,8 @@ class StarLaws:
 
     def balance(self, particles, rates, c_v):
         """:math:`L_\\mathrm{surface}/\\int\\varepsilon\\,dm - 1` at the current state."""
-        generated = float(np.sum(particles.m * self.generation(rates.rho, particles.u / c_v)))
+        T = self.check_temperature(particles.u / c_v)
+        generated = float(np.sum(particles.m * self.generation(rates.rho, T)))
         return self.luminosity / generated - 1.0
 
 
@@ -324,20 +358,25 @@ def solve_star(scene: Scene, n: int, o) -> Solution:
         else None
     floor = o["mass_floor"] if o["masses"] == "variable" else None
     x, m = stretched_ball(n, lambda r: 0.0 if r <= 0 else float(ref.profile([r])["m"][0]),
-                          R, density=density, floor=floor, seed=o["seed"], samples=800)
+                          R, density=density, floor=floor, knee=o["mass_knee"], seed=o["seed"],
+                          samples=800)
     c_v = p["gas_constant"] / ((5.0 / 3.0 - 1.0) * p["mu"])
     T0 = ref(np.linalg.norm(x, axis=1))
     laws = StarLaws(p, ref.eps0, kernel=o["kernel"], q_floor=o["q_floor"])
+    laws.T_limit = RUNAWAY * float(ref.profile([0.0])["T"][0])
+    hot = laws.check_temperature
     f = float(o["thermal_speedup"])
     method = o["gravity"]
     if method == "auto":
         method = "direct" if len(x) <= DIRECT_MAX else "tree"
     physics = Physics(gamma=5.0 / 3.0, c_v=c_v, viscosity=Viscosity(),
                       gravity=SelfGravity(G=p["G"], method=method), damping=o["t_damp"],
-                      conductivity=lambda T, rho: f * laws.conductivity(T, rho),
-                      generation=lambda rho, T: f * laws.generation(rho, T),
-                      cooling=lambda *state: f * laws.cooling(*state), kernel=o["kernel"])
-    particles = Particles.create(x, m, c_v * np.maximum(T0, 1e-6 * float(T0.max())))
+                      conductivity=lambda T, rho: f * laws.conductivity(hot(T), rho),
+                      generation=lambda rho, T: f * laws.generation(rho, hot(T)),
+                      cooling=lambda *state: f * laws.cooling(*state), kernel=o["kernel"],
+                      eta=o["eta"])
+    particles = Particles.create(x, m, c_v * np.maximum(T0, 1e-6 * float(T0.max())),
+                                 eta=o["eta"])
     t_dyn = float(np.sqrt(R**3 / (p["G"] * p["M"])))
     run, solves = _relax_star(particles, physics, laws, c_v, o, t_dyn)
     fin = run.particles
