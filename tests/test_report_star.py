@@ -118,7 +118,7 @@ def _data(make, quick=False, fail=(), store=None):
 
 def test_the_runs_are_the_sweep_and_the_variable_star_costliest_first():
     runs = star.star_runs(quick=False)
-    assert set(runs) == {("equal", n) for n in star.RESOLUTIONS} | {("variable", star.HEADLINE)}
+    assert set(runs) == {("equal", n) for n in star.RESOLUTIONS} | {("variable", star.VARIABLE)}
     assert [n for _, n in runs] == sorted((n for _, n in runs), reverse=True)
     assert set(star.star_runs(quick=True)) == {("equal", star.QUICK[0]),
                                                ("variable", star.QUICK[0])}
@@ -189,7 +189,7 @@ def test_order_is_the_one_the_stub_converges_with():
 
 
 def test_section_renders_with_an_error_row_and_embeds_its_figures(tmp_path):
-    data, _ = _data(_piecewise, fail={("equal", max(star.RESOLUTIONS))})
+    data, _ = _data(_piecewise, fail={("equal", min(star.RESOLUTIONS))})
     fig = tmp_path / "fig"
     text = star.render_star_section(data, fig)
     assert text.startswith(f"## {star.TITLE}\n")

@@ -8,16 +8,17 @@ report. The sweep over particle number uses equal masses at :data:`RESOLUTIONS` 
 particles). The star is cut from a glass ball of round((3n/4pi)^(1/3)) particles per radius
 (:func:`sphverify.sph.hydro.initial.glass_resolution`), so requested counts with the same
 value give the same star: 500 -> 5 per radius, 515 particles; 700 and 1000 -> 6, 909;
-1400 -> 7, 1450; 2000 -> 8, 2139. The sweep's points are 5, 6 and 7 per radius; the figures
-show equal and variable masses (``masses = variable``: particle mass following rho down to
-``mass_floor``) at :data:`HEADLINE`. ``--quick`` runs both mass laws at :data:`QUICK` only.
+1400 -> 7, 1450; 2000 -> 8, 2139; 3544 -> 9, 3053. The sweep's points are 5, 6, 7 and 9 per
+radius; the figures show equal masses at :data:`HEADLINE` (the paper's 3544 asked) and
+variable masses (``masses = variable``: particle mass following rho down to ``mass_floor``)
+at :data:`VARIABLE`. ``--quick`` runs both mass laws at :data:`QUICK` only.
 
 Stopping criteria (:data:`OPTIONS`): K/|Omega| < 1e-4 and the virial residual < 1 % as by
 default, with the explicit thermal terms (``thermal = explicit``) and the thermal balance
 :math:`|L_\\mathrm{surface}/\\int\\varepsilon\\,dm - 1|` relaxed to 0.99, i.e. the hydrostatic
 figure at the ODE's temperature. The scene's default (``thermal = solve``: thermal
 equilibrium of the frozen particles every 25 steps, balance within 1 %) reaches the balance
-but costs about 460 s at 909 particles against 25-45 s (docs/hydro.md, "The SPH star"), beyond
+but costs about 75 s at 909 particles against the table's wall times (docs/hydro.md, "The SPH star"), beyond
 the report's budget for a sweep. Every run's balance at the stop is tabulated beside its
 errors.
 
@@ -51,11 +52,12 @@ The observed order of the inner-half L2 error is fitted by least squares on log(
 against log(N), N the particles kept: error ~ N^-p. Against the mean spacing
 :math:`\\Delta\\propto N^{-1/3}` the same fit gives error ~ Delta^(3p); the section states both.
 
-Cost, measured on a shared 2-core machine (one thread per run, other people's work and a
-second run of the same kind beside it, so an upper bound): with ``eta = 1.0``, 515 particles
-12 s (391 steps), 909 25-43 s (468), 1450 96 s (545), 909 variable 46 s (613); 3053 particles
-(n = 3544) 957 s (973 steps), far beyond the ~150 s a report run may cost, so it is measured
-in docs/hydro.md, not run here. The 909-particle equal-mass run is the report's sph-star
+Cost, measured on a shared 2-core machine (one thread per run, other people's work beside
+it, so an upper bound): with ``eta = 1.0`` and the former cKDTree search, 515 particles
+12 s (391 steps), 909 25-43 s (468), 1450 96 s (545), 909 variable 46 s (613), 3053 particles
+(n = 3544) 957 s (973 steps); with the compiled search (``sphverify.sph.hydro.search``) the
+3053-particle star takes 105 s (the same 973 steps; direct gravity is two thirds of it), so it
+runs here, while its variable-mass twin took over 580 s and does not. The 909-particle equal-mass run is the report's sph-star
 case's (:func:`sphverify.report.cases.report_cases` gives that case the section's options),
 so it adds nothing.
 
@@ -80,20 +82,23 @@ from sphverify.scene import make_scene
 from sphverify.sweep import start_sweep
 from sphverify.verify import fit_order
 
-__all__ = ["RESOLUTIONS", "HEADLINE", "QUICK", "OPTIONS", "MASSES", "WITHIN", "BIN",
+__all__ = ["RESOLUTIONS", "HEADLINE", "VARIABLE", "QUICK", "OPTIONS", "MASSES", "WITHIN", "BIN",
            "CLAIM_FRACTION", "SCENE", "TITLE", "star_runs", "bin_medians", "within_fraction",
            "best_band", "inner_l2", "figures_of_merit", "start_star_study",
            "collect_star_study", "render_star_section", "finish_star_study", "StarData"]
 
 SCENE = "sph-star"
 TITLE = "The radiating star"
-#: requested particles of the equal-mass sweep over N (5, 6, 7 glass particles per radius),
-#: chosen by cost (module doc): 2000 (8 per radius, 2139 particles) took 1021 s and 3544 (3053)
-#: 957 s on a loaded shared core, more than the report's budget leaves; 1000 is the report's
-#: sph-star case's
-RESOLUTIONS = (500, 1000, 1400)
-#: the resolution of the profile figures (equal and variable masses)
-HEADLINE = 1000
+#: requested particles of the equal-mass sweep over N (5, 6, 7, 9 glass particles per
+#: radius), chosen by cost (module doc): 3544 (3053 particles, the paper's count asked) takes
+#: about 105 s on one core with the compiled neighbour search; 1000 is the report's sph-star
+#: case's
+RESOLUTIONS = (500, 1000, 1400, 3544)
+#: the resolution of the equal-mass profile figures and of the paper's claim
+HEADLINE = 3544
+#: the resolution of the variable-mass star (its 3544-particle relaxation costs over 580 s,
+#: beyond the report's budget)
+VARIABLE = 1000
 #: ``--quick``: the smallest only, both mass laws
 QUICK = (500,)
 MASSES = ("equal", "variable")
@@ -108,10 +113,10 @@ CLAIM_FRACTION = 0.45
 
 def star_runs(quick: bool) -> list[tuple[str, int]]:
     """(masses, requested particles) of every run, the costliest first (they start first in
-    the pool): the equal-mass sweep and the variable-mass star at the headline resolution."""
+    the pool): the equal-mass sweep and the variable-mass star at :data:`VARIABLE`."""
     resolutions = QUICK if quick else RESOLUTIONS
-    headline = QUICK[0] if quick else HEADLINE
-    runs = [("equal", n) for n in resolutions] + [("variable", headline)]
+    variable = QUICK[0] if quick else VARIABLE
+    runs = [("equal", n) for n in resolutions] + [("variable", variable)]
     return sorted(set(runs), key=lambda run: (-run[1], run[0]))
 
 
@@ -288,6 +293,7 @@ def collect_star_study(started: _Started) -> StarData:
     scene = make_scene(SCENE)
     reference = scene.exact
     headline = QUICK[0] if started.quick else HEADLINE
+    variable = QUICK[0] if started.quick else VARIABLE
     data = StarData(quick=started.quick, options=dict(OPTIONS), headline=headline)
     resolved = resolve_options(scene, "sph", OPTIONS)
     data.criteria = {key: resolved[key] for key in ("kinetic_fraction", "virial_tolerance",
@@ -303,7 +309,7 @@ def collect_star_study(started: _Started) -> StarData:
             continue
         merit = figures_of_merit(record, reference)
         data.runs.append(merit)
-        if n == headline:
+        if n == (headline if masses == "equal" else variable):
             p = _profiles(record)
             data.profiles[masses] = {"r": p["r"].tolist(), "T": p["T"].tolist(),
                                      "rho": p["rho"].tolist(),
@@ -452,7 +458,7 @@ def render_star_section(data: StarData, fig_dir: Path) -> str:
              "criteria alone stop the run, at the ODE's temperature (the balance column). "
              "The scene's default, a thermal-equilibrium solve of the frozen particles every "
              "25 steps, brings the 909-particle star into balance within 1 % (-0.010) in "
-             "about 460 s against 25-45 s here, and its envelope then runs hot: inner-half L2 "
+             "about 75 s against the wall times tabulated here, and its envelope then runs hot: inner-half L2 "
              "error T 7.7 %, rho 7.5 %, R_sph/R_ode 0.89 (eta 1.2; docs/hydro.md, \"The SPH "
              "star\"; beyond this report's budget for a sweep).",
              "",
@@ -462,7 +468,7 @@ def render_star_section(data: StarData, fig_dir: Path) -> str:
              "adiabatically (ln(T/T_ode)/ln(rho/rho_ode) = 0.6-0.77 against 2/3 at fixed "
              "entropy): at 909 particles the centre's median error is rho 12.3 %, T 7.8 % with "
              "eta 1.2, 9.9 % and 6.6 % with 1.1, 5.8 % and 4.4 % with 1.0; at 3053 particles "
-             "(n = 3544, 957 s, too costly for this report) 6.5 % and 4.4 % with 1.2, 2.3 % and "
+             "(n = 3544) 6.5 % and 4.4 % with 1.2, 2.3 % and "
              "1.9 % with 1.0, where T is within 5 % out to 0.55 R_ode and rho to 0.45 R_ode "
              "(docs/hydro.md). The gravity softening's share was measured at 909 particles as "
              "about 2 of the 12 points in rho. Variable masses (m ~ rho from the centre) "
@@ -487,7 +493,7 @@ def render_star_section(data: StarData, fig_dir: Path) -> str:
     if data.quick:
         lines += [f"Quick preview: {QUICK[0]} particles asked, both mass laws; the full "
                   f"report sweeps {', '.join(map(str, RESOLUTIONS))} (equal masses) and "
-                  f"shows both mass laws at {HEADLINE}.", ""]
+                  f"shows equal masses at {HEADLINE} and variable masses at {VARIABLE}.", ""]
     lines += _figures(data, fig_dir)
     return "\n".join(lines)
 
