@@ -225,6 +225,20 @@ def test_the_centre_deficit_shrinks_with_the_smoothing_length():
     assert 0 < centre[1.0] < (1.0 / 1.2) ** 2 * centre[1.2], centre
 
 
+
+@pytest.mark.slow
+def test_the_papers_star_follows_the_ode_over_about_half_the_radius():
+    # Brookshaw (1994): with constant masses the 3544-particle SPH star matches the structure
+    # equations within about 5 % over about one half of the radius. The claim as the report
+    # judges it (sphverify.report.star.CLAIM_FRACTION: one 0.05 R bin short of one half),
+    # on the report's path: hydrostatic stop at the ODE's temperature, eta = 1.0 (3053
+    # particles, about 105 s on one core)
+    from sphverify.report.star import CLAIM_FRACTION, OPTIONS
+    meta = solve(make_scene("sph-star"), "sph", 3544, dict(OPTIONS)).meta
+    assert meta["particles"] > 3000
+    for field in ("T", "rho"):
+        assert meta["within_5pct"][field] >= CLAIM_FRACTION, (field, meta["within_5pct"])
+
 # -- the thermal equilibrium of frozen particles (sphverify.sph.hydro.thermal) ----------------
 
 @pytest.fixture(scope="module")
