@@ -137,11 +137,13 @@ def test_pairs_survive_the_buffers_growing(monkeypatch):
     np.testing.assert_array_equal(again.rho, sol.rho)
 
 
-def test_far_particle_bounds_the_grid_and_keeps_the_pairs():
-    # one particle 1e6 spacings away would ask for 1e18 cells at the small radius: the grid is
-    # capped at MAX_CELLS_PER_PARTICLE cells a particle, the pairs stay exact (brute force)
+@pytest.mark.parametrize("far", [[1e6, 0.0, 0.0], [1e6, 1e6, 1e6]])
+def test_far_particle_bounds_the_grid_and_keeps_the_pairs(far):
+    # one particle 1e6 away would ask for ~2.6e9 cells at the small radius on one axis, ~2e28
+    # on the diagonal (beyond int64: the count is taken in floats): the grid is capped at
+    # MAX_CELLS_PER_PARTICLE cells a particle, the pairs stay exact (brute force)
     rng = np.random.default_rng(2)
-    x = np.vstack([rng.random((400, 3)), [[1e6, 0.0, 0.0]]])
+    x = np.vstack([rng.random((400, 3)), [far]])
     radius = np.full(len(x), 0.15)
     grid = search.cell_grid(x, radius)
     assert grid.shape.prod() <= search.MAX_CELLS_PER_PARTICLE * len(x) + 27
@@ -252,3 +254,12 @@ def test_candidate_csr_is_the_per_particle_gather():
                           buf_j, buf_r2)
         np.testing.assert_array_equal(indices[indptr[a]:indptr[a + 1]], buf_j[:c])
         np.testing.assert_array_equal(r2[indptr[a]:indptr[a + 1]], buf_r2[:c])
+
+
+def test_coincident_particles_are_refused_by_name():
+    # two particles at one point: r_ij = 0, where the force's x_ij/r_ij is undefined; the
+    # smoothing names both instead of letting a division by zero surface later
+    x = np.stack(np.meshgrid(*[np.arange(5.0)] * 3), -1).reshape(-1, 3)
+    x = np.vstack([x, x[[17]]])
+    with pytest.raises(ValueError, match=f"coincident particles 17 and {len(x) - 1}"):
+        adapt_smoothing(x, 1.0, 1.0)

@@ -152,8 +152,8 @@ class StarLaws:
         if bad.any():
             i = int(np.argmax(bad))
             raise StarNotRelaxed(
-                f"thermal runaway: T = {T[i]:.3e} at particle {i}, above {RUNAWAY:g} times the "
-                f"ODE's central temperature (limit {self.T_limit:.3e}; generation eps0 "
+                f"thermal runaway: T = {T[i]:.3e} at particle {i}, not finite or above "
+                f"{RUNAWAY:g} times the ODE's central temperature (limit {self.T_limit:.3e}; generation eps0 "
                 f"rho^lam T^nu with nu = {self.nu:g}); the star cannot relax", {})
         return T
 

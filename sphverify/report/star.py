@@ -18,9 +18,9 @@ default, with the explicit thermal terms (``thermal = explicit``) and the therma
 :math:`|L_\\mathrm{surface}/\\int\\varepsilon\\,dm - 1|` relaxed to 0.99, i.e. the hydrostatic
 figure at the ODE's temperature. The scene's default (``thermal = solve``: thermal
 equilibrium of the frozen particles every 25 steps, balance within 1 %) reaches the balance
-but costs about 75 s at 909 particles against the table's wall times (docs/hydro.md, "The SPH star"), beyond
-the report's budget for a sweep. Every run's balance at the stop is tabulated beside its
-errors.
+but costs about 75 s at 909 particles, and at 3544 asked it had not finished after 29
+CPU-minutes (docs/hydro.md, "The SPH star"), beyond the report's budget for a sweep. Every
+run's balance at the stop is tabulated beside its errors.
 
 Smoothing length: ``eta = 1.0`` (h = eta (m/rho)^(1/3), ~33 neighbours in the support)
 instead of the library's 1.2 (~58). The centre's deficit (rho low by 12 %, T by 8 % at 909
@@ -57,9 +57,9 @@ it, so an upper bound): with ``eta = 1.0`` and the former cKDTree search, 515 pa
 12 s (391 steps), 909 25-43 s (468), 1450 96 s (545), 909 variable 46 s (613), 3053 particles
 (n = 3544) 957 s (973 steps); with the compiled search (``sphverify.sph.hydro.search``) the
 3053-particle star takes 105 s (the same 973 steps; direct gravity is two thirds of it), so it
-runs here, while its variable-mass twin took over 580 s and does not. The 909-particle equal-mass run is the report's sph-star
-case's (:func:`sphverify.report.cases.report_cases` gives that case the section's options),
-so it adds nothing.
+runs here, while its variable-mass twin took over 580 s and does not. The 909-particle
+equal-mass run is the report's sph-star case's (:func:`sphverify.report.cases.report_cases`
+gives that case the section's options), so it adds nothing.
 
 Computation (runs -> :class:`StarData`, plain JSON-able values) is kept apart from
 rendering (data -> markdown and figures): :func:`collect_star_study` and
@@ -458,9 +458,10 @@ def render_star_section(data: StarData, fig_dir: Path) -> str:
              "criteria alone stop the run, at the ODE's temperature (the balance column). "
              "The scene's default, a thermal-equilibrium solve of the frozen particles every "
              "25 steps, brings the 909-particle star into balance within 1 % (-0.010) in "
-             "about 75 s against the wall times tabulated here, and its envelope then runs hot: inner-half L2 "
-             "error T 7.7 %, rho 7.5 %, R_sph/R_ode 0.89 (eta 1.2; docs/hydro.md, \"The SPH "
-             "star\"; beyond this report's budget for a sweep).",
+             "about 75 s, and its envelope then runs hot: inner-half L2 error T 7.7 %, "
+             "rho 7.5 %, R_sph/R_ode 0.89 (eta 1.2; docs/hydro.md, \"The SPH star\"); at "
+             "3544 asked it had not finished after 29 CPU-minutes, beyond this report's "
+             "budget.",
              "",
              f"Smoothing length h = {float(data.options.get('eta', 1.2))} (m/rho)^(1/3) (SPH option "
              "`eta`; the library's default is 1.2). The relaxed centre is low in rho and T by a "

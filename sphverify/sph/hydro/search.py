@@ -103,12 +103,11 @@ def cell_grid(x: np.ndarray, radius: np.ndarray) -> CellGrid:
     extent = np.zeros(3)
     extent[off:] = x.max(axis=0) - lo[off:]
     side = CELL_FRACTION * float(radius.min())
-    while True:
-        shape = np.ones(3, dtype=np.int64)
-        shape[off:] = np.floor(extent[off:] / side).astype(np.int64) + 1
-        if shape.prod() <= MAX_CELLS_PER_PARTICLE * n + 27:
-            break
+    # the cell count in floats: a particle far from the rest would overflow an integer product
+    while np.prod(np.floor(extent[off:] / side) + 1.0) > MAX_CELLS_PER_PARTICLE * n + 27:
         side *= 1.25
+    shape = np.ones(3, dtype=np.int64)
+    shape[off:] = np.floor(extent[off:] / side).astype(np.int64) + 1
     order, start = _bin(x, lo, side, shape)
     return CellGrid(order, np.ascontiguousarray(x[order]), start, lo, side, shape)
 
@@ -291,12 +290,18 @@ def _to_caller_order(indptr, indices, order):
         a = inverse[i]
         for p in range(indptr[a], indptr[a + 1]):
             j = order[indices[p]]
+            if fill[j] == out_ptr[j + 1]:
+                return out_ptr, out, False  # row j receives more than it holds: asymmetric
             out[fill[j]] = i
             fill[j] += 1
-    return out_ptr, out
+    return out_ptr, out, True
 
 
 def to_caller_order(indptr, indices, order):
     """Symmetric CSR over ordered particles (``x[order]``) as CSR over the caller's particles,
     each row's indices sorted. The pairs must be symmetric (row a holds b iff row b holds a)."""
-    return _to_caller_order(indptr, indices, np.ascontiguousarray(order, dtype=np.int64))
+    out_ptr, out, symmetric = _to_caller_order(indptr, indices,
+                                               np.ascontiguousarray(order, dtype=np.int64))
+    if not symmetric:
+        raise ValueError("pair list is not symmetric: a row receives more pairs than it holds")
+    return out_ptr, out

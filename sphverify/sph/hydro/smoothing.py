@@ -275,6 +275,13 @@ def adapt_smoothing(x, m, h_guess, *, eta: float = 1.2, kernel: str = "cubic",
         status[row] = 0
     used = int(gptr[n])
     gidx, gr2 = gidx[:used], gr2[:used]
+    same = np.flatnonzero(gr2 == 0.0)
+    if same.size:
+        a = int(np.searchsorted(gptr, same[0], side="right") - 1)
+        i, j = int(order[a]), int(order[gidx[same[0]]])
+        raise ValueError(f"coincident particles {min(i, j)} and {max(i, j)} at "
+                         f"{x[i].tolist()}: the pressure force and the kernel gradient "
+                         "are undefined there")
     h = np.empty(n)
     h[order] = hs
     rho, omega = np.empty(n), np.empty(n)
