@@ -1,12 +1,15 @@
 """Softened self-gravity: the cubic-spline softening against quadrature of the kernel, the
-direct sum against Newton outside the softening, and the tree against the direct sum."""
+direct sum against Newton outside the softening and against the pair formula, its parallel
+variant against the serial one, the softening factor's grad-h term against the potential's
+h derivative, and the tree against the direct sum."""
 
 import numpy as np
 import pytest
 from scipy import integrate
 
-from sphverify.sph.hydro import adapt_smoothing, direct_gravity, tree_gravity
-from sphverify.sph.hydro.gravity import softened_force, softened_potential
+from sphverify.sph.hydro import SelfGravity, adapt_smoothing, direct_gravity, gravity, tree_gravity
+from sphverify.sph.hydro.gravity import (softened_force, softened_potential,
+                                         softening_correction)
 from sphverify.sph.kernels import get_kernel
 from tests.test_hydro_helpers import Polytrope, polytrope_particles
 
@@ -88,3 +91,111 @@ def test_gravity_is_thread_count_independent(polytrope_gravity):
     finally:
         numba.set_num_threads(old)
     assert np.array_equal(a1, a) and np.array_equal(at1, at)
+
+
+@pytest.fixture(scope="module")
+def small_star():
+    p = polytrope_particles(500, Polytrope(1.5))
+    sol = adapt_smoothing(p.x, p.m, p.h)
+    return p, sol
+
+
+@pytest.mark.parametrize("softening", [1.0, 0.5])
+def test_direct_sum_is_the_pair_formula(small_star, softening):
+    # the sum's Newtonian shortcut beyond the pair's support (one division) and its kernel
+    # branch inside it against the pair formula phi, phi' summed by numpy: the same terms,
+    # so round-off only (a few ulp of the largest term per sum: 1e-13)
+    p, sol = small_star
+    eps = softening * sol.h
+    d = p.x[:, None, :] - p.x[None, :, :]
+    r = np.linalg.norm(d, axis=2)
+    np.fill_diagonal(r, 1.0)
+    e = np.maximum(eps[:, None], eps[None, :])
+    force = p.m[None, :] * softened_force(r, e) / r
+    pot = p.m[None, :] * softened_potential(r, e)
+    np.fill_diagonal(force, 0.0)
+    np.fill_diagonal(pot, 0.0)
+    a, phi = gravity(p.x, p.m, sol.h, method="direct", softening=softening)
+    expected = -np.einsum("ij,ijk->ik", force, d)
+    assert np.abs(a - expected).max() < 1e-13 * np.abs(expected).max()
+    assert np.abs(phi - pot.sum(axis=1)).max() < 1e-13 * np.abs(phi).max()
+    assert (e < r / 2).mean() > 0.5  # both branches are exercised, most pairs Newtonian
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_parallel_direct_sum_is_the_serial_one_bit_for_bit(small_star, threads):
+    # each target sums its sources in the same order in both variants, so the threads share
+    # out whole targets and no floating-point sum is reordered: equal to the last bit
+    import numba
+
+    if threads > numba.config.NUMBA_NUM_THREADS:
+        pytest.skip(f"numba has {numba.config.NUMBA_NUM_THREADS} thread(s) here")
+    p, sol = small_star
+    serial = direct_gravity(p.x, p.m, sol.h, parallel=False)
+    old = numba.get_num_threads()
+    numba.set_num_threads(threads)
+    try:
+        par = direct_gravity(p.x, p.m, sol.h, parallel=True)
+        auto = direct_gravity(p.x, p.m, sol.h)
+    finally:
+        numba.set_num_threads(old)
+    for got in (par, auto):
+        assert np.array_equal(got[0], serial[0]) and np.array_equal(got[1], serial[1])
+
+
+@pytest.mark.parametrize("softening", [1.0, 0.5, 0.25])
+def test_softening_term_is_the_potentials_h_derivative(small_star, softening):
+    # zeta_k = G dh_k/drho_k sum_j m_j dphi(r_kj, f max(h_k, h_j))/dh_k (half at ties), and
+    # only Phi_k's pairs hold h_k, so zeta_k = -h_k/(3 rho_k) dPhi_k/dh_k: the rederived
+    # d phi(r, f h)/dh = -(phi + r phi')/h, whose f cancels (a missing or extra f would be off
+    # by 1/f). Central difference of Phi_k, step 1e-6 h_k (no h_j within it): truncation
+    # ~1e-12 relative, round-off ~1e-16 |Phi_k| / 1e-6, an absolute ~1e-10 of the largest
+    # zeta (5e-12 measured on a zeta 1e-4 of the largest). Bound 1e-6 of the largest zeta,
+    # 1e-6 of each relative where it is above 1e-3 of the largest
+    p, sol = small_star
+    G = 1.0
+    zeta = softening_correction(p.x, p.m, sol.h, sol.rho, sol.indptr, sol.indices, G,
+                                softening=softening)
+    # particles with a source inside their softening (at f = 0.25 a quarter of them: the
+    # support 0.5 h is within the mean spacing h/1.2), spread over the star
+    candidates = np.flatnonzero(zeta)
+    checked = 0
+    for k in candidates[np.linspace(0, len(candidates) - 1, 5).astype(int)]:
+        step = 1e-6 * sol.h[k]
+        if np.any(np.abs(np.delete(sol.h, k) - sol.h[k]) < 2 * step):
+            continue
+        potentials = []
+        for sign in (1.0, -1.0):
+            h = sol.h.copy()
+            h[k] += sign * step
+            potentials.append(direct_gravity(p.x, p.m, softening * h, G)[1][k])
+        derivative = (potentials[0] - potentials[1]) / (2 * step)
+        expected = -sol.h[k] / (3 * sol.rho[k]) * derivative
+        assert abs(zeta[k] - expected) < 1e-6 * max(abs(expected), 1e-3 * np.abs(zeta).max())
+        checked += 1
+    assert checked >= 3
+
+
+@pytest.mark.parametrize("bad", [0.0, -0.5, 1.5, float("nan"), float("inf"), "half", True])
+def test_softening_factor_refused_by_name(bad):
+    # f > 1 as well: the grad-h term sums over the smoothing's pairs, r < 2 max(h_i, h_j)
+    with pytest.raises(ValueError, match="softening"):
+        SelfGravity(softening=bad)
+    with pytest.raises(ValueError, match="softening"):
+        gravity(np.eye(3), np.ones(3), np.ones(3), method="direct", softening=bad)
+
+
+@pytest.mark.slow
+def test_tree_takes_the_softening_factor(polytrope_gravity):
+    # pytreegrav's per-particle softening 2 f h: the tree with f = 0.5 against the direct sum
+    # with f = 0.5, to the same multipole bounds as at f = 1 (above); the direct sums with
+    # f = 1 and 0.5 differ by more than those bounds, so the test tells the two apart
+    p, h, (a1, _) = polytrope_gravity
+    a, phi = gravity(p.x, p.m, h, method="direct", softening=0.5)
+    at, pt = gravity(p.x, p.m, h, method="tree", softening=0.5)
+    scale = np.sqrt(np.mean(np.sum(a * a, axis=1)))
+    err = np.linalg.norm(at - a, axis=1) / scale
+    assert np.sqrt(np.mean(err**2)) < 2e-3
+    assert err.max() < 1e-2
+    assert np.abs(pt - phi).max() < 1e-3 * np.abs(phi).max()
+    assert np.linalg.norm(a1 - a, axis=1).max() / scale > 1e-2

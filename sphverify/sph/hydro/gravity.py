@@ -19,15 +19,33 @@ the pair potential is :math:`G m_i m_j \\phi(r_{ij}, h_{ij})` with (Price & Mona
     1/q^2, & q \\ge 2\\end{cases}
 
 (:math:`\\phi'` is the kernel's enclosed mass over :math:`r^2`, checked by quadrature in the
-tests). The pair's softening is :math:`h_{ij} = \\max(h_i, h_j)`, the convention of pytreegrav
-(Grudić & Gurvich 2021, whose softening radius is the kernel support, 2h here), so that the
-direct sum checks the tree's multipole approximation and nothing else. The direct sum is O(N^2)
-and serial; the tree (pytreegrav's Barnes–Hut, monopole, ``theta`` its opening angle) is the
-O(N log N) path.
+tests). The softening length is :math:`\\epsilon_i = f h_i`, a fixed ``softening`` factor
+:math:`0 < f \\le 1` times the smoothing length (f = 1 the default: the gas's own kernel; a
+shorter softening cuts the softening's share of the relaxed star's central deficit,
+docs/hydro.md). The pair's softening is :math:`\\epsilon_{ij} = \\max(\\epsilon_i, \\epsilon_j)`,
+the convention of pytreegrav (Grudić & Gurvich 2021, whose softening radius is the kernel
+support, :math:`2\\epsilon` here), so that the direct sum checks the tree's multipole
+approximation and nothing else. The direct sum is O(N^2); each target sums its sources in
+index order, serially or with the targets spread over numba's threads (``parallel``), the
+same floating-point operations in the same order either way, so the result does not depend
+on the thread count. The tree (pytreegrav's Barnes–Hut, monopole, ``theta`` its opening
+angle, walked serially) is the O(N log N) path.
 
 Since h follows the density, the pair potential changes through h as well as r; the
 softening's grad-h term (:func:`softening_correction`) puts that change into the force, so that
-total energy is conserved to the integrator's error (docs/hydro.md).
+total energy is conserved to the integrator's error (docs/hydro.md). With
+:math:`\\epsilon_i = f h_i` the potential's h derivative is
+
+.. math::
+
+    \\frac{\\partial\\phi(r, f h)}{\\partial h} = f\\,\\frac{\\partial\\phi}{\\partial\\epsilon}
+    \\Big|_{\\epsilon = f h} = -\\frac{\\phi(r, f h) + r\\,\\phi'(r, f h)}{h},
+
+(:math:`\\partial\\phi/\\partial\\epsilon = -(\\phi + r\\phi')/\\epsilon`, since
+:math:`\\epsilon\\,\\phi(r, \\epsilon)` is a function of :math:`r/\\epsilon` only): the factor f
+of the chain rule cancels the f of :math:`\\epsilon`, and f enters only through the kernel's
+argument and its support :math:`r < 2 f h_i`, inside the smoothing's pair list
+(:math:`r < 2\\max(h_i, h_j)`) for every :math:`f \\le 1`; that is why f > 1 is refused.
 
 The potential energy is :math:`\\Omega = \\tfrac12\\sum_i m_i\\Phi_i`, the self pair excluded.
 """
@@ -38,8 +56,7 @@ import numba
 import numpy as np
 
 __all__ = ["softened_potential", "softened_force", "softening_correction", "direct_gravity",
-           "tree_gravity",
-           "gravity", "GRAVITY_METHODS"]
+           "tree_gravity", "gravity", "check_softening", "GRAVITY_METHODS"]
 
 GRAVITY_METHODS = ("tree", "direct")
 
@@ -66,44 +83,70 @@ def _dphi(r, h):
     return 1.0 / (r * r)
 
 
+def check_softening(softening) -> float:
+    """The softening factor f as a float, or a ValueError naming it: 0 < f <= 1 and finite
+    (f > 1 would reach beyond the smoothing's pair list, over which the grad-h term sums)."""
+    try:
+        if isinstance(softening, bool):
+            raise TypeError
+        f = float(softening)
+    except (TypeError, ValueError):
+        raise ValueError(f"softening factor must be a number in (0, 1], got {softening!r}") \
+            from None
+    if not (np.isfinite(f) and 0.0 < f <= 1.0):
+        raise ValueError(f"softening factor must be finite and in (0, 1] (the softening length "
+                         f"is softening * h; the grad-h term's pairs reach 2h), got "
+                         f"{softening!r}")
+    return f
+
+
 @numba.njit(cache=True)
-def _zeta(x, m, h, rho, indptr, indices, G):
+def _zeta(x, m, h, eps, rho, indptr, indices, G):
     n = x.shape[0]
     zeta = np.zeros(n)
     for i in range(n):
         acc = 0.0
         for p in range(indptr[i], indptr[i + 1]):
             j = indices[p]
-            if h[j] > h[i]:
+            if eps[j] > eps[i]:
                 continue
             r2 = 0.0
             for a in range(3):
                 d = x[i, a] - x[j, a]
                 r2 += d * d
             r = np.sqrt(r2)
-            if r >= 2.0 * h[i]:
+            if r >= 2.0 * eps[i]:
                 continue
-            dphi_dh = -(_phi(r, h[i]) + r * _dphi(r, h[i])) / h[i]
-            acc += (0.5 if h[j] == h[i] else 1.0) * m[j] * dphi_dh
+            dphi_dh = -(_phi(r, eps[i]) + r * _dphi(r, eps[i])) / h[i]
+            acc += (0.5 if eps[j] == eps[i] else 1.0) * m[j] * dphi_dh
         zeta[i] = G * (-h[i] / (3.0 * rho[i])) * acc
     return zeta
 
 
-def softening_correction(x, m, h, rho, indptr, indices, G: float = 1.0) -> np.ndarray:
+def softening_correction(x, m, h, rho, indptr, indices, G: float = 1.0,
+                         softening: float = 1.0) -> np.ndarray:
     r""":math:`G\zeta_i`, the softening's grad-h term (Price & Monaghan 2007, eqs. 25-27,
-    for the pair softening :math:`\max(h_i, h_j)`):
+    for the pair softening :math:`\max(\epsilon_i, \epsilon_j)`, :math:`\epsilon = f h`,
+    ``softening`` f):
 
     .. math::
 
-        \zeta_i = \frac{\partial h_i}{\partial\rho_i}\sum_{j:\,h_j \le h_i} m_j
-        \frac{\partial\phi(r_{ij}, h_i)}{\partial h_i}, \qquad
-        \frac{\partial\phi}{\partial h} = -\frac{\phi + r\phi'}{h}
+        \zeta_i = \frac{\partial h_i}{\partial\rho_i}\sum_{j:\,\epsilon_j \le \epsilon_i}
+        m_j \frac{\partial\phi(r_{ij}, f h_i)}{\partial h_i}, \qquad
+        \frac{\partial\phi(r, f h)}{\partial h} = -\frac{\phi(r, fh) + r\phi'(r, fh)}{h}
 
-    (ties counted half). With it the force :math:`-G\sum_j m_j[\zeta_i/\Omega_i\nabla_i
-    W_{ij}(h_i) + \zeta_j/\Omega_j\nabla_i W_{ij}(h_j)]` makes the softened potential
-    energy's change through h an exact part of the energy balance.
+    (ties counted half; :math:`\partial h_i/\partial\rho_i = -h_i/(3\rho_i)`; the sum runs over
+    the smoothing's pairs ``indptr``, ``indices``, :math:`r_{ij} < 2\max(h_i, h_j)`, which hold
+    the softening's support :math:`2 f h_i` for f <= 1). With it the force
+    :math:`-G\sum_j m_j[\zeta_i/\Omega_i\nabla_i W_{ij}(h_i) + \zeta_j/\Omega_j\nabla_i
+    W_{ij}(h_j)]` makes the softened potential energy's change through h an exact part of
+    the energy balance: :math:`\partial\Omega/\partial h_i = m_i\zeta_i/(\partial h_i/\partial
+    \rho_i)` (tested by finite differences).
     """
-    return _zeta(np.ascontiguousarray(x, dtype=float), m, h, rho, indptr, indices, float(G))
+    f = check_softening(softening)
+    h = np.ascontiguousarray(h, dtype=float)
+    return _zeta(np.ascontiguousarray(x, dtype=float), m, h, f * h, rho, indptr, indices,
+                 float(G))
 
 
 @numba.njit(cache=True)
@@ -127,44 +170,86 @@ def softened_force(r, h) -> np.ndarray:
 
 
 @numba.njit(cache=True)
-def _direct(x, m, h, G):
+def _target(i, x, m, eps):
+    """Acceleration (over -G) and potential (over G) at particle i: its sources in index
+    order. Beyond the pair's support (r >= 2 eps_ij, most pairs) the pair is Newtonian, with
+    one square root and one division; inside it, the kernel's polynomials."""
     n = x.shape[0]
-    acc = np.zeros((n, 3))
-    pot = np.zeros(n)
+    a0 = 0.0
+    a1 = 0.0
+    a2 = 0.0
+    phi = 0.0
+    for j in range(n):
+        if j == i:
+            continue
+        d0 = x[i, 0] - x[j, 0]
+        d1 = x[i, 1] - x[j, 1]
+        d2 = x[i, 2] - x[j, 2]
+        r2 = d0 * d0 + d1 * d1 + d2 * d2
+        e = max(eps[i], eps[j])
+        if r2 >= 4.0 * e * e:
+            inv = 1.0 / np.sqrt(r2)
+            f = m[j] * inv * inv * inv
+            phi -= m[j] * inv
+        else:
+            r = np.sqrt(r2)
+            f = m[j] * _dphi(r, e) / r
+            phi += m[j] * _phi(r, e)
+        a0 += f * d0
+        a1 += f * d1
+        a2 += f * d2
+    return a0, a1, a2, phi
+
+
+@numba.njit(cache=True)
+def _direct_serial(x, m, eps, G):
+    n = x.shape[0]
+    acc = np.empty((n, 3))
+    pot = np.empty(n)
     for i in range(n):
-        a0 = 0.0
-        a1 = 0.0
-        a2 = 0.0
-        phi = 0.0
-        for j in range(n):
-            if j == i:
-                continue
-            d0 = x[i, 0] - x[j, 0]
-            d1 = x[i, 1] - x[j, 1]
-            d2 = x[i, 2] - x[j, 2]
-            r = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-            hij = max(h[i], h[j])
-            f = m[j] * _dphi(r, hij) / r
-            a0 -= f * d0
-            a1 -= f * d1
-            a2 -= f * d2
-            phi += m[j] * _phi(r, hij)
-        acc[i, 0] = G * a0
-        acc[i, 1] = G * a1
-        acc[i, 2] = G * a2
+        a0, a1, a2, phi = _target(i, x, m, eps)
+        acc[i, 0] = -G * a0
+        acc[i, 1] = -G * a1
+        acc[i, 2] = -G * a2
         pot[i] = G * phi
     return acc, pot
 
 
-def direct_gravity(x, m, h, G: float = 1.0):
-    """Accelerations (N, 3) and potentials (N,) by direct summation over all pairs."""
+@numba.njit(cache=True, parallel=True)
+def _direct_parallel(x, m, eps, G):
+    # the targets are independent and each sums in _target's fixed order: the same
+    # operations as _direct_serial whatever thread takes a target (no reduction across them)
+    n = x.shape[0]
+    acc = np.empty((n, 3))
+    pot = np.empty(n)
+    for i in numba.prange(n):
+        a0, a1, a2, phi = _target(i, x, m, eps)
+        acc[i, 0] = -G * a0
+        acc[i, 1] = -G * a1
+        acc[i, 2] = -G * a2
+        pot[i] = G * phi
+    return acc, pot
+
+
+def direct_gravity(x, m, h, G: float = 1.0, parallel: bool | None = None):
+    """Accelerations (N, 3) and potentials (N,) by direct summation over all pairs, ``h`` the
+    softening lengths (pair softening max(h_i, h_j)).
+
+    ``parallel``: spread the targets over numba's threads (``None``: when numba has more than
+    one, ``numba.get_num_threads() > 1``); each target's sum is the serial one, operation for
+    operation, so the result is bit-identical with any thread count (tested).
+    """
     x = np.ascontiguousarray(x, dtype=float)
-    return _direct(x, np.ascontiguousarray(m, dtype=float), np.ascontiguousarray(h, dtype=float),
-                   float(G))
+    m = np.ascontiguousarray(m, dtype=float)
+    h = np.ascontiguousarray(h, dtype=float)
+    if parallel is None:
+        parallel = numba.get_num_threads() > 1
+    return (_direct_parallel if parallel else _direct_serial)(x, m, h, float(G))
 
 
 def tree_gravity(x, m, h, G: float = 1.0, theta: float = 0.5):
-    """Accelerations and potentials by pytreegrav's Barnes–Hut tree (softening radius 2h)."""
+    """Accelerations and potentials by pytreegrav's Barnes–Hut tree (softening radius 2h,
+    ``h`` the softening lengths)."""
     import pytreegrav
 
     x = np.ascontiguousarray(x, dtype=float)
@@ -179,10 +264,14 @@ def tree_gravity(x, m, h, G: float = 1.0, theta: float = 0.5):
     return acc, pot  # pytreegrav leaves the self pair out, as the direct sum does
 
 
-def gravity(x, m, h, *, G: float = 1.0, method: str = "tree", theta: float = 0.5):
-    """Softened self-gravity: ``(acceleration, potential)`` by ``method`` 'tree' or 'direct'."""
+def gravity(x, m, h, *, G: float = 1.0, method: str = "tree", theta: float = 0.5,
+            softening: float = 1.0, parallel: bool | None = None):
+    """Softened self-gravity: ``(acceleration, potential)`` by ``method`` 'tree' or 'direct',
+    with the softening lengths ``softening`` times the smoothing lengths ``h``; ``parallel``
+    the direct sum's (:func:`direct_gravity`; the tree is walked serially)."""
+    eps = check_softening(softening) * np.asarray(h, dtype=float)
     if method == "direct":
-        return direct_gravity(x, m, h, G)
+        return direct_gravity(x, m, eps, G, parallel)
     if method == "tree":
-        return tree_gravity(x, m, h, G, theta)
+        return tree_gravity(x, m, eps, G, theta)
     raise ValueError(f"unknown gravity method {method!r}; known methods: {GRAVITY_METHODS}")

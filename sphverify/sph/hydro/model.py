@@ -3,7 +3,8 @@
 A :class:`Physics` names the terms a scene pays for; a term left ``None`` is not computed:
 
 - ``viscosity``: Monaghan's artificial viscosity (:class:`Viscosity`), in the pressure loop;
-- ``gravity``: softened self-gravity (:class:`SelfGravity`, tree or direct);
+- ``gravity``: softened self-gravity (:class:`SelfGravity`, tree or direct, softening
+  length f h);
 - ``damping``: the relaxation term :math:`-\\mathbf v/t_\\mathrm{damp}` (applied by the
   integrator as the exact factor :math:`e^{-\\Delta t/t_\\mathrm{damp}}`);
 - ``conductivity``: a callable ``k(T, rho)``, conduction by Brookshaw's operator
@@ -36,7 +37,8 @@ import numpy as np
 
 from sphverify.sph.conduction import conduction_rate
 from sphverify.sph.hydro.forces import hydro_forces
-from sphverify.sph.hydro.gravity import GRAVITY_METHODS, gravity, softening_correction
+from sphverify.sph.hydro.gravity import (GRAVITY_METHODS, check_softening, gravity,
+                                         softening_correction)
 from sphverify.sph.hydro.smoothing import adapt_smoothing
 from sphverify.sph.validate import as_particle_field, as_positions
 
@@ -68,17 +70,30 @@ class Viscosity:
 
 @dataclass(frozen=True)
 class SelfGravity:
-    """Softened self-gravity; ``theta`` the tree's opening angle (docs/hydro.md: measured)."""
+    """Softened self-gravity; ``theta`` the tree's opening angle (docs/hydro.md: measured).
+
+    ``softening`` f: the softening length is f h (0 < f <= 1; 1, the gas's own kernel, by
+    default), in the sum, the tree and the softening's grad-h term alike
+    (:mod:`sphverify.sph.hydro.gravity`). ``parallel``: the direct sum's targets spread over
+    numba's threads (``None``: when numba has more than one); the result is the same bits
+    with any thread count, so this is a cost choice only.
+    """
 
     G: float = 1.0
     method: str = "tree"
     theta: float = 0.5
+    softening: float = 1.0
+    parallel: bool | None = None
 
     def __post_init__(self):
         if self.method not in GRAVITY_METHODS:
             raise ValueError(f"unknown gravity method {self.method!r}; known: {GRAVITY_METHODS}")
         if not self.G > 0:
             raise ValueError(f"gravitational constant G must be positive, got {self.G!r}")
+        object.__setattr__(self, "softening", check_softening(self.softening))
+        if self.parallel not in (None, True, False):
+            raise ValueError(f"gravity's parallel must be None, True or False, got "
+                             f"{self.parallel!r}")
 
 
 @dataclass(frozen=True)
@@ -161,7 +176,7 @@ def evaluate(p: Particles, physics: Physics) -> Rates:
     with phase("forces"):
         if physics.gravity is not None:
             zeta = softening_correction(p.x, p.m, sol.h, rho, sol.indptr, sol.indices,
-                                        physics.gravity.G)
+                                        physics.gravity.G, physics.gravity.softening)
         a, dudt, mu_max = hydro_forces(p.x, p.v, p.m, sol.h, rho, sol.omega, P, c,
                                        sol.indptr, sol.indices, alpha=visc.alpha,
                                        beta=visc.beta, kernel=physics.kernel, zeta=zeta)
@@ -169,7 +184,8 @@ def evaluate(p: Particles, physics: Physics) -> Rates:
     if physics.gravity is not None:
         g = physics.gravity
         with phase("gravity"):
-            ag, potential = gravity(p.x, p.m, sol.h, G=g.G, method=g.method, theta=g.theta)
+            ag, potential = gravity(p.x, p.m, sol.h, G=g.G, method=g.method, theta=g.theta,
+                                    softening=g.softening, parallel=g.parallel)
         a = a + ag
     diffusivity = None
     if (physics.conductivity is not None or physics.generation is not None
