@@ -25,14 +25,15 @@ def march(p, physics, t_end):
     return e0, energies(p, rates, physics)
 
 
-@pytest.fixture(scope="module")
-def undamped():
+@pytest.fixture(scope="module", params=[1.0, 0.5], ids=["softening h", "softening h/2"])
+def undamped(request):
     p = polytrope_particles(500, POLY)
     rng = np.random.default_rng(7)
     p.v = 0.05 * rng.standard_normal(p.x.shape)  # stir it: 0.05 of the escape speed ~ 1.4
     P0 = np.sum(p.m[:, None] * p.v, axis=0)
     L0 = np.sum(p.m[:, None] * np.cross(p.x, p.v), axis=0)
-    e0, e1 = march(p, Physics(gravity=DIRECT), 1.0)
+    gravity = SelfGravity(method="direct", softening=request.param)
+    e0, e1 = march(p, Physics(gravity=gravity), 1.0)
     return p, P0, L0, e0, e1
 
 
@@ -41,7 +42,8 @@ def test_energy_drift_per_dynamical_time(undamped):
     # grad-h forces (pressure and the softening's zeta term) conserve E in continuous time,
     # so what is left is the leapfrog's O(dt^2) error: measured -8.1e-5 of |E| at the default
     # steps, -2.2e-5 at half of them (order 1.9). Without the zeta term it was 7.8e-3, the
-    # same at half the step. Bound: 3e-4
+    # same at half the step. With the softening length h/2 (its zeta term rederived for f h):
+    # -6.8e-5, and -1.8e-5 at half the steps (order 1.9). Bound: 3e-4 for both
     p, _, _, e0, e1 = undamped
     assert abs(e1["E"] - e0["E"]) < 3e-4 * abs(e0["E"])
 
