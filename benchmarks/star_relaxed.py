@@ -13,13 +13,12 @@ per 0.05 R bin; over r < 0.15 R the mean of ln(T/T_ode) and ln(rho/rho_ode) and 
 particles' enclosed mass against the ODE's m(r) (the structure, apart from the density
 estimator).
 
-``--softening S`` relaxes with the gravity's softening length S h instead of h (the softened
-gravity and its grad-h term both called with S h, replaced in this script only; the library
-has no such option): the measurement of the softening's share of the deficit.
+``--softening S`` is the SPH option ``softening`` (the gravity's softening length S h instead
+of h, in the sum, the tree and the softening's grad-h term), the same as ``"softening": S``
+in the JSON: the measurement of the softening's share of the deficit.
 ``--json PATH`` writes the run's record (the report's stored form).
 """
 
-import importlib
 import json
 import sys
 import time
@@ -32,23 +31,14 @@ from sphverify.scene import make_scene
 from sphverify.sweep import record_of
 
 
-def soften(factor: float):
-    """Relax with the softening length ``factor`` h (module doc)."""
-    model = importlib.import_module("sphverify.sph.hydro.model")
-    gravity = importlib.import_module("sphverify.sph.hydro.gravity")
-    model.gravity = lambda x, m, h, **kw: gravity.gravity(x, m, factor * h, **kw)
-    model.softening_correction = lambda x, m, h, rho, indptr, indices, G: \
-        gravity.softening_correction(x, m, factor * h, rho, indptr, indices, G)
-
-
 def main(argv):
     n = int(argv[0])
     options = {"thermal": "explicit", "balance_tolerance": 0.99}
     if len(argv) > 1 and argv[1].startswith("{"):
         options.update(json.loads(argv[1]))
-    factor = float(argv[argv.index("--softening") + 1]) if "--softening" in argv else 1.0
-    if factor != 1.0:
-        soften(factor)
+    if "--softening" in argv:
+        options["softening"] = float(argv[argv.index("--softening") + 1])
+    factor = options.get("softening", 1.0)
     scene = make_scene("sph-star")
     ref = scene.exact
     R = ref.radius

@@ -372,3 +372,11 @@ def test_profile_errors_depart_at_the_first_bin_beyond_five_percent():
     keep = (r < 0.3 * R) | (r >= 0.35 * R)
     errors = profile_errors(_profile(ref, r[keep], T_factor[keep], 1.04), ref)
     assert errors["depart_radius"] == pytest.approx({"T": 0.3 * R, "rho": 0.3 * R})
+
+
+@pytest.mark.parametrize("value", [0.0, -0.5, 1.5, float("nan"), float("inf")])
+def test_softening_option_out_of_range_is_refused(value):
+    # the softening length is softening * h: none at 0 or below, none at nan or inf; above 1
+    # the softening's support 2 f h leaves the pair list (r < 2 max h) its grad-h term sums on
+    with pytest.raises(ValueError, match=rf"softening.*{value!r}"):
+        solve(make_scene("sph-star"), "sph", 500, {"softening": value})

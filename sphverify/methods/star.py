@@ -88,6 +88,8 @@ STAR_OPTIONS = {
     "max_steps": 20_000,          # budget: steps
     "q_floor": 0.1,               # surface function floor (interior noise of a glass)
     "gravity": "auto",            # auto (direct up to 5000 particles, else tree) | direct | tree
+    "softening": 1.0,             # gravity's softening length over h, in (0, 1] (docs/hydro.md:
+                                  # the softening's share of the centre's deficit)
     "kernel": "cubic",
     "eta": 1.2,                   # h = eta (m/rho)^(1/3): 1.2 is ~58 neighbours in the
                                   # support (docs/hydro.md: the centre's deficit against eta)
@@ -119,6 +121,11 @@ def check_star_options(options: dict) -> dict:
                          f"must lie in (0, 1], got {options['mass_knee']!r}")
     if "q_floor" in options and not 0 <= options["q_floor"] < 1:
         raise ValueError(f"sph option 'q_floor' must lie in [0, 1), got {options['q_floor']!r}")
+    if "softening" in options and not (np.isfinite(options["softening"])
+                                       and 0 < options["softening"] <= 1):
+        raise ValueError(f"sph option 'softening' (the softening length over h; the grad-h "
+                         f"term's pairs reach 2h) must be finite and lie in (0, 1], got "
+                         f"{options['softening']!r}")
     return options
 
 
@@ -370,7 +377,8 @@ def solve_star(scene: Scene, n: int, o) -> Solution:
     if method == "auto":
         method = "direct" if len(x) <= DIRECT_MAX else "tree"
     physics = Physics(gamma=5.0 / 3.0, c_v=c_v, viscosity=Viscosity(),
-                      gravity=SelfGravity(G=p["G"], method=method), damping=o["t_damp"],
+                      gravity=SelfGravity(G=p["G"], method=method, softening=o["softening"]),
+                      damping=o["t_damp"],
                       conductivity=lambda T, rho: f * laws.conductivity(hot(T), rho),
                       generation=lambda rho, T: f * laws.generation(rho, hot(T)),
                       cooling=lambda *state: f * laws.cooling(*state), kernel=o["kernel"],
