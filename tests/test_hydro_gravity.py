@@ -78,7 +78,8 @@ def test_tree_agrees_with_direct_sum(polytrope_gravity):
 
 @pytest.mark.slow
 def test_gravity_is_thread_count_independent(polytrope_gravity):
-    # serial walks (parallel=False) and a serial direct sum: the numbers cannot depend on threads
+    # serial tree walks (parallel=False), and a direct sum whose threads share whole targets
+    # (parallel with more than one thread, the fixture's; serial with one): the same bits
     import numba
 
     p, h, (a, _) = polytrope_gravity
@@ -188,8 +189,9 @@ def test_softening_factor_refused_by_name(bad):
 @pytest.mark.slow
 def test_tree_takes_the_softening_factor(polytrope_gravity):
     # pytreegrav's per-particle softening 2 f h: the tree with f = 0.5 against the direct sum
-    # with f = 0.5, to the same multipole bounds as at f = 1 (above); the direct sums with
-    # f = 1 and 0.5 differ by more than those bounds, so the test tells the two apart
+    # with f = 0.5, to the same multipole bounds as at f = 1 (above; measured rms 1.4e-3, max
+    # 5.3e-3, potential 7.7e-4 at N = 2140); the direct sums with f = 1 and 0.5 differ by up
+    # to 0.15 of the rms acceleration, so a tree left at f = 1 would fail
     p, h, (a1, _) = polytrope_gravity
     a, phi = gravity(p.x, p.m, h, method="direct", softening=0.5)
     at, pt = gravity(p.x, p.m, h, method="tree", softening=0.5)
