@@ -380,3 +380,20 @@ def test_softening_option_out_of_range_is_refused(value):
     # the softening's support 2 f h leaves the pair list (r < 2 max h) its grad-h term sums on
     with pytest.raises(ValueError, match=rf"softening.*{value!r}"):
         solve(make_scene("sph-star"), "sph", 500, {"softening": value})
+
+
+def test_softening_option_reaches_the_gravity(monkeypatch):
+    # the option is the softening factor of the relaxation's SelfGravity (sum, tree and
+    # grad-h term alike, tests/test_hydro_gravity.py); one placement of 500 particles (~5 s)
+    from sphverify.methods import star as star_method
+
+    seen = []
+
+    def capture(particles, physics, *args):
+        seen.append(physics.gravity)
+        raise StarNotRelaxed("captured", {})
+
+    monkeypatch.setattr(star_method, "_relax_star", capture)
+    with pytest.raises(StarNotRelaxed, match="captured"):
+        solve(make_scene("sph-star"), "sph", 500, {"softening": 0.5})
+    assert seen[0].softening == 0.5
