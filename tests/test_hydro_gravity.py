@@ -201,3 +201,8 @@ def test_tree_takes_the_softening_factor(polytrope_gravity):
     assert err.max() < 1e-2
     assert np.abs(pt - phi).max() < 1e-3 * np.abs(phi).max()
     assert np.linalg.norm(a1 - a, axis=1).max() / scale > 1e-2
+
+
+def test_parallel_choice_refused_by_name():
+    with pytest.raises(ValueError, match="parallel.*'yes'"):
+        SelfGravity(parallel="yes")
