@@ -25,6 +25,7 @@ from pathlib import Path
 
 from sphverify.store import DEFAULT_STORE, _jsonable
 from sphverify.cluster import WorkerLost
+from sphverify.pools import sigterm_exits
 
 __all__ = ["main"]
 
@@ -271,9 +272,13 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
-        return args.func(args)
+        with sigterm_exits():  # a sweep or report stopped by SIGTERM stops its workers too
+            return args.func(args)
     except (ValueError, FloatingPointError, OSError, WorkerLost) as err:
         return _fail(str(err))
+    except KeyboardInterrupt:
+        print("sphverify: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -43,6 +43,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from sphverify.pools import stop_pool
 from sphverify.report.case_section import CaseResult, finish_case, start_case
 from sphverify.report.case_section import CONFIRMED, FAIL, OBSERVED, PASS, REFUTED
 from sphverify.report.cases import GROUPS, ReportCase, group_of, report_cases
@@ -304,8 +305,9 @@ def write_report(out: Path, *, quick: bool = False, store: ResultStore | None = 
             raise ValueError(f"no report case is solved by the methods {list(methods)}")
         sections_beside, sphere_study, star_study = (), False, False
     own_pool = executor is None and workers > 1
+    pool = _pool(workers) if own_pool else None
     if own_pool:
-        executor = _pool(workers)
+        executor = pool
     shared = _Shared(executor, progress) if executor is not None else None
     executor = shared
     try:
@@ -358,11 +360,16 @@ def write_report(out: Path, *, quick: bool = False, store: ResultStore | None = 
                     figure.result()
             except Exception as err:
                 broken.append(f"{result.case.title}: figures: {type(err).__name__}: {err}")
+    except BaseException:  # interrupted or failed: no worker may go on computing
+        if pool is not None:
+            stop_pool(pool)
+            pool = None
+        raise
     finally:
         if shared is not None:
             shared.close()
-        if own_pool:
-            executor.shutdown()
+        if pool is not None:
+            pool.shutdown()
     findings = "" if methods else bar_findings(results)  # the paper's claims are on SPH
     body = _summary(results)
     if broken:
