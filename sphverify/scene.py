@@ -91,6 +91,9 @@ class Scene:
         scene has no ``L`` or ``R`` parameter.
     reference_resolution : resolution of the reference run (four times the sweep's finest
         when None).
+    inner_radius : when set, errors are also measured over the points with
+        ``|x| < inner_radius`` alone (norms ``l1_inner``, ``l2_inner``, ``linf_inner``), so a
+        band can judge the region a method claims to model (the SPH star's inner half).
     """
 
     name: str
@@ -111,6 +114,7 @@ class Scene:
     quick_params: Mapping[str, Any] = _field(default_factory=dict)
     extent: float | None = None
     reference_resolution: int | None = None
+    inner_radius: float | None = None
 
     @property
     def steady(self) -> bool:

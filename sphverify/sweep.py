@@ -55,7 +55,8 @@ def reference_for(scene: Scene, quick: bool = False) -> Solution | None:
 
 def record_of(solution: Solution, scene: Scene, reference: Solution | None = None) -> dict:
     """The stored, printed form of a run."""
-    errors = errors_against(solution, exact=scene.exact, reference=reference, field=scene.field)
+    errors = errors_against(solution, exact=scene.exact, reference=reference, field=scene.field,
+                            inner=scene.inner_radius)
     luminosity = None
     if solution.luminosity is not None:
         t, L = solution.luminosity

@@ -330,3 +330,30 @@ def test_bad_bins_are_refused(radius, width):
 def test_no_particle_in_the_inner_half_is_an_error_not_nan():
     with pytest.raises(ValueError, match="no particle inside half the radius 1.0"):
         star.inner_l2([0.7, 0.8], [1.0, 1.0], [1.0, 1.0], [1.0, 1.0], 1.0)
+
+
+def test_the_scenes_band_judges_t_inside_half_the_radius():
+    """The record's l2_inner is T's relative L2 error over the particles inside R/2 alone:
+    a star 3 % hot inside R/2 and 30 % hot beyond has l2_inner 0.03 (exact for a uniform
+    relative error), passes the 5 % band, and fails it at 6 % inside."""
+    from sphverify.sweep import record_of
+    from sphverify.verify import check_band
+
+    scene = make_scene("sph-star")
+    band = scene.band("sph")
+    assert band.norm == "l2_inner" and scene.inner_radius == pytest.approx(0.5 * R)
+    for inside, passes in ((0.03, True), (0.06, False)):
+        sol = _stub(1000, lambda r, a=inside: _step([(0.5, a), (np.inf, 0.3)], r),
+                    lambda r: 0.0 * r)
+        errors = record_of(sol, scene)["errors"]
+        assert errors["l2_inner"] == pytest.approx(inside, rel=1e-9)
+        assert errors["l2"] > 2 * inside   # the envelope's 30 % is outside the band's norm
+        assert check_band(band, [sol.resolution], [errors[band.norm]]).passed is passes
+
+
+def test_an_inner_radius_with_no_point_inside_is_refused():
+    from sphverify.verify import errors_against
+
+    sol = _stub(100, lambda r: 0.0 * r, lambda r: 0.0 * r)
+    with pytest.raises(ValueError, match="inner radius 1e-06"):
+        errors_against(sol, exact=REFERENCE, inner=1e-6)

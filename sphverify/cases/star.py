@@ -81,20 +81,17 @@ def build_sph_star(params: Mapping[str, Any]) -> Scene:
         terms=("hydro", "gravity", "radiative-diffusion", "energy-generation",
                "radiative-boundary", "damping"),
         t_end=math.inf, exact=StarReference(params), methods=("sph",),
-        # the band is the L2 error of T over every particle (the generic norm of the sweep's
-        # errors; an inner-half norm, meta's l2_inner, is not one the band machinery offers).
-        # It holds for the report's stars (hydrostatic path, eta 1.0: 0.051 at 515 particles,
-        # 0.064 at 909) but not for the balanced star (0.56, eta 1.2) nor at 3053 particles
-        # (0.23, eta 1.0): the unresolved envelope beyond ~0.55 R dominates it (docs/hydro.md)
-        bands={"sph": Band(order=None, max_error=0.1, norm="l2",
-                           reason="T over every particle, measured 0.05-0.07 at 500-1000 "
-                                  "equal-mass particles on the hydrostatic path (eta 1.0); "
-                                  "the envelope is unresolved (the paper: half the radius "
-                                  "modelled), so no order is claimed; the inner-half bound "
-                                  "is in tests/test_sph_star.py")},
-        # one star in the report (460 s at 1000 particles with the thermal solves, 2 shared
-        # cores; docs/hydro.md): the
-        # sweep over particle number belongs to the star's own report section, not built yet
+        # the band judges the paper's claim, the inner half of the radius, in a norm: the
+        # relative L2 error of T over the particles inside R/2. Measured on the report's
+        # hydrostatic path (eta 1.0): 3.6e-2, 3.2e-2, 3.2e-2, 1.8e-2 at 515, 909, 1450, 3053
+        # particles; the balanced star (thermal = solve) misses it (6-8 %: docs/hydro.md)
+        bands={"sph": Band(order=None, max_error=0.05, norm="l2_inner",
+                           reason="T inside R/2, the region the paper says equal masses "
+                                  "model (within 5 %); the envelope is unresolved, so no "
+                                  "order is claimed")},
+        inner_radius=0.5 * float(params["R"]),
+        # one star in the case section; the sweep over particle number is the star
+        # section's (sphverify/report/star.py)
         resolutions=(1000,), quick_resolutions=(1000,), reference=None, field="T",
         description=f"SPH radiating star, nu = {params['nu']:g}",
     )

@@ -131,6 +131,10 @@ def finish_case(started: StartedCase, fig_dir: Path, figures=None) -> CaseResult
         except ValueError:
             local = [math.nan] * len(sw.runs)
         header = ["N", "L1", "L2", "Linf", "order (L2)", "wall s", "steps", "dof"]
+        # a band on a norm of its own (the star's inner half) shows it beside the three
+        extra_norm = band.norm if band and band.norm not in ("l1", "l2", "linf") else None
+        if extra_norm:
+            header.insert(4, extra_norm.replace("_", " ").capitalize())
         header += list(case.meta_columns)
         timed = any(run["meta"].get("time_error_l2") is not None for run in sw.runs)
         if timed:
@@ -140,6 +144,8 @@ def finish_case(started: StartedCase, fig_dir: Path, figures=None) -> CaseResult
             e = run["errors"]
             row = [run["n"], _fmt(e["l1"]), _fmt(e["l2"]), _fmt(e["linf"]), _fmt(p, ".2f"),
                    _fmt(run["wall_s"], ".3f"), run["steps"], run["dof"]]
+            if extra_norm:
+                row.insert(4, _fmt(e.get(extra_norm)))
             row += [_fmt(run["meta"].get(c), ".3g") for c in case.meta_columns]
             if timed:  # the run's own estimate of its time error, beside the L2 error
                 row.append(_fmt(run["meta"].get("time_error_l2"), ".1e"))

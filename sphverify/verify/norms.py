@@ -45,8 +45,10 @@ def relative_errors(values, reference, weights) -> dict[str, float]:
 
 
 def errors_against(solution: Solution, exact=None, reference: Solution | None = None,
-                   field: str = "T") -> dict[str, float]:
-    """Errors of ``solution`` on its own points against ``exact(x, t)`` or a reference run.
+                   field: str = "T", inner: float | None = None) -> dict[str, float]:
+    """Errors of ``solution`` on its own points against ``exact(x, t)`` or a reference run;
+    with ``inner``, also over the points with ``|x| < inner`` alone (keys ``l1_inner``,
+    ``l2_inner``, ``linf_inner``, each relative to the reference in that region).
 
     The reference is interpolated onto the solution's points (never the other way round), so
     the error is measured where the method puts its unknowns. The interpolant is a cubic
@@ -66,7 +68,15 @@ def errors_against(solution: Solution, exact=None, reference: Solution | None = 
             target = np.interp(solution.x, x_ref, values_ref)
     else:
         raise ValueError("need an exact solution or a reference run")
-    return relative_errors(values, target, solution.weights)
+    errors = relative_errors(values, target, solution.weights)
+    if inner is not None:
+        within = np.abs(np.asarray(solution.x, dtype=float)) < inner
+        if not within.any():
+            raise ValueError(f"no point lies within the inner radius {inner!r}")
+        region = relative_errors(np.asarray(values)[within], np.asarray(target)[within],
+                                 np.asarray(solution.weights)[within])
+        errors.update({f"{key}_inner": value for key, value in region.items()})
+    return errors
 
 
 def energy_budget_error(t, energy, luminosity) -> float:
