@@ -116,3 +116,23 @@ def test_a_report_stopped_by_sigterm_leaves_no_worker_behind(tmp_path):
     while any(_alive(pid) for pid in workers) and time.time() < deadline:
         time.sleep(0.2)
     assert not any(_alive(pid) for pid in workers), [p for p in workers if _alive(p)]
+
+
+def _worker_threads():
+    import numba
+
+    return {key: os.environ.get(key) for key in ("OPENBLAS_NUM_THREADS", "NUMBA_NUM_THREADS")}, \
+        numba.get_num_threads()
+
+
+def test_the_reports_workers_run_one_thread_each():
+    """Two workers fill the two cores: numba's parallel loops and BLAS get one thread each
+    there (results do not depend on it; the recorded cost is one thread's)."""
+    from sphverify.report.build import _pool
+
+    pool = _pool(1)
+    try:
+        env, threads = pool.submit(_worker_threads).result(timeout=120)
+    finally:
+        pool.shutdown()
+    assert env == {"OPENBLAS_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"} and threads == 1

@@ -99,10 +99,12 @@ def _finish_section(future, store: ResultStore | None) -> str:
     return markdown
 
 
-#: thread counts of the BLAS libraries in the report's worker processes: the workers already
-#: fill the cores, and a threaded dot product sums in an order that depends on the count
+#: thread counts of the BLAS libraries and numba in the report's worker processes: the
+#: workers already fill the cores (numba's parallel loops, e.g. the star's direct gravity,
+#: would put two threads on each of them), a threaded dot product sums in an order that
+#: depends on the count, and each run's recorded cost is then one thread's
 WORKER_ENVIRONMENT = {"OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
-                      "OMP_NUM_THREADS": "1"}
+                      "OMP_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"}
 
 
 def _pool(workers: int) -> ProcessPoolExecutor:
