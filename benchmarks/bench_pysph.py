@@ -226,9 +226,9 @@ def _cpu(fun) -> float:
 
 def profile(side: int, shuffle: bool) -> None:
     """Where sphverify's rebuild spends its CPU time: the phases of find_neighbours and of
-    adapt_smoothing (the cell grid; the per-particle search and Newton iteration, and within
-    it the search alone and the Newton sums alone over stored candidates; the force pairs and
-    their caller-order CSR) and the mean-support list derived from the force pairs, each the
+    adapt_smoothing (the cell grid; the per-particle search and Newton iteration, and for
+    comparison the search alone into stored candidates; the force pairs and their
+    caller-order CSR) and the mean-support list derived from the force pairs, each the
     least CPU time of three calls after a warm-up, the private phases called with the arguments adapt_smoothing
     gives them. cProfile cannot see inside cKDTree's or numba's compiled code, so the phases
     are timed directly."""
@@ -276,9 +276,6 @@ def profile(side: int, shuffle: bool) -> None:
         "  force pairs (space order)": lambda: search.force_pairs(*gathered, hs, kern.support),
         "  force pairs to caller order": lambda: search.to_caller_order(*space, order),
         "search alone, stored as CSR": lambda: search.candidates(grid, reach[order]),
-        "Newton sums alone, over that CSR": lambda: smoothing._newton(
-            ms, hs, reach[order], *cand, H_FACTOR, kern.kid, 3, sigma, kern.support,
-            smoothing.H_TOLERANCE, 50),
         "mean-support list from the force pairs": lambda: sol.neighbour_list(x),
     }
     cpu = {}

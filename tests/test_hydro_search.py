@@ -2,6 +2,7 @@
 candidates, scipy.sparse force pairs, kept here as the reference), the neighbour list derived
 from the force pairs against a fresh search, and the rates an evaluation gets from it."""
 
+import numba
 import numpy as np
 import pytest
 from scipy import sparse
@@ -11,11 +12,37 @@ from sphverify.sph.conduction import conduction_rate
 from sphverify.sph.glass import glass_ball
 from sphverify.sph.hydro import Particles, Physics, adapt_smoothing, evaluate, search, smoothing
 from sphverify.sph.hydro.smoothing import SmoothingSolution
-from sphverify.sph.kernels import get_kernel
+from sphverify.sph.kernels import get_kernel, shape_scalar
 from sphverify.sph.neighbours import find_neighbours, neighbours_from_pairs
 from sphverify.sph.surface import SurfaceTerm, detect_surface
 
 KERNEL = get_kernel("cubic")
+
+
+@numba.njit
+def newton_over_csr(m, h0, reach, indptr, indices, r2, eta, kid, dim, sigma, support, tol,
+                    max_iter):
+    """The library's per-particle Newton step (``smoothing._solve_one``) over given CSR
+    candidates, every particle at once: the reference path's iteration. Returns h, rho,
+    omega, status (0 converged, 1 out of reach, 2 no convergence) and the most iterations."""
+    n = m.shape[0]
+    h = h0.copy()
+    rho = np.empty(n)
+    omega = np.empty(n)
+    status = np.zeros(n, dtype=np.int64)
+    worst = 0
+    w0 = shape_scalar(0.0, kid, dim)
+    for i in range(n):
+        lo, hi_p = indptr[i], indptr[i + 1]
+        mj = np.empty(hi_p - lo)
+        for p in range(lo, hi_p):
+            mj[p - lo] = m[indices[p]]
+        h[i], rho[i], omega[i], status[i], its = smoothing._solve_one(
+            m[i], h[i], reach[i], mj, r2[lo:hi_p], hi_p - lo, eta, kid, dim, sigma, support,
+            tol, max_iter, w0)
+        if status[i] == 0:
+            worst = max(worst, its)
+    return h, rho, omega, status, worst
 
 
 def reference_smoothing(x, m, h_guess, eta=1.2):
@@ -34,7 +61,7 @@ def reference_smoothing(x, m, h_guess, eta=1.2):
         cand.sort_indices()
         rows = np.repeat(np.arange(n), np.diff(cand.indptr))
         r2 = np.sum((x[rows] - x[cand.indices]) ** 2, axis=1)
-        h, rho, omega, status, _ = smoothing._newton(
+        h, rho, omega, status, _ = newton_over_csr(
             m, h, reach, cand.indptr.astype(np.int64), cand.indices.astype(np.int64), r2, eta,
             KERNEL.kid, dim, KERNEL.sigma(dim), KERNEL.support, smoothing.H_TOLERANCE, 50)
         assert not (status == 2).any()

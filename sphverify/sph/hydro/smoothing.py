@@ -135,29 +135,6 @@ def _solve_one(mi, hi, reach, mj, r2, count, eta, kid, dim, sigma, support, tol,
 
 
 @numba.njit(cache=True)
-def _newton(m, h0, reach, indptr, indices, r2, eta, kid, dim, sigma, support, tol, max_iter):
-    # the iteration over given CSR candidates (the search's reference in the tests)
-    n = m.shape[0]
-    h = h0.copy()
-    rho = np.empty(n)
-    omega = np.empty(n)
-    status = np.zeros(n, dtype=np.int64)
-    worst = 0
-    w0 = shape_scalar(0.0, kid, dim)
-    for i in range(n):
-        lo, hi_p = indptr[i], indptr[i + 1]
-        mj = np.empty(hi_p - lo)
-        for p in range(lo, hi_p):
-            mj[p - lo] = m[indices[p]]
-        h[i], rho[i], omega[i], status[i], its = _solve_one(
-            m[i], h[i], reach[i], mj, r2[lo:hi_p], hi_p - lo, eta, kid, dim, sigma, support,
-            tol, max_iter, w0)
-        if status[i] == 0:
-            worst = max(worst, its)
-    return h, rho, omega, status, worst
-
-
-@numba.njit(cache=True)
 def _search_and_solve(xs, ms, h, start, lo, side, shape, eta, kid, dim, sigma, support, tol,
                       max_iter, max_searches, first, size, gptr, gidx, gr2, rho, omega, status,
                       iterations):
