@@ -274,7 +274,7 @@ def profile(side: int, shuffle: bool) -> None:
         "  cell grid (counting sort)": lambda: search.cell_grid(x, reach),
         "  search + Newton, per particle": search_and_solve,
         "  force pairs (space order)": lambda: search.force_pairs(*gathered, hs, kern.support),
-        "  force pairs to caller order": lambda: search.to_caller_order(*space, order),
+        "  force pairs to caller order": lambda: search.to_caller_order(*space[:2], order),
         "search alone, stored as CSR": lambda: search.candidates(grid, reach[order]),
         "mean-support list from the force pairs": lambda: sol.neighbour_list(x),
     }

@@ -151,6 +151,21 @@ def test_derived_neighbour_list_is_the_fresh_search(solved):
     assert nl.n_pairs == fresh.n_pairs
 
 
+def test_carried_squared_distances_are_the_recomputed_ones(solved):
+    _, x, _, sol, _ = solved
+    xs = x[sol.order]
+    rows = np.repeat(np.arange(len(x)), np.diff(sol.space_indptr))
+    d = xs[rows] - xs[sol.space_indices]
+    # the search's r^2, carried to both rows of a pair: (x_j - x_i)^2 = (x_i - x_j)^2 to the
+    # bit (negation is exact) and the components summed in one order, so bit-identical
+    np.testing.assert_array_equal(sol.space_r2, np.sum(d * d, axis=1))
+    # the list derived from them is the list that recomputes them, index for index
+    carried = sol.neighbour_list(x)
+    computed = neighbours_from_pairs(x, sol.h, sol.order, sol.space_indptr, sol.space_indices)
+    np.testing.assert_array_equal(carried.indptr, computed.indptr)
+    np.testing.assert_array_equal(carried.indices, computed.indices)
+
+
 def test_pairs_survive_the_buffers_growing(monkeypatch):
     x, m, d = star_like()
     sol = adapt_smoothing(x, m, d)
@@ -265,6 +280,13 @@ def test_pairs_of_other_particles_are_refused():
     bad[0] = len(x)
     with pytest.raises(ValueError, match=r"pair indices must lie in \[0, 125\)"):
         neighbours_from_pairs(x, sol.h, sol.order, sol.space_indptr, bad)
+    with pytest.raises(ValueError, match=r"one squared distance a pair .* got shape \(3,\)"):
+        neighbours_from_pairs(x, sol.h, sol.order, sol.space_indptr, sol.space_indices,
+                              np.ones(3))
+    r2 = sol.space_r2.copy()
+    r2[4] = np.nan
+    with pytest.raises(ValueError, match=r"finite and >= 0, got r2\[4\] = nan"):
+        neighbours_from_pairs(x, sol.h, sol.order, sol.space_indptr, sol.space_indices, r2)
 
 
 def test_candidate_csr_is_the_per_particle_gather():

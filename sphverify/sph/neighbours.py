@@ -154,18 +154,29 @@ def find_neighbours(x, h, *, kernel: str = "cubic") -> NeighbourList:
 
 
 @numba.njit(cache=True)
-def _within_mean_support(xs, hs, indptr, indices, support):
+def _squared_distances(xs, indptr, indices):
+    # r^2 of every CSR pair, for callers whose pair list does not carry it
     n, dim = xs.shape
+    r2 = np.empty(indices.size)
+    for a in range(n):
+        for p in range(indptr[a], indptr[a + 1]):
+            b = indices[p]
+            acc = 0.0
+            for k in range(dim):
+                d = xs[a, k] - xs[b, k]
+                acc += d * d
+            r2[p] = acc
+    return r2
+
+
+@numba.njit(cache=True)
+def _within_mean_support(hs, indptr, indices, r2, support):
+    n = hs.size
     counts = np.zeros(n + 1, dtype=np.int64)
     keep = np.zeros(indices.size, dtype=np.bool_)
     for a in range(n):
         for p in range(indptr[a], indptr[a + 1]):
-            b = indices[p]
-            r2 = 0.0
-            for k in range(dim):
-                d = xs[a, k] - xs[b, k]
-                r2 += d * d
-            if np.sqrt(r2) < support * 0.5 * (hs[a] + hs[b]):
+            if np.sqrt(r2[p]) < support * 0.5 * (hs[a] + hs[indices[p]]):
                 keep[p] = True
                 counts[a + 1] += 1
     out_ptr = np.cumsum(counts)
@@ -178,7 +189,8 @@ def _within_mean_support(xs, hs, indptr, indices, support):
     return out_ptr, out
 
 
-def neighbours_from_pairs(x, h, order, indptr, indices, *, kernel: str = "cubic") -> NeighbourList:
+def neighbours_from_pairs(x, h, order, indptr, indices, r2=None, *,
+                          kernel: str = "cubic") -> NeighbourList:
     """The list of :func:`find_neighbours` filtered out of a wider symmetric pair list.
 
     ``indptr``, ``indices`` are CSR rows over the particles ``x[order]`` holding (at least)
@@ -187,7 +199,8 @@ def neighbours_from_pairs(x, h, order, indptr, indices, *, kernel: str = "cubic"
     within the mean support are kept (the distance test of :func:`find_neighbours`), in their
     rows' order. The result is the same pair set as ``find_neighbours(x, h)`` over the
     permutation ``order`` (but for pairs exactly at the support, of zero weight), without a
-    second search.
+    second search. ``r2``, when given, is each pair's squared distance aligned with
+    ``indices`` (the force pairs carry it from the search); otherwise it is computed.
     """
     x = as_positions(x)
     n = len(x)
@@ -204,10 +217,20 @@ def neighbours_from_pairs(x, h, order, indptr, indices, *, kernel: str = "cubic"
     if indices.size and not (0 <= indices.min() and indices.max() < n):
         raise ValueError(f"pair indices must lie in [0, {n}), got {indices.min()} to "
                          f"{indices.max()}")
+    if r2 is None:
+        r2 = _squared_distances(np.ascontiguousarray(x[order]), indptr, indices)
+    else:
+        r2 = np.ascontiguousarray(r2, dtype=float)
+        if r2.shape != indices.shape:
+            raise ValueError(f"r2 must hold one squared distance a pair ({indices.size}), got "
+                             f"shape {r2.shape}")
+        if r2.size and not (np.isfinite(r2).all() and r2.min() >= 0.0):
+            bad = int(np.flatnonzero(~(np.isfinite(r2) & (r2 >= 0.0)))[0])
+            raise ValueError(f"squared distances must be finite and >= 0, got r2[{bad}] = "
+                             f"{float(r2[bad])!r}")
     kern = get_kernel(kernel)
-    first, second = _within_mean_support(
-        np.ascontiguousarray(x[order]), np.ascontiguousarray(h[order]), indptr, indices,
-        float(kern.support))
+    first, second = _within_mean_support(np.ascontiguousarray(h[order]), indptr, indices, r2,
+                                         float(kern.support))
     return NeighbourList(order=order, indptr=first, indices=second, kernel=kern.name, n=n,
                          dim=x.shape[1], h=h)
 

@@ -253,22 +253,27 @@ def _force_pairs(indptr, indices, r2, h, support):
     out_ptr = np.cumsum(counts)
     fill = out_ptr[:-1].copy()
     out = np.empty(out_ptr[-1], dtype=np.int64)
+    out_r2 = np.empty(out_ptr[-1])
     for i in range(n):
         for p in range(indptr[i], indptr[i + 1]):
             if kind[p] != 0:
                 j = indices[p]
                 out[fill[i]] = j
+                out_r2[fill[i]] = r2[p]
                 fill[i] += 1
                 if kind[p] == 2:
+                    # (x_j - x_i)^2 is (x_i - x_j)^2 to the bit: negation is exact
                     out[fill[j]] = i
+                    out_r2[fill[j]] = r2[p]
                     fill[j] += 1
-    return out_ptr, out
+    return out_ptr, out, out_r2
 
 
 def force_pairs(indptr, indices, r2, h, support: float):
     """The symmetric pairs :math:`|r_{ij}| < q_s\\max(h_i, h_j)` from candidates that hold
     every :math:`|r_{ij}| < q_s h_i` of row i (same particle order as ``h``), as CSR; a row's
-    indices are not sorted."""
+    indices are not sorted. Returns ``(indptr, indices, r2)``, ``r2`` each pair's squared
+    distance, aligned with ``indices`` (the candidates' own, carried over)."""
     return _force_pairs(indptr, indices, r2, np.ascontiguousarray(h, dtype=float),
                         float(support))
 

@@ -75,6 +75,7 @@ class SmoothingSolution:
     iterations : largest number of Newton iterations any particle took.
     order : the search's cell order (``x[order]``: particles in space order).
     space_indptr, space_indices : the same pairs over the space-ordered particles.
+    space_r2 : their squared distances :math:`r_{ij}^2`, aligned with ``space_indices``.
     kernel : name of the kernel.
     """
 
@@ -87,13 +88,14 @@ class SmoothingSolution:
     order: np.ndarray
     space_indptr: np.ndarray
     space_indices: np.ndarray
+    space_r2: np.ndarray
     kernel: str
 
     def neighbour_list(self, x) -> NeighbourList:
         """The :class:`~sphverify.sph.neighbours.NeighbourList` of (x, h): the force pairs
         within the mean support :math:`q_s (h_i + h_j)/2`, over the search's space order."""
         return neighbours_from_pairs(x, self.h, self.order, self.space_indptr,
-                                     self.space_indices, kernel=self.kernel)
+                                     self.space_indices, self.space_r2, kernel=self.kernel)
 
 
 @numba.njit(cache=True)
@@ -264,8 +266,9 @@ def adapt_smoothing(x, m, h_guess, *, eta: float = 1.2, kernel: str = "cubic",
     rho, omega = np.empty(n), np.empty(n)
     rho[order], omega[order] = rho_s, omega_s
     # the force pairs: within the support of either particle, symmetric
-    space_ptr, space_idx = force_pairs(gptr, gidx, gr2, hs, support)
+    space_ptr, space_idx, space_r2 = force_pairs(gptr, gidx, gr2, hs, support)
     indptr, indices = to_caller_order(space_ptr, space_idx, order)
     return SmoothingSolution(h=h, rho=rho, omega=omega, indptr=indptr, indices=indices,
                              iterations=int(iterations.max()), order=order, space_indptr=space_ptr,
-                             space_indices=space_idx, kernel=kern.name)
+                             space_indices=space_idx, space_r2=space_r2,
+                             kernel=kern.name)
