@@ -46,3 +46,27 @@ def test_density_numba_matches_numpy(rng):
     a = summation_density(x, m, h)
     b = summation_density(x, m, h, backend="numpy")
     assert np.abs(a - b).max() <= 1e-12 * a.max()
+
+
+@pytest.mark.parametrize("dim", [1, 2, 3])
+def test_squared_distance_is_the_axis_ordered_sum(rng, dim):
+    # the one r^2 every compiled pair loop inlines: the components' squares summed in axis
+    # order, the 3D written-out form included, so the same bits as numpy's left-to-right sum
+    import numba
+
+    from sphverify.sph.neighbours import squared_distance
+
+    @numba.njit
+    def all_pairs(x):
+        out = np.empty((x.shape[0], x.shape[0]))
+        for i in range(x.shape[0]):
+            for j in range(x.shape[0]):
+                out[i, j] = squared_distance(x, i, j)
+        return out
+
+    x = rng.random((40, dim))
+    d = x[:, None, :] - x[None, :, :]
+    want = d[..., 0] * d[..., 0]
+    for a in range(1, dim):
+        want = want + d[..., a] * d[..., a]
+    np.testing.assert_array_equal(all_pairs(x), want)

@@ -6,7 +6,7 @@ import numba
 import numpy as np
 
 from sphverify.sph.kernels import shape_scalar
-from sphverify.sph.neighbours import NeighbourList, neighbours_for
+from sphverify.sph.neighbours import NeighbourList, neighbours_for, squared_distance
 from sphverify.sph.validate import as_particle_field
 
 __all__ = ["summation_density"]
@@ -20,10 +20,7 @@ def _density(x, m, h, indptr, indices, kid, dim, sigma):
         acc = m[i] * shape_scalar(0.0, kid, dim) / h[i] ** dim
         for p in range(indptr[i], indptr[i + 1]):
             j = indices[p]
-            r2 = 0.0
-            for a in range(dim):
-                d = x[i, a] - x[j, a]
-                r2 += d * d
+            r2 = squared_distance(x, i, j)
             hij = 0.5 * (h[i] + h[j])
             acc += m[j] * shape_scalar(np.sqrt(r2) / hij, kid, dim) / hij**dim
         out[i] = sigma * acc

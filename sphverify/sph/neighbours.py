@@ -18,7 +18,27 @@ from sphverify.sph.kernels import get_kernel
 from sphverify.sph.validate import as_positions, as_smoothing_length
 
 __all__ = ["NeighbourList", "find_neighbours", "neighbours_for", "spatial_order", "pairs_to_csr",
-           "neighbours_from_pairs"]
+           "neighbours_from_pairs", "squared_distance"]
+
+
+@numba.njit(inline="always")
+def squared_distance(x, i, j):
+    """:math:`|x_i - x_j|^2` of rows i, j of positions ``x`` (N, d), the components summed in
+    axis order; inlined into the compiled pair loops that share it (the search, the density,
+    the force and the mean-support passes), so a pair's r^2 is the same bits in each. In 3D
+    the sum is written out (``d0*d0 + d1*d1 + d2*d2``, the loop's sum: ``0 + d0*d0`` is
+    ``d0*d0`` exactly), which lets the compiler keep particle i's coordinates in registers
+    across a row."""
+    if x.shape[1] == 3:
+        d0 = x[i, 0] - x[j, 0]
+        d1 = x[i, 1] - x[j, 1]
+        d2 = x[i, 2] - x[j, 2]
+        return d0 * d0 + d1 * d1 + d2 * d2
+    r2 = 0.0
+    for a in range(x.shape[1]):
+        d = x[i, a] - x[j, a]
+        r2 += d * d
+    return r2
 
 
 @dataclass(frozen=True, eq=False)
@@ -156,16 +176,11 @@ def find_neighbours(x, h, *, kernel: str = "cubic") -> NeighbourList:
 @numba.njit(cache=True)
 def _squared_distances(xs, indptr, indices):
     # r^2 of every CSR pair, for callers whose pair list does not carry it
-    n, dim = xs.shape
+    n = xs.shape[0]
     r2 = np.empty(indices.size)
     for a in range(n):
         for p in range(indptr[a], indptr[a + 1]):
-            b = indices[p]
-            acc = 0.0
-            for k in range(dim):
-                d = xs[a, k] - xs[b, k]
-                acc += d * d
-            r2[p] = acc
+            r2[p] = squared_distance(xs, a, indices[p])
     return r2
 
 

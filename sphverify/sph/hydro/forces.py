@@ -41,6 +41,7 @@ import numba
 import numpy as np
 
 from sphverify.sph.kernels import get_kernel, shape_derivative_scalar
+from sphverify.sph.neighbours import squared_distance
 
 __all__ = ["hydro_forces"]
 
@@ -61,11 +62,10 @@ def _forces(x, v, m, h, rho, omega, P, c, zeta, indptr, indices, alpha, beta, ki
         heat = 0.0
         for p in range(indptr[i], indptr[i + 1]):
             j = indices[p]
-            r2 = 0.0
+            r2 = squared_distance(x, i, j)
             vr = 0.0
             for a in range(dim):
                 dx[a] = x[i, a] - x[j, a]
-                r2 += dx[a] * dx[a]
                 vr += (v[i, a] - v[j, a]) * dx[a]
             r = np.sqrt(r2)
             # W'(r, h)/r for i's and j's smoothing lengths (zero beyond each support)

@@ -44,6 +44,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from sphverify.sph.neighbours import squared_distance
+
 __all__ = ["CellGrid", "cell_grid", "candidate_bound", "gather", "candidates", "force_pairs",
            "to_caller_order"]
 
@@ -148,35 +150,17 @@ def gather(xs, i, reach, start, lo, side, shape, out_j, out_r2):
     :func:`candidate_bound` long); returns their number. (The test on r^2 can differ from
     :math:`r_{ij} <` reach only within a rounding of the reach, where the kernel, whose
     support stays inside the reach, is zero.)"""
-    dim = xs.shape[1]
     k_lo = np.empty(3, dtype=np.int64)
     k_hi = np.empty(3, dtype=np.int64)
     _cell_range(xs, i, reach, lo, side, shape, k_lo, k_hi)
     reach2 = reach * reach
     count = 0
-    if dim == 3:  # the same test, its components written out: twice as fast in 3D
-        x0, x1, x2 = xs[i, 0], xs[i, 1], xs[i, 2]
-        for c0 in range(k_lo[0], k_hi[0] + 1):
-            for c1 in range(k_lo[1], k_hi[1] + 1):
-                row = (c0 * shape[1] + c1) * shape[2]
-                for j in range(start[row + k_lo[2]], start[row + k_hi[2] + 1]):
-                    d0 = x0 - xs[j, 0]
-                    d1 = x1 - xs[j, 1]
-                    d2 = x2 - xs[j, 2]
-                    r2 = d0 * d0 + d1 * d1 + d2 * d2
-                    out_j[count] = j
-                    out_r2[count] = r2
-                    count += (r2 < reach2) & (j != i)
-        return count
     for c0 in range(k_lo[0], k_hi[0] + 1):
         for c1 in range(k_lo[1], k_hi[1] + 1):
             row = (c0 * shape[1] + c1) * shape[2]
             # the cells k_lo[2]..k_hi[2] of this row hold contiguous particles
             for j in range(start[row + k_lo[2]], start[row + k_hi[2] + 1]):
-                r2 = 0.0
-                for a in range(dim):
-                    d = xs[i, a] - xs[j, a]
-                    r2 += d * d
+                r2 = squared_distance(xs, i, j)
                 # written always, kept by advancing the count: no branch to mispredict on
                 # whether a tested particle is inside (about a third are)
                 out_j[count] = j
