@@ -11,6 +11,7 @@ from scipy.spatial import cKDTree
 from sphverify.sph.conduction import conduction_rate
 from sphverify.sph.glass import glass_ball
 from sphverify.sph.hydro import Particles, Physics, adapt_smoothing, evaluate, search, smoothing
+from sphverify.sph.hydro.forces import hydro_forces, pair_forces
 from sphverify.sph.hydro.smoothing import SmoothingSolution
 from sphverify.sph.kernels import get_kernel, shape_scalar
 from sphverify.sph.neighbours import find_neighbours, neighbours_from_pairs
@@ -138,6 +139,60 @@ def test_force_pairs_in_space_order_are_the_caller_pairs(solved):
     assert space.max() == 1.0  # no pair written twice in a row
 
 
+def test_pairs_listed_once_are_half_the_force_pairs(solved):
+    _, x, _, sol, _ = solved
+    n = len(x)
+    rows = np.repeat(np.arange(n), np.diff(sol.pair_indptr))
+    half = sparse.csr_matrix((np.ones(rows.size), (rows, sol.pair_indices)), (n, n))
+    full = sparse.csr_matrix((np.ones(sol.space_indices.size), sol.space_indices,
+                              sol.space_indptr), (n, n))
+    # each unordered pair of the force pairs in exactly one of its two rows
+    assert half.max() == 1.0 and half.multiply(half.T).nnz == 0
+    assert ((half + half.T) != full).nnz == 0
+    # and its r^2 is the recomputed one, to the bit (the search's own)
+    xs = x[sol.order]
+    d = xs[rows] - xs[sol.pair_indices]
+    np.testing.assert_array_equal(sol.pair_r2, np.sum(d * d, axis=1))
+
+
+def test_pair_forces_are_the_row_by_row_forces(solved):
+    """The pair-symmetric loop in space order against hydro_forces row by row in the caller's
+    order, with viscosity on (random velocities: about half the pairs approach) and a
+    softening term: the same equations, each particle's sums in another order."""
+    _, x, m, sol, _ = solved
+    n, dim = x.shape
+    rng = np.random.default_rng(3)
+    v = rng.normal(size=(n, dim))
+    P = sol.rho ** (5 / 3) * rng.uniform(0.5, 1.5, n)
+    c = np.sqrt(5 / 3 * P / sol.rho)
+    zeta = rng.uniform(0.0, 0.1, n) * P / sol.rho**2
+    want = hydro_forces(x, v, m, sol.h, sol.rho, sol.omega, P, c, sol.indptr, sol.indices,
+                        zeta=zeta)
+    got = pair_forces(x, v, m, P, c, sol, zeta=zeta)
+    # sums of ~60 terms in another order: round-off ~1e-15 of the largest term
+    for a, b in zip(got[:2], want[:2]):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * np.abs(b).max())
+    # mu_ij is the same bits from either side (v_ij . r_ij flips both signs) and a maximum
+    # does not depend on the order: equal
+    np.testing.assert_array_equal(got[2], want[2])
+    assert (got[2] > 0).mean() > 0.5  # the viscosity is exercised
+    # momentum: every pair adds opposite forces, conserved to round-off of the sum
+    total = np.abs(m[:, None] * got[0]).sum(axis=0)
+    assert np.all(np.abs((m[:, None] * got[0]).sum(axis=0)) < 1e-12 * total)
+
+
+def test_pair_forces_refuse_other_particles():
+    x, m, d = jittered_lattice(5, 3, False)
+    sol = adapt_smoothing(x, m, d)
+    v, P = np.zeros_like(x), np.ones(len(x))
+    with pytest.raises(ValueError, match=r"positions must be \(125, d\).*got shape \(124, 3\)"):
+        pair_forces(x[:-1], v, m, P, P, sol)
+    with pytest.raises(ValueError, match=r"velocities .* got \(125, 2\)"):
+        pair_forces(x, v[:, :2], m, P, P, sol)
+    with pytest.raises(ValueError, match=r"P must be a scalar .* got shape \(3,\)"):
+        pair_forces(x, v, m, np.ones(3), P, sol)
+
+
 def test_derived_neighbour_list_is_the_fresh_search(solved):
     _, x, _, sol, _ = solved
     nl = sol.neighbour_list(x)
@@ -169,7 +224,7 @@ def test_carried_squared_distances_are_the_recomputed_ones(solved):
 def test_pairs_survive_the_buffers_growing(monkeypatch):
     x, m, d = star_like()
     sol = adapt_smoothing(x, m, d)
-    # the per-particle candidate buffer (4 GATHER_PER_PARTICLE) and the pair buffers start
+    # the per-particle candidate buffer (8 GATHER_PER_PARTICLE) and the pair buffers start
     # 1 a particle: both regrow several times, each short particle done again from its start
     monkeypatch.setattr(smoothing, "GATHER_PER_PARTICLE", 1)
     again = adapt_smoothing(x, m, d)

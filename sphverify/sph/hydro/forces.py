@@ -43,7 +43,7 @@ import numpy as np
 from sphverify.sph.kernels import get_kernel, shape_derivative_scalar
 from sphverify.sph.neighbours import squared_distance
 
-__all__ = ["hydro_forces"]
+__all__ = ["hydro_forces", "pair_forces"]
 
 
 @numba.njit(cache=True)
@@ -114,3 +114,118 @@ def hydro_forces(x, v, m, h, rho, omega, P, c, indptr, indices, *, alpha=1.0, be
     return _forces(x, np.ascontiguousarray(v, dtype=float), m, h, rho, omega, P, c, zeta, indptr,
                    indices, float(alpha), float(beta), kern.kid, dim, kern.sigma(dim),
                    kern.support)
+
+
+@numba.njit(cache=True)
+def _pair_forces(x, v, m, h, rho, omega, P, c, zeta, indptr, indices, alpha, beta, kid, dim,
+                 sigma, support):
+    # each unordered pair once: its bracket, shared by both particles, added to both
+    n = x.shape[0]
+    acc = np.zeros((n, dim))
+    work = np.zeros(n)
+    heat = np.zeros(n)
+    mu_max = np.zeros(n)
+    hinv = np.empty(n)
+    gfac = np.empty(n)  # sigma / h^(d+1): W'(r, h)/r = gfac f'(q)/r
+    f_term = np.empty(n)  # P/(Omega rho^2) + G zeta/Omega
+    for i in range(n):
+        hinv[i] = 1.0 / h[i]
+        gfac[i] = sigma * hinv[i] ** (dim + 1)
+        f_term[i] = P[i] / (omega[i] * rho[i] * rho[i]) + zeta[i] / omega[i]
+    dx = np.empty(dim)
+    acc_i = np.empty(dim)
+    for i in range(n):
+        for a in range(dim):
+            acc_i[a] = 0.0
+        work_i = 0.0
+        heat_i = 0.0
+        mu_i = mu_max[i]
+        for p in range(indptr[i], indptr[i + 1]):
+            j = indices[p]
+            r2 = squared_distance(x, i, j)
+            vr = 0.0
+            for a in range(dim):
+                dx[a] = x[i, a] - x[j, a]
+                vr += (v[i, a] - v[j, a]) * dx[a]
+            r = np.sqrt(r2)
+            gi = 0.0
+            qi = r * hinv[i]
+            if qi < support:
+                gi = gfac[i] * shape_derivative_scalar(qi, kid, dim) / r
+            gj = 0.0
+            qj = r * hinv[j]
+            if qj < support:
+                gj = gfac[j] * shape_derivative_scalar(qj, kid, dim) / r
+            visc = 0.0
+            if vr < 0.0:
+                hbar = 0.5 * (h[i] + h[j])
+                mu = hbar * vr / (r2 + 0.01 * hbar * hbar)
+                visc = (-alpha * 0.5 * (c[i] + c[j]) * mu + beta * mu * mu) / (
+                    0.5 * (rho[i] + rho[j]))
+                mu_i = max(mu_i, -mu)
+                mu_max[j] = max(mu_max[j], -mu)
+            gbar = 0.5 * (gi + gj)
+            bracket = f_term[i] * gi + f_term[j] * gj + visc * gbar
+            si = m[j] * bracket
+            sj = m[i] * bracket
+            for a in range(dim):
+                acc_i[a] -= si * dx[a]
+                acc[j, a] += sj * dx[a]
+            pair_heat = visc * vr * gbar
+            work_i += m[j] * vr * gi
+            work[j] += m[i] * vr * gj
+            heat_i += m[j] * pair_heat
+            heat[j] += m[i] * pair_heat
+        for a in range(dim):
+            acc[i, a] += acc_i[a]
+        work[i] += work_i
+        heat[i] += heat_i
+        mu_max[i] = mu_i
+    dudt = np.empty(n)
+    for i in range(n):
+        dudt[i] = P[i] / (omega[i] * rho[i] * rho[i]) * work[i] + 0.5 * heat[i]
+    return acc, dudt, mu_max
+
+
+def pair_forces(x, v, m, P, c, solution, *, alpha=1.0, beta=2.0, kernel="cubic", zeta=None):
+    r""":func:`hydro_forces` over the force pairs of ``solution`` (a
+    :class:`~sphverify.sph.hydro.smoothing.SmoothingSolution`: h, rho, :math:`\Omega` and its
+    pairs listed once each over the space-ordered particles), in the caller's order.
+
+    The same equations, summed another way: each unordered pair's bracket
+    :math:`m_j[\ldots]` of the momentum equation is symmetric in (i, j) but for the masses
+    (the pressure terms swap with the two kernel gradients, :math:`\Pi_{ij}` and
+    :math:`\overline{\nabla W}` are symmetric), so it is evaluated once and added to both
+    particles with opposite signs, as are the two du/dt terms, half the kernel gradients of
+    a row-by-row loop. The loop runs over the particles in the search's space order (the
+    inputs gathered into it, the results scattered back), serially. Each particle's sums
+    then run in another order than :func:`hydro_forces`'s: the results agree to round-off.
+    """
+    kern = get_kernel(kernel)
+    order = solution.order
+    x = np.asarray(x, dtype=float)
+    n = order.size
+    if x.ndim != 2 or x.shape[0] != n:
+        raise ValueError(f"positions must be ({n}, d) for the solution's {n} particles, got "
+                         f"shape {x.shape}")
+    dim = x.shape[1]
+    v = np.asarray(v, dtype=float)
+    if v.shape != x.shape:
+        raise ValueError(f"velocities must have the positions' shape {x.shape}, got {v.shape}")
+
+    def field(name, value):  # per particle (or one for all), gathered into space order
+        value = np.asarray(value, dtype=float)
+        if value.shape not in ((), (n,)):
+            raise ValueError(f"{name} must be a scalar or have one value a particle ({n}), "
+                             f"got shape {value.shape}")
+        return np.ascontiguousarray(np.broadcast_to(value, (n,))[order])
+
+    zeta = np.zeros(n) if zeta is None else field("zeta", zeta)
+    acc_s, dudt_s, mu_s = _pair_forces(
+        np.ascontiguousarray(x[order]), np.ascontiguousarray(v[order]), field("m", m),
+        field("h", solution.h), field("rho", solution.rho), field("omega", solution.omega),
+        field("P", P), field("c", c), zeta, solution.pair_indptr, solution.pair_indices,
+        float(alpha), float(beta), kern.kid, dim, kern.sigma(dim), kern.support)
+    acc, dudt, mu_max = np.empty((n, dim)), np.empty(n), np.empty(n)
+    acc[order], dudt[order], mu_max[order] = acc_s, dudt_s, mu_s
+    return acc, dudt, mu_max

@@ -35,7 +35,7 @@ from typing import Callable
 import numpy as np
 
 from sphverify.sph.conduction import conduction_rate
-from sphverify.sph.hydro.forces import hydro_forces
+from sphverify.sph.hydro.forces import pair_forces
 from sphverify.sph.hydro.gravity import GRAVITY_METHODS, gravity, softening_correction
 from sphverify.sph.hydro.smoothing import adapt_smoothing
 from sphverify.sph.validate import as_particle_field, as_positions
@@ -162,9 +162,8 @@ def evaluate(p: Particles, physics: Physics) -> Rates:
         if physics.gravity is not None:
             zeta = softening_correction(p.x, p.m, sol.h, rho, sol.indptr, sol.indices,
                                         physics.gravity.G)
-        a, dudt, mu_max = hydro_forces(p.x, p.v, p.m, sol.h, rho, sol.omega, P, c,
-                                       sol.indptr, sol.indices, alpha=visc.alpha,
-                                       beta=visc.beta, kernel=physics.kernel, zeta=zeta)
+        a, dudt, mu_max = pair_forces(p.x, p.v, p.m, P, c, sol, alpha=visc.alpha,
+                                      beta=visc.beta, kernel=physics.kernel, zeta=zeta)
     potential = None
     if physics.gravity is not None:
         g = physics.gravity

@@ -29,11 +29,10 @@ Design:
 - **Serial, deterministic.** Every loop is serial; each particle's candidates come in cell
   order, the same for any thread count.
 
-The force pairs (:func:`force_pairs`): the symmetric pairs :math:`|r_{ij}| < q_s\\max(h_i,
-h_j)`, from rows that hold (at least) the gather pairs :math:`|r_{ij}| < q_s h_i`. Row i keeps
-its gather pairs :math:`|r_{ij}| < q_s h_i` and adds i to row j when j's own
-support does not reach i (then j has not listed i itself), so each pair of the union is
-written once per row; the rows are counted first, then filled. The caller's CSR
+The force pairs, the symmetric pairs :math:`|r_{ij}| < q_s\\max(h_i, h_j)`, come from the
+search each unordered pair once (:func:`sphverify.sph.hydro.smoothing.adapt_smoothing` selects
+them while each particle is solved); :func:`symmetric_pairs` writes both directions, in CSR,
+by a counting pass and a fill pass. The caller's CSR
 (:func:`to_caller_order`) is one counting-sort pass that visits the caller's rows in ascending
 order and appends each row's index to its partners' rows: the pairs being symmetric, every row
 comes out complete and with sorted column indices.
@@ -46,8 +45,8 @@ import numpy as np
 
 from sphverify.sph.neighbours import squared_distance
 
-__all__ = ["CellGrid", "cell_grid", "candidate_bound", "gather", "candidates", "force_pairs",
-           "to_caller_order"]
+__all__ = ["CellGrid", "cell_grid", "candidate_bound", "gather", "candidates",
+           "symmetric_pairs", "to_caller_order"]
 
 #: cell side over the smallest search radius
 CELL_FRACTION = 0.5
@@ -217,49 +216,38 @@ def candidates(grid: CellGrid, radius: np.ndarray):
 
 
 @numba.njit(cache=True)
-def _force_pairs(indptr, indices, r2, h, support):
-    n = h.size
+def _symmetric_pairs(indptr, indices, r2):
+    n = indptr.size - 1
     counts = np.zeros(n + 1, dtype=np.int64)
-    # per candidate: 0 not a force pair; 1 in row i only (j lists i itself); 2 in both rows
-    kind = np.zeros(indices.size, dtype=np.uint8)
     for i in range(n):
-        si = support * h[i]
+        counts[i + 1] += indptr[i + 1] - indptr[i]
         for p in range(indptr[i], indptr[i + 1]):
-            r = np.sqrt(r2[p])
-            if r < si:
-                counts[i + 1] += 1
-                j = indices[p]
-                if r < support * h[j]:
-                    kind[p] = 1
-                else:
-                    kind[p] = 2
-                    counts[j + 1] += 1
+            counts[indices[p] + 1] += 1
     out_ptr = np.cumsum(counts)
     fill = out_ptr[:-1].copy()
     out = np.empty(out_ptr[-1], dtype=np.int64)
     out_r2 = np.empty(out_ptr[-1])
     for i in range(n):
         for p in range(indptr[i], indptr[i + 1]):
-            if kind[p] != 0:
-                j = indices[p]
-                out[fill[i]] = j
-                out_r2[fill[i]] = r2[p]
-                fill[i] += 1
-                if kind[p] == 2:
-                    # (x_j - x_i)^2 is (x_i - x_j)^2 to the bit: negation is exact
-                    out[fill[j]] = i
-                    out_r2[fill[j]] = r2[p]
-                    fill[j] += 1
+            j = indices[p]
+            out[fill[i]] = j
+            out_r2[fill[i]] = r2[p]
+            fill[i] += 1
+            # (x_j - x_i)^2 is (x_i - x_j)^2 to the bit: negation is exact
+            out[fill[j]] = i
+            out_r2[fill[j]] = r2[p]
+            fill[j] += 1
     return out_ptr, out, out_r2
 
 
-def force_pairs(indptr, indices, r2, h, support: float):
-    """The symmetric pairs :math:`|r_{ij}| < q_s\\max(h_i, h_j)` from candidates that hold
-    every :math:`|r_{ij}| < q_s h_i` of row i (same particle order as ``h``), as CSR; a row's
-    indices are not sorted. Returns ``(indptr, indices, r2)``, ``r2`` each pair's squared
-    distance, aligned with ``indices`` (the candidates' own, carried over)."""
-    return _force_pairs(indptr, indices, r2, np.ascontiguousarray(h, dtype=float),
-                        float(support))
+def symmetric_pairs(indptr, indices, r2):
+    """Both directions of pairs listed once each (row i holds j, and no row j holds i), as
+    CSR: row i lists its own entries, then the i of every row that lists it; a row's indices
+    are not sorted. Returns ``(indptr, indices, r2)``, ``r2`` each pair's squared distance
+    aligned with ``indices`` (the one given for the pair, in both rows)."""
+    return _symmetric_pairs(np.ascontiguousarray(indptr, dtype=np.int64),
+                            np.ascontiguousarray(indices, dtype=np.int64),
+                            np.ascontiguousarray(r2, dtype=float))
 
 
 @numba.njit(cache=True)

@@ -38,11 +38,12 @@ without a second search.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numba
 import numpy as np
 
-from sphverify.sph.hydro.search import (candidate_bound, cell_grid, force_pairs, gather,
+from sphverify.sph.hydro.search import (candidate_bound, cell_grid, gather, symmetric_pairs,
                                         to_caller_order)
 from sphverify.sph.kernels import get_kernel, shape_derivative_scalar, shape_scalar
 from sphverify.sph.neighbours import NeighbourList, neighbours_from_pairs
@@ -54,9 +55,11 @@ __all__ = ["SmoothingSolution", "adapt_smoothing", "SmoothingNotConverged"]
 H_TOLERANCE = 1e-8
 #: candidate neighbours are searched within this factor times the support of the current h
 REACH = 1.1
-#: the gather-pair buffers start at this many a particle (grown when a search needs more):
-#: h adapts to about 58 neighbours within q_s h (eta = 1.2, 3D)
-GATHER_PER_PARTICLE = 72
+#: the pair buffers start at this many a particle (grown when a search needs more): h adapts
+#: to about 58 neighbours within q_s h (eta = 1.2, 3D), each unordered pair is kept once (31
+#: a particle measured on a jittered lattice), and the kept pairs are returned as views of
+#: the buffers, so the margin is memory held
+GATHER_PER_PARTICLE = 40
 
 
 class SmoothingNotConverged(RuntimeError):
@@ -70,26 +73,56 @@ class SmoothingSolution:
     Attributes
     ----------
     h, rho, omega : smoothing length, summation density, grad-h factor :math:`\\Omega_i`.
-    indptr, indices : symmetric CSR pairs with :math:`|r_{ij}| < q_s \\max(h_i, h_j)`, each
-        row's indices sorted.
     iterations : largest number of Newton iterations any particle took.
     order : the search's cell order (``x[order]``: particles in space order).
-    space_indptr, space_indices : the same pairs over the space-ordered particles.
-    space_r2 : their squared distances :math:`r_{ij}^2`, aligned with ``space_indices``.
+    pair_indptr, pair_indices, pair_r2 : the force pairs :math:`|r_{ij}| < q_s \\max(h_i,
+        h_j)` over the space-ordered particles, each unordered pair once (in one of its two
+        rows), with its squared distance: what the pair-symmetric force loop
+        (:func:`~sphverify.sph.hydro.forces.pair_forces`) takes.
     kernel : name of the kernel.
+
+    Both directions of the pairs are built when first asked for (and kept):
+    ``space_indptr``, ``space_indices``, ``space_r2`` over the space-ordered particles, and
+    ``indptr``, ``indices`` over the caller's, each row's indices sorted.
     """
 
     h: np.ndarray
     rho: np.ndarray
     omega: np.ndarray
-    indptr: np.ndarray
-    indices: np.ndarray
     iterations: int
     order: np.ndarray
-    space_indptr: np.ndarray
-    space_indices: np.ndarray
-    space_r2: np.ndarray
+    pair_indptr: np.ndarray
+    pair_indices: np.ndarray
+    pair_r2: np.ndarray
     kernel: str
+
+    @cached_property
+    def _space(self):
+        return symmetric_pairs(self.pair_indptr, self.pair_indices, self.pair_r2)
+
+    @property
+    def space_indptr(self) -> np.ndarray:
+        return self._space[0]
+
+    @property
+    def space_indices(self) -> np.ndarray:
+        return self._space[1]
+
+    @property
+    def space_r2(self) -> np.ndarray:
+        return self._space[2]
+
+    @cached_property
+    def _caller(self):
+        return to_caller_order(self.space_indptr, self.space_indices, self.order)
+
+    @property
+    def indptr(self) -> np.ndarray:
+        return self._caller[0]
+
+    @property
+    def indices(self) -> np.ndarray:
+        return self._caller[1]
 
     def neighbour_list(self, x) -> NeighbourList:
         """The :class:`~sphverify.sph.neighbours.NeighbourList` of (x, h): the force pairs
@@ -142,8 +175,9 @@ def _search_and_solve(xs, ms, h, start, lo, side, shape, eta, kid, dim, sigma, s
                       iterations):
     # per ordered particle from `first`: gather the candidates within REACH times the support
     # of its h into a local buffer of `size`, solve h and rho on them (widening and searching
-    # again if h outgrows the reach), and append its gather pairs |r_ij| < q_s h_i, with r^2,
-    # to gidx/gr2. Returns the first particle not done: n; or one that failed (status 2, 3);
+    # again if h outgrows the reach), and append its force pairs with r^2 to gidx/gr2, each
+    # unordered pair once (in the row of the later one unless the earlier one's support
+    # reaches the later one). Returns the first particle not done: n; or one that failed (status 2, 3);
     # or one whose candidates (status 4) or pairs (status 5) did not fit, h[i] untouched: the
     # caller grows the buffers and calls again from there. The buffers are never rebound here
     # (a rebound array in the loop costs more than the search).
@@ -181,11 +215,16 @@ def _search_and_solve(xs, ms, h, start, lo, side, shape, eta, kid, dim, sigma, s
         if fill + count > cap:
             status[i] = 5
             return i
+        # the force pairs |r_ij| < q_s max(h_i, h_j), each unordered pair once: in the row of
+        # i a gather pair (r < q_s h_i) with a later j (not solved yet), or with an earlier j
+        # (solved: h_j final) whose own support did not reach i (else j's row holds it)
         si = support * hi
         for p in range(count):  # written always, kept by advancing: no branch
-            gidx[fill] = cj[p]
+            j = cj[p]
+            r = np.sqrt(cr2[p])
+            gidx[fill] = j
             gr2[fill] = cr2[p]
-            fill += np.sqrt(cr2[p]) < si
+            fill += (r < si) & ((j > i) | (r >= support * h[j]))
         h[i] = hi
         rho[i], omega[i], iterations[i] = rho_i, omega_i, its
         gptr[i + 1] = fill
@@ -226,7 +265,7 @@ def adapt_smoothing(x, m, h_guess, *, eta: float = 1.2, kernel: str = "cubic",
     gptr = np.zeros(n + 1, dtype=np.int64)
     cap = GATHER_PER_PARTICLE * n + 64
     gidx, gr2 = np.empty(cap, dtype=np.int64), np.empty(cap)
-    size = 4 * GATHER_PER_PARTICLE
+    size = 8 * GATHER_PER_PARTICLE  # the candidates' buffer: the cells visited hold ~250
     row = 0
     while row < n:
         row = _search_and_solve(grid.x, ms, hs, grid.start, grid.lo, float(grid.side),
@@ -265,10 +304,6 @@ def adapt_smoothing(x, m, h_guess, *, eta: float = 1.2, kernel: str = "cubic",
     h[order] = hs
     rho, omega = np.empty(n), np.empty(n)
     rho[order], omega[order] = rho_s, omega_s
-    # the force pairs: within the support of either particle, symmetric
-    space_ptr, space_idx, space_r2 = force_pairs(gptr, gidx, gr2, hs, support)
-    indptr, indices = to_caller_order(space_ptr, space_idx, order)
-    return SmoothingSolution(h=h, rho=rho, omega=omega, indptr=indptr, indices=indices,
-                             iterations=int(iterations.max()), order=order, space_indptr=space_ptr,
-                             space_indices=space_idx, space_r2=space_r2,
+    return SmoothingSolution(h=h, rho=rho, omega=omega, iterations=int(iterations.max()),
+                             order=order, pair_indptr=gptr, pair_indices=gidx, pair_r2=gr2,
                              kernel=kern.name)
