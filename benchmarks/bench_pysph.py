@@ -21,8 +21,11 @@ sphverify:
 - rebuild: ``find_neighbours`` (cKDTree pairs over space-ordered particles, CSR), fixed h;
 - density: ``summation_density`` over that list;
 - moving step: ``adapt_smoothing`` (the variable-h path: the compiled cell search for
-  candidates, Newton-Raphson on h and rho to 1e-8, the force pairs' CSR) and ``hydro_forces`` (pressure, viscosity, du/dt),
-  started from the converged h as in a time march.
+  candidates, Newton-Raphson on h and rho to 1e-8, the force pairs listed once each) and
+  ``pair_forces`` (pressure, viscosity, du/dt; each pair once, in the search's space order),
+  started from the converged h as in a time march, as ``evaluate`` calls them;
+- for comparison: the caller-order CSR of both directions that ``hydro_forces`` takes
+  (``SmoothingSolution.indptr``, built on first use) and ``hydro_forces`` row by row over it.
 
 Each figure is one call after a warm-up call (compilation excluded), repeated ``repeat`` times;
 the min and the median of the wall and of the CPU time are printed (one thread: the CPU time is
@@ -46,7 +49,7 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 
 from sphverify.sph.density import summation_density  # noqa: E402
-from sphverify.sph.hydro.forces import hydro_forces  # noqa: E402
+from sphverify.sph.hydro.forces import hydro_forces, pair_forces  # noqa: E402
 from sphverify.sph.hydro.smoothing import adapt_smoothing  # noqa: E402
 from sphverify.sph.neighbours import find_neighbours  # noqa: E402
 
@@ -159,7 +162,10 @@ def measure(side: int, shuffle: bool, repeat: int) -> dict[str, list[float]]:
     rng = np.random.default_rng(SEED + 1)
     v = rng.uniform(-0.1, 0.1, (n, 3))
     P, c = np.ones(n), np.ones(n)
-    t["sphverify hydro_forces"] = timed(
+    t["sphverify pair_forces"] = timed(lambda: pair_forces(x, v, m, P, c, sol), repeat)
+    t["sphverify adapt_smoothing + caller CSR"] = timed(
+        lambda: adapt_smoothing(x, m, sol.h, eta=H_FACTOR).indptr, repeat)
+    t["sphverify hydro_forces (row by row)"] = timed(
         lambda: hydro_forces(x, v, m, sol.h, sol.rho, sol.omega, P, c, sol.indptr, sol.indices),
         repeat)
     counts = {"N": n, "pysph cache entries": cache_entries, "fixed-h pairs": nl.n_pairs,
@@ -181,8 +187,8 @@ def report(label: str, t: dict, counts: dict) -> None:
     print(f"{'':38s} {'wall min':>9s} {'wall med':>9s} {'cpu min':>8s} {'cpu med':>8s} "
           f"{'pairs/s (cpu min)':>18s}")
     for name, times in t.items():
-        p = counts["adapt_smoothing pairs"] if name.endswith(("adapt_smoothing", "hydro_forces")) \
-            else pairs
+        p = counts["adapt_smoothing pairs"] if "forces" in name or "adapt" in name \
+            or "CSR" in name else pairs
         print(f"{name:38s} {_stat(times, 0, min):9.3f} {_stat(times, 0, statistics.median):9.3f} "
               f"{_stat(times, 1, min):8.3f} {_stat(times, 1, statistics.median):8.3f} "
               f"{p / _stat(times, 1, min):18.3e}")
@@ -203,12 +209,18 @@ def report(label: str, t: dict, counts: dict) -> None:
         ("moving rebuild + density: pysph update + fill + density / adapt_smoothing",
          ("pysph rebuild (update + cache fill)", "pysph SummationDensity eval"),
          ("sphverify adapt_smoothing",)),
-        ("force pair loop: MomentumEquation / hydro_forces",
-         ("pysph MomentumEquation eval",), ("sphverify hydro_forces",)),
-        ("moving step: pysph rebuild+density+momentum / adapt_smoothing+hydro_forces",
+        ("force pair loop: MomentumEquation / pair_forces",
+         ("pysph MomentumEquation eval",), ("sphverify pair_forces",)),
+        ("force pair loop: MomentumEquation / hydro_forces (row by row)",
+         ("pysph MomentumEquation eval",), ("sphverify hydro_forces (row by row)",)),
+        ("moving step: pysph rebuild+density+momentum / adapt_smoothing+pair_forces",
          ("pysph rebuild (update + cache fill)", "pysph SummationDensity eval",
           "pysph MomentumEquation eval"),
-         ("sphverify adapt_smoothing", "sphverify hydro_forces")),
+         ("sphverify adapt_smoothing", "sphverify pair_forces")),
+        ("  the same, sphverify with caller-order CSR + hydro_forces (row by row)",
+         ("pysph rebuild (update + cache fill)", "pysph SummationDensity eval",
+          "pysph MomentumEquation eval"),
+         ("sphverify adapt_smoothing + caller CSR", "sphverify hydro_forces (row by row)")),
     ]
     print(f"{'ratio: PySPH time / sphverify time (> 1: sphverify faster)':76s} "
           f"{'wall min':>8s} {'wall med':>8s} {'cpu min':>8s} {'cpu med':>8s}")
@@ -225,13 +237,14 @@ def _cpu(fun) -> float:
 
 
 def profile(side: int, shuffle: bool) -> None:
-    """Where sphverify's rebuild spends its CPU time: the phases of find_neighbours and of
-    adapt_smoothing (the cell grid; the per-particle search and Newton iteration, and for
-    comparison the search alone into stored candidates; the force pairs and their
-    caller-order CSR) and the mean-support list derived from the force pairs, each the
-    least CPU time of three calls after a warm-up, the private phases called with the arguments adapt_smoothing
-    gives them. cProfile cannot see inside cKDTree's or numba's compiled code, so the phases
-    are timed directly."""
+    """Where sphverify's moving step spends its CPU time: the phases of find_neighbours and
+    of adapt_smoothing (the cell grid; the per-particle search, Newton iteration and force
+    pairs listed once; for comparison the search alone into stored candidates), the pairs'
+    both directions and their caller-order CSR (built on first use), pair_forces, and the
+    mean-support list derived from the force pairs, each the least CPU time of three calls
+    after a warm-up, the private phases called with the arguments adapt_smoothing gives
+    them. cProfile cannot see inside cKDTree's or numba's compiled code, so the phases are
+    timed directly."""
     from scipy.spatial import cKDTree
 
     from sphverify.sph.hydro import search, smoothing
@@ -249,6 +262,8 @@ def profile(side: int, shuffle: bool) -> None:
     hs, ms = sol.h[order], m[order]
     cand = search.candidates(grid, reach[order])
     sigma = kern.sigma(3)
+    v = np.random.default_rng(SEED + 1).uniform(-0.1, 0.1, (n, 3))
+    P = np.ones(n)
 
     def search_and_solve():
         out = (hs.copy(), np.zeros(n + 1, dtype=np.int64),
@@ -264,7 +279,7 @@ def profile(side: int, shuffle: bool) -> None:
         return gptr, gidx[:gptr[n]], buf[:gptr[n]]
 
     gathered = search_and_solve()
-    space = search.force_pairs(*gathered, hs, kern.support)
+    space = search.symmetric_pairs(*gathered)
     phases = {
         "find_neighbours (total)": lambda: find_neighbours(x, h, kernel="cubic"),
         "  cKDTree(x) build": lambda: cKDTree(x),
@@ -273,8 +288,11 @@ def profile(side: int, shuffle: bool) -> None:
         "adapt_smoothing (total)": lambda: adapt_smoothing(x, m, sol.h, eta=H_FACTOR),
         "  cell grid (counting sort)": lambda: search.cell_grid(x, reach),
         "  search + Newton, per particle": search_and_solve,
-        "  force pairs (space order)": lambda: search.force_pairs(*gathered, hs, kern.support),
-        "  force pairs to caller order": lambda: search.to_caller_order(*space[:2], order),
+        "both directions (space order, first use)": lambda: search.symmetric_pairs(*gathered),
+        "both directions to caller order (first use)": lambda: search.to_caller_order(
+            *space[:2], order),
+        "pair_forces (each pair once, space order)": lambda: pair_forces(
+            x, v, m, P, P, sol),
         "search alone, stored as CSR": lambda: search.candidates(grid, reach[order]),
         "mean-support list from the force pairs": lambda: sol.neighbour_list(x),
     }
@@ -287,7 +305,7 @@ def profile(side: int, shuffle: bool) -> None:
     print(f"\n{'shuffled' if shuffle else 'spatially ordered'}, N = {n}: cells "
           f"{'x'.join(str(int(k)) for k in grid.shape)} of {grid.side / dx:.2f} spacings, "
           f"{len(cand[1]) / n:.1f} candidates a particle (|r_ij| < 1.1 q_s h_i), "
-          f"{len(gathered[1]) / n:.1f} gathered (q_s h_i), {len(space[1]) / n:.1f} force "
+          f"{len(gathered[1]) / n:.1f} force pairs listed once, {len(space[1]) / n:.1f} force "
           f"pairs, h from {sol.h.min() / dx:.2f} to {sol.h.max() / dx:.2f} spacings; CPU s")
     for name, value in cpu.items():
         print(f"{name:44s} {value:7.3f}")

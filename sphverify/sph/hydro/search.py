@@ -114,51 +114,55 @@ def cell_grid(x: np.ndarray, radius: np.ndarray) -> CellGrid:
 
 
 @numba.njit(cache=True)
-def _cell_range(xs, i, reach, lo, side, shape, k_lo, k_hi):
+def _cell_range(xs, i, reach, lo, side, shape):
+    # the first and last cell per grid axis that particle i's search within reach visits, as
+    # scalars (a tuple in registers, not an array allocated per particle)
     dim = xs.shape[1]
     off = 3 - dim
-    for g in range(3):
-        if g >= off:
-            xg = xs[i, g - off]
-            k_lo[g] = max(int(np.floor((xg - reach - lo[g]) / side)), 0)
-            k_hi[g] = min(int(np.floor((xg + reach - lo[g]) / side)), shape[g] - 1)
-        else:
-            k_lo[g] = 0
-            k_hi[g] = 0
+    lo0 = hi0 = lo1 = hi1 = 0
+    if off == 0:
+        lo0 = max(int(np.floor((xs[i, 0] - reach - lo[0]) / side)), 0)
+        hi0 = min(int(np.floor((xs[i, 0] + reach - lo[0]) / side)), shape[0] - 1)
+    if off <= 1:
+        lo1 = max(int(np.floor((xs[i, 1 - off] - reach - lo[1]) / side)), 0)
+        hi1 = min(int(np.floor((xs[i, 1 - off] + reach - lo[1]) / side)), shape[1] - 1)
+    lo2 = max(int(np.floor((xs[i, 2 - off] - reach - lo[2]) / side)), 0)
+    hi2 = min(int(np.floor((xs[i, 2 - off] + reach - lo[2]) / side)), shape[2] - 1)
+    return lo0, hi0, lo1, hi1, lo2, hi2
 
 
 @numba.njit(cache=True)
 def candidate_bound(xs, i, reach, start, lo, side, shape):
     """Particles in the cells that particle i's search within ``reach`` visits (an upper
     bound on its candidates, for sizing a buffer)."""
-    k_lo = np.empty(3, dtype=np.int64)
-    k_hi = np.empty(3, dtype=np.int64)
-    _cell_range(xs, i, reach, lo, side, shape, k_lo, k_hi)
+    lo0, hi0, lo1, hi1, lo2, hi2 = _cell_range(xs, i, reach, lo, side, shape)
     total = 0
-    for c0 in range(k_lo[0], k_hi[0] + 1):
-        for c1 in range(k_lo[1], k_hi[1] + 1):
+    for c0 in range(lo0, hi0 + 1):
+        for c1 in range(lo1, hi1 + 1):
             row = (c0 * shape[1] + c1) * shape[2]
-            total += start[row + k_hi[2] + 1] - start[row + k_lo[2]]
+            total += start[row + hi2 + 1] - start[row + lo2]
     return total
 
 
 @numba.njit(cache=True)
 def gather(xs, i, reach, start, lo, side, shape, out_j, out_r2):
     """The ordered particles j != i with :math:`r_{ij}^2 <` ``reach**2``, in cell order, into
-    ``out_j`` and their squared distances into ``out_r2`` (both at least
-    :func:`candidate_bound` long); returns their number. (The test on r^2 can differ from
-    :math:`r_{ij} <` reach only within a rounding of the reach, where the kernel, whose
-    support stays inside the reach, is zero.)"""
-    k_lo = np.empty(3, dtype=np.int64)
-    k_hi = np.empty(3, dtype=np.int64)
-    _cell_range(xs, i, reach, lo, side, shape, k_lo, k_hi)
+    ``out_j`` and their squared distances into ``out_r2``; returns their number, or -1 when
+    the cells visited hold more than ``out_j`` (at most :func:`candidate_bound`) can take.
+    (The test on r^2 can differ from :math:`r_{ij} <` reach only within a rounding of the
+    reach, where the kernel, whose support stays inside the reach, is zero.)"""
+    lo0, hi0, lo1, hi1, lo2, hi2 = _cell_range(xs, i, reach, lo, side, shape)
     reach2 = reach * reach
+    size = out_j.size
     count = 0
-    for c0 in range(k_lo[0], k_hi[0] + 1):
-        for c1 in range(k_lo[1], k_hi[1] + 1):
+    for c0 in range(lo0, hi0 + 1):
+        for c1 in range(lo1, hi1 + 1):
             row = (c0 * shape[1] + c1) * shape[2]
-            # the cells k_lo[2]..k_hi[2] of this row hold contiguous particles
-            for j in range(start[row + k_lo[2]], start[row + k_hi[2] + 1]):
+            # the cells lo2..hi2 of this row hold contiguous particles
+            first, last = start[row + lo2], start[row + hi2 + 1]
+            if count + (last - first) > size:
+                return -1
+            for j in range(first, last):
                 r2 = squared_distance(xs, i, j)
                 # written always, kept by advancing the count: no branch to mispredict on
                 # whether a tested particle is inside (about a third are)
@@ -177,9 +181,9 @@ def _candidates(xs, radius, start, lo, side, shape, first, size, indptr, idx, r2
     cr2 = np.empty(size)
     fill = indptr[first]
     for i in range(first, n):
-        if candidate_bound(xs, i, radius[i], start, lo, side, shape) > size:
-            return -i - 1
         count = gather(xs, i, radius[i], start, lo, side, shape, cj, cr2)
+        if count < 0:
+            return -i - 1
         if fill + count > idx.size:
             return i
         idx[fill:fill + count] = cj[:count]

@@ -43,8 +43,7 @@ from functools import cached_property
 import numba
 import numpy as np
 
-from sphverify.sph.hydro.search import (candidate_bound, cell_grid, gather, symmetric_pairs,
-                                        to_caller_order)
+from sphverify.sph.hydro.search import cell_grid, gather, symmetric_pairs, to_caller_order
 from sphverify.sph.kernels import get_kernel, shape_derivative_scalar, shape_scalar
 from sphverify.sph.neighbours import NeighbourList, neighbours_from_pairs
 from sphverify.sph.validate import as_particle_field, as_positions
@@ -195,10 +194,10 @@ def _search_and_solve(xs, ms, h, start, lo, side, shape, eta, kid, dim, sigma, s
         rho_i, omega_i, its = 0.0, 0.0, 0
         for search in range(max_searches):
             reach = REACH * support * hi
-            if candidate_bound(xs, i, reach, start, lo, side, shape) > size:
+            count = gather(xs, i, reach, start, lo, side, shape, cj, cr2)
+            if count < 0:  # the cells visited hold more than the buffer
                 status[i] = 4
                 return i
-            count = gather(xs, i, reach, start, lo, side, shape, cj, cr2)
             for p in range(count):
                 cm[p] = ms[cj[p]]
             hi, rho_i, omega_i, st, its = _solve_one(
