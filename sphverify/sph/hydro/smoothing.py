@@ -131,9 +131,9 @@ class SmoothingSolution:
 
 
 @numba.njit(cache=True)
-def _solve_one(mi, hi, reach, mj, r2, count, eta, kid, dim, sigma, support, tol, max_iter, w0):
+def _solve_one(mi, hi, reach, mj, r, count, eta, kid, dim, sigma, support, tol, max_iter, w0):
     # Newton on f(h) = rho(h) - m_i (eta/h)^d over one particle's candidates (masses mj and
-    # squared distances r2, the first count); returns h, rho, omega, status (0 converged,
+    # distances r, the first count); returns h, rho, omega, status (0 converged,
     # 1 out of reach: h already widened by 1.5 for a new search, 2 no convergence), iterations
     for it in range(max_iter):
         hinv = 1.0 / hi
@@ -141,7 +141,7 @@ def _solve_one(mi, hi, reach, mj, r2, count, eta, kid, dim, sigma, support, tol,
         acc = mi * w0
         dacc = -mi * dim * w0
         for p in range(count):
-            q = np.sqrt(r2[p]) * hinv
+            q = r[p] * hinv
             if q < support:
                 f = shape_scalar(q, kid, dim)
                 acc += mj[p] * f
@@ -186,6 +186,7 @@ def _search_and_solve(xs, ms, h, start, lo, side, shape, eta, kid, dim, sigma, s
     cj = np.empty(size, dtype=np.int64)
     cr2 = np.empty(size)
     cm = np.empty(size)
+    cr = np.empty(size)
     fill = gptr[first]
     for i in range(first, n):
         hi = h[i]
@@ -198,10 +199,11 @@ def _search_and_solve(xs, ms, h, start, lo, side, shape, eta, kid, dim, sigma, s
             if count < 0:  # the cells visited hold more than the buffer
                 status[i] = 4
                 return i
-            for p in range(count):
+            for p in range(count):  # each distance's root once, for every iteration
                 cm[p] = ms[cj[p]]
+                cr[p] = np.sqrt(cr2[p])
             hi, rho_i, omega_i, st, its = _solve_one(
-                ms[i], hi, reach, cm, cr2, count, eta, kid, dim, sigma, support, tol,
+                ms[i], hi, reach, cm, cr, count, eta, kid, dim, sigma, support, tol,
                 max_iter, w0)
             if st != 1:
                 break
@@ -220,7 +222,7 @@ def _search_and_solve(xs, ms, h, start, lo, side, shape, eta, kid, dim, sigma, s
         si = support * hi
         for p in range(count):  # written always, kept by advancing: no branch
             j = cj[p]
-            r = np.sqrt(cr2[p])
+            r = cr[p]
             gidx[fill] = j
             gr2[fill] = cr2[p]
             fill += (r < si) & ((j > i) | (r >= support * h[j]))
