@@ -304,7 +304,8 @@ def test_search_is_thread_count_independent():
     finally:
         numba.set_num_threads(old)
     every = adapt_smoothing(x, m, d)
-    for name in ("h", "rho", "omega", "indptr", "indices", "order", "space_indices"):
+    for name in ("h", "rho", "omega", "indptr", "indices", "order", "space_indices",
+                 "pair_indices"):
         np.testing.assert_array_equal(getattr(one, name), getattr(every, name))
 
 
