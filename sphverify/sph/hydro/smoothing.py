@@ -44,7 +44,7 @@ import numba
 import numpy as np
 
 from sphverify.sph.hydro.search import cell_grid, gather, symmetric_pairs, to_caller_order
-from sphverify.sph.kernels import get_kernel, shape_derivative_scalar, shape_scalar
+from sphverify.sph.kernels import CUBIC, get_kernel, shape_derivative_scalar, shape_scalar
 from sphverify.sph.neighbours import NeighbourList, neighbours_from_pairs
 from sphverify.sph.validate import as_particle_field, as_positions
 
@@ -130,6 +130,24 @@ class SmoothingSolution:
                                      self.space_indices, self.space_r2, kernel=self.kernel)
 
 
+@numba.njit(inline="always")
+def _cubic(q):
+    # the cubic B-spline's f(q) and f'(q), the formulas of kernels.shape_scalar and
+    # shape_derivative_scalar (the same bits), chosen by selects rather than branches (q
+    # against 1 and 2 is a coin toss over a particle's candidates); 0 beyond q = 2, where
+    # the terms it adds are exact zeros
+    inner = q < 1.0
+    outer = q < 2.0
+    s = 2.0 - q
+    f_in = 1.0 - 1.5 * q**2 + 0.75 * q**3
+    f_out = 0.25 * s**3
+    d_in = -3.0 * q + 2.25 * q**2
+    d_out = -0.75 * s**2
+    f = f_in if inner else (f_out if outer else 0.0)
+    df = d_in if inner else (d_out if outer else 0.0)
+    return f, df
+
+
 @numba.njit(cache=True)
 def _solve_one(mi, hi, reach, mj, r, count, eta, kid, dim, sigma, support, tol, max_iter, w0):
     # Newton on f(h) = rho(h) - m_i (eta/h)^d over one particle's candidates (masses mj and
@@ -140,12 +158,19 @@ def _solve_one(mi, hi, reach, mj, r, count, eta, kid, dim, sigma, support, tol, 
         hd = hinv ** dim
         acc = mi * w0
         dacc = -mi * dim * w0
-        for p in range(count):
-            q = r[p] * hinv
-            if q < support:
-                f = shape_scalar(q, kid, dim)
+        if kid == CUBIC:
+            for p in range(count):
+                q = r[p] * hinv
+                f, df = _cubic(q)
                 acc += mj[p] * f
-                dacc -= mj[p] * (dim * f + q * shape_derivative_scalar(q, kid, dim))
+                dacc -= mj[p] * (dim * f + q * df)
+        else:
+            for p in range(count):
+                q = r[p] * hinv
+                if q < support:
+                    f = shape_scalar(q, kid, dim)
+                    acc += mj[p] * f
+                    dacc -= mj[p] * (dim * f + q * shape_derivative_scalar(q, kid, dim))
         rho_sum = sigma * acc * hd
         drho_dh = sigma * dacc * hd * hinv
         rho_h = mi * (eta * hinv) ** dim
