@@ -181,6 +181,22 @@ def test_pair_forces_are_the_row_by_row_forces(solved):
     assert np.all(np.abs((m[:, None] * got[0]).sum(axis=0)) < 1e-12 * total)
 
 
+@pytest.mark.parametrize("kernel", ["wendland-c2", "gaussian"])
+def test_pair_forces_with_other_kernels(kernel):
+    # the general kernel path of both loops (the cubic spline has its own): the same forces
+    x, m, d = jittered_lattice(8, 3, True)
+    sol = adapt_smoothing(x, m, d, kernel=kernel)
+    v = np.random.default_rng(4).normal(size=x.shape)
+    P, c = sol.rho ** (5 / 3), np.ones(len(x))
+    want = hydro_forces(x, v, m, sol.h, sol.rho, sol.omega, P, c, sol.indptr, sol.indices,
+                        kernel=kernel)
+    got = pair_forces(x, v, m, P, c, sol, kernel=kernel)
+    # sums in another order: round-off ~1e-15 of the largest term
+    for a, b in zip(got[:2], want[:2]):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * np.abs(b).max())
+    np.testing.assert_array_equal(got[2], want[2])
+
+
 def test_pair_forces_refuse_other_particles():
     x, m, d = jittered_lattice(5, 3, False)
     sol = adapt_smoothing(x, m, d)
