@@ -31,8 +31,12 @@ With self-gravity the softening's own grad-h term :math:`G\\zeta_i/\\Omega_i` jo
 
 Every pair term is antisymmetric in (i, j), so total momentum and angular momentum are
 conserved to round-off, and :math:`\\sum_i m_i(\\mathbf v_i\\cdot\\dot{\\mathbf v}_i + \\dot u_i)
-= 0`. The loop runs over rows (particle i gathers from its neighbours), serially: each
-particle's sum has one order whatever the thread count.
+= 0`. Two loops, both serial (each particle's sum has one order whatever the thread
+count): :func:`hydro_forces` runs over rows (particle i gathers from its neighbours, every pair
+seen from both sides), :func:`pair_forces` over each unordered pair once, in the neighbour
+search's space order, adding the pair's shared bracket to both particles (half the kernel
+gradients, and the pair list needs no move to the caller's numbering); the two agree to
+round-off. The moving-particle model calls :func:`pair_forces`.
 """
 
 from __future__ import annotations

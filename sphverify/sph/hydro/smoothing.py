@@ -27,12 +27,18 @@ The neighbour list the forces need holds every pair within the support of either
 search of :mod:`sphverify.sph.hydro.search`, over particles renumbered in cell order so memory
 is read nearly in sequence. One particle at a time: its candidates within ``REACH`` times its
 own support are gathered into a small buffer with their squared distances, Newton runs on them
-while they are in cache, and only its gather pairs :math:`|r_{ij}| < q_s h_i` are written out
-(60 of 77 candidates a particle on a jittered lattice); a particle whose h outgrows the reach
-is widened by 1.5 and searched again alone. The force pairs are the symmetrised gather pairs.
-The pairs within the mean support :math:`q_s (h_i + h_j)/2`, which conduction and the surface
-terms use, are a subset of these: :meth:`SmoothingSolution.neighbour_list` filters them out
-without a second search.
+while they are in cache, and only its force pairs are written out; a particle whose h
+outgrows the reach is widened by 1.5 and searched again alone.
+
+The force pairs are listed once each, as they are found: when particle i is solved (in cell
+order) every earlier particle's h is final and no later one's is, so row i keeps a gather pair
+:math:`|r_{ij}| < q_s h_i` with a later j always, and with an earlier j only when
+:math:`|r_{ij}| \ge q_s h_j` (else j's row holds the pair already): each unordered pair in one
+row (31 of 77 candidates a particle on a jittered lattice), which the pair-symmetric force loop
+(:func:`~sphverify.sph.hydro.forces.pair_forces`) takes as it is. Both directions, over the
+space order and over the caller's, are built on first use. The pairs within the mean support
+:math:`q_s (h_i + h_j)/2`, which conduction and the surface terms use, are a subset of these:
+:meth:`SmoothingSolution.neighbour_list` filters them out without a second search.
 """
 
 from __future__ import annotations
