@@ -39,8 +39,8 @@ def newton_over_csr(m, h0, reach, indptr, indices, r2, eta, kid, dim, sigma, sup
         for p in range(lo, hi_p):
             mj[p - lo] = m[indices[p]]
         h[i], rho[i], omega[i], status[i], its = smoothing._solve_one(
-            m[i], h[i], reach[i], mj, np.sqrt(r2[lo:hi_p]), hi_p - lo, eta, kid, dim, sigma, support,
-            tol, max_iter, w0)
+            m[i], h[i], reach[i], mj, np.sqrt(r2[lo:hi_p]), hi_p - lo, eta, kid, dim, sigma,
+            support, tol, max_iter, w0)
         if status[i] == 0:
             worst = max(worst, its)
     return h, rho, omega, status, worst

@@ -33,7 +33,7 @@ outgrows the reach is widened by 1.5 and searched again alone.
 The force pairs are listed once each, as they are found: when particle i is solved (in cell
 order) every earlier particle's h is final and no later one's is, so row i keeps a gather pair
 :math:`|r_{ij}| < q_s h_i` with a later j always, and with an earlier j only when
-:math:`|r_{ij}| \ge q_s h_j` (else j's row holds the pair already): each unordered pair in one
+:math:`|r_{ij}| \\ge q_s h_j` (else j's row holds the pair already): each unordered pair in one
 row (31 of 77 candidates a particle on a jittered lattice), which the pair-symmetric force loop
 (:func:`~sphverify.sph.hydro.forces.pair_forces`) takes as it is. Both directions, over the
 space order and over the caller's, are built on first use. The pairs within the mean support
@@ -207,9 +207,9 @@ def _search_and_solve(xs, ms, h, start, lo, side, shape, eta, kid, dim, sigma, s
     # of its h into a local buffer of `size`, solve h and rho on them (widening and searching
     # again if h outgrows the reach), and append its force pairs with r^2 to gidx/gr2, each
     # unordered pair once (in the row of the later one unless the earlier one's support
-    # reaches the later one). Returns the first particle not done: n; or one that failed (status 2, 3);
-    # or one whose candidates (status 4) or pairs (status 5) did not fit, h[i] untouched: the
-    # caller grows the buffers and calls again from there. The buffers are never rebound here
+    # reaches the later one). Returns the first particle not done: n; or one that failed
+    # (status 2, 3); or one whose candidates (status 4) or pairs (status 5) did not fit, h[i]
+    # untouched: the caller grows the buffers and calls again from there. The buffers are never rebound here
     # (a rebound array in the loop costs more than the search).
     n = xs.shape[0]
     w0 = shape_scalar(0.0, kid, dim)
