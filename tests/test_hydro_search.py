@@ -2,6 +2,7 @@
 candidates, scipy.sparse force pairs, kept here as the reference), the neighbour list derived
 from the force pairs against a fresh search, and the rates an evaluation gets from it."""
 
+import numba
 import numpy as np
 import pytest
 from scipy import sparse
@@ -10,12 +11,39 @@ from scipy.spatial import cKDTree
 from sphverify.sph.conduction import conduction_rate
 from sphverify.sph.glass import glass_ball
 from sphverify.sph.hydro import Particles, Physics, adapt_smoothing, evaluate, search, smoothing
+from sphverify.sph.hydro.forces import hydro_forces, pair_forces
 from sphverify.sph.hydro.smoothing import SmoothingSolution
-from sphverify.sph.kernels import get_kernel
+from sphverify.sph.kernels import get_kernel, shape_scalar
 from sphverify.sph.neighbours import find_neighbours, neighbours_from_pairs
 from sphverify.sph.surface import SurfaceTerm, detect_surface
 
 KERNEL = get_kernel("cubic")
+
+
+@numba.njit
+def newton_over_csr(m, h0, reach, indptr, indices, r2, eta, kid, dim, sigma, support, tol,
+                    max_iter):
+    """The library's per-particle Newton step (``smoothing._solve_one``) over given CSR
+    candidates, every particle at once: the reference path's iteration. Returns h, rho,
+    omega, status (0 converged, 1 out of reach, 2 no convergence) and the most iterations."""
+    n = m.shape[0]
+    h = h0.copy()
+    rho = np.empty(n)
+    omega = np.empty(n)
+    status = np.zeros(n, dtype=np.int64)
+    worst = 0
+    w0 = shape_scalar(0.0, kid, dim)
+    for i in range(n):
+        lo, hi_p = indptr[i], indptr[i + 1]
+        mj = np.empty(hi_p - lo)
+        for p in range(lo, hi_p):
+            mj[p - lo] = m[indices[p]]
+        h[i], rho[i], omega[i], status[i], its = smoothing._solve_one(
+            m[i], h[i], reach[i], mj, np.sqrt(r2[lo:hi_p]), hi_p - lo, eta, kid, dim, sigma,
+            support, tol, max_iter, w0)
+        if status[i] == 0:
+            worst = max(worst, its)
+    return h, rho, omega, status, worst
 
 
 def reference_smoothing(x, m, h_guess, eta=1.2):
@@ -34,7 +62,7 @@ def reference_smoothing(x, m, h_guess, eta=1.2):
         cand.sort_indices()
         rows = np.repeat(np.arange(n), np.diff(cand.indptr))
         r2 = np.sum((x[rows] - x[cand.indices]) ** 2, axis=1)
-        h, rho, omega, status, _ = smoothing._newton(
+        h, rho, omega, status, _ = newton_over_csr(
             m, h, reach, cand.indptr.astype(np.int64), cand.indices.astype(np.int64), r2, eta,
             KERNEL.kid, dim, KERNEL.sigma(dim), KERNEL.support, smoothing.H_TOLERANCE, 50)
         assert not (status == 2).any()
@@ -111,6 +139,76 @@ def test_force_pairs_in_space_order_are_the_caller_pairs(solved):
     assert space.max() == 1.0  # no pair written twice in a row
 
 
+def test_pairs_listed_once_are_half_the_force_pairs(solved):
+    _, x, _, sol, _ = solved
+    n = len(x)
+    rows = np.repeat(np.arange(n), np.diff(sol.pair_indptr))
+    half = sparse.csr_matrix((np.ones(rows.size), (rows, sol.pair_indices)), (n, n))
+    full = sparse.csr_matrix((np.ones(sol.space_indices.size), sol.space_indices,
+                              sol.space_indptr), (n, n))
+    # each unordered pair of the force pairs in exactly one of its two rows
+    assert half.max() == 1.0 and half.multiply(half.T).nnz == 0
+    assert ((half + half.T) != full).nnz == 0
+    # and its r^2 is the recomputed one, to the bit (the search's own)
+    xs = x[sol.order]
+    d = xs[rows] - xs[sol.pair_indices]
+    np.testing.assert_array_equal(sol.pair_r2, np.sum(d * d, axis=1))
+
+
+def test_pair_forces_are_the_row_by_row_forces(solved):
+    """The pair-symmetric loop in space order against hydro_forces row by row in the caller's
+    order, with viscosity on (random velocities: about half the pairs approach) and a
+    softening term: the same equations, each particle's sums in another order."""
+    _, x, m, sol, _ = solved
+    n, dim = x.shape
+    rng = np.random.default_rng(3)
+    v = rng.normal(size=(n, dim))
+    P = sol.rho ** (5 / 3) * rng.uniform(0.5, 1.5, n)
+    c = np.sqrt(5 / 3 * P / sol.rho)
+    zeta = rng.uniform(0.0, 0.1, n) * P / sol.rho**2
+    want = hydro_forces(x, v, m, sol.h, sol.rho, sol.omega, P, c, sol.indptr, sol.indices,
+                        zeta=zeta)
+    got = pair_forces(x, v, m, P, c, sol, zeta=zeta)
+    # sums of ~60 terms in another order: round-off ~1e-15 of the largest term
+    for a, b in zip(got[:2], want[:2]):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * np.abs(b).max())
+    # mu_ij is the same bits from either side (v_ij . r_ij flips both signs) and a maximum
+    # does not depend on the order: equal
+    np.testing.assert_array_equal(got[2], want[2])
+    assert (got[2] > 0).mean() > 0.5  # the viscosity is exercised
+    # momentum: every pair adds opposite forces, conserved to round-off of the sum
+    total = np.abs(m[:, None] * got[0]).sum(axis=0)
+    assert np.all(np.abs((m[:, None] * got[0]).sum(axis=0)) < 1e-12 * total)
+
+
+@pytest.mark.parametrize("kernel", ["wendland-c2", "gaussian"])
+def test_pair_forces_with_other_kernels(kernel):
+    # the general kernel path of both loops (the cubic spline has its own): the same forces
+    x, m, d = jittered_lattice(8, 3, True)
+    sol = adapt_smoothing(x, m, d, kernel=kernel)
+    v = np.random.default_rng(4).normal(size=x.shape)
+    P, c = sol.rho ** (5 / 3), np.ones(len(x))
+    want = hydro_forces(x, v, m, sol.h, sol.rho, sol.omega, P, c, sol.indptr, sol.indices,
+                        kernel=kernel)
+    got = pair_forces(x, v, m, P, c, sol, kernel=kernel)
+    # sums in another order: round-off ~1e-15 of the largest term
+    for a, b in zip(got[:2], want[:2]):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * np.abs(b).max())
+    np.testing.assert_array_equal(got[2], want[2])
+
+
+def test_pair_forces_refuse_other_particles():
+    x, m, d = jittered_lattice(5, 3, False)
+    sol = adapt_smoothing(x, m, d)
+    v, P = np.zeros_like(x), np.ones(len(x))
+    with pytest.raises(ValueError, match=r"positions must be \(125, d\).*got shape \(124, 3\)"):
+        pair_forces(x[:-1], v, m, P, P, sol)
+    with pytest.raises(ValueError, match=r"velocities .* got \(125, 2\)"):
+        pair_forces(x, v[:, :2], m, P, P, sol)
+    with pytest.raises(ValueError, match=r"P must be a scalar .* got shape \(3,\)"):
+        pair_forces(x, v, m, np.ones(3), P, sol)
+
+
 def test_derived_neighbour_list_is_the_fresh_search(solved):
     _, x, _, sol, _ = solved
     nl = sol.neighbour_list(x)
@@ -124,10 +222,25 @@ def test_derived_neighbour_list_is_the_fresh_search(solved):
     assert nl.n_pairs == fresh.n_pairs
 
 
+def test_carried_squared_distances_are_the_recomputed_ones(solved):
+    _, x, _, sol, _ = solved
+    xs = x[sol.order]
+    rows = np.repeat(np.arange(len(x)), np.diff(sol.space_indptr))
+    d = xs[rows] - xs[sol.space_indices]
+    # the search's r^2, carried to both rows of a pair: (x_j - x_i)^2 = (x_i - x_j)^2 to the
+    # bit (negation is exact) and the components summed in one order, so bit-identical
+    np.testing.assert_array_equal(sol.space_r2, np.sum(d * d, axis=1))
+    # the list derived from them is the list that recomputes them, index for index
+    carried = sol.neighbour_list(x)
+    computed = neighbours_from_pairs(x, sol.h, sol.order, sol.space_indptr, sol.space_indices)
+    np.testing.assert_array_equal(carried.indptr, computed.indptr)
+    np.testing.assert_array_equal(carried.indices, computed.indices)
+
+
 def test_pairs_survive_the_buffers_growing(monkeypatch):
     x, m, d = star_like()
     sol = adapt_smoothing(x, m, d)
-    # the per-particle candidate buffer (4 GATHER_PER_PARTICLE) and the pair buffers start
+    # the per-particle candidate buffer (8 GATHER_PER_PARTICLE) and the pair buffers start
     # 1 a particle: both regrow several times, each short particle done again from its start
     monkeypatch.setattr(smoothing, "GATHER_PER_PARTICLE", 1)
     again = adapt_smoothing(x, m, d)
@@ -207,7 +320,8 @@ def test_search_is_thread_count_independent():
     finally:
         numba.set_num_threads(old)
     every = adapt_smoothing(x, m, d)
-    for name in ("h", "rho", "omega", "indptr", "indices", "order", "space_indices"):
+    for name in ("h", "rho", "omega", "indptr", "indices", "order", "space_indices",
+                 "pair_indices"):
         np.testing.assert_array_equal(getattr(one, name), getattr(every, name))
 
 
@@ -238,6 +352,13 @@ def test_pairs_of_other_particles_are_refused():
     bad[0] = len(x)
     with pytest.raises(ValueError, match=r"pair indices must lie in \[0, 125\)"):
         neighbours_from_pairs(x, sol.h, sol.order, sol.space_indptr, bad)
+    with pytest.raises(ValueError, match=r"one squared distance a pair .* got shape \(3,\)"):
+        neighbours_from_pairs(x, sol.h, sol.order, sol.space_indptr, sol.space_indices,
+                              np.ones(3))
+    r2 = sol.space_r2.copy()
+    r2[4] = np.nan
+    with pytest.raises(ValueError, match=r"finite and >= 0, got r2\[4\] = nan"):
+        neighbours_from_pairs(x, sol.h, sol.order, sol.space_indptr, sol.space_indices, r2)
 
 
 def test_candidate_csr_is_the_per_particle_gather():

@@ -29,11 +29,10 @@ Design:
 - **Serial, deterministic.** Every loop is serial; each particle's candidates come in cell
   order, the same for any thread count.
 
-The force pairs (:func:`force_pairs`): the symmetric pairs :math:`|r_{ij}| < q_s\\max(h_i,
-h_j)`, from rows that hold (at least) the gather pairs :math:`|r_{ij}| < q_s h_i`. Row i keeps
-its gather pairs :math:`|r_{ij}| < q_s h_i` and adds i to row j when j's own
-support does not reach i (then j has not listed i itself), so each pair of the union is
-written once per row; the rows are counted first, then filled. The caller's CSR
+The force pairs, the symmetric pairs :math:`|r_{ij}| < q_s\\max(h_i, h_j)`, come from the
+search each unordered pair once (:func:`sphverify.sph.hydro.smoothing.adapt_smoothing` selects
+them while each particle is solved); :func:`symmetric_pairs` writes both directions, in CSR,
+by a counting pass and a fill pass. The caller's CSR
 (:func:`to_caller_order`) is one counting-sort pass that visits the caller's rows in ascending
 order and appends each row's index to its partners' rows: the pairs being symmetric, every row
 comes out complete and with sorted column indices.
@@ -44,8 +43,10 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["CellGrid", "cell_grid", "candidate_bound", "gather", "candidates", "force_pairs",
-           "to_caller_order"]
+from sphverify.sph.neighbours import squared_distance
+
+__all__ = ["CellGrid", "cell_grid", "candidate_bound", "gather", "candidates",
+           "symmetric_pairs", "to_caller_order"]
 
 #: cell side over the smallest search radius
 CELL_FRACTION = 0.5
@@ -113,70 +114,56 @@ def cell_grid(x: np.ndarray, radius: np.ndarray) -> CellGrid:
 
 
 @numba.njit(cache=True)
-def _cell_range(xs, i, reach, lo, side, shape, k_lo, k_hi):
+def _cell_range(xs, i, reach, lo, side, shape):
+    # the first and last cell per grid axis that particle i's search within reach visits, as
+    # scalars (a tuple in registers, not an array allocated per particle)
     dim = xs.shape[1]
     off = 3 - dim
-    for g in range(3):
-        if g >= off:
-            xg = xs[i, g - off]
-            k_lo[g] = max(int(np.floor((xg - reach - lo[g]) / side)), 0)
-            k_hi[g] = min(int(np.floor((xg + reach - lo[g]) / side)), shape[g] - 1)
-        else:
-            k_lo[g] = 0
-            k_hi[g] = 0
+    lo0 = hi0 = lo1 = hi1 = 0
+    if off == 0:
+        lo0 = max(int(np.floor((xs[i, 0] - reach - lo[0]) / side)), 0)
+        hi0 = min(int(np.floor((xs[i, 0] + reach - lo[0]) / side)), shape[0] - 1)
+    if off <= 1:
+        lo1 = max(int(np.floor((xs[i, 1 - off] - reach - lo[1]) / side)), 0)
+        hi1 = min(int(np.floor((xs[i, 1 - off] + reach - lo[1]) / side)), shape[1] - 1)
+    lo2 = max(int(np.floor((xs[i, 2 - off] - reach - lo[2]) / side)), 0)
+    hi2 = min(int(np.floor((xs[i, 2 - off] + reach - lo[2]) / side)), shape[2] - 1)
+    return lo0, hi0, lo1, hi1, lo2, hi2
 
 
 @numba.njit(cache=True)
 def candidate_bound(xs, i, reach, start, lo, side, shape):
     """Particles in the cells that particle i's search within ``reach`` visits (an upper
     bound on its candidates, for sizing a buffer)."""
-    k_lo = np.empty(3, dtype=np.int64)
-    k_hi = np.empty(3, dtype=np.int64)
-    _cell_range(xs, i, reach, lo, side, shape, k_lo, k_hi)
+    lo0, hi0, lo1, hi1, lo2, hi2 = _cell_range(xs, i, reach, lo, side, shape)
     total = 0
-    for c0 in range(k_lo[0], k_hi[0] + 1):
-        for c1 in range(k_lo[1], k_hi[1] + 1):
+    for c0 in range(lo0, hi0 + 1):
+        for c1 in range(lo1, hi1 + 1):
             row = (c0 * shape[1] + c1) * shape[2]
-            total += start[row + k_hi[2] + 1] - start[row + k_lo[2]]
+            total += start[row + hi2 + 1] - start[row + lo2]
     return total
 
 
 @numba.njit(cache=True)
 def gather(xs, i, reach, start, lo, side, shape, out_j, out_r2):
     """The ordered particles j != i with :math:`r_{ij}^2 <` ``reach**2``, in cell order, into
-    ``out_j`` and their squared distances into ``out_r2`` (both at least
-    :func:`candidate_bound` long); returns their number. (The test on r^2 can differ from
-    :math:`r_{ij} <` reach only within a rounding of the reach, where the kernel, whose
-    support stays inside the reach, is zero.)"""
-    dim = xs.shape[1]
-    k_lo = np.empty(3, dtype=np.int64)
-    k_hi = np.empty(3, dtype=np.int64)
-    _cell_range(xs, i, reach, lo, side, shape, k_lo, k_hi)
+    ``out_j`` and their squared distances into ``out_r2``; returns their number, or -1 when
+    the cells visited hold more than ``out_j`` (at most :func:`candidate_bound`) can take.
+    (The test on r^2 can differ from :math:`r_{ij} <` reach only within a rounding of the
+    reach, where the kernel, whose support stays inside the reach, is zero.)"""
+    lo0, hi0, lo1, hi1, lo2, hi2 = _cell_range(xs, i, reach, lo, side, shape)
     reach2 = reach * reach
+    size = out_j.size
     count = 0
-    if dim == 3:  # the same test, its components written out: twice as fast in 3D
-        x0, x1, x2 = xs[i, 0], xs[i, 1], xs[i, 2]
-        for c0 in range(k_lo[0], k_hi[0] + 1):
-            for c1 in range(k_lo[1], k_hi[1] + 1):
-                row = (c0 * shape[1] + c1) * shape[2]
-                for j in range(start[row + k_lo[2]], start[row + k_hi[2] + 1]):
-                    d0 = x0 - xs[j, 0]
-                    d1 = x1 - xs[j, 1]
-                    d2 = x2 - xs[j, 2]
-                    r2 = d0 * d0 + d1 * d1 + d2 * d2
-                    out_j[count] = j
-                    out_r2[count] = r2
-                    count += (r2 < reach2) & (j != i)
-        return count
-    for c0 in range(k_lo[0], k_hi[0] + 1):
-        for c1 in range(k_lo[1], k_hi[1] + 1):
+    for c0 in range(lo0, hi0 + 1):
+        for c1 in range(lo1, hi1 + 1):
             row = (c0 * shape[1] + c1) * shape[2]
-            # the cells k_lo[2]..k_hi[2] of this row hold contiguous particles
-            for j in range(start[row + k_lo[2]], start[row + k_hi[2] + 1]):
-                r2 = 0.0
-                for a in range(dim):
-                    d = xs[i, a] - xs[j, a]
-                    r2 += d * d
+            # the cells lo2..hi2 of this row hold contiguous particles
+            first, last = start[row + lo2], start[row + hi2 + 1]
+            if count + (last - first) > size:
+                return -1
+            for j in range(first, last):
+                r2 = squared_distance(xs, i, j)
                 # written always, kept by advancing the count: no branch to mispredict on
                 # whether a tested particle is inside (about a third are)
                 out_j[count] = j
@@ -194,9 +181,9 @@ def _candidates(xs, radius, start, lo, side, shape, first, size, indptr, idx, r2
     cr2 = np.empty(size)
     fill = indptr[first]
     for i in range(first, n):
-        if candidate_bound(xs, i, radius[i], start, lo, side, shape) > size:
-            return -i - 1
         count = gather(xs, i, radius[i], start, lo, side, shape, cj, cr2)
+        if count < 0:
+            return -i - 1
         if fill + count > idx.size:
             return i
         idx[fill:fill + count] = cj[:count]
@@ -233,44 +220,38 @@ def candidates(grid: CellGrid, radius: np.ndarray):
 
 
 @numba.njit(cache=True)
-def _force_pairs(indptr, indices, r2, h, support):
-    n = h.size
+def _symmetric_pairs(indptr, indices, r2):
+    n = indptr.size - 1
     counts = np.zeros(n + 1, dtype=np.int64)
-    # per candidate: 0 not a force pair; 1 in row i only (j lists i itself); 2 in both rows
-    kind = np.zeros(indices.size, dtype=np.uint8)
     for i in range(n):
-        si = support * h[i]
+        counts[i + 1] += indptr[i + 1] - indptr[i]
         for p in range(indptr[i], indptr[i + 1]):
-            r = np.sqrt(r2[p])
-            if r < si:
-                counts[i + 1] += 1
-                j = indices[p]
-                if r < support * h[j]:
-                    kind[p] = 1
-                else:
-                    kind[p] = 2
-                    counts[j + 1] += 1
+            counts[indices[p] + 1] += 1
     out_ptr = np.cumsum(counts)
     fill = out_ptr[:-1].copy()
     out = np.empty(out_ptr[-1], dtype=np.int64)
+    out_r2 = np.empty(out_ptr[-1])
     for i in range(n):
         for p in range(indptr[i], indptr[i + 1]):
-            if kind[p] != 0:
-                j = indices[p]
-                out[fill[i]] = j
-                fill[i] += 1
-                if kind[p] == 2:
-                    out[fill[j]] = i
-                    fill[j] += 1
-    return out_ptr, out
+            j = indices[p]
+            out[fill[i]] = j
+            out_r2[fill[i]] = r2[p]
+            fill[i] += 1
+            # (x_j - x_i)^2 is (x_i - x_j)^2 to the bit: negation is exact
+            out[fill[j]] = i
+            out_r2[fill[j]] = r2[p]
+            fill[j] += 1
+    return out_ptr, out, out_r2
 
 
-def force_pairs(indptr, indices, r2, h, support: float):
-    """The symmetric pairs :math:`|r_{ij}| < q_s\\max(h_i, h_j)` from candidates that hold
-    every :math:`|r_{ij}| < q_s h_i` of row i (same particle order as ``h``), as CSR; a row's
-    indices are not sorted."""
-    return _force_pairs(indptr, indices, r2, np.ascontiguousarray(h, dtype=float),
-                        float(support))
+def symmetric_pairs(indptr, indices, r2):
+    """Both directions of pairs listed once each (row i holds j, and no row j holds i), as
+    CSR: row i lists its own entries, then the i of every row that lists it; a row's indices
+    are not sorted. Returns ``(indptr, indices, r2)``, ``r2`` each pair's squared distance
+    aligned with ``indices`` (the one given for the pair, in both rows)."""
+    return _symmetric_pairs(np.ascontiguousarray(indptr, dtype=np.int64),
+                            np.ascontiguousarray(indices, dtype=np.int64),
+                            np.ascontiguousarray(r2, dtype=float))
 
 
 @numba.njit(cache=True)

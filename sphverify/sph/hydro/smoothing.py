@@ -27,24 +27,30 @@ The neighbour list the forces need holds every pair within the support of either
 search of :mod:`sphverify.sph.hydro.search`, over particles renumbered in cell order so memory
 is read nearly in sequence. One particle at a time: its candidates within ``REACH`` times its
 own support are gathered into a small buffer with their squared distances, Newton runs on them
-while they are in cache, and only its gather pairs :math:`|r_{ij}| < q_s h_i` are written out
-(60 of 77 candidates a particle on a jittered lattice); a particle whose h outgrows the reach
-is widened by 1.5 and searched again alone. The force pairs are the symmetrised gather pairs.
-The pairs within the mean support :math:`q_s (h_i + h_j)/2`, which conduction and the surface
-terms use, are a subset of these: :meth:`SmoothingSolution.neighbour_list` filters them out
-without a second search.
+while they are in cache, and only its force pairs are written out; a particle whose h
+outgrows the reach is widened by 1.5 and searched again alone.
+
+The force pairs are listed once each, as they are found: when particle i is solved (in cell
+order) every earlier particle's h is final and no later one's is, so row i keeps a gather pair
+:math:`|r_{ij}| < q_s h_i` with a later j always, and with an earlier j only when
+:math:`|r_{ij}| \\ge q_s h_j` (else j's row holds the pair already): each unordered pair in one
+row (31 of 77 candidates a particle on a jittered lattice), which the pair-symmetric force loop
+(:func:`~sphverify.sph.hydro.forces.pair_forces`) takes as it is. Both directions, over the
+space order and over the caller's, are built on first use. The pairs within the mean support
+:math:`q_s (h_i + h_j)/2`, which conduction and the surface terms use, are a subset of these:
+:meth:`SmoothingSolution.neighbour_list` filters them out without a second search.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numba
 import numpy as np
 
-from sphverify.sph.hydro.search import (candidate_bound, cell_grid, force_pairs, gather,
-                                        to_caller_order)
-from sphverify.sph.kernels import get_kernel, shape_derivative_scalar, shape_scalar
+from sphverify.sph.hydro.search import cell_grid, gather, symmetric_pairs, to_caller_order
+from sphverify.sph.kernels import CUBIC, get_kernel, shape_derivative_scalar, shape_scalar
 from sphverify.sph.neighbours import NeighbourList, neighbours_from_pairs
 from sphverify.sph.validate import as_particle_field, as_positions
 
@@ -54,9 +60,11 @@ __all__ = ["SmoothingSolution", "adapt_smoothing", "SmoothingNotConverged"]
 H_TOLERANCE = 1e-8
 #: candidate neighbours are searched within this factor times the support of the current h
 REACH = 1.1
-#: the gather-pair buffers start at this many a particle (grown when a search needs more):
-#: h adapts to about 58 neighbours within q_s h (eta = 1.2, 3D)
-GATHER_PER_PARTICLE = 72
+#: the pair buffers start at this many a particle (grown when a search needs more): h adapts
+#: to about 58 neighbours within q_s h (eta = 1.2, 3D), each unordered pair is kept once (31
+#: a particle measured on a jittered lattice), and the kept pairs are returned as views of
+#: the buffers, so the margin is memory held
+GATHER_PER_PARTICLE = 40
 
 
 class SmoothingNotConverged(RuntimeError):
@@ -70,48 +78,105 @@ class SmoothingSolution:
     Attributes
     ----------
     h, rho, omega : smoothing length, summation density, grad-h factor :math:`\\Omega_i`.
-    indptr, indices : symmetric CSR pairs with :math:`|r_{ij}| < q_s \\max(h_i, h_j)`, each
-        row's indices sorted.
     iterations : largest number of Newton iterations any particle took.
     order : the search's cell order (``x[order]``: particles in space order).
-    space_indptr, space_indices : the same pairs over the space-ordered particles.
+    pair_indptr, pair_indices, pair_r2 : the force pairs :math:`|r_{ij}| < q_s \\max(h_i,
+        h_j)` over the space-ordered particles, each unordered pair once (in one of its two
+        rows), with its squared distance: what the pair-symmetric force loop
+        (:func:`~sphverify.sph.hydro.forces.pair_forces`) takes.
     kernel : name of the kernel.
+
+    Both directions of the pairs are built when first asked for (and kept):
+    ``space_indptr``, ``space_indices``, ``space_r2`` over the space-ordered particles, and
+    ``indptr``, ``indices`` over the caller's, each row's indices sorted.
     """
 
     h: np.ndarray
     rho: np.ndarray
     omega: np.ndarray
-    indptr: np.ndarray
-    indices: np.ndarray
     iterations: int
     order: np.ndarray
-    space_indptr: np.ndarray
-    space_indices: np.ndarray
+    pair_indptr: np.ndarray
+    pair_indices: np.ndarray
+    pair_r2: np.ndarray
     kernel: str
+
+    @cached_property
+    def _space(self):
+        return symmetric_pairs(self.pair_indptr, self.pair_indices, self.pair_r2)
+
+    @property
+    def space_indptr(self) -> np.ndarray:
+        return self._space[0]
+
+    @property
+    def space_indices(self) -> np.ndarray:
+        return self._space[1]
+
+    @property
+    def space_r2(self) -> np.ndarray:
+        return self._space[2]
+
+    @cached_property
+    def _caller(self):
+        return to_caller_order(self.space_indptr, self.space_indices, self.order)
+
+    @property
+    def indptr(self) -> np.ndarray:
+        return self._caller[0]
+
+    @property
+    def indices(self) -> np.ndarray:
+        return self._caller[1]
 
     def neighbour_list(self, x) -> NeighbourList:
         """The :class:`~sphverify.sph.neighbours.NeighbourList` of (x, h): the force pairs
         within the mean support :math:`q_s (h_i + h_j)/2`, over the search's space order."""
         return neighbours_from_pairs(x, self.h, self.order, self.space_indptr,
-                                     self.space_indices, kernel=self.kernel)
+                                     self.space_indices, self.space_r2, kernel=self.kernel)
+
+
+@numba.njit(inline="always")
+def _cubic(q):
+    # the cubic B-spline's f(q) and f'(q), the formulas of kernels.shape_scalar and
+    # shape_derivative_scalar (the same bits), chosen by selects rather than branches (q
+    # against 1 and 2 is a coin toss over a particle's candidates); 0 beyond q = 2, where
+    # the terms it adds are exact zeros
+    inner = q < 1.0
+    outer = q < 2.0
+    s = 2.0 - q
+    f_in = 1.0 - 1.5 * q**2 + 0.75 * q**3
+    f_out = 0.25 * s**3
+    d_in = -3.0 * q + 2.25 * q**2
+    d_out = -0.75 * s**2
+    f = f_in if inner else (f_out if outer else 0.0)
+    df = d_in if inner else (d_out if outer else 0.0)
+    return f, df
 
 
 @numba.njit(cache=True)
-def _solve_one(mi, hi, reach, mj, r2, count, eta, kid, dim, sigma, support, tol, max_iter, w0):
+def _solve_one(mi, hi, reach, mj, r, count, eta, kid, dim, sigma, support, tol, max_iter, w0):
     # Newton on f(h) = rho(h) - m_i (eta/h)^d over one particle's candidates (masses mj and
-    # squared distances r2, the first count); returns h, rho, omega, status (0 converged,
+    # distances r, the first count); returns h, rho, omega, status (0 converged,
     # 1 out of reach: h already widened by 1.5 for a new search, 2 no convergence), iterations
     for it in range(max_iter):
         hinv = 1.0 / hi
         hd = hinv ** dim
         acc = mi * w0
         dacc = -mi * dim * w0
-        for p in range(count):
-            q = np.sqrt(r2[p]) * hinv
-            if q < support:
-                f = shape_scalar(q, kid, dim)
+        if kid == CUBIC:
+            for p in range(count):
+                q = r[p] * hinv
+                f, df = _cubic(q)
                 acc += mj[p] * f
-                dacc -= mj[p] * (dim * f + q * shape_derivative_scalar(q, kid, dim))
+                dacc -= mj[p] * (dim * f + q * df)
+        else:
+            for p in range(count):
+                q = r[p] * hinv
+                if q < support:
+                    f = shape_scalar(q, kid, dim)
+                    acc += mj[p] * f
+                    dacc -= mj[p] * (dim * f + q * shape_derivative_scalar(q, kid, dim))
         rho_sum = sigma * acc * hd
         drho_dh = sigma * dacc * hd * hinv
         rho_h = mi * (eta * hinv) ** dim
@@ -135,38 +200,16 @@ def _solve_one(mi, hi, reach, mj, r2, count, eta, kid, dim, sigma, support, tol,
 
 
 @numba.njit(cache=True)
-def _newton(m, h0, reach, indptr, indices, r2, eta, kid, dim, sigma, support, tol, max_iter):
-    # the iteration over given CSR candidates (the search's reference in the tests)
-    n = m.shape[0]
-    h = h0.copy()
-    rho = np.empty(n)
-    omega = np.empty(n)
-    status = np.zeros(n, dtype=np.int64)
-    worst = 0
-    w0 = shape_scalar(0.0, kid, dim)
-    for i in range(n):
-        lo, hi_p = indptr[i], indptr[i + 1]
-        mj = np.empty(hi_p - lo)
-        for p in range(lo, hi_p):
-            mj[p - lo] = m[indices[p]]
-        h[i], rho[i], omega[i], status[i], its = _solve_one(
-            m[i], h[i], reach[i], mj, r2[lo:hi_p], hi_p - lo, eta, kid, dim, sigma, support,
-            tol, max_iter, w0)
-        if status[i] == 0:
-            worst = max(worst, its)
-    return h, rho, omega, status, worst
-
-
-@numba.njit(cache=True)
 def _search_and_solve(xs, ms, h, start, lo, side, shape, eta, kid, dim, sigma, support, tol,
                       max_iter, max_searches, first, size, gptr, gidx, gr2, rho, omega, status,
                       iterations):
     # per ordered particle from `first`: gather the candidates within REACH times the support
     # of its h into a local buffer of `size`, solve h and rho on them (widening and searching
-    # again if h outgrows the reach), and append its gather pairs |r_ij| < q_s h_i, with r^2,
-    # to gidx/gr2. Returns the first particle not done: n; or one that failed (status 2, 3);
-    # or one whose candidates (status 4) or pairs (status 5) did not fit, h[i] untouched: the
-    # caller grows the buffers and calls again from there. The buffers are never rebound here
+    # again if h outgrows the reach), and append its force pairs with r^2 to gidx/gr2, each
+    # unordered pair once (in the row of the later one unless the earlier one's support
+    # reaches the later one). Returns the first particle not done: n; or one that failed
+    # (status 2, 3); or one whose candidates (status 4) or pairs (status 5) did not fit, h[i]
+    # untouched: the caller grows the buffers and calls again from there. The buffers are never rebound here
     # (a rebound array in the loop costs more than the search).
     n = xs.shape[0]
     w0 = shape_scalar(0.0, kid, dim)
@@ -174,6 +217,7 @@ def _search_and_solve(xs, ms, h, start, lo, side, shape, eta, kid, dim, sigma, s
     cj = np.empty(size, dtype=np.int64)
     cr2 = np.empty(size)
     cm = np.empty(size)
+    cr = np.empty(size)
     fill = gptr[first]
     for i in range(first, n):
         hi = h[i]
@@ -182,14 +226,15 @@ def _search_and_solve(xs, ms, h, start, lo, side, shape, eta, kid, dim, sigma, s
         rho_i, omega_i, its = 0.0, 0.0, 0
         for search in range(max_searches):
             reach = REACH * support * hi
-            if candidate_bound(xs, i, reach, start, lo, side, shape) > size:
+            count = gather(xs, i, reach, start, lo, side, shape, cj, cr2)
+            if count < 0:  # the cells visited hold more than the buffer
                 status[i] = 4
                 return i
-            count = gather(xs, i, reach, start, lo, side, shape, cj, cr2)
-            for p in range(count):
+            for p in range(count):  # each distance's root once, for every iteration
                 cm[p] = ms[cj[p]]
+                cr[p] = np.sqrt(cr2[p])
             hi, rho_i, omega_i, st, its = _solve_one(
-                ms[i], hi, reach, cm, cr2, count, eta, kid, dim, sigma, support, tol,
+                ms[i], hi, reach, cm, cr, count, eta, kid, dim, sigma, support, tol,
                 max_iter, w0)
             if st != 1:
                 break
@@ -202,11 +247,16 @@ def _search_and_solve(xs, ms, h, start, lo, side, shape, eta, kid, dim, sigma, s
         if fill + count > cap:
             status[i] = 5
             return i
+        # the force pairs |r_ij| < q_s max(h_i, h_j), each unordered pair once: in the row of
+        # i a gather pair (r < q_s h_i) with a later j (not solved yet), or with an earlier j
+        # (solved: h_j final) whose own support did not reach i (else j's row holds it)
         si = support * hi
         for p in range(count):  # written always, kept by advancing: no branch
-            gidx[fill] = cj[p]
+            j = cj[p]
+            r = cr[p]
+            gidx[fill] = j
             gr2[fill] = cr2[p]
-            fill += np.sqrt(cr2[p]) < si
+            fill += (r < si) & ((j > i) | (r >= support * h[j]))
         h[i] = hi
         rho[i], omega[i], iterations[i] = rho_i, omega_i, its
         gptr[i + 1] = fill
@@ -247,7 +297,7 @@ def adapt_smoothing(x, m, h_guess, *, eta: float = 1.2, kernel: str = "cubic",
     gptr = np.zeros(n + 1, dtype=np.int64)
     cap = GATHER_PER_PARTICLE * n + 64
     gidx, gr2 = np.empty(cap, dtype=np.int64), np.empty(cap)
-    size = 4 * GATHER_PER_PARTICLE
+    size = 8 * GATHER_PER_PARTICLE  # the candidates' buffer: the cells visited hold ~250
     row = 0
     while row < n:
         row = _search_and_solve(grid.x, ms, hs, grid.start, grid.lo, float(grid.side),
@@ -286,9 +336,6 @@ def adapt_smoothing(x, m, h_guess, *, eta: float = 1.2, kernel: str = "cubic",
     h[order] = hs
     rho, omega = np.empty(n), np.empty(n)
     rho[order], omega[order] = rho_s, omega_s
-    # the force pairs: within the support of either particle, symmetric
-    space_ptr, space_idx = force_pairs(gptr, gidx, gr2, hs, support)
-    indptr, indices = to_caller_order(space_ptr, space_idx, order)
-    return SmoothingSolution(h=h, rho=rho, omega=omega, indptr=indptr, indices=indices,
-                             iterations=int(iterations.max()), order=order, space_indptr=space_ptr,
-                             space_indices=space_idx, kernel=kern.name)
+    return SmoothingSolution(h=h, rho=rho, omega=omega, iterations=int(iterations.max()),
+                             order=order, pair_indptr=gptr, pair_indices=gidx, pair_r2=gr2,
+                             kernel=kern.name)
