@@ -372,3 +372,52 @@ def test_profile_errors_depart_at_the_first_bin_beyond_five_percent():
     keep = (r < 0.3 * R) | (r >= 0.35 * R)
     errors = profile_errors(_profile(ref, r[keep], T_factor[keep], 1.04), ref)
     assert errors["depart_radius"] == pytest.approx({"T": 0.3 * R, "rho": 0.3 * R})
+
+
+def test_backward_euler_step_conserves_the_energy_sum(frozen_star):
+    # T - dt F(T)/c_v = T0 summed with the masses: c_v sum m (T - T0) = dt sum m F(T)
+    # = dt (int eps dm - L) at the new T (the pair term cancels, module doc): the implicit
+    # step neither makes nor loses heat beyond generation and radiation. dt: 100 explicit
+    # diffusion limits, beyond the explicit stability; Newton to 1e-10 of max T bounds the sum
+    from sphverify.sph.hydro.thermal import FrozenThermal, backward_euler
+    x, m, rho, h, T0, c_v, laws, frozen = frozen_star
+    system = FrozenThermal(x, m, rho, h, c_v, frozen)
+    dt = 10.0 * _dt0(frozen_star)
+    T, iterations = backward_euler(system, T0, dt)
+    assert iterations > 0 and np.all(T > 0)
+    change = c_v * float(np.dot(m, T - T0))
+    source = dt * (system.generated(T) - system.luminosity(T))
+    scale = c_v * float(np.dot(m, np.abs(T - T0)))
+    assert abs(change - source) < 1e-6 * scale, (change, source)
+
+
+def test_backward_euler_with_a_long_step_lands_on_the_equilibrium(frozen_star):
+    # as dt -> infinity the backward-Euler step is Newton's method on F = 0: started from
+    # the steady solution it stays there (residual bound of the steady solve, 1e-8)
+    from sphverify.sph.hydro.thermal import FrozenThermal, backward_euler, thermal_equilibrium
+    x, m, rho, h, T0, c_v, laws, frozen = frozen_star
+    eq = thermal_equilibrium(x, m, rho, h, T0, c_v, frozen, dt0=_dt0(frozen_star), tol=1e-8)
+    system = FrozenThermal(x, m, rho, h, c_v, frozen)
+    T, _ = backward_euler(system, eq.T, 1e6 * _dt0(frozen_star))
+    assert system.relative_residual(T) < 1e-8
+    assert np.max(np.abs(T / eq.T - 1.0)) < 1e-6
+
+
+def test_every_thermal_option_names_its_path():
+    from sphverify.methods.star import _CHOICES, THERMAL_PATHS
+    assert set(THERMAL_PATHS) == set(_CHOICES["thermal"])
+
+
+@pytest.mark.parametrize("path", ["split", "implicit"])
+def test_new_thermal_paths_end_in_budget_with_the_history(path):
+    # the same budget error as the default path: a run cut short names it, never returns
+    with pytest.raises(StarNotRelaxed, match="did not converge") as err:
+        solve(make_scene("sph-star"), "sph", 500, {"thermal": path, "max_steps": 30})
+    history = err.value.history
+    assert len(history["K"]) == 31 and np.all(np.isfinite(history["K"]))
+    assert len(history["thermal_solves"]) == 1        # the pause at step 25
+    balance = np.asarray(history["balance"], dtype=float)
+    if path == "split":       # measured at the pauses only: NaN (not measured) elsewhere
+        assert np.isfinite(balance[25]) and np.isnan(balance[1:25]).all()
+    else:
+        assert np.all(np.isfinite(balance))

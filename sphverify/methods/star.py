@@ -46,6 +46,7 @@ radius from the centre of mass.
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -55,7 +56,8 @@ from sphverify.sph.hydro import (Particles, Physics, RelaxationNotConverged, Sel
                                  Viscosity, energies, relax)
 from sphverify.sph.hydro.initial import stretched_ball
 from sphverify.sph.hydro.model import phase
-from sphverify.sph.hydro.thermal import ThermalLaws, ThermalNotConverged, thermal_equilibrium
+from sphverify.sph.hydro.thermal import (FrozenThermal, ThermalLaws, ThermalNotConverged,
+                                         backward_euler, thermal_equilibrium)
 from sphverify.sph.surface import SurfaceTerm, detect_surface
 
 __all__ = ["STAR_OPTIONS", "check_star_options", "solve_star", "StarLaws", "StarNotRelaxed",
@@ -79,10 +81,16 @@ STAR_OPTIONS = {
     "kinetic_fraction": 1e-4,     # stop: K / |Omega| below this
     "virial_tolerance": 0.01,     # stop: |2K + 3 int P dV + Omega| / |Omega| below this
     "balance_tolerance": 0.01,    # stop: |L_surface / int eps dm - 1| below this
-    "thermal": "solve",           # solve: alternate damped hydro with the thermal equilibrium
-                                  # of the frozen particles | explicit: the hydro's explicit
-                                  # terms only (1% not reached in budget: docs/hydro.md)
+    "thermal": "solve",           # split: adiabatic + viscous march, T set to the thermal
+                                  # equilibrium of the frozen particles at each pause |
+                                  # implicit: the same pauses, the thermal terms by one
+                                  # backward-Euler step per KDK step between them |
+                                  # solve: the same pauses, explicit thermal terms between |
+                                  # explicit: the hydro's explicit terms only (1% not
+                                  # reached in budget: docs/hydro.md)
     "thermal_every": 25,          # steps between thermal solves (and criteria tests)
+    "warm_start": False,          # a thermal solve's pseudo-time starts near the last one's
+                                  # final step instead of ten explicit diffusion limits
     "max_alternations": 400,      # thermal solves at most, before StarNotRelaxed
     "t_max": 40.0,                # budget: time, in dynamical times
     "max_steps": 20_000,          # budget: steps
@@ -94,7 +102,7 @@ STAR_OPTIONS = {
     "seed": 0,                    # glass seed
     "progress": False,            # tqdm bar on the relaxation
 }
-_CHOICES = {"masses": ("equal", "variable"), "thermal": ("solve", "explicit"), "gravity": ("auto", "direct", "tree"),
+_CHOICES = {"masses": ("equal", "variable"), "thermal": ("solve", "split", "implicit", "explicit"), "gravity": ("auto", "direct", "tree"),
             "kernel": ("cubic",)}
 #: above this particle count the tree replaces the direct sum (docs/hydro.md: cost)
 DIRECT_MAX = 5000
@@ -121,6 +129,21 @@ def check_star_options(options: dict) -> dict:
         raise ValueError(f"sph option 'q_floor' must lie in [0, 1), got {options['q_floor']!r}")
     return options
 
+
+#: what each ``thermal`` option integrates (``meta["thermal_path"]``)
+THERMAL_PATHS = {
+    "split": "time-scale split: the march between pauses carries the adiabatic and viscous "
+             "work only; at each pause T is set to the thermal equilibrium of the frozen "
+             "particles",
+    "implicit": "conduction, generation and surface loss by one backward-Euler step per KDK "
+                "step on the geometry at its start, the march's step free of the diffusion "
+                "limit; at each pause T is set to the thermal equilibrium of the frozen "
+                "particles",
+    "solve": "explicit conduction, generation and surface loss in every step; at each pause "
+             "T is set to the thermal equilibrium of the frozen particles",
+    "explicit": "explicit conduction, generation and surface loss in every step, no "
+                "thermal solve",
+}
 
 #: a particle hotter than this times the ODE's central temperature ends the run as a thermal
 #: runaway (generation eps0 rho^lam T^nu outgrowing the losses; with nu = 20 a 1% excess in T
@@ -195,13 +218,26 @@ class StarLaws:
         self.surface_mask = surface & (term.q > 0)
         return loss
 
-    def frozen(self, x, m, rho, h) -> ThermalLaws:
+    def frozen(self, x, m, rho, h, neighbours=None, speedup=1.0) -> ThermalLaws:
         """The thermal laws on frozen particles: the surface term and the detector's mask
-        computed once, here, and kept for the whole steady solve."""
+        computed once, here (on ``neighbours``, the list of (x, h), when given), and kept
+        for the whole steady solve; with ``speedup`` f every term times f."""
         term = SurfaceTerm.build(x, m / rho, h, kernel=self.kernel, form="first-moment",
                                  law="radiative", coefficient=self.sigma,
-                                 q_floor=self.q_floor)
-        surface = detect_surface(x, h, method="eigenvalue", kernel=self.kernel)
+                                 q_floor=self.q_floor, neighbours=neighbours)
+        surface = detect_surface(x, h, method="eigenvalue", kernel=self.kernel,
+                                 neighbours=neighbours)
+        self.surface_mask = surface & (term.q > 0)
+        self.frozen_surface = (term, surface)
+        if speedup != 1.0:
+            f = float(speedup)
+            return ThermalLaws(
+                conductivity=lambda T, rho: f * self.conductivity(T, rho),
+                conductivity_dT=lambda T, rho: f * self.conductivity_dT(T, rho),
+                generation=lambda rho, T: f * self.generation(rho, T),
+                generation_dT=lambda rho, T: f * self.generation_dT(rho, T),
+                cooling=lambda T: f * np.where(surface, term.rate(T), 0.0),
+                cooling_dT=lambda T: f * np.where(surface, term.rate_dT(T), 0.0))
         return ThermalLaws(conductivity=self.conductivity,
                            conductivity_dT=self.conductivity_dT,
                            generation=self.generation, generation_dT=self.generation_dT,
@@ -214,30 +250,97 @@ class StarLaws:
         generated = float(np.sum(particles.m * self.generation(rates.rho, T)))
         return self.luminosity / generated - 1.0
 
+    def measured_balance(self, particles, rates, c_v):
+        """The balance of :meth:`balance` with the surface loss evaluated here, on the
+        current particles (the march of ``thermal = split`` carries no loss term, so the
+        luminosity of its last evaluation is not there to read)."""
+        T = self.check_temperature(particles.u / c_v)
+        self.cooling(particles.x, particles.m, rates.rho, rates.h, T)
+        return self.balance(particles, rates, c_v)
+
+
+class _ImplicitThermal:
+    """The thermal terms of ``thermal = implicit``: one backward-Euler step per KDK step.
+
+    The march's physics carries no thermal term but a ``cooling`` callable, :meth:`geometry`,
+    that adds no loss: each evaluation hands it the particles and its neighbour list, and it
+    keeps them with the surface term and the detector's mask on them (the geometry of the
+    next step's start). :meth:`step` (relax's ``before_step``) then advances T over the
+    step, :math:`T - \\Delta t\\,F(T)/c_v = T^n` on that frozen geometry
+    (:func:`~sphverify.sph.hydro.thermal.backward_euler`), so conduction, generation and the
+    surface loss set no step limit. :meth:`balance` is the balance of the current state with
+    the luminosity on that geometry at the current T."""
+
+    def __init__(self, laws, c_v, kernel, speedup):
+        self.laws, self.c_v, self.kernel, self.speedup = laws, c_v, kernel, float(speedup)
+        self.state = None
+        self.iterations = 0
+        self.steps = 0
+
+    def geometry(self, x, m, rho, h, T, neighbours):
+        self.state = (x, m, rho, h, neighbours,
+                      self.laws.frozen(x, m, rho, h, neighbours=neighbours,
+                                       speedup=self.speedup))
+        return np.zeros(len(m))
+
+    def step(self, particles, rates, dt):
+        x, m, rho, h, neighbours, frozen = self.state
+        system = FrozenThermal(x, m, rho, h, self.c_v, frozen, kernel=self.kernel,
+                               neighbours=neighbours)
+        T0 = self.laws.check_temperature(particles.u / self.c_v)
+        with phase("implicit thermal"):
+            T, iterations = backward_euler(system, T0, dt)
+        self.iterations += iterations
+        self.steps += 1
+        particles.u = self.c_v * self.laws.check_temperature(T)
+
+    def balance(self, particles, rates, c_v):
+        term, surface = self.laws.frozen_surface
+        T = self.laws.check_temperature(particles.u / c_v)
+        self.laws.luminosity = float(np.dot(term.volume, np.where(surface, term.rate(T), 0.0)))
+        self.laws.surface_particles = int(np.count_nonzero(self.laws.surface_mask))
+        return self.laws.balance(particles, rates, c_v)
+
 
 #: relative residual sum m|F| / int eps dm at which a thermal solve stops (bounds the balance)
 THERMAL_TOLERANCE = 1e-8
 
 
-def _thermal_solve(particles, rates, laws, physics, c_v):
+#: a warm-started solve begins at the last solve's final pseudo-step over this factor (two
+#: growths of :data:`~sphverify.sph.hydro.thermal.GROWTH`: the march between pauses moves T
+#: a little off the last equilibrium, which Newton's method at that step would not reach)
+WARM_START = 16.0
+
+
+def _thermal_solve(particles, rates, laws, physics, c_v, warm=None):
     """Replace u by c_v times the thermal equilibrium of the frozen particles; return the
-    record of the solve (balance before and after, pseudo-steps, Newton iterations, wall)."""
+    record of the solve (balance before and after, pseudo-steps, Newton iterations, wall,
+    its final pseudo-step ``dt_last``). The solve starts from the current T (the last
+    solution as the march left it); ``warm``, the last solve's ``dt_last``, starts the
+    pseudo-time at ``warm / WARM_START`` instead of ten explicit diffusion limits."""
     T = particles.u / c_v
     before = laws.balance(particles, rates, c_v)
     frozen = laws.frozen(particles.x, particles.m, rates.rho, rates.h)
     k = laws.conductivity(T, rates.rho)
     # first pseudo-step: ten explicit diffusion limits (the solve grows it from there)
     dt0 = 10.0 * float(np.min(0.1 * rates.h**2 * rates.rho * c_v / k))
+    if warm is not None:
+        dt0 = max(dt0, warm / WARM_START)
     eq = thermal_equilibrium(particles.x, particles.m, rates.rho, rates.h, T, c_v, frozen,
                              dt0=dt0, kernel=physics.kernel, tol=THERMAL_TOLERANCE)
     particles.u = c_v * eq.T
     return {"balance_before": float(before), "balance_after": float(eq.balance),
+            "luminosity_before": float(laws.luminosity),
+            "generation_before": float(laws.luminosity / (1.0 + before)),
+            "generation_after": float(eq.generation),
             "residual": float(eq.residual), "pseudo_steps": int(eq.steps),
             "newton_iterations": int(eq.iterations), "wall_s": float(eq.wall),
-            "T_change_max": float(np.max(np.abs(eq.T / T - 1.0)))}
+            "T_change_max": float(np.max(np.abs(eq.T / T - 1.0))),
+            "dt_last": float(eq.history["dt"][np.asarray(eq.history["accepted"], bool)][-1])
+            if eq.steps else float(dt0)}
 
 
-def _relax_star(particles, physics, laws, c_v, o, t_dyn):
+def _relax_star(particles, physics, laws, c_v, o, t_dyn, implicit=None):
     """Damped relaxation to the hydro criteria and the thermal balance. With ``thermal =
     solve``, every ``thermal_every`` steps the march pauses; if the criteria do not hold at
     that state (the one the march reached, its T evolved by the explicit terms since the last
@@ -252,7 +355,8 @@ def _relax_star(particles, physics, laws, c_v, o, t_dyn):
     def thermal(q, rates):
         if len(solves) >= o["max_alternations"]:
             raise _TooManySolves()
-        solves.append(_thermal_solve(q, rates, laws, physics, c_v))
+        warm = solves[-1]["dt_last"] if solves and o["warm_start"] else None
+        solves.append(_thermal_solve(q, rates, laws, physics, c_v, warm=warm))
         return True
 
     def failed(message, history):
@@ -260,14 +364,19 @@ def _relax_star(particles, physics, laws, c_v, o, t_dyn):
         history["thermal_solves"] = solves
         return StarNotRelaxed(f"sph-star, {n} particles: {message}", history)
 
-    alternate = o["thermal"] == "solve"
+    alternate = o["thermal"] in ("solve", "split", "implicit")
+    split = o["thermal"] == "split"
+    measure = laws.measured_balance if split else laws.balance
+    if implicit is not None:
+        measure = implicit.balance
     try:
         run = relax(particles, physics, kinetic_fraction=o["kinetic_fraction"],
                     virial_tolerance=o["virial_tolerance"], t_max=o["t_max"] * t_dyn,
                     max_steps=int(o["max_steps"]), progress=o["progress"],
-                    balance=lambda q, rates: laws.balance(q, rates, c_v),
+                    balance=lambda q, rates: measure(q, rates, c_v),
                     balance_tolerance=tol, hook=thermal if alternate else None,
-                    every=int(o["thermal_every"]))
+                    every=int(o["thermal_every"]), balance_at_pauses=split,
+                    before_step=None if implicit is None else implicit.step)
     except ThermalNotConverged as err:
         history = {k: np.asarray(v).tolist() for k, v in err.history.items()}
         raise failed(f"thermal solve {len(solves) + 1}: {err}", history) from None
@@ -375,10 +484,18 @@ def solve_star(scene: Scene, n: int, o) -> Solution:
                       generation=lambda rho, T: f * laws.generation(rho, hot(T)),
                       cooling=lambda *state: f * laws.cooling(*state), kernel=o["kernel"],
                       eta=o["eta"])
+    if o["thermal"] == "split":
+        # the time-scale split: the march carries the adiabatic and viscous work only
+        physics = replace(physics, conductivity=None, generation=None, cooling=None)
+    implicit = None
+    if o["thermal"] == "implicit":
+        implicit = _ImplicitThermal(laws, c_v, o["kernel"], f)
+        physics = replace(physics, conductivity=None, generation=None,
+                          cooling=implicit.geometry)
     particles = Particles.create(x, m, c_v * np.maximum(T0, 1e-6 * float(T0.max())),
                                  eta=o["eta"])
     t_dyn = float(np.sqrt(R**3 / (p["G"] * p["M"])))
-    run, solves = _relax_star(particles, physics, laws, c_v, o, t_dyn)
+    run, solves = _relax_star(particles, physics, laws, c_v, o, t_dyn, implicit)
     fin = run.particles
     rates = run.rates
     e = energies(fin, rates, physics)
@@ -394,7 +511,11 @@ def solve_star(scene: Scene, n: int, o) -> Solution:
             "particles": int(len(r)), "surface_particles": laws.surface_particles,
             "gravity": method,
             "history": {key: np.asarray(value).tolist() for key, value in run.history.items()},
-            "thermal_solves": solves, "thermal": o["thermal"]}
+            "thermal_solves": solves, "thermal": o["thermal"],
+            "thermal_path": THERMAL_PATHS[o["thermal"]]}
+    if implicit is not None:
+        meta["implicit_newton_iterations"] = implicit.iterations
+        meta["implicit_steps"] = implicit.steps
     # the run record's profile holds x and T (the scene's field): rho and m travel in meta
     meta["rho"] = rates.rho[order].tolist()
     meta["m"] = fin.m[order].tolist()

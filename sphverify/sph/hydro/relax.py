@@ -16,7 +16,17 @@ state set up at rest has K = 0 whatever its forces. A run that reaches ``max_ste
 With a ``hook`` (``hook(particles, rates) -> bool``, e.g. a thermal equilibrium solve on the
 frozen particles that resets u), the run pauses every ``every`` steps: the stopping criteria
 are tested there only, on the state the march reached (before the hook touches it), and if
-they fail the hook is called and the rates re-evaluated when it reports a change.
+they fail the hook is called and the rates re-evaluated when it reports a change. With
+``balance_at_pauses`` the ``balance`` callable is called at the pauses only (the history holds
+NaN, not measured, at the other steps): for a balance that costs an evaluation of its own,
+e.g. a luminosity the march does not compute.
+
+``before_step(particles, rates, dt)``, when given, is called before every KDK step with the
+step chosen from ``rates``, and may change ``particles.u`` (an implicit update of terms the
+physics does not carry, e.g. the thermal terms over the step on the geometry at its start):
+the step's first half kick then uses the forces of the u before that change, its final
+evaluation the u after it (a first-order split, whose stationary state is that of the
+unsplit equations).
 """
 
 from __future__ import annotations
@@ -54,7 +64,8 @@ class RelaxationNotConverged(RuntimeError):
 def relax(particles: Particles, physics: Physics, *, kinetic_fraction: float = 1e-4,
           virial_tolerance: float = 0.01, t_min: float | None = None, t_max: float = 50.0,
           max_steps: int = 20_000, progress: bool = False, balance=None,
-          balance_tolerance: float = 0.01, hook=None, every: int = 1) -> Relaxation:
+          balance_tolerance: float = 0.01, hook=None, every: int = 1,
+          balance_at_pauses: bool = False, before_step=None) -> Relaxation:
     """Relax ``particles`` (changed in place) under ``physics``, which must name damping and
     gravity (the criteria are measured against :math:`|\\Omega|`)."""
     if physics.damping is None or physics.gravity is None:
@@ -75,12 +86,17 @@ def relax(particles: Particles, physics: Physics, *, kinetic_fraction: float = 1
             for key in ("K", "U", "Omega", "E", "virial"):
                 history[key].append(e[key])
             history["t"].append(t)
-            off = 0.0 if balance is None else float(balance(particles, rates))
+            pause = hook is None or (step > 0 and step % every == 0)
+            if balance is None:
+                off = 0.0
+            elif balance_at_pauses and not pause:
+                off = float("nan")              # not measured here; never a stop (NaN < tol)
+            else:
+                off = float(balance(particles, rates))
             history["balance"].append(off)
             kinetic = e["K"] / abs(e["Omega"])
             bar.set_postfix(t=f"{t:.3g}", K=f"{kinetic:.1e}", virial=f"{e['virial']:.1e}",
                             balance=f"{off:.1e}")
-            pause = hook is None or (step > 0 and step % every == 0)
             if (pause and t >= t_min and kinetic < kinetic_fraction
                     and abs(e["virial"]) < virial_tolerance and abs(off) < balance_tolerance):
                 return Relaxation(particles, rates, t, step,
@@ -91,6 +107,8 @@ def relax(particles: Particles, physics: Physics, *, kinetic_fraction: float = 1
                 rates = evaluate(particles, physics)
             dt = min(time_step_limits(rates, physics).values())
             history["dt"].append(dt)
+            if before_step is not None:
+                before_step(particles, rates, dt)
             rates = kdk_step(particles, rates, physics, dt)
             t += dt
             bar.update(1)

@@ -54,7 +54,7 @@ from sphverify.sph.implicit import ImplicitSolveError, Newton, SplitJacobian
 from sphverify.sph.radiating import _jacobian_entries
 
 __all__ = ["ThermalLaws", "ThermalEquilibrium", "ThermalNotConverged", "FrozenThermal",
-           "thermal_equilibrium", "GROWTH", "CUT"]
+           "thermal_equilibrium", "backward_euler", "GROWTH", "CUT"]
 
 #: pseudo-time step growth after a converged backward-Euler step
 GROWTH = 4.0
@@ -105,12 +105,14 @@ class ThermalEquilibrium:
 class FrozenThermal:
     """:math:`F(T)/c_v` and its sparse Jacobian on fixed particles (module doc)."""
 
-    def __init__(self, x, m, rho, h, c_v: float, laws: ThermalLaws, *, kernel="cubic"):
+    def __init__(self, x, m, rho, h, c_v: float, laws: ThermalLaws, *, kernel="cubic",
+                 neighbours=None):
         self.n = len(m)
         self.m, self.rho, self.c_v, self.laws = np.asarray(m, float), np.asarray(rho, float), \
             float(c_v), laws
         self.volume = self.m / self.rho
-        op = ConductionOperator(x, self.m, h, kernel=kernel, mean="arithmetic")
+        op = ConductionOperator(x, self.m, h, kernel=kernel, mean="arithmetic",
+                                neighbours=neighbours)
         # k = 1/2 makes k_i + k_j = 1: the geometric weights c_ij of the module doc
         i, j, c = op.brookshaw_coefficients(np.full(self.n, 0.5), self.rho)
         by_row = np.lexsort((j, i))
@@ -207,3 +209,33 @@ def thermal_equilibrium(x, m, rho, h, T0, c_v: float, laws: ThermalLaws, *, dt0:
     return ThermalEquilibrium(T=T, luminosity=L, generation=G, residual=res, steps=steps,
                               iterations=newton.iterations, wall=time.perf_counter() - start,
                               history={k: np.asarray(v) for k, v in history.items()})
+
+
+def backward_euler(system: FrozenThermal, T0, dt: float, *, tol: float = 1e-10,
+                   max_halvings: int = 4):
+    """One backward-Euler step of the frozen energy equation,
+    :math:`T - \\Delta t\\,F(T)/c_v = T_0`, by Newton's method on the sparse Jacobian, from
+    ``T0``; returns (T, Newton iterations). A step whose Newton iteration fails (or leaves T
+    non-positive) is taken as two half steps, at most ``max_halvings`` times deep; beyond that
+    :class:`ThermalNotConverged` is raised (never a NaN)."""
+    T0 = np.array(T0, dtype=float)
+    if not (dt > 0 and math.isfinite(dt)):
+        raise ValueError(f"backward-Euler step must be positive, got {dt!r}")
+    newton = Newton(system.rate, system.jacobian, tol=tol, max_iter=12)
+
+    def advance(T, step, depth):
+        try:
+            with np.errstate(all="ignore"):
+                new = newton.solve(T, step, T)
+            if np.all(new > 0) and np.all(np.isfinite(new)):
+                return new
+        except ImplicitSolveError:
+            pass
+        if depth >= max_halvings:
+            raise ThermalNotConverged(
+                f"backward-Euler thermal step did not converge at dt = {step:.3g} "
+                f"(after {depth} halvings of {dt:.3g})", {})
+        return advance(advance(T, 0.5 * step, depth + 1), 0.5 * step, depth + 1)
+
+    T = advance(T0, float(dt), 0)
+    return T, newton.iterations

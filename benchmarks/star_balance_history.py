@@ -1,0 +1,95 @@
+"""The balanced SPH star over its thermal solves: what the coupled hydro-thermal relaxation
+does between the pauses (docs/hydro.md, "The SPH star").
+
+    PYTHONPATH=. NUMBA_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 \\
+        python benchmarks/star_balance_history.py N ['{"thermal": "split", "eta": 1.0}']
+
+Relaxes one star with the SPH options given as JSON (default: the scene's defaults) and prints,
+at every thermal solve (a pause where the criteria failed, on the state the march reached,
+before T is reset): the time, K/|Omega|, the balance L/int eps dm - 1, the outermost particle
+R_sph and the 90 % mass radius (units of the ODE radius), the radiating particles (count and
+median radius), the enclosed mass at 0.3 R_ode against the ODE's, the luminosity per unit
+radiating area L/(4 pi R_rad^2) against the ODE's sigma T_eff^4 = L_ODE/(4 pi R_ODE^2) with
+R_rad the radiating particles' median radius, the solve's wall, pseudo-steps and Newton
+iterations, and the change of L and of int eps dm over the march since the last solve
+(relative to the last solve's L = int eps dm). Then the run's wall, steps, solves and final balance.
+"""
+
+import importlib
+import json
+import sys
+import time
+
+import numpy as np
+
+import sphverify.methods.star as st
+from sphverify.methods import solve
+from sphverify.scene import make_scene
+
+
+def main(argv):
+    n = int(argv[0])
+    options = json.loads(argv[1]) if len(argv) > 1 else {}
+    scene = make_scene("sph-star")
+    ref = scene.exact
+    R, L_ode = ref.radius, ref.luminosity
+    m03 = float(ref.profile([0.3 * R])["m"][0])
+    flux_ode = L_ode / (4.0 * np.pi * R**2)
+    original = st._thermal_solve
+    print(f"{'solve':>5} {'t':>6} {'K/|Om|':>8} {'balance':>8} {'R_sph':>6} {'R_90':>6} "
+          f"{'nrad':>5} {'r_rad':>6} {'m03/ode':>7} {'L/L_ode':>7} {'flux/ode':>8} "
+          f"{'wall':>5} {'ps':>3} {'nw':>3} {'dL/L':>7} {'dG/G':>7}")
+    last = {}
+    count = [0]
+
+    def traced(particles, rates, laws, physics, c_v, **kw):
+        record = original(particles, rates, laws, physics, c_v, **kw)
+        count[0] += 1
+        x, m = particles.x, particles.m
+        centre = np.sum(m[:, None] * x, axis=0) / m.sum()
+        r = np.linalg.norm(x - centre, axis=1)
+        order = np.argsort(r)
+        enclosed = np.cumsum(m[order])
+        r90 = r[order][np.searchsorted(enclosed, 0.9 * m.sum())]
+        inside = float(np.sum(m[r < 0.3 * R]))
+        mask = laws.surface_mask
+        r_rad = float(np.median(r[mask])) if mask is not None and mask.any() else float("nan")
+        K = 0.5 * float(np.sum(m * np.sum(particles.v**2, axis=1)))
+        Omega = 0.5 * float(np.sum(m * rates.potential))
+        L = laws.luminosity
+        print(f"{count[0]:>5} {t_now[0]:>6.2f} {K / abs(Omega):>8.1e} "
+              f"{record['balance_before']:>+8.4f} {r.max() / R:>6.3f} {r90 / R:>6.3f} "
+              f"{int(mask.sum()) if mask is not None else 0:>5} {r_rad / R:>6.3f} "
+              f"{inside / m03:>7.3f} {L / L_ode:>7.3f} "
+              f"{L / (4 * np.pi * r_rad**2) / flux_ode:>8.3f} {record['wall_s']:>5.2f} "
+              f"{record['pseudo_steps']:>3} {record['newton_iterations']:>3} "
+              f"{record['luminosity_before'] / last.get('G', np.nan) - 1:>+7.4f} "
+              f"{record['generation_before'] / last.get('G', np.nan) - 1:>+7.4f}", flush=True)
+        last["G"] = record["generation_after"]   # = L after the solve, to 1e-8
+        return record
+
+    # the time of the pause: the relaxation's history is not reachable from the hook, so
+    # the KDK step is wrapped to sum its steps
+    rl = importlib.import_module("sphverify.sph.hydro.relax")
+    t_now = [0.0]
+    step = rl.kdk_step
+
+    def timed(p, rates, physics, dt):
+        t_now[0] += dt
+        return step(p, rates, physics, dt)
+
+    rl.kdk_step = timed
+    st._thermal_solve = traced
+    start = time.perf_counter()
+    sol = solve(scene, "sph", n, options)
+    meta = sol.meta
+    print(f"n = {n}: {meta['particles']} particles, options {options}: wall "
+          f"{time.perf_counter() - start:.1f} s, {meta['steps']} steps, t = {meta['time']:.2f}, "
+          f"{len(meta['thermal_solves'])} solves, balance "
+          f"{meta['luminosity'] / meta['generation'] - 1:+.4f}, K/|Omega| "
+          f"{meta['K'] / abs(meta['Omega']):.1e}, virial {meta['virial']:+.1e}, R_sph/R_ode "
+          f"{meta['radius'] / R:.3f}, path: {meta['thermal']}")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
