@@ -86,17 +86,18 @@ def star(n, options):
     from sphverify.sph.hydro.model import PHASE_SECONDS
 
     PHASE_SECONDS.clear()
-    t0 = time.perf_counter()
+    t0, cpu = time.perf_counter(), time.process_time()
     s = solve(make_scene("sph-star"), "sph", n, options)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - cpu
     m = s.meta
     solves = m["thermal_solves"]
     phases = dict(PHASE_SECONDS)
     phases["thermal solves"] = sum(r["wall_s"] for r in solves)
-    print(f"sph-star, {m['particles']} particles, options {options}: wall {wall:.1f} s, "
+    print(f"sph-star, {m['particles']} particles, options {options}: wall {wall:.1f} s (CPU {cpu:.1f} s), "
           f"{m['steps']} steps to t = {m['time']:.3f}, {len(solves)} thermal solves, balance "
           f"{m['luminosity'] / m['generation'] - 1:+.2e}, K/|Omega| {m['K'] / abs(m['Omega']):.1e}, "
-          f"virial {m['virial']:+.1e}")
+          f"virial {m['virial']:+.1e}, R_sph/R_ode {m['radius'] / m['radius_ode']:.3f}")
+    print(f"thermal path ({m['thermal']}): {m['thermal_path']}")
     print(f"{'phase':>18} {'s':>8} {'share':>6}")
     for name, sec in sorted(phases.items(), key=lambda item: -item[1]):
         print(f"{name:>18} {sec:>8.2f} {sec / wall:>6.1%}")
@@ -151,8 +152,10 @@ if __name__ == "__main__":
         for pair in args[2:]:
             if pair != "--option":
                 key, _, value = pair.partition("=")
-                opts[key] = type(__import__("sphverify.methods.star", fromlist=["x"])
-                                 .STAR_OPTIONS[key])(value)
+                kind = type(__import__("sphverify.methods.star", fromlist=["x"])
+                            .STAR_OPTIONS[key])
+                opts[key] = value.lower() in ("1", "true", "yes") if kind is bool \
+                    else kind(value)
         star(int(args[1]), opts)
     else:
         main([int(a) for a in args] or [1000, 2000, 4000])

@@ -11,8 +11,10 @@ R_sph and the 90 % mass radius (units of the ODE radius), the radiating particle
 median radius), the enclosed mass at 0.3 R_ode against the ODE's, the luminosity per unit
 radiating area L/(4 pi R_rad^2) against the ODE's sigma T_eff^4 = L_ODE/(4 pi R_ODE^2) with
 R_rad the radiating particles' median radius, the solve's wall, pseudo-steps and Newton
-iterations, and the change of L and of int eps dm over the march since the last solve
-(relative to the last solve's L = int eps dm). Then the run's wall, steps, solves and final balance.
+iterations, the change of L and of int eps dm over the march since the last solve
+(relative to the last solve's L = int eps dm), and the radiating particles' median T after
+the solve over T_eff, sigma T_eff^4 = L/(4 pi R_rad^2) (above 1: the surface term radiates
+less per unit area than a photosphere at the particles' T). Then the run's wall, steps, solves and final balance.
 """
 
 import importlib
@@ -38,7 +40,7 @@ def main(argv):
     original = st._thermal_solve
     print(f"{'solve':>5} {'t':>6} {'K/|Om|':>8} {'balance':>8} {'R_sph':>6} {'R_90':>6} "
           f"{'nrad':>5} {'r_rad':>6} {'m03/ode':>7} {'L/L_ode':>7} {'flux/ode':>8} "
-          f"{'wall':>5} {'ps':>3} {'nw':>3} {'dL/L':>7} {'dG/G':>7}")
+          f"{'wall':>5} {'ps':>3} {'nw':>3} {'dL/L':>7} {'dG/G':>7} {'T/Teff':>6}")
     last = {}
     count = [0]
 
@@ -57,6 +59,12 @@ def main(argv):
         K = 0.5 * float(np.sum(m * np.sum(particles.v**2, axis=1)))
         Omega = 0.5 * float(np.sum(m * rates.potential))
         L = laws.luminosity
+        # the radiating particles' median T (the solved one) against the photospheric T_eff
+        # of a sphere of their median radius radiating the solved L: sigma T_eff^4 = L / (4 pi r_rad^2)
+        T_solved = particles.u / c_v
+        t_rad = float(np.median(T_solved[mask])) if mask is not None and mask.any() \
+            else float("nan")
+        t_eff = (record["generation_after"] / (4.0 * np.pi * r_rad**2 * laws.sigma)) ** 0.25
         print(f"{count[0]:>5} {t_now[0]:>6.2f} {K / abs(Omega):>8.1e} "
               f"{record['balance_before']:>+8.4f} {r.max() / R:>6.3f} {r90 / R:>6.3f} "
               f"{int(mask.sum()) if mask is not None else 0:>5} {r_rad / R:>6.3f} "
@@ -64,7 +72,8 @@ def main(argv):
               f"{L / (4 * np.pi * r_rad**2) / flux_ode:>8.3f} {record['wall_s']:>5.2f} "
               f"{record['pseudo_steps']:>3} {record['newton_iterations']:>3} "
               f"{record['luminosity_before'] / last.get('G', np.nan) - 1:>+7.4f} "
-              f"{record['generation_before'] / last.get('G', np.nan) - 1:>+7.4f}", flush=True)
+              f"{record['generation_before'] / last.get('G', np.nan) - 1:>+7.4f} "
+              f"{t_rad / t_eff:>6.2f}", flush=True)
         last["G"] = record["generation_after"]   # = L after the solve, to 1e-8
         return record
 
@@ -80,11 +89,12 @@ def main(argv):
 
     rl.kdk_step = timed
     st._thermal_solve = traced
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     sol = solve(scene, "sph", n, options)
     meta = sol.meta
     print(f"n = {n}: {meta['particles']} particles, options {options}: wall "
-          f"{time.perf_counter() - start:.1f} s, {meta['steps']} steps, t = {meta['time']:.2f}, "
+          f"{time.perf_counter() - start:.1f} s (CPU {time.process_time() - cpu:.1f} s), "
+          f"{meta['steps']} steps, t = {meta['time']:.2f}, "
           f"{len(meta['thermal_solves'])} solves, balance "
           f"{meta['luminosity'] / meta['generation'] - 1:+.4f}, K/|Omega| "
           f"{meta['K'] / abs(meta['Omega']):.1e}, virial {meta['virial']:+.1e}, R_sph/R_ode "

@@ -134,7 +134,8 @@ def test_runaway_guard_names_the_particle_and_refuses_nan():
 
 
 #: the slow run: 1000 requested particles (909 after the glass cut), equal masses, the
-#: defaults: thermal solves every 25 steps, balance to 1% (460 s on 2 shared cores)
+#: defaults: the time-scale split (adiabatic and viscous march, thermal solves every 25
+#: steps), balance to 1% (docs/hydro.md)
 SLOW_RUN = ["run", "sph-star", "--method", "sph", "--n", "1000", "--json"]
 
 
@@ -169,6 +170,12 @@ def test_relaxed_star_meets_its_criteria(record):
     # solved for): balance 1%, K/|Omega| 1e-4, virial 1e-2
     assert abs(meta["luminosity"] / meta["generation"] - 1.0) < 0.01
     assert meta["K"] / abs(meta["Omega"]) < 1e-4 and abs(meta["virial"]) < 0.01
+    # the default path, named in meta: the march between solves carries no thermal term
+    assert meta["thermal"] == "split" and meta["thermal_path"].startswith("time-scale split")
+    # its balance was measured at the pauses only, the stop's state among them
+    balance = np.asarray(meta["history"]["balance"], dtype=float)
+    assert np.isfinite(balance[-1]) and abs(balance[-1]) < 0.01
+    assert np.isnan(balance[1:25]).all()
 
 
 @pytest.mark.slow

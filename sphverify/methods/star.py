@@ -14,28 +14,40 @@ reaches the SPH library only. The run:
    :math:`k = 16\\sigma T^3/(3\\kappa\\rho)`, :math:`\\kappa = \\kappa_0\\rho^aT^b`, generation
    :math:`\\varepsilon_0\\rho^\\lambda T^\\nu` and the free-surface term
    :math:`\\Lambda = q\\sigma T^4/h` (q from the first-moment surface vector, cut at
-   ``q_floor``, rebuilt every evaluation on the moving particles), all explicit in one KDK
-   leapfrog whose step takes the Courant, force and diffusion limits (no sub-cycling: the
-   diffusion limit is ~30 times the Courant one at 1000 particles, docs/hydro.md). The three
+   ``q_floor``, rebuilt every evaluation on the moving particles), with ``thermal = solve``
+   or ``explicit`` all explicit in one KDK leapfrog whose step takes the Courant, force and
+   diffusion limits (item 4 for the other paths). The three
    thermal terms are multiplied by ``thermal_speedup`` f: hydrostatic and thermal equilibrium
    (each term's balance) are unchanged, the Kelvin-Helmholtz time (~80 dynamical times for
    the default star) is divided by f;
-4. with ``thermal = solve`` (the default), pauses every ``thermal_every`` steps and, unless
-   the criteria hold there, replaces T by the thermal equilibrium of the frozen particles
-   (x, m, rho, h and the detected surface fixed; :mod:`sphverify.sph.hydro.thermal`:
-   pseudo-transient backward Euler and Newton's method on the sparse Jacobian), at which
+4. with ``thermal = split`` (the default: a time-scale split), the march carries the
+   adiabatic and viscous work only (no thermal term, so no diffusion limit on the step:
+   the Kelvin-Helmholtz time is ~80 dynamical times, and thermal equilibrium on the
+   instantaneous structure is the physics of the relaxed state); every ``thermal_every``
+   steps it pauses and, unless the criteria hold there, replaces T by the thermal
+   equilibrium of the frozen particles (x, m, rho, h and the detected surface fixed;
+   :mod:`sphverify.sph.hydro.thermal`: pseudo-transient backward Euler and Newton's method
+   on the sparse Jacobian, started from the last solution as the march left it and, with
+   ``warm_start``, from the last solve's final pseudo-step), at which
    :math:`L = \\int\\varepsilon\\,dm` to the solve's tolerance (1e-8); the damped hydro then
-   resumes with :math:`u = c_v T`. ``thermal = explicit`` keeps the explicit terms only
-   (the Kelvin-Helmholtz time, ~80 dynamical times, is then beyond the budget);
+   resumes with :math:`u = c_v T`. ``thermal = solve`` pauses and solves the same way but
+   carries the three thermal terms explicitly between the pauses (its step falls to the
+   diffusion limit once the solves heat the envelope, docs/hydro.md); ``thermal =
+   implicit`` carries them by one backward-Euler step per KDK step on the geometry at the
+   step's start (:func:`~sphverify.sph.hydro.thermal.backward_euler`); ``thermal =
+   explicit`` keeps the explicit terms only (the Kelvin-Helmholtz time, ~80 dynamical
+   times, is then beyond the budget);
 5. stops at a pause (every step with ``explicit``) where :math:`K/|\\Omega|`, the virial
    residual and the thermal balance :math:`|L_\\mathrm{surface}/\\int\\varepsilon\\,dm - 1|`
    are all below their tolerances, on the state the march reached (its T evolved by the
-   explicit terms since the last solve), or raises :class:`StarNotRelaxed` with the history
+   march since the last solve; with ``split`` the luminosity is evaluated there, on the
+   current particles), or raises :class:`StarNotRelaxed` with the history
    (and the thermal solves') at the budget (``t_max``, ``max_steps``, ``max_alternations``)
    or when a thermal solve fails, or at once on a thermal runaway (a particle hotter than
    :data:`RUNAWAY` times the ODE's central T, before :math:`T^\\nu` overflows).
 
-``meta`` adds to the relaxation's figures the profile errors of :func:`profile_errors`
+``meta`` names the path (``thermal`` and ``thermal_path``, :data:`THERMAL_PATHS`) and adds
+to the relaxation's figures the profile errors of :func:`profile_errors`
 (``within_5pct``, ``depart_radius``, ``l2_inner``, ``profile_median``), ``thermal_solves``
 (per solve: balance before and after, pseudo-steps, Newton iterations, wall) and
 ``interior_surface_particles``: particles the detector marks as surface (and that radiate)
@@ -81,7 +93,7 @@ STAR_OPTIONS = {
     "kinetic_fraction": 1e-4,     # stop: K / |Omega| below this
     "virial_tolerance": 0.01,     # stop: |2K + 3 int P dV + Omega| / |Omega| below this
     "balance_tolerance": 0.01,    # stop: |L_surface / int eps dm - 1| below this
-    "thermal": "solve",           # split: adiabatic + viscous march, T set to the thermal
+    "thermal": "split",           # split: adiabatic + viscous march, T set to the thermal
                                   # equilibrium of the frozen particles at each pause |
                                   # implicit: the same pauses, the thermal terms by one
                                   # backward-Euler step per KDK step between them |
@@ -89,7 +101,7 @@ STAR_OPTIONS = {
                                   # explicit: the hydro's explicit terms only (1% not
                                   # reached in budget: docs/hydro.md)
     "thermal_every": 25,          # steps between thermal solves (and criteria tests)
-    "warm_start": False,          # a thermal solve's pseudo-time starts near the last one's
+    "warm_start": True,           # a thermal solve's pseudo-time starts near the last one's
                                   # final step instead of ten explicit diffusion limits
     "max_alternations": 400,      # thermal solves at most, before StarNotRelaxed
     "t_max": 40.0,                # budget: time, in dynamical times
