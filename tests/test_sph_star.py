@@ -134,8 +134,7 @@ def test_runaway_guard_names_the_particle_and_refuses_nan():
 
 
 #: the slow run: 1000 requested particles (909 after the glass cut), equal masses, the
-#: defaults: the time-scale split (adiabatic and viscous march, thermal solves every 25
-#: steps), balance to 1% (docs/hydro.md)
+#: defaults: thermal solves every 25 steps, balance to 1% (460 s on 2 shared cores)
 SLOW_RUN = ["run", "sph-star", "--method", "sph", "--n", "1000", "--json"]
 
 
@@ -170,12 +169,7 @@ def test_relaxed_star_meets_its_criteria(record):
     # solved for): balance 1%, K/|Omega| 1e-4, virial 1e-2
     assert abs(meta["luminosity"] / meta["generation"] - 1.0) < 0.01
     assert meta["K"] / abs(meta["Omega"]) < 1e-4 and abs(meta["virial"]) < 0.01
-    # the default path, named in meta: the march between solves carries no thermal term
-    assert meta["thermal"] == "split" and meta["thermal_path"].startswith("time-scale split")
-    # its balance was measured at the pauses only, the stop's state among them
-    balance = np.asarray(meta["history"]["balance"], dtype=float)
-    assert np.isfinite(balance[-1]) and abs(balance[-1]) < 0.01
-    assert np.isnan(balance[1:25]).all()
+    assert meta["thermal"] == "solve" and meta["thermal_path"].startswith("explicit")
 
 
 @pytest.mark.slow
@@ -245,6 +239,27 @@ def test_the_papers_star_follows_the_ode_over_about_half_the_radius():
     assert meta["particles"] > 3000
     for field in ("T", "rho"):
         assert meta["within_5pct"][field] >= CLAIM_FRACTION, (field, meta["within_5pct"])
+
+@pytest.mark.slow
+def test_the_time_scale_split_stops_balanced_on_the_marched_state():
+    # thermal = split: the march carries no thermal term, T is the frozen equilibrium after
+    # each solve; the stop is tested at a pause on the state the march reached (L evaluated
+    # there), so the stored balance is that state's, within the 1% tolerance (515
+    # particles: 3300 steps, 131 solves, balance +0.008, about 50 s of CPU, docs/hydro.md; the
+    # envelope is not stationary there: R_sph 1.76 R_ode, outer particles lifted off)
+    meta = solve(make_scene("sph-star"), "sph", 500,
+                 {"thermal": "split", "eta": 1.0, "warm_start": True}).meta
+    assert meta["thermal"] == "split" and meta["thermal_path"].startswith("time-scale split")
+    assert abs(meta["luminosity"] / meta["generation"] - 1.0) < 0.01
+    assert meta["K"] / abs(meta["Omega"]) < 1e-4 and abs(meta["virial"]) < 0.01
+    balance = np.asarray(meta["history"]["balance"], dtype=float)
+    every = 25
+    assert balance[-1] == pytest.approx(meta["luminosity"] / meta["generation"] - 1.0)
+    assert np.isnan(balance[1:every]).all() and np.isfinite(balance[every::every]).all()
+    # every solve balanced its frozen star; the last one came before the stop's march
+    assert all(abs(s["balance_after"]) <= 1e-8 for s in meta["thermal_solves"])
+    assert meta["steps"] == every * (len(meta["thermal_solves"]) + 1)
+
 
 # -- the thermal equilibrium of frozen particles (sphverify.sph.hydro.thermal) ----------------
 

@@ -20,7 +20,7 @@ reaches the SPH library only. The run:
    thermal terms are multiplied by ``thermal_speedup`` f: hydrostatic and thermal equilibrium
    (each term's balance) are unchanged, the Kelvin-Helmholtz time (~80 dynamical times for
    the default star) is divided by f;
-4. with ``thermal = split`` (the default: a time-scale split), the march carries the
+4. with ``thermal = split`` (a time-scale split), the march carries the
    adiabatic and viscous work only (no thermal term, so no diffusion limit on the step:
    the Kelvin-Helmholtz time is ~80 dynamical times, and thermal equilibrium on the
    instantaneous structure is the physics of the relaxed state); every ``thermal_every``
@@ -30,9 +30,11 @@ reaches the SPH library only. The run:
    on the sparse Jacobian, started from the last solution as the march left it and, with
    ``warm_start``, from the last solve's final pseudo-step), at which
    :math:`L = \\int\\varepsilon\\,dm` to the solve's tolerance (1e-8); the damped hydro then
-   resumes with :math:`u = c_v T`. ``thermal = solve`` pauses and solves the same way but
-   carries the three thermal terms explicitly between the pauses (its step falls to the
-   diffusion limit once the solves heat the envelope, docs/hydro.md); ``thermal =
+   resumes with :math:`u = c_v T`. ``thermal = solve`` (the default) pauses and solves the
+   same way but carries the three thermal terms explicitly between the pauses (its step
+   falls to the diffusion limit once the solves heat the envelope; ``split`` reaches the
+   balance in fewer, Courant-limited steps but over ~4 times the physical time, with outer
+   particles lifted off, docs/hydro.md); ``thermal =
    implicit`` carries them by one backward-Euler step per KDK step on the geometry at the
    step's start (:func:`~sphverify.sph.hydro.thermal.backward_euler`); ``thermal =
    explicit`` keeps the explicit terms only (the Kelvin-Helmholtz time, ~80 dynamical
@@ -93,7 +95,7 @@ STAR_OPTIONS = {
     "kinetic_fraction": 1e-4,     # stop: K / |Omega| below this
     "virial_tolerance": 0.01,     # stop: |2K + 3 int P dV + Omega| / |Omega| below this
     "balance_tolerance": 0.01,    # stop: |L_surface / int eps dm - 1| below this
-    "thermal": "split",           # split: adiabatic + viscous march, T set to the thermal
+    "thermal": "solve",           # split: adiabatic + viscous march, T set to the thermal
                                   # equilibrium of the frozen particles at each pause |
                                   # implicit: the same pauses, the thermal terms by one
                                   # backward-Euler step per KDK step between them |
@@ -101,7 +103,7 @@ STAR_OPTIONS = {
                                   # explicit: the hydro's explicit terms only (1% not
                                   # reached in budget: docs/hydro.md)
     "thermal_every": 25,          # steps between thermal solves (and criteria tests)
-    "warm_start": True,           # a thermal solve's pseudo-time starts near the last one's
+    "warm_start": False,          # a thermal solve's pseudo-time starts near the last one's
                                   # final step instead of ten explicit diffusion limits
     "max_alternations": 400,      # thermal solves at most, before StarNotRelaxed
     "t_max": 40.0,                # budget: time, in dynamical times
