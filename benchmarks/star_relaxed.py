@@ -52,13 +52,16 @@ def main(argv):
     scene = make_scene("sph-star")
     ref = scene.exact
     R = ref.radius
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     sol = solve(scene, "sph", n, options)
     meta = sol.meta
     print(f"n = {n}: {meta['particles']} particles, options {options}, softening {factor:g} h: "
-          f"{time.perf_counter() - start:.1f} s wall, {meta['steps']} steps, t = "
-          f"{meta['time']:.2f}, R_sph/R_ode {meta['radius'] / R:.3f}, balance "
-          f"{meta['history']['balance'][-1]:+.3f}")
+          f"{time.perf_counter() - start:.1f} s wall (CPU {time.process_time() - cpu:.1f} s), "
+          f"{meta['steps']} steps, t = {meta['time']:.2f}, "
+          f"{len(meta['thermal_solves'])} thermal solves, R_sph/R_ode {meta['radius'] / R:.3f}, "
+          f"balance {meta['history']['balance'][-1]:+.4f}, K/|Omega| "
+          f"{meta['K'] / abs(meta['Omega']):.1e}, virial {meta['virial']:+.1e}, L_sph/L_ode "
+          f"{meta['luminosity'] / meta['luminosity_ode']:.3f}, path {meta['thermal']}")
     record = json.loads(json.dumps(record_of(sol, scene), default=float))
     merit = figures_of_merit(record, ref)
     for f in ("T", "rho"):
