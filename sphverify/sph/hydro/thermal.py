@@ -36,6 +36,10 @@ The solve stops when :math:`\\sum_i m_i|F_i| \\le` ``tol`` :math:`\\int\\varepsi
 so at its end :math:`|L/\\int\\varepsilon\\,dm - 1| \\le` ``tol``: the luminosity equals the
 generation to the solve's tolerance (tested). A solve that does not get there within its
 budget raises :class:`ThermalNotConverged` with its history, never returns NaN.
+
+:func:`backward_euler` takes one physical backward-Euler step of the same frozen equation
+(the SPH star's ``thermal = implicit`` path, once per KDK step): mass-weighted, it changes
+the heat content by exactly :math:`\\Delta t(\\int\\varepsilon\\,dm - L)` at the new T (tested).
 """
 
 from __future__ import annotations
