@@ -4,32 +4,17 @@ Brookshaw (1994), figures 4 and 5, and a sweep over particle number.
 Runs. Every run is one relaxation of :func:`sphverify.methods.star.solve_star`, submitted
 through the report's executor with :func:`sphverify.sweep.start_sweep` (one sweep per run, so
 that a run which raises costs only its own row), stored and reused like every run of the
-report. The sweep over particle number uses equal masses at :data:`RESOLUTIONS` (requested
-particles). The star is cut from a glass ball of round((3n/4pi)^(1/3)) particles per radius
-(:func:`sphverify.sph.hydro.initial.glass_resolution`), so requested counts with the same
-value give the same star: 500 -> 5 per radius, 515 particles; 700 and 1000 -> 6, 909;
-1400 -> 7, 1450; 2000 -> 8, 2139; 3544 -> 9, 3053. The sweep's points are 5, 6, 7 and 9 per
-radius; the figures show equal masses at :data:`HEADLINE` (the paper's 3544 asked) and
-variable masses (``masses = variable``: particle mass following rho down to ``mass_floor``)
-at :data:`VARIABLE`. ``--quick`` runs both mass laws at :data:`QUICK` only.
+report: the equal-mass sweep over particle number at :data:`RESOLUTIONS` (requested
+particles; the glass cut keeps fewer), the profile figures at :data:`HEADLINE` (the paper's
+3544 asked), the variable-mass star (``masses = variable``) at :data:`VARIABLE`.
+``--quick`` runs both mass laws at :data:`QUICK` only.
 
-Stopping criteria (:data:`OPTIONS`): K/|Omega| < 1e-4 and the virial residual < 1 % as by
-default, with the explicit thermal terms (``thermal = explicit``) and the thermal balance
-:math:`|L_\\mathrm{surface}/\\int\\varepsilon\\,dm - 1|` relaxed to 0.99, i.e. the hydrostatic
-figure at the ODE's temperature. The scene's default (``thermal = solve``: thermal
-equilibrium of the frozen particles every 25 steps, balance within 1 %) reaches the balance
-but costs about 75 s at 909 particles, and at 3544 asked it had not finished after 29
-CPU-minutes (docs/hydro.md, "The SPH star"), beyond the report's budget for a sweep. Every
-run's balance at the stop is tabulated beside its errors.
-
-Smoothing length: ``eta = 1.0`` (h = eta (m/rho)^(1/3), ~33 neighbours in the support)
-instead of the library's 1.2 (~58). The centre's deficit (rho low by 12 %, T by 8 % at 909
-particles with 1.2) is a smoothing-length error of the relaxed core, which expands nearly
-adiabatically (docs/hydro.md); with 1.0 it is 5.8 % and 4.4 % at 909, 2.3 % and 1.9 % at
-3053 particles. Variable masses keep the law m ~ rho from the centre (``mass_knee = 1``): a
-knee (equal masses in the core) was measured at 909 particles but not shown here, since at
-the same particle count every variable-mass law coarsens the core, and on the explicit path
-the finer envelope's diffusion limit made a knee of 0.05-0.2 cost more than 240 s.
+Options (:data:`OPTIONS`): the hydrostatic criteria (K/|Omega| < 1e-4, virial residual
+< 1 %) with the thermal terms explicit (``thermal = explicit``) and the thermal balance
+tabulated, not required (``balance_tolerance`` 0.99), so each star stops at the ODE's
+temperature; ``eta = 1.0`` and a gravity softening of 0.5 h, which shrink the relaxed
+centre's deficit (a smoothing-length error of the condensed core). Why these, and what each
+costs: docs/star-section.md and docs/hydro.md.
 
 Figures of merit, computed here from each run's particles (radius r_i, T_i, rho_i, m_i) and
 the ODE profile (:class:`sphverify.cases.star.StarReference`):
@@ -51,15 +36,6 @@ the ODE profile (:class:`sphverify.cases.star.StarReference`):
 The observed order of the inner-half L2 error is fitted by least squares on log(error)
 against log(N), N the particles kept: error ~ N^-p. Against the mean spacing
 :math:`\\Delta\\propto N^{-1/3}` the same fit gives error ~ Delta^(3p); the section states both.
-
-Cost, measured on a shared 2-core machine (one thread per run, other people's work beside
-it, so an upper bound): with ``eta = 1.0`` and the former cKDTree search, 515 particles
-12 s (391 steps), 909 25-43 s (468), 1450 96 s (545), 909 variable 46 s (613), 3053 particles
-(n = 3544) 957 s (973 steps); with the compiled search (``sphverify.sph.hydro.search``) the
-3053-particle star takes 105 s (the same 973 steps; direct gravity is two thirds of it), so it
-runs here, while its variable-mass twin took over 580 s and does not. The 909-particle
-equal-mass run is the report's sph-star case's (:func:`sphverify.report.cases.report_cases`
-gives that case the section's options), so it adds nothing.
 
 Computation (runs -> :class:`StarData`, plain JSON-able values) is kept apart from
 rendering (data -> markdown and figures): :func:`collect_star_study` and
@@ -90,21 +66,18 @@ __all__ = ["RESOLUTIONS", "HEADLINE", "VARIABLE", "QUICK", "OPTIONS", "MASSES", 
 SCENE = "sph-star"
 TITLE = "The radiating star"
 #: requested particles of the equal-mass sweep over N (5, 6, 7, 9 glass particles per
-#: radius), chosen by cost (module doc): 3544 (3053 particles, the paper's count asked) takes
-#: about 105 s on one core with the compiled neighbour search; 1000 is the report's sph-star
-#: case's
+#: radius), chosen by cost (docs/star-section.md); 1000 is the report's sph-star case's
 RESOLUTIONS = (500, 1000, 1400, 3544)
 #: the resolution of the equal-mass profile figures and of the paper's claim
 HEADLINE = 3544
-#: the resolution of the variable-mass star (its 3544-particle relaxation costs over 580 s,
-#: beyond the report's budget)
+#: the resolution of the variable-mass star (at 3544 it is beyond the report's budget)
 VARIABLE = 1000
 #: ``--quick``: the smallest only, both mass laws
 QUICK = (500,)
 MASSES = ("equal", "variable")
 #: hydrostatic criteria only (module doc): the thermal balance is tabulated, not required;
-#: eta = 1.0, the smoothing length that halves the centre's deficit (module doc)
-OPTIONS = {"thermal": "explicit", "balance_tolerance": 0.99, "eta": 1.0}
+#: eta = 1.0 and the softening 0.5 h, which shrink the centre's deficit (docs/star-section.md)
+OPTIONS = {"thermal": "explicit", "balance_tolerance": 0.99, "eta": 1.0, "softening": 0.5}
 #: the relative error a bin may have to count as matching the ODE, and the bin width / R_ode
 WITHIN, BIN = 0.05, 0.05
 #: "about one half of the radius" (Brookshaw 1994, equal masses): one bin short of 0.5
@@ -456,26 +429,23 @@ def render_star_section(data: StarData, fig_dir: Path) -> str:
              f"{crit['balance_tolerance']:g}, with the thermal terms explicit in the hydro "
              "step (SPH options `thermal = explicit`, `balance_tolerance`): the hydrostatic "
              "criteria alone stop the run, at the ODE's temperature (the balance column). "
-             "The scene's default, a thermal-equilibrium solve of the frozen particles every "
-             "25 steps, brings the 909-particle star into balance within 1 % (-0.010) in "
-             "about 75 s, and its envelope then runs hot: inner-half L2 error T 7.7 %, "
-             "rho 7.5 %, R_sph/R_ode 0.89 (eta 1.2; docs/hydro.md, \"The SPH star\"); at "
-             "3544 asked it had not finished after 29 CPU-minutes, beyond this report's "
-             "budget.",
+             "The thermally balanced star (the scene's default `thermal = solve`, or "
+             "`split`, whose steps are free of the conduction's diffusion limit) reaches the "
+             "balance within 1 %, but its envelope runs hot and lifts off: the surface term, "
+             "applied on the outermost (detected) particles, radiates less per unit area "
+             "than a photosphere at their temperature, so each thermal solve heats that "
+             "layer above T_eff (docs/hydro.md); at 3544 asked it costs more than ten "
+             "CPU-minutes, beyond this report's budget (docs/star-section.md).",
              "",
-             f"Smoothing length h = {float(data.options.get('eta', 1.2))} (m/rho)^(1/3) (SPH option "
-             "`eta`; the library's default is 1.2). The relaxed centre is low in rho and T by a "
-             "smoothing-length error of the condensed core, which expands nearly "
-             "adiabatically (ln(T/T_ode)/ln(rho/rho_ode) = 0.6-0.77 against 2/3 at fixed "
-             "entropy): at 909 particles the centre's median error is rho 12.3 %, T 7.8 % with "
-             "eta 1.2, 9.9 % and 6.6 % with 1.1, 5.8 % and 4.4 % with 1.0; at 3053 particles "
-             "(n = 3544) 6.5 % and 4.4 % with 1.2, 2.3 % and "
-             "1.9 % with 1.0, where T is within 5 % out to 0.55 R_ode and rho to 0.45 R_ode "
-             "(docs/hydro.md). The gravity softening's share was measured at 909 particles as "
-             "about 2 of the 12 points in rho. Variable masses (m ~ rho from the centre) "
-             "make h nearly uniform, so their core is coarser than with equal masses and "
-             "their centre lower (the variable row): at a given particle count they trade "
-             "the core for the envelope.",
+             f"Smoothing length h = {float(data.options.get('eta', 1.2))} (m/rho)^(1/3) and "
+             f"gravity softened over {float(data.options.get('softening', 1.0))} h (SPH "
+             "options `eta` and `softening`; the library's defaults are 1.2 and 1). The "
+             "relaxed centre is low in rho and T by a smoothing-length error of the condensed "
+             "core, which expands nearly adiabatically; both options shrink it "
+             "(docs/star-section.md). Variable masses (m ~ rho from the centre) make h nearly "
+             "uniform, so their core is coarser than with equal masses and their centre "
+             "lower (the variable row): at a given particle count they trade the core for "
+             "the envelope.",
              "",
              f"Figures of merit: the median |relative error| per {BIN:g} R_ode bin; *within "
              f"5 %* is the fraction of R_ode from the centre out to the first bin whose median "
