@@ -26,7 +26,7 @@ import time
 import numpy as np
 
 from sphverify.sph.hydro import Physics, SelfGravity, adapt_smoothing, direct_gravity, tree_gravity
-from sphverify.sph.hydro.forces import hydro_forces
+from sphverify.sph.hydro.forces import pair_forces
 from sphverify.sph.hydro.integrate import kdk_step
 from sphverify.sph.hydro.model import evaluate
 
@@ -56,8 +56,7 @@ def main(sizes):
         P = (2.0 / 3.0) * sol.rho * p.u
         c = np.sqrt(5.0 / 3.0 * P / sol.rho)
         t_smooth = best(lambda: adapt_smoothing(p.x, p.m, sol.h))
-        t_forces = best(lambda: hydro_forces(p.x, p.v, p.m, sol.h, sol.rho, sol.omega, P, c,
-                                             sol.indptr, sol.indices))
+        t_forces = best(lambda: pair_forces(p.x, p.v, p.m, P, c, sol))
         t_tree = best(lambda: tree_gravity(p.x, p.m, sol.h, theta=0.5))
         t_direct = best(lambda: direct_gravity(p.x, p.m, sol.h)) if n <= 20000 else float("nan")
         physics = Physics(gravity=SelfGravity(theta=0.5))
