@@ -16,7 +16,7 @@ import threading
 from concurrent.futures import ProcessPoolExecutor
 from contextlib import contextmanager
 
-__all__ = ["stop_pool", "process_pool", "sigterm_exits", "SIGTERM_STATUS"]
+__all__ = ["stop_pool", "process_pool", "sigterm_exits", "worker_start", "SIGTERM_STATUS"]
 
 #: exit status of a run ended by SIGTERM (128 + the signal's number, the shell's convention)
 SIGTERM_STATUS = 128 + signal.SIGTERM
@@ -37,6 +37,18 @@ def stop_pool(pool: ProcessPoolExecutor) -> None:
             worker.kill()
     for worker in workers:
         worker.join()
+
+
+def worker_start() -> None:
+    """A local pool's ``initializer``: SIGTERM ends the worker (a forked worker inherits the
+    handler :func:`sigterm_exits` set in its parent, under which a job would turn SIGTERM
+    into an exception its worker survives), and numba runs one thread in it (the workers
+    fill the cores; results do not depend on the count, the recorded cost is one thread's)."""
+    if sys.platform != "win32":
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    import numba
+
+    numba.set_num_threads(1)
 
 
 @contextmanager

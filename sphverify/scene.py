@@ -116,6 +116,17 @@ class Scene:
     reference_resolution: int | None = None
     inner_radius: float | None = None
 
+    def __post_init__(self):
+        if self.inner_radius is not None and not (math.isfinite(self.inner_radius)
+                                                  and self.inner_radius > 0):
+            raise ValueError(f"scene {self.name!r}: inner_radius must be positive and finite, "
+                             f"got {self.inner_radius!r}")
+        for method, band in self.bands.items():
+            if (isinstance(band, Band) and band.norm.endswith("_inner")
+                    and self.inner_radius is None):
+                raise ValueError(f"scene {self.name!r}: the band of {method!r} is on "
+                                 f"{band.norm!r}, which needs an inner_radius")
+
     @property
     def steady(self) -> bool:
         return math.isinf(self.t_end)

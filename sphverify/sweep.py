@@ -20,7 +20,7 @@ from tqdm import tqdm
 from sphverify.cluster import worker_lost
 from sphverify.methods import resolve_options, solve
 from sphverify.pinned import load_pinned
-from sphverify.pools import process_pool
+from sphverify.pools import process_pool, worker_start
 from sphverify.scene import Scene, make_scene
 from sphverify.solution import Solution
 from sphverify.store import ResultStore, run_key
@@ -334,7 +334,8 @@ def sweep(name: str, method: str, resolutions, overrides: Mapping[str, Any] | No
     ``dask.distributed`` client's executor) takes precedence.
     """
     if executor is None and workers > 1:
-        with process_pool(ProcessPoolExecutor(max_workers=workers)) as pool:
+        with process_pool(ProcessPoolExecutor(max_workers=workers,
+                                              initializer=worker_start)) as pool:
             return start_sweep(name, method, resolutions, overrides, options, store=store,
                                executor=pool, progress=progress).result()
     return start_sweep(name, method, resolutions, overrides, options, store=store,

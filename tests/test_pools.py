@@ -136,3 +136,36 @@ def test_the_reports_workers_run_one_thread_each():
     finally:
         pool.shutdown()
     assert env == {"OPENBLAS_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"} and threads == 1
+
+
+def _signal_self_and_report():
+    import numba
+
+    threads = numba.get_num_threads()
+    os.kill(os.getpid(), signal.SIGTERM)
+    time.sleep(30)          # only reached if SIGTERM did not end the worker
+    return threads
+
+
+@linux
+def test_a_forked_sweep_worker_dies_on_sigterm_inside_the_cli_handler():
+    """Inside sigterm_exits, a forked worker inherits the handler; worker_start restores the
+    default, so SIGTERM ends the worker (the pool breaks, as when a worker is killed)."""
+    from sphverify.pools import worker_start
+
+    with sigterm_exits():
+        pool = ProcessPoolExecutor(max_workers=1, initializer=worker_start)
+        try:
+            job = pool.submit(_signal_self_and_report)
+            with pytest.raises(BrokenProcessPool):
+                job.result(timeout=60)
+        finally:
+            stop_pool(pool)
+
+
+def test_a_sweep_worker_runs_one_numba_thread():
+    from sphverify.pools import worker_start
+
+    with process_pool(ProcessPoolExecutor(max_workers=1, initializer=worker_start)) as pool:
+        env, threads = pool.submit(_worker_threads).result(timeout=60)
+    assert threads == 1

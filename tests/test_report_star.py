@@ -357,3 +357,18 @@ def test_an_inner_radius_with_no_point_inside_is_refused():
     sol = _stub(100, lambda r: 0.0 * r, lambda r: 0.0 * r)
     with pytest.raises(ValueError, match="inner radius 1e-06"):
         errors_against(sol, exact=REFERENCE, inner=1e-6)
+
+
+@pytest.mark.parametrize("radius", [0.0, -1.0, float("nan"), float("inf")])
+def test_a_scene_refuses_a_bad_inner_radius(radius):
+    from dataclasses import replace
+
+    with pytest.raises(ValueError, match=rf"inner_radius.*{radius!r}"):
+        replace(make_scene("sph-star"), inner_radius=radius)
+
+
+def test_a_band_on_an_inner_norm_needs_an_inner_radius():
+    from dataclasses import replace
+
+    with pytest.raises(ValueError, match="'l2_inner', which needs an inner_radius"):
+        replace(make_scene("sph-star"), inner_radius=None)

@@ -169,7 +169,8 @@ def test_relaxed_star_meets_its_criteria(record):
     # solved for): balance 1%, K/|Omega| 1e-4, virial 1e-2
     assert abs(meta["luminosity"] / meta["generation"] - 1.0) < 0.01
     assert meta["K"] / abs(meta["Omega"]) < 1e-4 and abs(meta["virial"]) < 0.01
-    assert meta["thermal"] == "solve" and meta["thermal_path"].startswith("explicit")
+    from sphverify.methods.star import THERMAL_PATHS
+    assert meta["thermal"] == "solve" and meta["thermal_path"] == THERMAL_PATHS["solve"]
 
 
 @pytest.mark.slow
@@ -439,15 +440,18 @@ def test_backward_euler_step_conserves_the_energy_sum(frozen_star):
 
 
 def test_backward_euler_with_a_long_step_lands_on_the_equilibrium(frozen_star):
-    # as dt -> infinity the backward-Euler step is Newton's method on F = 0: started from
-    # the steady solution it stays there (residual bound of the steady solve, 1e-8)
+    # as dt -> infinity the backward-Euler step is Newton's method on F = 0: started 1 % off
+    # the steady solution (seeded noise) one long step lands back on it; the bounds are the
+    # steady solve's residual (1e-8) and the T it implies (a Newton solve to 1e-10 of max T)
     from sphverify.sph.hydro.thermal import FrozenThermal, backward_euler, thermal_equilibrium
     x, m, rho, h, T0, c_v, laws, frozen = frozen_star
     eq = thermal_equilibrium(x, m, rho, h, T0, c_v, frozen, dt0=_dt0(frozen_star), tol=1e-8)
     system = FrozenThermal(x, m, rho, h, c_v, frozen)
-    T, _ = backward_euler(system, eq.T, 1e6 * _dt0(frozen_star))
-    assert system.relative_residual(T) < 1e-8
-    assert np.max(np.abs(T / eq.T - 1.0)) < 1e-6
+    start = eq.T * (1.0 + 0.01 * np.random.default_rng(3).standard_normal(len(m)))
+    assert system.relative_residual(start) > 1e-3          # the start is off the equilibrium
+    T, _ = backward_euler(system, start, 1e6 * _dt0(frozen_star))
+    assert system.relative_residual(T) < 1e-6
+    assert np.max(np.abs(T / eq.T - 1.0)) < 1e-5
 
 
 def test_every_thermal_option_names_its_path():
@@ -468,3 +472,30 @@ def test_new_thermal_paths_end_in_budget_with_the_history(path):
         assert np.isfinite(balance[25]) and np.isnan(balance[1:25]).all()
     else:
         assert np.all(np.isfinite(balance))
+
+
+def test_a_failing_implicit_thermal_step_is_named_and_keeps_the_march(monkeypatch):
+    # a backward-Euler step that cannot converge ends the run as an implicit step's failure
+    # (not as a steady solve's), with the history of the march up to it
+    from sphverify.methods import star as star_method
+    from sphverify.sph.hydro.thermal import ThermalNotConverged
+    calls = []
+
+    def failing(system, T0, dt):
+        calls.append(dt)
+        if len(calls) == 3:
+            raise ThermalNotConverged("backward-Euler step did not converge", {})
+        return T0, 1
+
+    monkeypatch.setattr(star_method, "backward_euler", failing)
+    with pytest.raises(StarNotRelaxed, match="implicit thermal step 3") as err:
+        solve(make_scene("sph-star"), "sph", 500, {"thermal": "implicit", "max_steps": 30})
+    assert len(err.value.history["K"]) == 3 and "thermal_solves" in err.value.history
+
+
+def test_a_split_run_over_budget_names_its_last_measured_balance():
+    # the balance is measured at the pauses only (NaN between): the message gives the last
+    # pause's, never 'nan'
+    with pytest.raises(StarNotRelaxed, match=r"balance -?\d\.\d\de[+-]\d\d") as err:
+        solve(make_scene("sph-star"), "sph", 500, {"thermal": "split", "max_steps": 30})
+    assert "nan" not in str(err.value)

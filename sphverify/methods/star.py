@@ -68,6 +68,7 @@ from sphverify.scene import Scene
 from sphverify.solution import Cost, Solution
 from sphverify.sph.hydro import (Particles, Physics, RelaxationNotConverged, SelfGravity,
                                  Viscosity, energies, relax)
+from sphverify.sph.hydro.gravity import check_softening
 from sphverify.sph.hydro.initial import stretched_ball
 from sphverify.sph.hydro.model import phase
 from sphverify.sph.hydro.thermal import (FrozenThermal, ThermalLaws, ThermalNotConverged,
@@ -143,11 +144,8 @@ def check_star_options(options: dict) -> dict:
                          f"must lie in (0, 1], got {options['mass_knee']!r}")
     if "q_floor" in options and not 0 <= options["q_floor"] < 1:
         raise ValueError(f"sph option 'q_floor' must lie in [0, 1), got {options['q_floor']!r}")
-    if "softening" in options and not (np.isfinite(options["softening"])
-                                       and 0 < options["softening"] <= 1):
-        raise ValueError(f"sph option 'softening' (the softening length over h; the grad-h "
-                         f"term's pairs reach 2h) must be finite and lie in (0, 1], got "
-                         f"{options['softening']!r}")
+    if "softening" in options:   # the softening length over h; the grad-h term's pairs reach 2h
+        check_softening(options["softening"])
     return options
 
 
@@ -310,7 +308,11 @@ class _ImplicitThermal:
                                neighbours=neighbours)
         T0 = self.laws.check_temperature(particles.u / self.c_v)
         with phase("implicit thermal"):
-            T, iterations = backward_euler(system, T0, dt)
+            try:
+                T, iterations = backward_euler(system, T0, dt)
+            except ThermalNotConverged as err:   # not a steady solve: relax keeps the history
+                raise RelaxationNotConverged(
+                    f"implicit thermal step {self.steps + 1} (dt {dt:.3g}): {err}", {}) from None
         self.iterations += iterations
         self.steps += 1
         particles.u = self.c_v * self.laws.check_temperature(T)
@@ -337,8 +339,8 @@ def _thermal_solve(particles, rates, laws, physics, c_v, warm=None):
     """Replace u by c_v times the thermal equilibrium of the frozen particles; return the
     record of the solve (balance before and after, pseudo-steps, Newton iterations, wall,
     its final pseudo-step ``dt_last``). The solve starts from the current T (the last
-    solution as the march left it); ``warm``, the last solve's ``dt_last``, starts the
-    pseudo-time at ``warm / WARM_START`` instead of ten explicit diffusion limits."""
+    solution as the march left it), its first pseudo-step ten explicit diffusion limits or,
+    with ``warm`` (the last solve's ``dt_last``), ``warm / WARM_START`` if that is longer."""
     T = particles.u / c_v
     before = laws.balance(particles, rates, c_v)
     frozen = laws.frozen(particles.x, particles.m, rates.rho, rates.h)
@@ -352,7 +354,7 @@ def _thermal_solve(particles, rates, laws, physics, c_v, warm=None):
     particles.u = c_v * eq.T
     return {"balance_before": float(before), "balance_after": float(eq.balance),
             "luminosity_before": float(laws.luminosity),
-            "generation_before": float(laws.luminosity / (1.0 + before)),
+            "generation_before": float(np.dot(particles.m, laws.generation(rates.rho, T))),
             "generation_after": float(eq.generation),
             "residual": float(eq.residual), "pseudo_steps": int(eq.steps),
             "newton_iterations": int(eq.iterations), "wall_s": float(eq.wall),
@@ -362,13 +364,15 @@ def _thermal_solve(particles, rates, laws, physics, c_v, warm=None):
 
 
 def _relax_star(particles, physics, laws, c_v, o, t_dyn, implicit=None):
-    """Damped relaxation to the hydro criteria and the thermal balance. With ``thermal =
-    solve``, every ``thermal_every`` steps the march pauses; if the criteria do not hold at
-    that state (the one the march reached, its T evolved by the explicit terms since the last
-    solve), u is reset to c_v times the thermal equilibrium of the frozen particles
-    (:mod:`sphverify.sph.hydro.thermal`), so T follows the structure as it settles and the
-    balance is tested on a state the dynamics produced, never on a state just solved for.
-    Returns the relaxation and the thermal solves' records."""
+    """Damped relaxation to the hydro criteria and the thermal balance. With ``thermal`` =
+    ``solve``, ``split`` or ``implicit``, every ``thermal_every`` steps the march pauses; if
+    the criteria do not hold at that state (the one the march reached: its T evolved since
+    the last solve by the explicit terms, by adiabatic and viscous work alone, or by the
+    backward-Euler thermal steps, :data:`THERMAL_PATHS`), u is reset to c_v times the thermal
+    equilibrium of the frozen particles (:mod:`sphverify.sph.hydro.thermal`), so T follows
+    the structure as it settles and the balance is tested on a state the dynamics produced,
+    never on a state just solved for; ``explicit`` never pauses. Returns the relaxation and
+    the thermal solves' records."""
     tol = o["balance_tolerance"]
     n = len(particles.m)
     solves = []

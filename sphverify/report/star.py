@@ -434,8 +434,8 @@ def render_star_section(data: StarData, fig_dir: Path) -> str:
              "balance within 1 %, but its envelope runs hot and lifts off: the surface term, "
              "applied on the outermost (detected) particles, radiates less per unit area "
              "than a photosphere at their temperature, so each thermal solve heats that "
-             "layer above T_eff (docs/hydro.md); at 3544 asked it costs more than ten "
-             "CPU-minutes, beyond this report's budget (docs/star-section.md).",
+             "layer above T_eff (docs/hydro.md); at 3544 asked it costs more than this "
+             "report's budget allows (docs/star-section.md).",
              "",
              f"Smoothing length h = {float(data.options.get('eta', 1.2))} (m/rho)^(1/3) and "
              f"gravity softened over {float(data.options.get('softening', 1.0))} h (SPH "

@@ -108,15 +108,21 @@ def relax(particles: Particles, physics: Physics, *, kinetic_fraction: float = 1
             dt = min(time_step_limits(rates, physics).values())
             history["dt"].append(dt)
             if before_step is not None:
-                before_step(particles, rates, dt)
+                try:
+                    before_step(particles, rates, dt)
+                except RelaxationNotConverged as err:   # the march so far goes with it
+                    raise RelaxationNotConverged(
+                        str(err), {k: np.asarray(v) for k, v in history.items()}) from None
             rates = kdk_step(particles, rates, physics, dt)
             t += dt
             bar.update(1)
     finally:
         bar.close()
     hist = {k: np.asarray(v) for k, v in history.items()}
+    measured = hist["balance"][np.isfinite(hist["balance"])]   # the last pause's, if at pauses
+    last = f"{measured[-1]:.2e}" if measured.size else "not measured"
     raise RelaxationNotConverged(
         f"relaxation did not converge by t = {t:.4g} ({len(hist['t'])} states): K/|Omega| = "
         f"{hist['K'][-1] / abs(hist['Omega'][-1]):.2e} (criterion {kinetic_fraction:.1e}), "
         f"virial residual {hist['virial'][-1]:.2e} (tolerance {virial_tolerance:.1e}), balance "
-        f"{hist['balance'][-1]:.2e} (tolerance {balance_tolerance:.1e})", hist)
+        f"{last} (tolerance {balance_tolerance:.1e})", hist)

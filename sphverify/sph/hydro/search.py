@@ -246,8 +246,8 @@ def _symmetric_pairs(indptr, indices, r2):
 
 def symmetric_pairs(indptr, indices, r2):
     """Both directions of pairs listed once each (row i holds j, and no row j holds i), as
-    CSR: row i lists its own entries, then the i of every row that lists it; a row's indices
-    are not sorted. Returns ``(indptr, indices, r2)``, ``r2`` each pair's squared distance
+    CSR: row i holds the i of every row that lists it and its own entries, in the order the
+    counting passes write them (not sorted). Returns ``(indptr, indices, r2)``, ``r2`` each pair's squared distance
     aligned with ``indices`` (the one given for the pair, in both rows)."""
     return _symmetric_pairs(np.ascontiguousarray(indptr, dtype=np.int64),
                             np.ascontiguousarray(indices, dtype=np.int64),
