@@ -499,3 +499,56 @@ def test_a_split_run_over_budget_names_its_last_measured_balance():
     with pytest.raises(StarNotRelaxed, match=r"balance -?\d\.\d\de[+-]\d\d") as err:
         solve(make_scene("sph-star"), "sph", 500, {"thermal": "split", "max_steps": 30})
     assert "nan" not in str(err.value)
+
+
+def test_the_photosphere_flux_makes_the_detected_layer_radiate_like_a_photosphere():
+    # a uniform ball at T = 1: with surface_flux = photosphere the detected particles' loss
+    # sums to sigma 4 pi r_s^2 (r_s^2 their V q/h-weighted mean r^2) to round-off, the same in
+    # the march's cooling and in the frozen solve's laws; r_s lies in the outer layer (within
+    # 2 h of the radius), and Brookshaw's local term (the same particles) differs from it
+    from sphverify.methods.star import StarLaws, photosphere_factor
+    from sphverify.sph.glass import glass_ball
+    from sphverify.sph.hydro import adapt_smoothing
+    scene = make_scene("sph-star")
+    x, spacing = glass_ball(8)
+    m = np.full(len(x), spacing**3)
+    sol = adapt_smoothing(x, m, np.full(len(x), 1.2 * spacing), eta=1.0)
+    T = np.ones(len(x))
+    local = StarLaws(scene.params, scene.exact.eps0)
+    photo = StarLaws(scene.params, scene.exact.eps0, photosphere=True)
+    local_loss = local.cooling(x, m, sol.rho, sol.h, T)
+    loss = photo.cooling(x, m, sol.rho, sol.h, T)
+    sigma, volume = scene.params["sigma"], m / sol.rho
+    radiating = local_loss > 0
+    assert radiating.sum() > 50 and np.array_equal(loss > 0, radiating)
+    power = volume * local_loss / sigma                       # V q / h on the layer
+    r2 = np.sum((x - x.mean(axis=0)) ** 2, axis=1)            # equal masses: the mean
+    r_s = np.sqrt(np.dot(power, r2) / power.sum())
+    assert photo.luminosity == pytest.approx(sigma * 4 * np.pi * r_s**2, rel=1e-12)
+    assert 1.0 - 2.0 * sol.h.max() < r_s < 1.0
+    assert abs(local.luminosity / photo.luminosity - 1.0) > 1e-3
+    frozen = photo.frozen(x, m, sol.rho, sol.h)
+    assert float(np.dot(volume, frozen.cooling(T))) == pytest.approx(photo.luminosity,
+                                                                     rel=1e-12)
+    assert photosphere_factor(x, m, np.zeros(len(x))) == 1.0  # nothing radiates: unchanged
+
+
+def test_an_unknown_surface_flux_is_refused():
+    with pytest.raises(ValueError, match=r"surface_flux.*'global'"):
+        solve(make_scene("sph-star"), "sph", 500, {"surface_flux": "global"})
+
+
+@pytest.mark.slow
+def test_the_photosphere_flux_keeps_the_balanced_layer_at_its_effective_temperature():
+    # the balanced star (split, 515 particles): with the local term the radiating layer's
+    # median T climbs to 1.2-1.4 T_eff and lifts off (docs/hydro.md); with the photosphere
+    # flux it radiates L at its own T: median T/T_eff within 10 % of 1 (measured 0.97-0.99
+    # at 909 particles; T_eff from sigma T_eff^4 = L/(4 pi r^2), r the layer's median radius),
+    # in balance within 1 %, the outermost particle inside the ODE radius (no lift-off)
+    scene = make_scene("sph-star")
+    sol = solve(scene, "sph", 500, {"eta": 1.0, "thermal": "split", "warm_start": True,
+                                    "surface_flux": "photosphere"})
+    meta = sol.meta
+    assert abs(meta["luminosity"] / meta["generation"] - 1.0) < 0.01
+    assert meta["radius"] < meta["radius_ode"]
+    assert 0.9 < meta["radiating_T_over_T_eff"] < 1.1

@@ -14,7 +14,9 @@ reaches the SPH library only. The run:
    :math:`k = 16\\sigma T^3/(3\\kappa\\rho)`, :math:`\\kappa = \\kappa_0\\rho^aT^b`, generation
    :math:`\\varepsilon_0\\rho^\\lambda T^\\nu` and the free-surface term
    :math:`\\Lambda = q\\sigma T^4/h` (q from the first-moment surface vector, cut at
-   ``q_floor``, rebuilt every evaluation on the moving particles), with ``thermal = solve``
+   ``q_floor``, rebuilt every evaluation on the moving particles; with ``surface_flux =
+   photosphere`` scaled so that the detected layer radiates :math:`\sigma T^4 4\pi r_s^2` at
+   a uniform T, :func:`photosphere_factor`), with ``thermal = solve``
    or ``explicit`` all explicit in one KDK leapfrog whose step takes the Courant, force and
    diffusion limits (item 4 for the other paths). The three
    thermal terms are multiplied by ``thermal_speedup`` f: hydrostatic and thermal equilibrium
@@ -110,6 +112,9 @@ STAR_OPTIONS = {
     "t_max": 40.0,                # budget: time, in dynamical times
     "max_steps": 20_000,          # budget: steps
     "q_floor": 0.1,               # surface function floor (interior noise of a glass)
+    "surface_flux": "local",      # local: Brookshaw's q sigma T^4/h on the detected particles;
+                                  # photosphere: that loss scaled so that at a uniform T the
+                                  # detected layer radiates sigma T^4 4 pi r_s^2 (StarLaws)
     "gravity": "auto",            # auto (direct up to 5000 particles, else tree) | direct | tree
     "softening": 1.0,             # gravity's softening length over h, in (0, 1] (docs/hydro.md:
                                   # the softening's share of the centre's deficit)
@@ -119,8 +124,10 @@ STAR_OPTIONS = {
     "seed": 0,                    # glass seed
     "progress": False,            # tqdm bar on the relaxation
 }
-_CHOICES = {"masses": ("equal", "variable"), "thermal": ("solve", "split", "implicit", "explicit"), "gravity": ("auto", "direct", "tree"),
-            "kernel": ("cubic",)}
+_CHOICES = {"masses": ("equal", "variable"),
+            "thermal": ("solve", "split", "implicit", "explicit"),
+            "gravity": ("auto", "direct", "tree"), "kernel": ("cubic",),
+            "surface_flux": ("local", "photosphere")}
 #: above this particle count the tree replaces the direct sum (docs/hydro.md: cost)
 DIRECT_MAX = 5000
 
@@ -170,18 +177,40 @@ THERMAL_PATHS = {
 RUNAWAY = 1e3
 
 
+def photosphere_factor(x, m, power) -> float:
+    """:math:`4\\pi r_s^2/\\sum_i p_i`, :math:`r_s^2 = \\sum_i p_i r_i^2/\\sum_i p_i` the
+    ``power``-weighted mean :math:`r^2` about the centre of mass: with :math:`p_i = V_i q_i/h_i`
+    on the radiating particles (0 elsewhere) the factor that makes their loss
+    :math:`q\\sigma T^4/h` sum to :math:`\\sigma T^4\\,4\\pi r_s^2` at a uniform T, a
+    photosphere's through the layer (docs/hydro.md, "The star's surface mask against the
+    layer's calibration"). 1 when no particle radiates."""
+    power = np.asarray(power, dtype=float)
+    total = float(power.sum())
+    if not total > 0:
+        return 1.0
+    centre = np.asarray(m, dtype=float) @ x / float(np.sum(m))
+    r2 = np.sum((x - centre) ** 2, axis=1)
+    return 4.0 * np.pi * float(power @ r2) / total**2
+
+
 class StarLaws:
     """Kramers conductivity, power-law generation and the free-surface loss of one star.
 
-    ``T_limit``: the temperature :meth:`check_temperature` allows (infinite unless set)."""
+    ``T_limit``: the temperature :meth:`check_temperature` allows (infinite unless set).
+    ``photosphere``: the detected layer's loss times :func:`photosphere_factor`, computed at
+    every evaluation (and once per frozen solve), so the layer radiates like a photosphere
+    through it instead of by Brookshaw's local calibration (which a layer of a few
+    condensed-star particles does not meet: docs/hydro.md)."""
 
     T_limit = float("inf")
 
-    def __init__(self, params, eps0: float, *, kernel="cubic", q_floor=0.1):
+    def __init__(self, params, eps0: float, *, kernel="cubic", q_floor=0.1,
+                 photosphere=False):
         self.sigma, self.kappa0 = params["sigma"], params["kappa0"]
         self.a, self.b = params["a"], params["b"]
         self.eps0, self.lam, self.nu = eps0, params["lam"], params["nu"]
         self.kernel, self.q_floor = kernel, q_floor
+        self.photosphere = bool(photosphere)
         self.luminosity = float("nan")   # of the last cooling evaluation
         self.surface_particles = 0
         self.surface_mask = None         # radiating particles of the last evaluation
@@ -232,6 +261,8 @@ class StarLaws:
             surface = detect_surface(x, h, method="eigenvalue", kernel=self.kernel,
                                      neighbours=neighbours)
         loss = np.where(surface, term.rate(T), 0.0)
+        if self.photosphere:
+            loss = loss * self._factor(x, m, term, surface)
         self.luminosity = float(np.dot(term.volume, loss))
         self.surface_particles = int(np.count_nonzero(surface & (term.q > 0)))
         self.surface_mask = surface & (term.q > 0)
@@ -246,6 +277,8 @@ class StarLaws:
                                  q_floor=self.q_floor, neighbours=neighbours)
         surface = detect_surface(x, h, method="eigenvalue", kernel=self.kernel,
                                  neighbours=neighbours)
+        if self.photosphere:   # the factor frozen with the mask, so k', the Jacobian, has it
+            term.q[:] *= self._factor(x, m, term, surface)
         self.surface_mask = surface & (term.q > 0)
         self.frozen_surface = (term, surface)
         if speedup != 1.0:
@@ -262,6 +295,10 @@ class StarLaws:
                            generation=self.generation, generation_dT=self.generation_dT,
                            cooling=lambda T: np.where(surface, term.rate(T), 0.0),
                            cooling_dT=lambda T: np.where(surface, term.rate_dT(T), 0.0))
+
+    @staticmethod
+    def _factor(x, m, term, surface) -> float:
+        return photosphere_factor(x, m, np.where(surface, term.volume * term.q / term.h, 0.0))
 
     def balance(self, particles, rates, c_v):
         """:math:`L_\\mathrm{surface}/\\int\\varepsilon\\,dm - 1` at the current state."""
@@ -496,7 +533,8 @@ def solve_star(scene: Scene, n: int, o) -> Solution:
                           samples=800)
     c_v = p["gas_constant"] / ((5.0 / 3.0 - 1.0) * p["mu"])
     T0 = ref(np.linalg.norm(x, axis=1))
-    laws = StarLaws(p, ref.eps0, kernel=o["kernel"], q_floor=o["q_floor"])
+    laws = StarLaws(p, ref.eps0, kernel=o["kernel"], q_floor=o["q_floor"],
+                    photosphere=o["surface_flux"] == "photosphere")
     laws.T_limit = RUNAWAY * float(ref.profile([0.0])["T"][0])
     hot = laws.check_temperature
     f = float(o["thermal_speedup"])
@@ -554,6 +592,14 @@ def solve_star(scene: Scene, n: int, o) -> Solution:
     mask = laws.surface_mask if laws.surface_mask is not None else np.zeros(len(r), bool)
     meta["interior_surface_particles"] = int(np.count_nonzero(mask & (r < meta["radius"]
                                                                       - 2.0 * fin.h)))
+    # the radiating layer's median T over the effective temperature of a sphere through it
+    # (sigma T_eff^4 = L / 4 pi r^2, r its median radius): near 1 when the layer radiates
+    # like a photosphere at its own T (docs/hydro.md, the balanced star's hot envelope)
+    meta["radiating_T_over_T_eff"] = None
+    if mask.any() and laws.luminosity > 0:
+        r_rad = float(np.median(r[mask]))
+        T_eff = (laws.luminosity / (4.0 * np.pi * r_rad**2 * laws.sigma)) ** 0.25
+        meta["radiating_T_over_T_eff"] = float(np.median(T[mask]) / T_eff)
     return Solution(scene=scene.name, method="sph", resolution=n, params=dict(p),
                     x=r[order], fields={"T": T[order], "rho": rates.rho[order],
                                         "m": fin.m[order]},
