@@ -15,7 +15,7 @@ reaches the SPH library only. The run:
    :math:`\\varepsilon_0\\rho^\\lambda T^\\nu` and the free-surface term
    :math:`\\Lambda = q\\sigma T^4/h` (q from the first-moment surface vector, cut at
    ``q_floor``, rebuilt every evaluation on the moving particles; with ``surface_flux =
-   photosphere`` scaled so that the detected layer radiates :math:`\sigma T^4 4\pi r_s^2` at
+   photosphere`` scaled so that the detected layer radiates :math:`\\sigma T^4 4\\pi r_s^2` at
    a uniform T, :func:`photosphere_factor`), with ``thermal = solve``
    or ``explicit`` all explicit in one KDK leapfrog whose step takes the Courant, force and
    diffusion limits (item 4 for the other paths). The three
