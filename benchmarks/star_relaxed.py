@@ -11,7 +11,10 @@ steps; ``within_5pct`` and ``l2_inner`` (the adapter's ``meta``) and the report'
 per 0.05 R bin; over r < 0.15 R the mean of ln(T/T_ode) and ln(rho/rho_ode) and their ratio
 (2/3 if the core changed adiabatically, :math:`T\\propto\\rho^{2/3}` at fixed entropy); the
 particles' enclosed mass against the ODE's m(r) (the structure, apart from the density
-estimator).
+estimator); per 0.05 R bin out to R, the particle count, the median h (h = eta
+(m/rho)^(1/3)) and, for T and rho, the median error, the ODE's scale length |f/f'| at the
+bin's centre and h over it (the envelope's resolution: docs/hydro.md, "Variable masses at
+3544 particles").
 
 ``--softening S`` is the SPH option ``softening`` (the gravity's softening length S h instead
 of h, in the sum, the tree and the softening's grad-h term), the same as ``"softening": S``
@@ -26,9 +29,42 @@ import time
 import numpy as np
 
 from sphverify.methods import solve
+from sphverify.methods.star import STAR_OPTIONS
 from sphverify.report.star import figures_of_merit
 from sphverify.scene import make_scene
 from sphverify.sweep import record_of
+
+
+BIN = 0.05
+
+
+def scale_length(ref, field, r, dr=1e-4):
+    """|f / f'| of the ODE star's ``field`` at radii ``r`` (central difference of width
+    ``2 dr`` R): the length over which T or rho changes by its own size, which h has to
+    resolve where both fall to zero at R."""
+    R = ref.radius
+    up, down = ref.profile(r + dr * R)[field], ref.profile(r - dr * R)[field]
+    return np.abs(ref.profile(r)[field] * 2.0 * dr * R / (up - down))
+
+
+def envelope_rows(r, m, rho, medians, ref, eta, bins=20):
+    """Print per 0.05 R bin out to R: the particles, the median h = eta (m/rho)^(1/3), and
+    for T and rho the median error, the ODE's |f/f'| at the bin's centre and h over it."""
+    R = ref.radius
+    h = eta * (np.asarray(m) / np.asarray(rho))**(1.0 / 3.0)
+    centres = (np.arange(bins) + 0.5) * BIN * R
+    which = np.floor(np.asarray(r) / (BIN * R)).astype(int)
+    h_bin = np.array([np.median(h[which == k]) if np.any(which == k) else np.nan
+                      for k in range(bins)])
+    print("  per 0.05 R bin to R: particles " + " ".join(
+        f"{np.count_nonzero(which == k)}" for k in range(bins)))
+    print("  median h/R x100 " + " ".join(f"{100 * v:5.1f}" for v in h_bin / R))
+    for f in ("T", "rho"):
+        print(f"  {f:>3}: median % per bin to R "
+              + " ".join(f"{100 * v:5.1f}" for v in medians[f][:bins]))
+        L = scale_length(ref, f, centres)
+        print(f"  {f:>3}: ODE |f/f'|/R x100 " + " ".join(f"{100 * v:5.1f}" for v in L / R)
+              + "; h/|f/f'| " + " ".join(f"{v:5.2f}" for v in h_bin / L))
 
 
 def main(argv):
@@ -71,6 +107,8 @@ def main(argv):
     mp = np.array([enclosed[np.searchsorted(r, x) - 1] for x in radii])
     print("  enclosed mass / ODE m(r) - 1, % at r/R = 0.1 0.15 0.2 0.25 0.3 0.4 0.5: "
           + " ".join(f"{100 * v:5.1f}" for v in mp / ref.profile(radii)["m"] - 1.0))
+    envelope_rows(r, sol.fields["m"], sol.fields["rho"], meta["profile_median"], ref,
+                  options.get("eta", STAR_OPTIONS["eta"]))
     if "--json" in argv:
         with open(argv[argv.index("--json") + 1], "w") as out:
             json.dump(record, out)
