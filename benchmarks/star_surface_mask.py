@@ -3,6 +3,7 @@ star's surface mask against the layer's calibration").
 
     PYTHONPATH=. NUMBA_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 \\
         python benchmarks/star_surface_mask.py [--relaxed]
+        python benchmarks/star_surface_mask.py [--renormalised] --history N ['{...}']
 
 The star's loss is :math:`\\Lambda_i = q_i\\sigma T_i^4/h_i`, q from the first-moment surface
 vector cut at ``q_floor`` = 0.1 (calibrated so that :math:`\\int q\\,dz = h` across a flat
@@ -27,7 +28,10 @@ Particle sets: uniform balls from :func:`sphverify.sph.hydro.stretched_ball` (th
 construction with m(r) = r^3) at eta = 1.0 and 1.2 with the summation density's h; the
 adapter's initial star particles (ODE m(r)); with ``--relaxed`` also the 909-particle star
 relaxed on the hydrostatic path (eta 1.0, softening 0.5), at T = 1 and at its frozen thermal
-equilibrium (the radiating particles' median T over T_eff there).
+equilibrium (the radiating particles' median T over T_eff there). ``--history``: a balanced
+run instead, printing at every tenth thermal solve the mask's geometry at T = 1 beside the
+solved T/T_eff of benchmarks/star_balance_history.py; with ``--renormalised`` that run
+carries the proposed remedy (:func:`renormalise`).
 """
 
 import sys
@@ -132,7 +136,104 @@ def relaxed_star():
            T=p.u / c_v)
 
 
+def history(n, options):
+    """At every ``every``-th thermal solve of a balanced run: the mask's geometry at T = 1
+    (its flux over the sphere through r_rad, and the T/T_eff it implies for a uniform T)
+    against the solved median T of the masked particles over T_eff."""
+    import importlib
+
+    import sphverify.methods.star as st
+    from sphverify.methods import solve
+    scene = make_scene("sph-star")
+    R = scene.exact.radius
+    original = st._thermal_solve
+    rl = importlib.import_module("sphverify.sph.hydro.relax")
+    t_now, count = [0.0], [0]
+    step = rl.kdk_step
+
+    def timed(p, rates, physics, dt):
+        t_now[0] += dt
+        return step(p, rates, physics, dt)
+
+    def traced(particles, rates, laws, physics, c_v, **kw):
+        record = original(particles, rates, laws, physics, c_v, **kw)
+        count[0] += 1
+        if count[0] % 10 != 1:
+            return record
+        term, surface = laws.frozen_surface
+        mask = laws.surface_mask
+        power = term.volume * term.rate(np.ones(len(term.q))) / laws.sigma
+        x, m = particles.x, particles.m
+        r = np.linalg.norm(x - np.sum(m[:, None] * x, axis=0) / m.sum(), axis=1)
+        r_rad = float(np.median(r[mask]))
+        flux = float(power[mask].sum()) / (4.0 * np.pi * r_rad**2)
+        T = particles.u / c_v
+        t_eff = (record["generation_after"] / (4.0 * np.pi * r_rad**2 * laws.sigma)) ** 0.25
+        outer = float(power[r > r.max() - 2.0 * rates.h].sum()) / (4.0 * np.pi * r.max()**2)
+        print(f"{count[0]:>5} {t_now[0]:>6.2f} {r.max() / R:>6.3f} {int(mask.sum()):>5} "
+              f"{r_rad / R:>6.3f} {power[mask].sum() / power.sum():>8.3f} "
+              f"{outer:>9.3f} {flux:>8.3f} {flux ** -0.25:>8.3f} "
+              f"{np.median(T[mask]) / t_eff:>7.3f}", flush=True)
+        return record
+
+    rl.kdk_step = timed
+    st._thermal_solve = traced
+    print(f"n = {n}, {options}; at T = 1: mask/all of sum V q/h, the unmasked sum within 2 h "
+          f"of R_sph over 4 pi R_sph^2, the masked over 4 pi r_rad^2 (flux) and flux^-1/4; "
+          f"the solved median T of the masked over T_eff")
+    print(f"{'solve':>5} {'t':>6} {'R_sph':>6} {'nmask':>5} {'r_rad':>6} {'mask/all':>8} "
+          f"{'outer/4piR':>9} {'flux':>8} {'flux^-¼':>8} {'T/Teff':>7}")
+    start = time.process_time()
+    sol = solve(scene, "sph", n, options)
+    meta = sol.meta
+    print(f"{meta['particles']} particles: {meta['steps']} steps, t = {meta['time']:.2f}, "
+          f"{len(meta['thermal_solves'])} solves, CPU {time.process_time() - start:.0f} s; "
+          f"balance {meta['luminosity'] / meta['generation'] - 1:+.4f}, K/|Omega| "
+          f"{meta['K'] / abs(meta['Omega']):.1e}, virial {meta['virial']:+.1e}, R_sph/R_ode "
+          f"{meta['radius'] / R:.3f}, L/L_ode {meta['luminosity'] / meta['luminosity_ode']:.3f}, "
+          f"radiating {meta['surface_particles']}")
+    print(f"  within 5% T {meta['within_5pct']['T']:.2f} rho {meta['within_5pct']['rho']:.2f}; "
+          f"inner-half L2 T {meta['l2_inner']['T']:.3f} rho {meta['l2_inner']['rho']:.3f}")
+    for name in ("T", "rho"):
+        print(f"  median |{name}/ODE - 1| % per 0.05 R: " + " ".join(
+            f"{100 * v:.1f}" for v in meta["profile_median"][name]))
+
+
+def renormalise():
+    """Patch the star's laws with the proposed remedy (for measurement only): the masked
+    loss times :math:`4\pi r_s^2/\sum_{mask} V_i q_i/h_i`, :math:`r_s^2` the masked
+    particles' :math:`V q/h`-weighted mean :math:`r^2` about the centre of mass, so that at
+    a uniform T the masked particles radiate :math:`\sigma T^4 4\pi r_s^2` exactly."""
+    import sphverify.methods.star as st
+    cooling, frozen = st.StarLaws.cooling, st.StarLaws.frozen
+
+    def factor(x, m, power):
+        r2 = np.sum((x - np.sum(m[:, None] * x, axis=0) / m.sum())**2, axis=1)
+        return 4.0 * np.pi * float(np.dot(power, r2)) / float(power.sum())**2
+
+    def patched_cooling(self, x, m, rho, h, T, neighbours=None):
+        loss = cooling(self, x, m, rho, h, T, neighbours)
+        f = factor(x, m, (m / rho) * loss / (self.sigma * np.asarray(T)**4))
+        self.luminosity *= f
+        return loss * f
+
+    def patched_frozen(self, x, m, rho, h, neighbours=None, speedup=1.0):
+        laws = frozen(self, x, m, rho, h, neighbours, speedup)
+        term, surface = self.frozen_surface
+        term.q[:] *= factor(x, m, np.where(surface, term.volume * term.q / term.h, 0.0))
+        return laws
+
+    st.StarLaws.cooling, st.StarLaws.frozen = patched_cooling, patched_frozen
+
+
 def main(argv):
+    if "--renormalised" in argv:
+        renormalise()
+    if "--history" in argv:
+        import json
+        at = argv.index("--history")
+        history(int(argv[at + 1]), json.loads(argv[at + 2]) if len(argv) > at + 2 else {})
+        return
     for n in (1000, 3544):
         for eta in (1.0, 1.2):
             uniform_ball(n, eta)
