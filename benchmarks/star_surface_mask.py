@@ -184,7 +184,11 @@ def history(n, options):
     print(f"{'solve':>5} {'t':>6} {'R_sph':>6} {'nmask':>5} {'r_rad':>6} {'mask/all':>8} "
           f"{'outer/4piR':>9} {'flux':>8} {'flux^-¼':>8} {'T/Teff':>7}")
     start = time.process_time()
-    sol = solve(scene, "sph", n, options)
+    try:
+        sol = solve(scene, "sph", n, options)
+    except st.StarNotRelaxed as err:
+        print(f"not relaxed (CPU {time.process_time() - start:.0f} s): {str(err)[:200]}")
+        return
     meta = sol.meta
     print(f"{meta['particles']} particles: {meta['steps']} steps, t = {meta['time']:.2f}, "
           f"{len(meta['thermal_solves'])} solves, CPU {time.process_time() - start:.0f} s; "
