@@ -31,7 +31,8 @@ relaxed on the hydrostatic path (eta 1.0, softening 0.5), at T = 1 and at its fr
 equilibrium (the radiating particles' median T over T_eff there). ``--history``: a balanced
 run instead, printing at every tenth thermal solve the mask's geometry at T = 1 beside the
 solved T/T_eff of benchmarks/star_balance_history.py; with ``--renormalised`` that run
-carries the proposed remedy (:func:`renormalise`).
+carries the remedy, the SPH option ``surface_flux = photosphere``
+(:func:`sphverify.methods.star.photosphere_factor`).
 """
 
 import sys
@@ -203,40 +204,14 @@ def history(n, options):
             f"{100 * v:.1f}" for v in meta["profile_median"][name]))
 
 
-def renormalise():
-    """Patch the star's laws with the proposed remedy (for measurement only): the masked
-    loss times :math:`4\pi r_s^2/\sum_{mask} V_i q_i/h_i`, :math:`r_s^2` the masked
-    particles' :math:`V q/h`-weighted mean :math:`r^2` about the centre of mass, so that at
-    a uniform T the masked particles radiate :math:`\sigma T^4 4\pi r_s^2` exactly."""
-    import sphverify.methods.star as st
-    cooling, frozen = st.StarLaws.cooling, st.StarLaws.frozen
-
-    def factor(x, m, power):
-        r2 = np.sum((x - np.sum(m[:, None] * x, axis=0) / m.sum())**2, axis=1)
-        return 4.0 * np.pi * float(np.dot(power, r2)) / float(power.sum())**2
-
-    def patched_cooling(self, x, m, rho, h, T, neighbours=None):
-        loss = cooling(self, x, m, rho, h, T, neighbours)
-        f = factor(x, m, (m / rho) * loss / (self.sigma * np.asarray(T)**4))
-        self.luminosity *= f
-        return loss * f
-
-    def patched_frozen(self, x, m, rho, h, neighbours=None, speedup=1.0):
-        laws = frozen(self, x, m, rho, h, neighbours, speedup)
-        term, surface = self.frozen_surface
-        term.q[:] *= factor(x, m, np.where(surface, term.volume * term.q / term.h, 0.0))
-        return laws
-
-    st.StarLaws.cooling, st.StarLaws.frozen = patched_cooling, patched_frozen
-
-
 def main(argv):
-    if "--renormalised" in argv:
-        renormalise()
     if "--history" in argv:
         import json
         at = argv.index("--history")
-        history(int(argv[at + 1]), json.loads(argv[at + 2]) if len(argv) > at + 2 else {})
+        options = json.loads(argv[at + 2]) if len(argv) > at + 2 else {}
+        if "--renormalised" in argv:    # the remedy: the product's photosphere flux
+            options["surface_flux"] = "photosphere"
+        history(int(argv[at + 1]), options)
         return
     for n in (1000, 3544):
         for eta in (1.0, 1.2):
