@@ -115,7 +115,10 @@ def test_a_report_stopped_by_sigterm_leaves_no_worker_behind(tmp_path):
     deadline = time.time() + 15   # the forkserver ends when its parent's pipe closes
     while any(_alive(pid) for pid in workers) and time.time() < deadline:
         time.sleep(0.2)
-    assert not any(_alive(pid) for pid in workers), [p for p in workers if _alive(p)]
+    survivors = [pid for pid in workers if _alive(pid)]
+    for pid in survivors:   # a failing run leaves nothing behind either
+        os.kill(pid, signal.SIGKILL)
+    assert not survivors, survivors
 
 
 def _worker_threads():
