@@ -12,8 +12,8 @@ particles; the glass cut keeps fewer), the profile figures at :data:`HEADLINE` (
 Options (:data:`OPTIONS`): the hydrostatic criteria (K/|Omega| < 1e-4, virial residual
 < 1 %) with the thermal terms explicit (``thermal = explicit``) and the thermal balance
 tabulated, not required (``balance_tolerance`` 0.99), so each star stops at the ODE's
-temperature; ``eta = 1.0`` and a gravity softening of 0.5 h, which shrink the relaxed
-centre's deficit (a smoothing-length error of the condensed core). Why these, and what each
+temperature; ``eta = 1.0`` and a gravity softening of 0.5 h (h for variable masses,
+:data:`MASS_OPTIONS`), which shrink the relaxed centre's deficit (a smoothing-length error of the condensed core). Why these, and what each
 costs: docs/star-section.md and docs/hydro.md.
 
 Figures of merit, computed here from each run's particles (radius r_i, T_i, rho_i, m_i) and
@@ -58,7 +58,7 @@ from sphverify.scene import make_scene
 from sphverify.sweep import start_sweep
 from sphverify.verify import fit_order
 
-__all__ = ["RESOLUTIONS", "HEADLINE", "VARIABLE", "QUICK", "OPTIONS", "MASSES", "WITHIN", "BIN",
+__all__ = ["RESOLUTIONS", "HEADLINE", "VARIABLE", "QUICK", "OPTIONS", "MASS_OPTIONS", "MASSES", "WITHIN", "BIN",
            "CLAIM_FRACTION", "SCENE", "TITLE", "star_runs", "bin_medians", "within_fraction",
            "best_band", "inner_l2", "figures_of_merit", "start_star_study",
            "collect_star_study", "render_star_section", "finish_star_study", "StarData"]
@@ -78,6 +78,9 @@ MASSES = ("equal", "variable")
 #: hydrostatic criteria only (module doc): the thermal balance is tabulated, not required;
 #: eta = 1.0 and the softening 0.5 h, which shrink the centre's deficit (docs/star-section.md)
 OPTIONS = {"thermal": "explicit", "balance_tolerance": 0.99, "eta": 1.0, "softening": 0.5}
+#: per mass law, on top of :data:`OPTIONS`: variable masses keep the softening h (with 0.5 h
+#: the 909-particle variable star did not settle: K/|Omega| 1.4e-4 after 20000 steps)
+MASS_OPTIONS = {"equal": {}, "variable": {"softening": 1.0}}
 #: the relative error a bin may have to count as matching the ODE, and the bin width / R_ode
 WITHIN, BIN = 0.05, 0.05
 #: "about one half of the radius" (Brookshaw 1994, equal masses): one bin short of 0.5
@@ -209,9 +212,9 @@ def start_star_study(quick: bool, store, executor) -> _Started:
     """Submit every run of the section to ``executor`` (stored runs are reused)."""
     pending = {}
     for masses, n in star_runs(quick):
-        pending[(masses, n)] = start_sweep(SCENE, "sph", [n], options={**OPTIONS,
-                                                                       "masses": masses},
-                                           store=store, executor=executor)
+        options = {**OPTIONS, **MASS_OPTIONS[masses], "masses": masses}
+        pending[(masses, n)] = start_sweep(SCENE, "sph", [n], options=options, store=store,
+                                           executor=executor)
     return _Started(quick, pending)
 
 
@@ -439,7 +442,8 @@ def render_star_section(data: StarData, fig_dir: Path) -> str:
              "",
              f"Smoothing length h = {float(data.options.get('eta', 1.2))} (m/rho)^(1/3) and "
              f"gravity softened over {float(data.options.get('softening', 1.0))} h (SPH "
-             "options `eta` and `softening`; the library's defaults are 1.2 and 1). The "
+             "options `eta` and `softening`; the library's defaults are 1.2 and 1; the "
+             "variable-mass star keeps the softening h, with which it settles). The "
              "relaxed centre is low in rho and T by a smoothing-length error of the condensed "
              "core, which expands nearly adiabatically; both options shrink it "
              "(docs/star-section.md). Variable masses (m ~ rho from the centre) make h nearly "
