@@ -85,6 +85,16 @@ def test_stretched_ball_follows_the_mass_profile():
     assert np.allclose(m, 1.0 / len(x))
 
 
+@pytest.mark.parametrize("n", [500, 909, 1000, 3544])
+def test_stretched_ball_holds_the_requested_count(n):
+    # the paper's 3544 particles are 3544, not the 3053 of a whole 9 glass particles per radius
+    x, m = stretched_ball(n, lambda r: r**3, 1.0)
+    assert len(x) == len(m) == n
+    r = np.linalg.norm(x, axis=1)
+    # the cut lies halfway to the next glass particle: the outermost within a spacing of R
+    assert r.max() < 1.0 and r.max() > 1.0 - 1.0 / (3.0 * n / (4.0 * np.pi)) ** (1.0 / 3.0)
+
+
 def test_variable_masses_follow_density_to_the_floor():
     density = lambda r: (1.0 - r**2)  # noqa: E731
     mass = lambda r: 4 * np.pi * (r**3 / 3 - r**5 / 5)  # noqa: E731

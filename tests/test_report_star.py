@@ -125,12 +125,10 @@ def test_the_runs_are_the_sweep_and_the_variable_star_costliest_first():
 
 
 def test_each_sweep_point_is_a_different_star():
-    # the star is cut from a glass of round((3n/4pi)^(1/3)) particles per radius: requested
-    # counts with the same value relax the same star (700 and 1000 both give 909 particles)
-    from sphverify.sph.hydro.initial import glass_resolution
-
-    sides = [glass_resolution(n) for n in star.RESOLUTIONS]
-    assert len(set(sides)) == len(sides), dict(zip(star.RESOLUTIONS, sides))
+    # the star keeps exactly the requested number of glass particles: each sweep point is its
+    # own resolution
+    assert len(set(star.RESOLUTIONS)) == len(star.RESOLUTIONS)
+    assert star.HEADLINE in star.RESOLUTIONS
 
 
 def test_fractions_and_bands_are_what_the_perturbation_implies():

@@ -133,7 +133,7 @@ def test_runaway_guard_names_the_particle_and_refuses_nan():
             laws.check_temperature(np.array([1.0, bad, 3.0]))
 
 
-#: the slow run: 1000 requested particles (909 after the glass cut), equal masses, the
+#: the slow run: 1000 particles, equal masses, the
 #: defaults: thermal solves every 25 steps, balance to 1% (460 s on 2 shared cores)
 SLOW_RUN = ["run", "sph-star", "--method", "sph", "--n", "1000", "--json"]
 

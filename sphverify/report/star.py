@@ -4,9 +4,8 @@ Brookshaw (1994), figures 4 and 5, and a sweep over particle number.
 Runs. Every run is one relaxation of :func:`sphverify.methods.star.solve_star`, submitted
 through the report's executor with :func:`sphverify.sweep.start_sweep` (one sweep per run, so
 that a run which raises costs only its own row), stored and reused like every run of the
-report: the equal-mass sweep over particle number at :data:`RESOLUTIONS` (requested
-particles; the glass cut keeps fewer), the profile figures at :data:`HEADLINE` (the paper's
-3544 asked), the variable-mass star (``masses = variable``) at :data:`VARIABLE`.
+report: the equal-mass sweep over particle number at :data:`RESOLUTIONS` (particles), the
+profile figures at :data:`HEADLINE` (the paper's 3544), the variable-mass star (``masses = variable``) at :data:`VARIABLE`.
 ``--quick`` runs both mass laws at :data:`QUICK` only.
 
 Options (:data:`OPTIONS`): the hydrostatic criteria (K/|Omega| < 1e-4, virial residual

@@ -34,6 +34,24 @@ def glass_resolution(n_particles: int) -> int:
     return max(2, int(round((3.0 * n_particles / (4.0 * np.pi)) ** (1.0 / 3.0))))
 
 
+def _glass_core(n_particles: int, seed: int):
+    """The ``n_particles`` particles nearest the centre of a relaxed glass ball, positions and
+    radii in units of the cut radius: halfway between the last kept particle and the first left out,
+    so that :math:`(s/s_\mathrm{cut})^3` is the fraction of the ball within s, as for a ball
+    cut at its own radius."""
+    n_side = glass_resolution(n_particles)
+    while True:   # a glass ball of n_side per radius holds about 4 pi n_side^3 / 3 particles
+        s, _ = glass_ball(n_side, 1.0, seed=seed)
+        if len(s) > n_particles:
+            break
+        n_side += 1
+    radius = np.linalg.norm(s, axis=1)
+    order = np.argsort(radius, kind="stable")
+    cut = 0.5 * (radius[order[n_particles - 1]] + radius[order[n_particles]])
+    keep = order[:n_particles]
+    return s[keep] / cut, radius[keep] / cut
+
+
 def stretched_ball(n_particles: int, mass_profile, R: float, *, density=None,
                    floor: float | None = None, knee: float = 1.0, seed: int = 0,
                    samples: int = 4000):
@@ -41,7 +59,10 @@ def stretched_ball(n_particles: int, mass_profile, R: float, *, density=None,
 
     Parameters
     ----------
-    n_particles : about how many particles (the glass ball cut decides the exact count).
+    n_particles : how many particles: the ``n_particles`` glass particles nearest the centre
+        of a glass ball that holds more (so a requested count is the count, as in the paper's
+        3544-particle star, instead of a multiple of a whole number of particles per radius
+        cubed).
     mass_profile : callable m(r), increasing, m(0) = 0; M = m(R) the total mass.
     R : the radius. density : callable rho(r), needed for variable masses only.
     floor : None for equal masses; else the floor f of the masses, in units of the largest.
@@ -79,9 +100,7 @@ def stretched_ball(n_particles: int, mass_profile, R: float, *, density=None,
             raise ValueError("density profile must be non-negative with rho(0) > 0")
         weight = np.minimum(1.0, np.maximum(rho / (knee * rho[0]), floor))
         count = integrate.cumulative_trapezoid(4.0 * np.pi * r**2 * rho / weight, r, initial=0)
-    n_side = glass_resolution(n_particles)
-    s, _ = glass_ball(n_side, 1.0, seed=seed)
-    radius = np.linalg.norm(s, axis=1)
+    s, radius = _glass_core(n_particles, seed)
     target = np.interp(radius**3, count / count[-1], r)
     x = s * (target / radius)[:, None]
     if weight is None:
