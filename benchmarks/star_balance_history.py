@@ -24,7 +24,7 @@ import time
 
 import numpy as np
 
-import sphverify.methods.star as st
+import sphverify.sph.hydro.star as st   # where _relax_star calls _thermal_solve
 from sphverify.methods import solve
 from sphverify.scene import make_scene
 

@@ -143,7 +143,7 @@ def history(n, options):
     against the solved median T of the masked particles over T_eff."""
     import importlib
 
-    import sphverify.methods.star as st
+    import sphverify.sph.hydro.star as st   # where _relax_star calls _thermal_solve
     from sphverify.methods import solve
     scene = make_scene("sph-star")
     R = scene.exact.radius

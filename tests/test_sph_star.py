@@ -477,7 +477,7 @@ def test_new_thermal_paths_end_in_budget_with_the_history(path):
 def test_a_failing_implicit_thermal_step_is_named_and_keeps_the_march(monkeypatch):
     # a backward-Euler step that cannot converge ends the run as an implicit step's failure
     # (not as a steady solve's), with the history of the march up to it
-    from sphverify.methods import star as star_method
+    from sphverify.sph.hydro import star as star_library   # the implicit path's step
     from sphverify.sph.hydro.thermal import ThermalNotConverged
     calls = []
 
@@ -487,7 +487,7 @@ def test_a_failing_implicit_thermal_step_is_named_and_keeps_the_march(monkeypatc
             raise ThermalNotConverged("backward-Euler step did not converge", {})
         return T0, 1
 
-    monkeypatch.setattr(star_method, "backward_euler", failing)
+    monkeypatch.setattr(star_library, "backward_euler", failing)
     with pytest.raises(StarNotRelaxed, match="implicit thermal step 3") as err:
         solve(make_scene("sph-star"), "sph", 500, {"thermal": "implicit", "max_steps": 30})
     assert len(err.value.history["K"]) == 3 and "thermal_solves" in err.value.history

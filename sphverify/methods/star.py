@@ -2,7 +2,11 @@
 
 The scene carries its ODE star (``scene.exact``, a :class:`sphverify.cases.star.StarReference`):
 its radius, m(r), rho(r), T(r) and the eigenvalue :math:`\\varepsilon_0`, so this adapter
-reaches the SPH library only. The run:
+reaches the SPH library only. It holds the options (:data:`STAR_OPTIONS`,
+:func:`check_star_options`), :func:`solve_star` (Scene to Solution) and :func:`profile_errors`;
+the star's laws (:class:`StarLaws`, :func:`photosphere_factor`) and its thermal paths
+(:data:`THERMAL_PATHS`) are library code on arrays, :mod:`sphverify.sph.hydro.star`, whose
+names are importable from here too. The run:
 
 1. places about ``n`` particles with :func:`~sphverify.sph.hydro.stretched_ball` to the ODE's
    m(r) (equal masses, or masses following rho below ``mass_knee`` times the central density
@@ -68,23 +72,19 @@ import numpy as np
 
 from sphverify.scene import Scene
 from sphverify.solution import Cost, Solution
-from sphverify.sph.hydro import (Particles, Physics, RelaxationNotConverged, SelfGravity,
-                                 Viscosity, energies, relax)
+from sphverify.sph.hydro import Particles, Physics, SelfGravity, Viscosity, energies
 from sphverify.sph.hydro.gravity import check_softening
 from sphverify.sph.hydro.initial import stretched_ball
-from sphverify.sph.hydro.model import phase
-from sphverify.sph.hydro.thermal import (FrozenThermal, ThermalLaws, ThermalNotConverged,
-                                         backward_euler, thermal_equilibrium)
-from sphverify.sph.surface import SurfaceTerm, detect_surface
+# the laws and thermal paths (library); _relax_star is called by its name here, so a
+# benchmark may wrap it on this module; _thermal_solve is importable from here for them too
+from sphverify.sph.hydro.star import (RUNAWAY, THERMAL_PATHS, THERMAL_TOLERANCE, WARM_START,
+                                      StarLaws, StarNotRelaxed, _ImplicitThermal, _relax_star,
+                                      _thermal_solve, photosphere_factor)
 
 __all__ = ["STAR_OPTIONS", "check_star_options", "solve_star", "StarLaws", "StarNotRelaxed",
-           "profile_errors", "PROFILE_BIN", "PROFILE_THRESHOLD"]
+           "profile_errors", "PROFILE_BIN", "PROFILE_THRESHOLD", "photosphere_factor",
+           "THERMAL_PATHS", "RUNAWAY", "THERMAL_TOLERANCE", "WARM_START"]
 
-
-class StarNotRelaxed(RelaxationNotConverged, ValueError):
-    """The star met its criteria not within its budget: a bad input for the run (too large
-    nu, too small a budget), so the CLI prints one line and exits 2; ``history`` says how
-    far it got."""
 
 #: the SPH options of the star and their defaults
 STAR_OPTIONS = {
@@ -154,305 +154,6 @@ def check_star_options(options: dict) -> dict:
     if "softening" in options:   # the softening length over h; the grad-h term's pairs reach 2h
         check_softening(options["softening"])
     return options
-
-
-#: what each ``thermal`` option integrates (``meta["thermal_path"]``)
-THERMAL_PATHS = {
-    "split": "time-scale split: the march between pauses carries the adiabatic and viscous "
-             "work only; at each pause T is set to the thermal equilibrium of the frozen "
-             "particles",
-    "implicit": "conduction, generation and surface loss by one backward-Euler step per KDK "
-                "step on the geometry at its start, the march's step free of the diffusion "
-                "limit; at each pause T is set to the thermal equilibrium of the frozen "
-                "particles",
-    "solve": "explicit conduction, generation and surface loss in every step; at each pause "
-             "T is set to the thermal equilibrium of the frozen particles",
-    "explicit": "explicit conduction, generation and surface loss in every step, no "
-                "thermal solve",
-}
-
-#: a particle hotter than this times the ODE's central temperature ends the run as a thermal
-#: runaway (generation eps0 rho^lam T^nu outgrowing the losses; with nu = 20 a 1% excess in T
-#: raises eps by 22%), before T^nu overflows
-RUNAWAY = 1e3
-
-
-def photosphere_factor(x, m, power) -> float:
-    """:math:`4\\pi r_s^2/\\sum_i p_i`, :math:`r_s^2 = \\sum_i p_i r_i^2/\\sum_i p_i` the
-    ``power``-weighted mean :math:`r^2` about the centre of mass: with :math:`p_i = V_i q_i/h_i`
-    on the radiating particles (0 elsewhere) the factor that makes their loss
-    :math:`q\\sigma T^4/h` sum to :math:`\\sigma T^4\\,4\\pi r_s^2` at a uniform T, a
-    photosphere's through the layer (docs/hydro.md, "The star's surface mask against the
-    layer's calibration"). 1 when no particle radiates."""
-    power = np.asarray(power, dtype=float)
-    total = float(power.sum())
-    if not total > 0:
-        return 1.0
-    centre = np.asarray(m, dtype=float) @ x / float(np.sum(m))
-    r2 = np.sum((x - centre) ** 2, axis=1)
-    return 4.0 * np.pi * float(power @ r2) / total**2
-
-
-class StarLaws:
-    """Kramers conductivity, power-law generation and the free-surface loss of one star.
-
-    ``T_limit``: the temperature :meth:`check_temperature` allows (infinite unless set).
-    ``photosphere``: the detected layer's loss times :func:`photosphere_factor`, computed at
-    every evaluation (and once per frozen solve), so the layer radiates like a photosphere
-    through it instead of by Brookshaw's local calibration (which a layer of a few
-    condensed-star particles does not meet: docs/hydro.md)."""
-
-    T_limit = float("inf")
-
-    def __init__(self, params, eps0: float, *, kernel="cubic", q_floor=0.1,
-                 photosphere=False):
-        self.sigma, self.kappa0 = params["sigma"], params["kappa0"]
-        self.a, self.b = params["a"], params["b"]
-        self.eps0, self.lam, self.nu = eps0, params["lam"], params["nu"]
-        self.kernel, self.q_floor = kernel, q_floor
-        self.photosphere = bool(photosphere)
-        self.luminosity = float("nan")   # of the last cooling evaluation
-        self.surface_particles = 0
-        self.surface_mask = None         # radiating particles of the last evaluation
-
-    def check_temperature(self, T):
-        """``T`` unchanged, or :class:`StarNotRelaxed` if a particle is not finite or hotter
-        than ``T_limit`` (a thermal runaway: the relaxation cannot converge)."""
-        T = np.asarray(T, dtype=float)
-        bad = ~np.isfinite(T) | (T > self.T_limit)
-        if bad.any():
-            i = int(np.argmax(bad))
-            raise StarNotRelaxed(
-                f"thermal runaway: T = {T[i]:.3e} at particle {i}, not finite or above "
-                f"{RUNAWAY:g} times the ODE's central temperature (limit {self.T_limit:.3e}; generation eps0 "
-                f"rho^lam T^nu with nu = {self.nu:g}); the star cannot relax", {})
-        return T
-
-    def conductivity(self, T, rho):
-        """:math:`k = 16\\sigma T^3/(3\\kappa\\rho)`, Kramers :math:`\\kappa_0\\rho^aT^b`."""
-        kappa = self.kappa0 * rho**self.a * T**self.b
-        return 16.0 * self.sigma * T**3 / (3.0 * kappa * rho)
-
-    def conductivity_dT(self, T, rho):
-        """:math:`\\partial k/\\partial T = (3 - b)\\,k/T` at fixed rho."""
-        return (3.0 - self.b) * self.conductivity(T, rho) / T
-
-    def generation(self, rho, T):
-        """:math:`\\varepsilon = \\varepsilon_0\\rho^\\lambda T^\\nu` per unit mass."""
-        return self.eps0 * rho**self.lam * T**self.nu
-
-    def generation_dT(self, rho, T):
-        """:math:`\\partial\\varepsilon/\\partial T = \\nu\\varepsilon/T`."""
-        return self.nu * self.generation(rho, T) / T
-
-    def cooling(self, x, m, rho, h, T, neighbours=None):
-        """Free-surface loss per unit volume, :math:`q\\sigma T^4/h` (Brookshaw 1994,
-        sec. 5), with q from the current particles, kept only on the particles the
-        renormalisation-eigenvalue detector (Marrone et al. 2010) marks as surface (both on
-        ``neighbours``, the list of (x, h) when given, else built here): in a
-        centrally condensed star the density gradient makes the first moment non-zero
-        throughout the interior, which would radiate seven times the star's luminosity at
-        1000 particles (docs/hydro.md)."""
-        with phase("surface vector"):
-            term = SurfaceTerm.build(x, m / rho, h, kernel=self.kernel, form="first-moment",
-                                     law="radiative", coefficient=self.sigma,
-                                     q_floor=self.q_floor, neighbours=neighbours)
-        with phase("surface detector"):
-            surface = detect_surface(x, h, method="eigenvalue", kernel=self.kernel,
-                                     neighbours=neighbours)
-        loss = np.where(surface, term.rate(T), 0.0)
-        if self.photosphere:
-            loss = loss * self._factor(x, m, term, surface)
-        self.luminosity = float(np.dot(term.volume, loss))
-        self.surface_particles = int(np.count_nonzero(surface & (term.q > 0)))
-        self.surface_mask = surface & (term.q > 0)
-        return loss
-
-    def frozen(self, x, m, rho, h, neighbours=None, speedup=1.0) -> ThermalLaws:
-        """The thermal laws on frozen particles: the surface term and the detector's mask
-        computed once, here (on ``neighbours``, the list of (x, h), when given), and kept
-        for the whole steady solve; with ``speedup`` f every term times f."""
-        term = SurfaceTerm.build(x, m / rho, h, kernel=self.kernel, form="first-moment",
-                                 law="radiative", coefficient=self.sigma,
-                                 q_floor=self.q_floor, neighbours=neighbours)
-        surface = detect_surface(x, h, method="eigenvalue", kernel=self.kernel,
-                                 neighbours=neighbours)
-        if self.photosphere:   # the factor frozen with the mask, so k', the Jacobian, has it
-            term.q[:] *= self._factor(x, m, term, surface)
-        self.surface_mask = surface & (term.q > 0)
-        self.frozen_surface = (term, surface)
-        if speedup != 1.0:
-            f = float(speedup)
-            return ThermalLaws(
-                conductivity=lambda T, rho: f * self.conductivity(T, rho),
-                conductivity_dT=lambda T, rho: f * self.conductivity_dT(T, rho),
-                generation=lambda rho, T: f * self.generation(rho, T),
-                generation_dT=lambda rho, T: f * self.generation_dT(rho, T),
-                cooling=lambda T: f * np.where(surface, term.rate(T), 0.0),
-                cooling_dT=lambda T: f * np.where(surface, term.rate_dT(T), 0.0))
-        return ThermalLaws(conductivity=self.conductivity,
-                           conductivity_dT=self.conductivity_dT,
-                           generation=self.generation, generation_dT=self.generation_dT,
-                           cooling=lambda T: np.where(surface, term.rate(T), 0.0),
-                           cooling_dT=lambda T: np.where(surface, term.rate_dT(T), 0.0))
-
-    @staticmethod
-    def _factor(x, m, term, surface) -> float:
-        return photosphere_factor(x, m, np.where(surface, term.volume * term.q / term.h, 0.0))
-
-    def balance(self, particles, rates, c_v):
-        """:math:`L_\\mathrm{surface}/\\int\\varepsilon\\,dm - 1` at the current state."""
-        T = self.check_temperature(particles.u / c_v)
-        generated = float(np.sum(particles.m * self.generation(rates.rho, T)))
-        return self.luminosity / generated - 1.0
-
-    def measured_balance(self, particles, rates, c_v):
-        """The balance of :meth:`balance` with the surface loss evaluated here, on the
-        current particles (the march of ``thermal = split`` carries no loss term, so the
-        luminosity of its last evaluation is not there to read)."""
-        T = self.check_temperature(particles.u / c_v)
-        self.cooling(particles.x, particles.m, rates.rho, rates.h, T)
-        return self.balance(particles, rates, c_v)
-
-
-class _ImplicitThermal:
-    """The thermal terms of ``thermal = implicit``: one backward-Euler step per KDK step.
-
-    The march's physics carries no thermal term but a ``cooling`` callable, :meth:`geometry`,
-    that adds no loss: each evaluation hands it the particles and its neighbour list, and it
-    keeps them with the surface term and the detector's mask on them (the geometry of the
-    next step's start). :meth:`step` (relax's ``before_step``) then advances T over the
-    step, :math:`T - \\Delta t\\,F(T)/c_v = T^n` on that frozen geometry
-    (:func:`~sphverify.sph.hydro.thermal.backward_euler`), so conduction, generation and the
-    surface loss set no step limit. :meth:`balance` is the balance of the current state with
-    the luminosity on that geometry at the current T."""
-
-    def __init__(self, laws, c_v, kernel, speedup):
-        self.laws, self.c_v, self.kernel, self.speedup = laws, c_v, kernel, float(speedup)
-        self.state = None
-        self.iterations = 0
-        self.steps = 0
-
-    def geometry(self, x, m, rho, h, T, neighbours):
-        self.state = (x, m, rho, h, neighbours,
-                      self.laws.frozen(x, m, rho, h, neighbours=neighbours,
-                                       speedup=self.speedup))
-        return np.zeros(len(m))
-
-    def step(self, particles, rates, dt):
-        x, m, rho, h, neighbours, frozen = self.state
-        system = FrozenThermal(x, m, rho, h, self.c_v, frozen, kernel=self.kernel,
-                               neighbours=neighbours)
-        T0 = self.laws.check_temperature(particles.u / self.c_v)
-        with phase("implicit thermal"):
-            try:
-                T, iterations = backward_euler(system, T0, dt)
-            except ThermalNotConverged as err:   # not a steady solve: relax keeps the history
-                raise RelaxationNotConverged(
-                    f"implicit thermal step {self.steps + 1} (dt {dt:.3g}): {err}", {}) from None
-        self.iterations += iterations
-        self.steps += 1
-        particles.u = self.c_v * self.laws.check_temperature(T)
-
-    def balance(self, particles, rates, c_v):
-        term, surface = self.laws.frozen_surface
-        T = self.laws.check_temperature(particles.u / c_v)
-        self.laws.luminosity = float(np.dot(term.volume, np.where(surface, term.rate(T), 0.0)))
-        self.laws.surface_particles = int(np.count_nonzero(self.laws.surface_mask))
-        return self.laws.balance(particles, rates, c_v)
-
-
-#: relative residual sum m|F| / int eps dm at which a thermal solve stops (bounds the balance)
-THERMAL_TOLERANCE = 1e-8
-
-
-#: a warm-started solve begins at the last solve's final pseudo-step over this factor (two
-#: growths of :data:`~sphverify.sph.hydro.thermal.GROWTH`: the march between pauses moves T
-#: a little off the last equilibrium, which Newton's method at that step would not reach)
-WARM_START = 16.0
-
-
-def _thermal_solve(particles, rates, laws, physics, c_v, warm=None):
-    """Replace u by c_v times the thermal equilibrium of the frozen particles; return the
-    record of the solve (balance before and after, pseudo-steps, Newton iterations, wall,
-    its final pseudo-step ``dt_last``). The solve starts from the current T (the last
-    solution as the march left it), its first pseudo-step ten explicit diffusion limits or,
-    with ``warm`` (the last solve's ``dt_last``), ``warm / WARM_START`` if that is longer."""
-    T = particles.u / c_v
-    before = laws.balance(particles, rates, c_v)
-    frozen = laws.frozen(particles.x, particles.m, rates.rho, rates.h)
-    k = laws.conductivity(T, rates.rho)
-    # first pseudo-step: ten explicit diffusion limits (the solve grows it from there)
-    dt0 = 10.0 * float(np.min(0.1 * rates.h**2 * rates.rho * c_v / k))
-    if warm is not None:
-        dt0 = max(dt0, warm / WARM_START)
-    eq = thermal_equilibrium(particles.x, particles.m, rates.rho, rates.h, T, c_v, frozen,
-                             dt0=dt0, kernel=physics.kernel, tol=THERMAL_TOLERANCE)
-    particles.u = c_v * eq.T
-    return {"balance_before": float(before), "balance_after": float(eq.balance),
-            "luminosity_before": float(laws.luminosity),
-            "generation_before": float(np.dot(particles.m, laws.generation(rates.rho, T))),
-            "generation_after": float(eq.generation),
-            "residual": float(eq.residual), "pseudo_steps": int(eq.steps),
-            "newton_iterations": int(eq.iterations), "wall_s": float(eq.wall),
-            "T_change_max": float(np.max(np.abs(eq.T / T - 1.0))),
-            "dt_last": float(eq.history["dt"][np.asarray(eq.history["accepted"], bool)][-1])
-            if eq.steps else float(dt0)}
-
-
-def _relax_star(particles, physics, laws, c_v, o, t_dyn, implicit=None):
-    """Damped relaxation to the hydro criteria and the thermal balance. With ``thermal`` =
-    ``solve``, ``split`` or ``implicit``, every ``thermal_every`` steps the march pauses; if
-    the criteria do not hold at that state (the one the march reached: its T evolved since
-    the last solve by the explicit terms, by adiabatic and viscous work alone, or by the
-    backward-Euler thermal steps, :data:`THERMAL_PATHS`), u is reset to c_v times the thermal
-    equilibrium of the frozen particles (:mod:`sphverify.sph.hydro.thermal`), so T follows
-    the structure as it settles and the balance is tested on a state the dynamics produced,
-    never on a state just solved for; ``explicit`` never pauses. Returns the relaxation and
-    the thermal solves' records."""
-    tol = o["balance_tolerance"]
-    n = len(particles.m)
-    solves = []
-
-    def thermal(q, rates):
-        if len(solves) >= o["max_alternations"]:
-            raise _TooManySolves()
-        warm = solves[-1]["dt_last"] if solves and o["warm_start"] else None
-        solves.append(_thermal_solve(q, rates, laws, physics, c_v, warm=warm))
-        return True
-
-    def failed(message, history):
-        history = {k: np.asarray(v).tolist() for k, v in history.items()}
-        history["thermal_solves"] = solves
-        return StarNotRelaxed(f"sph-star, {n} particles: {message}", history)
-
-    alternate = o["thermal"] in ("solve", "split", "implicit")
-    split = o["thermal"] == "split"
-    measure = laws.measured_balance if split else laws.balance
-    if implicit is not None:
-        measure = implicit.balance
-    try:
-        run = relax(particles, physics, kinetic_fraction=o["kinetic_fraction"],
-                    virial_tolerance=o["virial_tolerance"], t_max=o["t_max"] * t_dyn,
-                    max_steps=int(o["max_steps"]), progress=o["progress"],
-                    balance=lambda q, rates: measure(q, rates, c_v),
-                    balance_tolerance=tol, hook=thermal if alternate else None,
-                    every=int(o["thermal_every"]), balance_at_pauses=split,
-                    before_step=None if implicit is None else implicit.step)
-    except ThermalNotConverged as err:
-        history = {k: np.asarray(v).tolist() for k, v in err.history.items()}
-        raise failed(f"thermal solve {len(solves) + 1}: {err}", history) from None
-    except RelaxationNotConverged as err:
-        raise failed(str(err), err.history) from None
-    except _TooManySolves:
-        raise failed(f"the criteria did not hold after {len(solves)} thermal solves "
-                     f"(max_alternations); did not converge (last balance before a solve "
-                     f"{solves[-1]['balance_before']:.3e}, tolerance {tol:.1e})", {}) from None
-    return run, solves
-
-
-class _TooManySolves(Exception):
-    """Raised by the thermal hook past ``max_alternations`` solves."""
 
 
 #: width of the radial bins of :func:`profile_errors`, in units of the ODE radius
