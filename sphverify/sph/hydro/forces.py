@@ -51,6 +51,38 @@ from sphverify.sph.neighbours import squared_distance
 __all__ = ["hydro_forces", "pair_forces"]
 
 
+@numba.njit(cache=True, inline="always")
+def _separation(x, v, i, j, dx, dim):
+    """:math:`\\mathbf r_{ij}` into ``dx``; returns :math:`r_{ij}^2`,
+    :math:`\\mathbf v_{ij}\\cdot\\mathbf r_{ij}` and :math:`r_{ij}`."""
+    r2 = squared_distance(x, i, j)
+    vr = 0.0
+    for a in range(dim):
+        dx[a] = x[i, a] - x[j, a]
+        vr += (v[i, a] - v[j, a]) * dx[a]
+    return r2, vr, np.sqrt(r2)
+
+
+@numba.njit(cache=True, inline="always")
+def _gradient(r, hinv, pre, post, kid, dim, support):
+    """:math:`W'(r, h)/r` = ``pre`` f'(r/h) ``post`` / r, zero beyond the support; pre post
+    is :math:`\\sigma/h^{d+1}`, split as each loop forms it (the row loop sigma and
+    :math:`h^{-(d+1)}`, the pair loop the product and 1), so each keeps its bits."""
+    q = r * hinv
+    if q < support:
+        return pre * shape_derivative_scalar(q, kid, dim) * post / r
+    return 0.0
+
+
+@numba.njit(cache=True, inline="always")
+def _viscosity(i, j, r2, vr, h, c, rho, alpha, beta):
+    """Monaghan's :math:`\\Pi_{ij}` and :math:`\\mu_{ij}` of an approaching pair
+    (``vr`` < 0; a receding pair has none)."""
+    hbar = 0.5 * (h[i] + h[j])
+    mu = hbar * vr / (r2 + 0.01 * hbar * hbar)
+    return (-alpha * 0.5 * (c[i] + c[j]) * mu + beta * mu * mu) / (0.5 * (rho[i] + rho[j])), mu
+
+
 @numba.njit(cache=True)
 def _forces(x, v, m, h, rho, omega, P, c, zeta, indptr, indices, alpha, beta, kid, dim, sigma,
             support):
@@ -63,33 +95,20 @@ def _forces(x, v, m, h, rho, omega, P, c, zeta, indptr, indices, alpha, beta, ki
         pi_term = P[i] / (omega[i] * rho[i] * rho[i])
         fi_term = pi_term + zeta[i] / omega[i]
         hi_inv = 1.0 / h[i]
+        hi_post = hi_inv ** (dim + 1)
         work = 0.0
         heat = 0.0
         for p in range(indptr[i], indptr[i + 1]):
             j = indices[p]
-            r2 = squared_distance(x, i, j)
-            vr = 0.0
-            for a in range(dim):
-                dx[a] = x[i, a] - x[j, a]
-                vr += (v[i, a] - v[j, a]) * dx[a]
-            r = np.sqrt(r2)
+            r2, vr, r = _separation(x, v, i, j, dx, dim)
             # W'(r, h)/r for i's and j's smoothing lengths (zero beyond each support)
-            gi = 0.0
-            qi = r * hi_inv
-            if qi < support:
-                gi = sigma * shape_derivative_scalar(qi, kid, dim) * hi_inv ** (dim + 1) / r
-            gj = 0.0
+            gi = _gradient(r, hi_inv, sigma, hi_post, kid, dim, support)
             hj_inv = 1.0 / h[j]
-            qj = r * hj_inv
-            if qj < support:
-                gj = sigma * shape_derivative_scalar(qj, kid, dim) * hj_inv ** (dim + 1) / r
+            gj = _gradient(r, hj_inv, sigma, hj_inv ** (dim + 1), kid, dim, support)
             fj_term = P[j] / (omega[j] * rho[j] * rho[j]) + zeta[j] / omega[j]
             visc = 0.0
             if vr < 0.0:
-                hbar = 0.5 * (h[i] + h[j])
-                mu = hbar * vr / (r2 + 0.01 * hbar * hbar)
-                visc = (-alpha * 0.5 * (c[i] + c[j]) * mu + beta * mu * mu) / (
-                    0.5 * (rho[i] + rho[j]))
+                visc, mu = _viscosity(i, j, r2, vr, h, c, rho, alpha, beta)
                 if -mu > mu_max[i]:
                     mu_max[i] = -mu
             gbar = 0.5 * (gi + gj)
@@ -147,26 +166,12 @@ def _pair_forces(x, v, m, h, rho, omega, P, c, zeta, indptr, indices, alpha, bet
         mu_i = mu_max[i]
         for p in range(indptr[i], indptr[i + 1]):
             j = indices[p]
-            r2 = squared_distance(x, i, j)
-            vr = 0.0
-            for a in range(dim):
-                dx[a] = x[i, a] - x[j, a]
-                vr += (v[i, a] - v[j, a]) * dx[a]
-            r = np.sqrt(r2)
-            gi = 0.0
-            qi = r * hinv[i]
-            if qi < support:
-                gi = gfac[i] * shape_derivative_scalar(qi, kid, dim) / r
-            gj = 0.0
-            qj = r * hinv[j]
-            if qj < support:
-                gj = gfac[j] * shape_derivative_scalar(qj, kid, dim) / r
+            r2, vr, r = _separation(x, v, i, j, dx, dim)
+            gi = _gradient(r, hinv[i], gfac[i], 1.0, kid, dim, support)
+            gj = _gradient(r, hinv[j], gfac[j], 1.0, kid, dim, support)
             visc = 0.0
             if vr < 0.0:
-                hbar = 0.5 * (h[i] + h[j])
-                mu = hbar * vr / (r2 + 0.01 * hbar * hbar)
-                visc = (-alpha * 0.5 * (c[i] + c[j]) * mu + beta * mu * mu) / (
-                    0.5 * (rho[i] + rho[j]))
+                visc, mu = _viscosity(i, j, r2, vr, h, c, rho, alpha, beta)
                 mu_i = max(mu_i, -mu)
                 mu_max[j] = max(mu_max[j], -mu)
             gbar = 0.5 * (gi + gj)
