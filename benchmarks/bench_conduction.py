@@ -37,6 +37,7 @@ import time
 
 import numba
 import numpy as np
+from _timing import best   # benchmarks/_timing.py: the script's directory is on sys.path
 
 from sphverify.sph import ConductionOperator, conduction_operator, find_neighbours
 from sphverify.sph import operator as fixed
@@ -48,15 +49,6 @@ def lattice(n_target: int, rng) -> tuple[np.ndarray, float]:
     x = (np.indices((side,) * 3).reshape(3, -1).T + 0.5) * dx
     x += rng.normal(0.0, 0.05 * dx, x.shape)
     return x[rng.permutation(len(x))], dx
-
-
-def best_of(fn, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return min(times)
 
 
 def interleaved(runs, repeat: int) -> list[float]:
@@ -80,7 +72,7 @@ def copy_bandwidth(nbytes: int, repeat: int) -> float:
     """Bytes read and written per second by a numpy copy of ``nbytes``."""
     a = np.ones(nbytes // 8)
     b = np.empty_like(a)
-    return 2 * a.nbytes / best_of(lambda: np.copyto(b, a), repeat)
+    return 2 * a.nbytes / best(lambda: np.copyto(b, a), repeat, warm=False)
 
 
 def kernel_loop_table(cases, repeat: int, with_numpy: bool, threads: int) -> None:
@@ -93,14 +85,14 @@ def kernel_loop_table(cases, repeat: int, with_numpy: bool, threads: int) -> Non
         parallel = ConductionOperator(x, m, h, neighbours=nl, parallel=True)
         serial.rate(T, k, rho), parallel.rate(T, k, rho)  # compile / load from cache
         numba.set_num_threads(1)
-        t_serial = best_of(lambda: serial.rate(T, k, rho), repeat)
+        t_serial = best(lambda: serial.rate(T, k, rho), repeat, warm=False)
         numba.set_num_threads(threads)
-        t_parallel = best_of(lambda: parallel.rate(T, k, rho), repeat)
+        t_parallel = best(lambda: parallel.rate(T, k, rho), repeat, warm=False)
         pairs = nl.n_pairs
         numpy_rate = "-"
         if with_numpy:
             twin = ConductionOperator(x, m, h, neighbours=nl, backend="numpy")
-            numpy_rate = f"{pairs / best_of(lambda: twin.rate(T, k, rho), 1):.3e}"
+            numpy_rate = f"{pairs / best(lambda: twin.rate(T, k, rho), 1, warm=False):.3e}"
         print(f"{len(x):>8} {nl.mean_neighbours:>6.1f} {list_time:>7.3f} "
               f"{pairs / t_serial:>11.3e} {pairs / t_parallel:>12.3e} "
               f"{t_serial / t_parallel:>8.2f} {numpy_rate:>10}")
@@ -143,8 +135,8 @@ def fixed_table(cases, repeat: int, threads: int) -> None:
             kernel_loop = ConductionOperator(x, m, h, neighbours=nl, mean=mean).rate_function(
                 k, rho)
             conduction_operator(x, m, rho, h, neighbours=nl, mean=mean)  # compile / load
-            build = best_of(lambda: conduction_operator(x, m, rho, h, neighbours=nl, mean=mean),
-                            3)
+            build = best(lambda: conduction_operator(x, m, rho, h, neighbours=nl, mean=mean),
+                            3, warm=False)
             op = conduction_operator(x, m, rho, h, neighbours=nl, mean=mean)
             if call == "rate":
                 serial = lambda: op.rate(T, k)  # noqa: E731
@@ -186,7 +178,7 @@ def main(argv=None) -> None:
         x, dx = lattice(n_target, rng)
         n = len(x)
         h = 1.15 * dx
-        list_time = best_of(lambda: find_neighbours(x, h), 3)
+        list_time = best(lambda: find_neighbours(x, h), 3, warm=False)
         nl = find_neighbours(x, h)
         cases.append((x, np.full(n, dx**3), np.ones(n), h, rng.random(n), 1.0 + rng.random(n),
                       nl, list_time))

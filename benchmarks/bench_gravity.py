@@ -12,10 +12,11 @@ excluded): on a shared machine the best is the least disturbed.
 """
 
 import sys
-import time
 
 import numba
 import numpy as np
+
+from _timing import best   # benchmarks/_timing.py: the script's directory is on sys.path
 
 from sphverify.methods import solve
 from sphverify.methods import star as star_method
@@ -50,16 +51,6 @@ def star_particles(n):
     return p, h
 
 
-def best(fun):
-    fun()
-    times = []
-    for _ in range(REPEAT):
-        t0 = time.perf_counter()
-        fun()
-        times.append(time.perf_counter() - t0)
-    return min(times)
-
-
 def main(argv):
     f = float(argv[argv.index("--softening") + 1]) if "--softening" in argv else 1.0
     sizes = [int(a) for a in argv if a.isdigit()] or [1000, 3544]
@@ -72,14 +63,14 @@ def main(argv):
         p, h = star_particles(n)
         eps = f * h
         serial = direct_gravity(p.x, p.m, eps, parallel=False)
-        t_serial = best(lambda: direct_gravity(p.x, p.m, eps, parallel=False))
+        t_serial = best(lambda: direct_gravity(p.x, p.m, eps, parallel=False), REPEAT)
         t_par, same = [], True
         try:
             for t in range(1, most + 1):
                 numba.set_num_threads(t)
                 got = direct_gravity(p.x, p.m, eps, parallel=True)
                 same &= np.array_equal(got[0], serial[0]) and np.array_equal(got[1], serial[1])
-                t_par.append(best(lambda: direct_gravity(p.x, p.m, eps, parallel=True)))
+                t_par.append(best(lambda: direct_gravity(p.x, p.m, eps, parallel=True), REPEAT))
         finally:
             numba.set_num_threads(old)
         pairs = len(p.x) * (len(p.x) - 1)

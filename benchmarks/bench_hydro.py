@@ -24,6 +24,7 @@ import sys
 import time
 
 import numpy as np
+from _timing import best   # benchmarks/_timing.py: the script's directory is on sys.path
 
 from sphverify.sph.hydro import Physics, SelfGravity, adapt_smoothing, direct_gravity, tree_gravity
 from sphverify.sph.hydro.forces import pair_forces
@@ -36,16 +37,6 @@ from tests.test_hydro_helpers import Polytrope, polytrope_particles  # noqa: E40
 REPEAT = 3
 
 
-def best(fun):
-    fun()
-    times = []
-    for _ in range(REPEAT):
-        t0 = time.perf_counter()
-        fun()
-        times.append(time.perf_counter() - t0)
-    return min(times)
-
-
 def main(sizes):
     poly = Polytrope(1.5)
     print(f"{'N':>6} {'pairs/N':>7} {'smoothing s':>11} {'forces s':>9} {'tree s':>8} "
@@ -55,13 +46,14 @@ def main(sizes):
         sol = adapt_smoothing(p.x, p.m, p.h)
         P = (2.0 / 3.0) * sol.rho * p.u
         c = np.sqrt(5.0 / 3.0 * P / sol.rho)
-        t_smooth = best(lambda: adapt_smoothing(p.x, p.m, sol.h))
-        t_forces = best(lambda: pair_forces(p.x, p.v, p.m, P, c, sol))
-        t_tree = best(lambda: tree_gravity(p.x, p.m, sol.h, theta=0.5))
-        t_direct = best(lambda: direct_gravity(p.x, p.m, sol.h)) if n <= 20000 else float("nan")
+        t_smooth = best(lambda: adapt_smoothing(p.x, p.m, sol.h), REPEAT)
+        t_forces = best(lambda: pair_forces(p.x, p.v, p.m, P, c, sol), REPEAT)
+        t_tree = best(lambda: tree_gravity(p.x, p.m, sol.h, theta=0.5), REPEAT)
+        t_direct = (best(lambda: direct_gravity(p.x, p.m, sol.h), REPEAT) if n <= 20000
+                    else float("nan"))
         physics = Physics(gravity=SelfGravity(theta=0.5))
         rates = evaluate(p, physics)
-        t_step = best(lambda: kdk_step(p, rates, physics, 1e-5))
+        t_step = best(lambda: kdk_step(p, rates, physics, 1e-5), REPEAT)
         print(f"{len(p.x):>6} {len(sol.indices) / len(p.x):>7.1f} {t_smooth:>11.4f} "
               f"{t_forces:>9.4f} {t_tree:>8.4f} {t_direct:>9.4f} {t_step:>8.4f}")
     p = polytrope_particles(sizes[0], poly)
@@ -74,7 +66,7 @@ def main(sizes):
     for theta in (0.3, 0.4, 0.5, 0.6, 0.7, 0.9):
         at, pt = tree_gravity(p.x, p.m, sol.h, theta=theta)
         err = np.linalg.norm(at - a, axis=1) / scale
-        t = best(lambda: tree_gravity(p.x, p.m, sol.h, theta=theta))
+        t = best(lambda: tree_gravity(p.x, p.m, sol.h, theta=theta), REPEAT)
         print(f"{theta:>6.2f} {np.sqrt(np.mean(err**2)):>9.2e} {err.max():>9.2e} "
               f"{np.abs(pt - phi).max() / np.abs(phi).max():>9.2e} {t:>8.4f}")
 

@@ -23,6 +23,7 @@ import sys
 import time
 
 import numpy as np
+from _timing import star_run_line   # benchmarks/_timing.py (the script's directory)
 
 import sphverify.sph.hydro.star as st   # where _relax_star calls _thermal_solve
 from sphverify.methods import solve
@@ -92,13 +93,8 @@ def main(argv):
     start, cpu = time.perf_counter(), time.process_time()
     sol = solve(scene, "sph", n, options)
     meta = sol.meta
-    print(f"n = {n}: {meta['particles']} particles, options {options}: wall "
-          f"{time.perf_counter() - start:.1f} s (CPU {time.process_time() - cpu:.1f} s), "
-          f"{meta['steps']} steps, t = {meta['time']:.2f}, "
-          f"{len(meta['thermal_solves'])} solves, balance "
-          f"{meta['luminosity'] / meta['generation'] - 1:+.4f}, K/|Omega| "
-          f"{meta['K'] / abs(meta['Omega']):.1e}, virial {meta['virial']:+.1e}, R_sph/R_ode "
-          f"{meta['radius'] / R:.3f}, path: {meta['thermal']}")
+    print(star_run_line(n, meta, R, options, time.perf_counter() - start,
+                        time.process_time() - cpu))
 
 
 if __name__ == "__main__":

@@ -27,6 +27,7 @@ import sys
 import time
 
 import numpy as np
+from _timing import percent_row, star_run_line   # benchmarks/_timing.py (the script's directory)
 
 from sphverify.methods import solve
 from sphverify.methods.star import STAR_OPTIONS
@@ -58,12 +59,11 @@ def envelope_rows(r, m, rho, medians, ref, eta, bins=20):
                       for k in range(bins)])
     print("  per 0.05 R bin to R: particles " + " ".join(
         f"{np.count_nonzero(which == k)}" for k in range(bins)))
-    print("  median h/R x100 " + " ".join(f"{100 * v:5.1f}" for v in h_bin / R))
+    print("  median h/R x100 " + percent_row(h_bin / R))
     for f in ("T", "rho"):
-        print(f"  {f:>3}: median % per bin to R "
-              + " ".join(f"{100 * v:5.1f}" for v in medians[f][:bins]))
+        print(f"  {f:>3}: median % per bin to R " + percent_row(medians[f][:bins]))
         L = scale_length(ref, f, centres)
-        print(f"  {f:>3}: ODE |f/f'|/R x100 " + " ".join(f"{100 * v:5.1f}" for v in L / R)
+        print(f"  {f:>3}: ODE |f/f'|/R x100 " + percent_row(L / R)
               + "; h/|f/f'| " + " ".join(f"{v:5.2f}" for v in h_bin / L))
 
 
@@ -81,19 +81,15 @@ def main(argv):
     start, cpu = time.perf_counter(), time.process_time()
     sol = solve(scene, "sph", n, options)
     meta = sol.meta
-    print(f"n = {n}: {meta['particles']} particles, options {options}, softening {factor:g} h: "
-          f"{time.perf_counter() - start:.1f} s wall (CPU {time.process_time() - cpu:.1f} s), "
-          f"{meta['steps']} steps, t = {meta['time']:.2f}, "
-          f"{len(meta['thermal_solves'])} thermal solves, R_sph/R_ode {meta['radius'] / R:.3f}, "
-          f"balance {meta['history']['balance'][-1]:+.4f}, K/|Omega| "
-          f"{meta['K'] / abs(meta['Omega']):.1e}, virial {meta['virial']:+.1e}, L_sph/L_ode "
-          f"{meta['luminosity'] / meta['luminosity_ode']:.3f}, path {meta['thermal']}")
+    # the balance at the stop: L / int eps dm - 1, the history's last entry (the same bits)
+    print(star_run_line(n, meta, R, options, time.perf_counter() - start,
+                        time.process_time() - cpu, label=f", softening {factor:g} h"))
     record = json.loads(json.dumps(record_of(sol, scene), default=float))
     merit = figures_of_merit(record, ref)
     for f in ("T", "rho"):
         print(f"  {f:>3}: within_5pct {meta['within_5pct'][f]:.2f}, band "
               f"{merit[f]['band']}, l2_inner {meta['l2_inner'][f]:.4f}; median % per bin "
-              + " ".join(f"{100 * v:5.1f}" for v in meta["profile_median"][f][:12]))
+              + percent_row(meta["profile_median"][f][:12]))
     print(f"  L2 of T over every particle {record['errors']['l2']:.4f}")
     r = np.asarray(sol.x)
     ode = ref.profile(r)
@@ -106,7 +102,7 @@ def main(argv):
     enclosed = np.cumsum(sol.fields["m"])
     mp = np.array([enclosed[np.searchsorted(r, x) - 1] for x in radii])
     print("  enclosed mass / ODE m(r) - 1, % at r/R = 0.1 0.15 0.2 0.25 0.3 0.4 0.5: "
-          + " ".join(f"{100 * v:5.1f}" for v in mp / ref.profile(radii)["m"] - 1.0))
+          + percent_row(mp / ref.profile(radii)["m"] - 1.0))
     envelope_rows(r, sol.fields["m"], sol.fields["rho"], meta["profile_median"], ref,
                   options.get("eta", STAR_OPTIONS["eta"]))
     if "--json" in argv:

@@ -1,0 +1,50 @@
+"""What the benchmarks share: the best-of timer and the printed rows of a star run.
+
+Imported by the scripts as ``from _timing import ...``: ``python benchmarks/x.py`` puts the
+script's directory first on ``sys.path``, so this works from the repository root (and from
+anywhere else). The figures are wall times (``time.perf_counter``); the minimum of several
+calls is the least disturbed by other work on the machine.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+__all__ = ["best", "percent_row", "star_run_line"]
+
+
+def best(fn, repeat: int, *, warm: bool = True) -> float:
+    """The shortest wall time of ``repeat`` calls of ``fn()``, in seconds; with ``warm`` one
+    call first, untimed (numba compilation, first-touch of the arrays)."""
+    if not repeat >= 1:
+        raise ValueError(f"repeat must be at least 1, got {repeat!r}")
+    if warm:
+        fn()
+    times = []
+    for _ in range(int(repeat)):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return min(times)
+
+
+def percent_row(values, scale: float = 100.0) -> str:
+    """``values`` times ``scale`` (default: in percent), each as ``%5.1f``, space-separated."""
+    return " ".join(f"{scale * v:5.1f}" for v in np.asarray(values, dtype=float))
+
+
+def star_run_line(n, meta, radius_ode, options, wall, cpu, label="") -> str:
+    """One line on a relaxed ``sph-star`` run: requested and actual particles, ``options``
+    (and ``label``), wall and CPU seconds, steps, time, thermal solves, R_sph/R_ode, the
+    thermal balance L/int eps dm - 1 at the stop, K/|Omega|, the virial residual,
+    L_sph/L_ode and the thermal path."""
+    return (f"n = {n}: {meta['particles']} particles, options {options}{label}: "
+            f"{wall:.1f} s wall (CPU {cpu:.1f} s), {meta['steps']} steps, "
+            f"t = {meta['time']:.2f}, {len(meta['thermal_solves'])} thermal solves, "
+            f"R_sph/R_ode {meta['radius'] / radius_ode:.3f}, "
+            f"balance {meta['luminosity'] / meta['generation'] - 1:+.4f}, "
+            f"K/|Omega| {meta['K'] / abs(meta['Omega']):.1e}, virial {meta['virial']:+.1e}, "
+            f"L_sph/L_ode {meta['luminosity'] / meta['luminosity_ode']:.3f}, "
+            f"path {meta['thermal']}")
