@@ -397,6 +397,16 @@ def test_profile_errors_depart_at_the_first_bin_beyond_five_percent():
     assert errors["depart_radius"] == pytest.approx({"T": 0.3 * R, "rho": 0.3 * R})
 
 
+def test_profile_errors_refuse_a_star_with_no_particle_inside_half_the_radius():
+    # the inner-half L2 error is relative over r < R/2: with no particle there it has no
+    # denominator (0/0), so it is refused by name instead of reported as NaN
+    from sphverify.methods.star import profile_errors
+    ref = make_scene("sph-star").exact
+    r = np.linspace(0.6, 0.9, 20) * ref.radius
+    with pytest.raises(ValueError, match="no particle inside half the ODE radius"):
+        profile_errors(_profile(ref, r, 1.0, 1.0), ref)
+
+
 @pytest.mark.parametrize("value", [0.0, -0.5, 1.5, float("nan"), float("inf")])
 def test_softening_option_out_of_range_is_refused(value):
     # the softening length is softening * h: none at 0 or below, none at nan or inf; above 1

@@ -80,6 +80,7 @@ from sphverify.sph.hydro.initial import stretched_ball
 from sphverify.sph.hydro.star import (RUNAWAY, THERMAL_PATHS, THERMAL_TOLERANCE, WARM_START,
                                       StarLaws, StarNotRelaxed, _ImplicitThermal, _relax_star,
                                       _thermal_solve, photosphere_factor)
+from sphverify.verify.norms import relative_errors
 
 __all__ = ["STAR_OPTIONS", "check_star_options", "solve_star", "StarLaws", "StarNotRelaxed",
            "profile_errors", "PROFILE_BIN", "PROFILE_THRESHOLD", "photosphere_factor",
@@ -170,6 +171,9 @@ def _profile_errors(r, fields, weights, reference):
     out = {"bin_edges": edges.tolist(), "median": {}, "within_5pct": {}, "depart_radius": {},
            "l2_inner": {}}
     inner = r < 0.5 * R
+    if not inner.any():
+        raise ValueError(f"no particle inside half the ODE radius {R!r}: cannot measure the "
+                         "inner-half error")
     for name in ("T", "rho"):
         values, exact = np.asarray(fields[name], dtype=float), ode[name]
         inside = r < R
@@ -185,9 +189,8 @@ def _profile_errors(r, fields, weights, reference):
         out["median"][name] = medians
         out["depart_radius"][name] = depart
         out["within_5pct"][name] = depart / R
-        w = weights[inner]
-        out["l2_inner"][name] = float(np.sqrt(np.sum(w * (values[inner] - exact[inner])**2)
-                                              / np.sum(w * exact[inner]**2)))
+        out["l2_inner"][name] = relative_errors(values[inner], exact[inner],
+                                                weights[inner])["l2"]
     return out
 
 

@@ -56,6 +56,7 @@ from sphverify.report.render import table
 from sphverify.scene import make_scene
 from sphverify.sweep import start_sweep
 from sphverify.verify import fit_order
+from sphverify.verify.norms import relative_errors
 
 __all__ = ["RESOLUTIONS", "HEADLINE", "VARIABLE", "QUICK", "OPTIONS", "MASS_OPTIONS", "MASSES", "WITHIN", "BIN",
            "CLAIM_FRACTION", "SCENE", "TITLE", "star_runs", "bin_medians", "within_fraction",
@@ -156,14 +157,15 @@ def best_band(medians, width: float = BIN, limit: float = WITHIN) -> tuple[float
 
 
 def inner_l2(r, values, ode, weights, radius: float) -> float:
-    """Volume-weighted relative L2 error over r < radius/2."""
+    """Volume-weighted relative L2 error over r < radius/2
+    (:func:`~sphverify.verify.norms.relative_errors` on those particles)."""
     r, w = np.asarray(r, dtype=float), np.asarray(weights, dtype=float)
     inner = r < 0.5 * radius
     if not np.any(inner):
         raise ValueError(f"no particle inside half the radius {radius!r}: cannot measure the "
                          "inner-half error")
-    f, g = np.asarray(values, dtype=float)[inner], np.asarray(ode, dtype=float)[inner]
-    return float(np.sqrt(np.sum(w[inner] * (f - g) ** 2) / np.sum(w[inner] * g ** 2)))
+    return relative_errors(np.asarray(values, dtype=float)[inner],
+                           np.asarray(ode, dtype=float)[inner], w[inner])["l2"]
 
 
 def _profiles(record) -> dict[str, np.ndarray]:
