@@ -101,6 +101,35 @@ def test_cli_not_relaxed_is_one_line_and_exit_2(capsys, tmp_path, monkeypatch):
     assert not list(tmp_path.iterdir())
 
 
+@pytest.mark.parametrize("thermal, key, value", [
+    ("explicit", "warm_start", "true"), ("explicit", "thermal_every", "10"),
+    ("explicit", "max_alternations", "5"), ("split", "thermal_speedup", "2")])
+def test_cli_refuses_an_option_its_thermal_path_ignores(capsys, tmp_path, monkeypatch, thermal,
+                                                          key, value):
+    # explicit never pauses nor solves; split's march has no thermal term and f F = 0 is the
+    # equilibrium of F = 0: the option would be stored with the run and change nothing, so
+    # the run is refused before any particle is placed, in one line naming both options
+    monkeypatch.chdir(tmp_path)
+    code = main(["run", "sph-star", "--method", "sph", "--n", "500", "--option",
+                 f"thermal={thermal}", "--option", f"{key}={value}"])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1, err
+    assert key in err and "'thermal'" in err and repr(thermal) in err, err
+    assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("options", [
+    {"thermal": "solve", "warm_start": True, "thermal_speedup": 2.0},
+    {"thermal": "implicit", "thermal_speedup": 2.0}, {"thermal": "split", "warm_start": True},
+    {"thermal": "explicit", "thermal_speedup": 2.0, "warm_start": False}])
+def test_options_a_path_reads_are_accepted(options):
+    # the same options where they act (solves to warm-start; thermal terms to speed up), or
+    # at their defaults, pass the check
+    from sphverify.methods import resolve_options
+    resolved = resolve_options(make_scene("sph-star"), "sph", options)
+    assert all(resolved[key] == value for key, value in options.items())
+
+
 def test_cli_thermal_runaway_is_one_line_exit_2_and_stores_nothing(capsys, tmp_path,
                                                                    monkeypatch):
     # nu = 20: eps ~ T^20, so a 1% excess in T raises the generation by 22% and the star has

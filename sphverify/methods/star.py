@@ -96,6 +96,7 @@ STAR_OPTIONS = {
     "t_damp": 0.5,                # damping time, in units of sqrt(R^3/(G M))
     "thermal_speedup": 1.0,       # conduction, generation and surface loss times this factor:
                                   # the same equilibrium, reached in a 1/factor thermal time
+                                  # (not with split: no thermal term in its march)
     "kinetic_fraction": 1e-4,     # stop: K / |Omega| below this
     "virial_tolerance": 0.01,     # stop: |2K + 3 int P dV + Omega| / |Omega| below this
     "balance_tolerance": 0.01,    # stop: |L_surface / int eps dm - 1| below this
@@ -110,6 +111,7 @@ STAR_OPTIONS = {
     "warm_start": False,          # a thermal solve's pseudo-time starts near the last one's
                                   # final step instead of ten explicit diffusion limits
     "max_alternations": 400,      # thermal solves at most, before StarNotRelaxed
+                                  # (these three: not with explicit, which never solves)
     "t_max": 40.0,                # budget: time, in dynamical times
     "max_steps": 20_000,          # budget: steps
     "q_floor": 0.1,               # surface function floor (interior noise of a glass)
@@ -154,7 +156,32 @@ def check_star_options(options: dict) -> dict:
         raise ValueError(f"sph option 'q_floor' must lie in [0, 1), got {options['q_floor']!r}")
     if "softening" in options:   # the softening length over h; the grad-h term's pairs reach 2h
         check_softening(options["softening"])
+    _refuse_ignored(options)
     return options
+
+
+#: per ``thermal`` path, the options it never reads and why (a value other than the default
+#: is refused: it would be recorded with the run while changing nothing)
+_IGNORED = {
+    "explicit": {"warm_start": "no thermal solve to start warm",
+                 "thermal_every": "no pause: the criteria are tested every step",
+                 "max_alternations": "no thermal solve to count"},
+    # the march carries no thermal term, and the frozen solves' equilibrium F = 0 is that of
+    # f F: f changes no bit of a split run (measured: 60 steps and 2 solves at f = 1 and 3)
+    "split": {"thermal_speedup": "the march carries no thermal term and a common factor "
+                                 "leaves the frozen solves' equilibrium unchanged"},
+}
+
+
+def _refuse_ignored(options: dict) -> None:
+    """A ``ValueError`` naming both options when ``options`` sets one its ``thermal`` path
+    ignores (:data:`_IGNORED`) to other than its default."""
+    thermal = options.get("thermal", STAR_OPTIONS["thermal"])
+    for key, why in _IGNORED.get(thermal, {}).items():
+        if key in options and options[key] != STAR_OPTIONS[key]:
+            raise ValueError(f"sph option {key!r} = {options[key]!r} has no effect with "
+                             f"'thermal' = {thermal!r} ({why}); leave it at "
+                             f"{STAR_OPTIONS[key]!r}")
 
 
 #: width of the radial bins of :func:`profile_errors`, in units of the ODE radius
