@@ -9,7 +9,7 @@ from scipy import integrate
 
 from sphverify.sph.hydro import SelfGravity, adapt_smoothing, direct_gravity, gravity, tree_gravity
 from sphverify.sph.hydro.gravity import (softened_force, softened_potential,
-                                         softening_correction)
+                                         pair_softening_correction, softening_correction)
 from sphverify.sph.kernels import get_kernel
 from tests.test_hydro_helpers import Polytrope, polytrope_particles
 
@@ -175,6 +175,35 @@ def test_softening_term_is_the_potentials_h_derivative(small_star, softening):
         assert abs(zeta[k] - expected) < 1e-6 * max(abs(expected), 1e-3 * np.abs(zeta).max())
         checked += 1
     assert checked >= 3
+
+
+@pytest.mark.parametrize("softening", [1.0, 0.5, 0.25])
+def test_pair_softening_term_is_the_row_by_row_term(small_star, softening):
+    # the step's zeta over the space-ordered half pair list (each pair once, its term to the
+    # particle whose softening the pair takes, half to each at a tie) against the row sums
+    # over the caller-order list of both directions: the same terms, each particle's ~60
+    # summed in another order, so round-off (8e-16 of each measured); bound 1e-14 of each
+    # zeta. The terms are counted once: a pair added to both sides, or to neither, would be
+    # off by a whole term
+    p, sol = small_star
+    rows = softening_correction(p.x, p.m, sol.h, sol.rho, sol.indptr, sol.indices, 2.0,
+                                softening=softening)
+    pairs = pair_softening_correction(p.x, p.m, sol, 2.0, softening=softening)
+    # the term is exercised: at f = 0.25 (support 0.5 h, within the mean spacing h/1.2) a
+    # quarter of the particles have a source inside their softening, most at f >= 0.5
+    assert np.count_nonzero(rows) > 0.2 * len(rows)
+    assert np.array_equal(rows == 0, pairs == 0)
+    np.testing.assert_allclose(pairs, rows, rtol=1e-14, atol=0)
+
+
+def test_pair_softening_term_refuses_other_particles(small_star):
+    p, sol = small_star
+    with pytest.raises(ValueError, match=r"positions must be \(500, 3\)"):
+        pair_softening_correction(p.x[:-1], p.m, sol)
+    with pytest.raises(ValueError, match="masses must be"):
+        pair_softening_correction(p.x, p.m[:-1], sol)
+    with pytest.raises(ValueError, match="softening"):
+        pair_softening_correction(p.x, p.m, sol, softening=1.5)
 
 
 @pytest.mark.parametrize("bad", [0.0, -0.5, 1.5, float("nan"), float("inf"), "half", True])

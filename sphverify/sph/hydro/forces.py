@@ -36,8 +36,9 @@ count): :func:`hydro_forces` runs over rows (particle i gathers from its neighbo
 seen from both sides), :func:`pair_forces` over each unordered pair once, in the neighbour
 search's space order, adding the pair's shared bracket to both particles (half the kernel
 gradients, and the pair list needs no move to the caller's numbering); the two agree to
-round-off. The moving-particle model calls :func:`pair_forces` (with self-gravity it still
-builds the caller-order list once per evaluation, for the softening's grad-h term).
+round-off. The moving-particle model calls :func:`pair_forces`, and with self-gravity the
+softening's grad-h term over the same pairs
+(:func:`~sphverify.sph.hydro.gravity.pair_softening_correction`): no caller-order list.
 """
 
 from __future__ import annotations

@@ -55,7 +55,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["softened_potential", "softened_force", "softening_correction", "direct_gravity",
+__all__ = ["softened_potential", "softened_force", "softening_correction",
+           "pair_softening_correction", "direct_gravity",
            "tree_gravity", "gravity", "check_softening", "GRAVITY_METHODS"]
 
 GRAVITY_METHODS = ("tree", "direct")
@@ -100,6 +101,12 @@ def check_softening(softening) -> float:
     return f
 
 
+@numba.njit(cache=True, inline="always")
+def _dphi_dh(r, eps, h):
+    # d phi(r, f h)/dh = -(phi + r phi')/h at eps = f h (module doc)
+    return -(_phi(r, eps) + r * _dphi(r, eps)) / h
+
+
 @numba.njit(cache=True)
 def _zeta(x, m, h, eps, rho, indptr, indices, G):
     n = x.shape[0]
@@ -117,9 +124,33 @@ def _zeta(x, m, h, eps, rho, indptr, indices, G):
             r = np.sqrt(r2)
             if r >= 2.0 * eps[i]:
                 continue
-            dphi_dh = -(_phi(r, eps[i]) + r * _dphi(r, eps[i])) / h[i]
-            acc += (0.5 if eps[j] == eps[i] else 1.0) * m[j] * dphi_dh
+            acc += (0.5 if eps[j] == eps[i] else 1.0) * m[j] * _dphi_dh(r, eps[i], h[i])
         zeta[i] = G * (-h[i] / (3.0 * rho[i])) * acc
+    return zeta
+
+
+@numba.njit(cache=True)
+def _zeta_pairs(x, m, h, eps, rho, indptr, indices, G):
+    # each unordered pair once (the smoothing's space-ordered half list): its term goes to
+    # the particle whose softening is the pair's (both at a tie, half each)
+    n = x.shape[0]
+    acc = np.zeros(n)
+    for i in range(n):
+        for p in range(indptr[i], indptr[i + 1]):
+            j = indices[p]
+            r2 = 0.0
+            for a in range(3):
+                d = x[i, a] - x[j, a]
+                r2 += d * d
+            r = np.sqrt(r2)
+            tie = 0.5 if eps[j] == eps[i] else 1.0
+            if eps[j] <= eps[i] and r < 2.0 * eps[i]:
+                acc[i] += tie * m[j] * _dphi_dh(r, eps[i], h[i])
+            if eps[i] <= eps[j] and r < 2.0 * eps[j]:
+                acc[j] += tie * m[i] * _dphi_dh(r, eps[j], h[j])
+    zeta = np.empty(n)
+    for i in range(n):
+        zeta[i] = G * (-h[i] / (3.0 * rho[i])) * acc[i]
     return zeta
 
 
@@ -147,6 +178,40 @@ def softening_correction(x, m, h, rho, indptr, indices, G: float = 1.0,
     h = np.ascontiguousarray(h, dtype=float)
     return _zeta(np.ascontiguousarray(x, dtype=float), m, h, f * h, rho, indptr, indices,
                  float(G))
+
+
+def pair_softening_correction(x, m, solution, G: float = 1.0,
+                              softening: float = 1.0) -> np.ndarray:
+    r""":func:`softening_correction` over the force pairs of ``solution`` (a
+    :class:`~sphverify.sph.hydro.smoothing.SmoothingSolution`: h, rho and its pairs listed
+    once each over the space-ordered particles, the list the step's force loop takes), in
+    the caller's order.
+
+    The same terms, summed another way: each unordered pair is visited once and its term
+    :math:`m_j\partial\phi(r_{ij}, f h_i)/\partial h_i` added to the particle whose
+    softening is the pair's (to both, half each, at a tie), so no caller-order list of
+    both directions is built. Each particle's sum runs in another order than
+    :func:`softening_correction`'s: the two agree to round-off (tested).
+    """
+    f = check_softening(softening)
+    order = solution.order
+    x = np.asarray(x, dtype=float)
+    n = order.size
+    if x.shape != (n, 3):
+        raise ValueError(f"positions must be ({n}, 3) for the solution's {n} particles, got "
+                         f"shape {x.shape}")
+    m = np.asarray(m, dtype=float)
+    if m.shape not in ((), (n,)):
+        raise ValueError(f"masses must be a scalar or have one value a particle ({n}), got "
+                         f"shape {m.shape}")
+    h = np.ascontiguousarray(solution.h[order], dtype=float)
+    zeta_s = _zeta_pairs(np.ascontiguousarray(x[order]),
+                         np.ascontiguousarray(np.broadcast_to(m, (n,))[order]), h, f * h,
+                         np.ascontiguousarray(solution.rho[order], dtype=float),
+                         solution.pair_indptr, solution.pair_indices, float(G))
+    zeta = np.empty(n)
+    zeta[order] = zeta_s
+    return zeta
 
 
 @numba.njit(cache=True)

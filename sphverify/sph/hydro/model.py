@@ -38,7 +38,7 @@ import numpy as np
 from sphverify.sph.conduction import conduction_rate
 from sphverify.sph.hydro.forces import pair_forces
 from sphverify.sph.hydro.gravity import (GRAVITY_METHODS, check_softening, gravity,
-                                         softening_correction)
+                                         pair_softening_correction)
 from sphverify.sph.hydro.smoothing import adapt_smoothing
 from sphverify.sph.validate import as_particle_field, as_positions
 
@@ -175,8 +175,8 @@ def evaluate(p: Particles, physics: Physics) -> Rates:
     zeta = None
     with phase("forces"):
         if physics.gravity is not None:
-            zeta = softening_correction(p.x, p.m, sol.h, rho, sol.indptr, sol.indices,
-                                        physics.gravity.G, physics.gravity.softening)
+            zeta = pair_softening_correction(p.x, p.m, sol, physics.gravity.G,
+                                             physics.gravity.softening)
         a, dudt, mu_max = pair_forces(p.x, p.v, p.m, P, c, sol, alpha=visc.alpha,
                                       beta=visc.beta, kernel=physics.kernel, zeta=zeta)
     potential = None
