@@ -152,7 +152,10 @@ def test_softening_term_is_the_potentials_h_derivative(small_star, softening):
     # by 1/f). Central difference of Phi_k, step 1e-6 h_k (no h_j within it): truncation
     # ~1e-12 relative, round-off ~1e-16 |Phi_k| / 1e-6, an absolute ~1e-10 of the largest
     # zeta (5e-12 measured on a zeta 1e-4 of the largest). Bound 1e-6 of the largest zeta,
-    # 1e-6 of each relative where it is above 1e-3 of the largest
+    # 1e-6 of each relative where it is above 1e-3 of the largest, plus the difference's
+    # round-off: an ulp of |Phi_k| in each potential over the step, times h_k/(3 rho_k), large
+    # where rho is small (the outermost particle, rho 0.05: 1.5e-9 of an error 3.5e-10 at
+    # f = 0.5, 2.5e-5 of its zeta; a missing or extra f is off by 1/f, 100 %)
     p, sol = small_star
     G = 1.0
     zeta = softening_correction(p.x, p.m, sol.h, sol.rho, sol.indptr, sol.indices, G,
@@ -172,7 +175,9 @@ def test_softening_term_is_the_potentials_h_derivative(small_star, softening):
             potentials.append(direct_gravity(p.x, p.m, softening * h, G)[1][k])
         derivative = (potentials[0] - potentials[1]) / (2 * step)
         expected = -sol.h[k] / (3 * sol.rho[k]) * derivative
-        assert abs(zeta[k] - expected) < 1e-6 * max(abs(expected), 1e-3 * np.abs(zeta).max())
+        roundoff = sol.h[k] / (3 * sol.rho[k]) * np.finfo(float).eps * abs(potentials[0]) / step
+        assert abs(zeta[k] - expected) < (1e-6 * max(abs(expected), 1e-3 * np.abs(zeta).max())
+                                          + roundoff)
         checked += 1
     assert checked >= 3
 
