@@ -2,7 +2,8 @@
 
 smoothing (variable h, grad-h) -> forces (pressure, viscosity, du/dt) + gravity (tree or direct)
 -> model (the terms a run names) -> integrate (KDK leapfrog) -> relax (damped, physics criteria);
-initial conditions from a stretched glass ball (initial).
+initial conditions from a stretched glass ball (initial); the radiating star's laws and
+thermal paths on top of relax (star, used by :mod:`sphverify.methods.star`).
 """
 
 from sphverify.sph.hydro.gravity import direct_gravity, gravity, tree_gravity
