@@ -9,7 +9,7 @@ from scipy import integrate
 
 from sphverify.sph.hydro import SelfGravity, adapt_smoothing, direct_gravity, gravity, tree_gravity
 from sphverify.sph.hydro.gravity import (softened_force, softened_potential,
-                                         softening_correction)
+                                         pair_softening_correction, softening_correction)
 from sphverify.sph.kernels import get_kernel
 from tests.test_hydro_helpers import Polytrope, polytrope_particles
 
@@ -152,7 +152,10 @@ def test_softening_term_is_the_potentials_h_derivative(small_star, softening):
     # by 1/f). Central difference of Phi_k, step 1e-6 h_k (no h_j within it): truncation
     # ~1e-12 relative, round-off ~1e-16 |Phi_k| / 1e-6, an absolute ~1e-10 of the largest
     # zeta (5e-12 measured on a zeta 1e-4 of the largest). Bound 1e-6 of the largest zeta,
-    # 1e-6 of each relative where it is above 1e-3 of the largest
+    # 1e-6 of each relative where it is above 1e-3 of the largest, plus the difference's
+    # round-off: an ulp of |Phi_k| in each potential over the step, times h_k/(3 rho_k), large
+    # where rho is small (the outermost particle, rho 0.05: 1.5e-9 of an error 3.5e-10 at
+    # f = 0.5, 2.5e-5 of its zeta; a missing or extra f is off by 1/f, 100 %)
     p, sol = small_star
     G = 1.0
     zeta = softening_correction(p.x, p.m, sol.h, sol.rho, sol.indptr, sol.indices, G,
@@ -172,9 +175,40 @@ def test_softening_term_is_the_potentials_h_derivative(small_star, softening):
             potentials.append(direct_gravity(p.x, p.m, softening * h, G)[1][k])
         derivative = (potentials[0] - potentials[1]) / (2 * step)
         expected = -sol.h[k] / (3 * sol.rho[k]) * derivative
-        assert abs(zeta[k] - expected) < 1e-6 * max(abs(expected), 1e-3 * np.abs(zeta).max())
+        roundoff = sol.h[k] / (3 * sol.rho[k]) * np.finfo(float).eps * abs(potentials[0]) / step
+        assert abs(zeta[k] - expected) < (1e-6 * max(abs(expected), 1e-3 * np.abs(zeta).max())
+                                          + roundoff)
         checked += 1
     assert checked >= 3
+
+
+@pytest.mark.parametrize("softening", [1.0, 0.5, 0.25])
+def test_pair_softening_term_is_the_row_by_row_term(small_star, softening):
+    # the step's zeta over the space-ordered half pair list (each pair once, its term to the
+    # particle whose softening the pair takes, half to each at a tie) against the row sums
+    # over the caller-order list of both directions: the same terms, each particle's ~60
+    # summed in another order, so round-off (8e-16 of each measured); bound 1e-14 of each
+    # zeta. The terms are counted once: a pair added to both sides, or to neither, would be
+    # off by a whole term
+    p, sol = small_star
+    rows = softening_correction(p.x, p.m, sol.h, sol.rho, sol.indptr, sol.indices, 2.0,
+                                softening=softening)
+    pairs = pair_softening_correction(p.x, p.m, sol, 2.0, softening=softening)
+    # the term is exercised: at f = 0.25 (support 0.5 h, within the mean spacing h/1.2) a
+    # quarter of the particles have a source inside their softening, most at f >= 0.5
+    assert np.count_nonzero(rows) > 0.2 * len(rows)
+    assert np.array_equal(rows == 0, pairs == 0)
+    np.testing.assert_allclose(pairs, rows, rtol=1e-14, atol=0)
+
+
+def test_pair_softening_term_refuses_other_particles(small_star):
+    p, sol = small_star
+    with pytest.raises(ValueError, match=r"positions must be \(500, 3\)"):
+        pair_softening_correction(p.x[:-1], p.m, sol)
+    with pytest.raises(ValueError, match="masses must be"):
+        pair_softening_correction(p.x, p.m[:-1], sol)
+    with pytest.raises(ValueError, match="softening"):
+        pair_softening_correction(p.x, p.m, sol, softening=1.5)
 
 
 @pytest.mark.parametrize("bad", [0.0, -0.5, 1.5, float("nan"), float("inf"), "half", True])

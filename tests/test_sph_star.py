@@ -101,6 +101,35 @@ def test_cli_not_relaxed_is_one_line_and_exit_2(capsys, tmp_path, monkeypatch):
     assert not list(tmp_path.iterdir())
 
 
+@pytest.mark.parametrize("thermal, key, value", [
+    ("explicit", "warm_start", "true"), ("explicit", "thermal_every", "10"),
+    ("explicit", "max_alternations", "5"), ("split", "thermal_speedup", "2")])
+def test_cli_refuses_an_option_its_thermal_path_ignores(capsys, tmp_path, monkeypatch, thermal,
+                                                          key, value):
+    # explicit never pauses nor solves; split's march has no thermal term and f F = 0 is the
+    # equilibrium of F = 0: the option would be stored with the run and change nothing, so
+    # the run is refused before any particle is placed, in one line naming both options
+    monkeypatch.chdir(tmp_path)
+    code = main(["run", "sph-star", "--method", "sph", "--n", "500", "--option",
+                 f"thermal={thermal}", "--option", f"{key}={value}"])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1, err
+    assert key in err and "'thermal'" in err and repr(thermal) in err, err
+    assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("options", [
+    {"thermal": "solve", "warm_start": True, "thermal_speedup": 2.0},
+    {"thermal": "implicit", "thermal_speedup": 2.0}, {"thermal": "split", "warm_start": True},
+    {"thermal": "explicit", "thermal_speedup": 2.0, "warm_start": False}])
+def test_options_a_path_reads_are_accepted(options):
+    # the same options where they act (solves to warm-start; thermal terms to speed up), or
+    # at their defaults, pass the check
+    from sphverify.methods import resolve_options
+    resolved = resolve_options(make_scene("sph-star"), "sph", options)
+    assert all(resolved[key] == value for key, value in options.items())
+
+
 def test_cli_thermal_runaway_is_one_line_exit_2_and_stores_nothing(capsys, tmp_path,
                                                                    monkeypatch):
     # nu = 20: eps ~ T^20, so a 1% excess in T raises the generation by 22% and the star has
@@ -397,6 +426,16 @@ def test_profile_errors_depart_at_the_first_bin_beyond_five_percent():
     assert errors["depart_radius"] == pytest.approx({"T": 0.3 * R, "rho": 0.3 * R})
 
 
+def test_profile_errors_refuse_a_star_with_no_particle_inside_half_the_radius():
+    # the inner-half L2 error is relative over r < R/2: with no particle there it has no
+    # denominator (0/0), so it is refused by name instead of reported as NaN
+    from sphverify.methods.star import profile_errors
+    ref = make_scene("sph-star").exact
+    r = np.linspace(0.6, 0.9, 20) * ref.radius
+    with pytest.raises(ValueError, match="no particle inside half the ODE radius"):
+        profile_errors(_profile(ref, r, 1.0, 1.0), ref)
+
+
 @pytest.mark.parametrize("value", [0.0, -0.5, 1.5, float("nan"), float("inf")])
 def test_softening_option_out_of_range_is_refused(value):
     # the softening length is softening * h: none at 0 or below, none at nan or inf; above 1
@@ -477,7 +516,7 @@ def test_new_thermal_paths_end_in_budget_with_the_history(path):
 def test_a_failing_implicit_thermal_step_is_named_and_keeps_the_march(monkeypatch):
     # a backward-Euler step that cannot converge ends the run as an implicit step's failure
     # (not as a steady solve's), with the history of the march up to it
-    from sphverify.methods import star as star_method
+    from sphverify.sph.hydro import star as star_library   # the implicit path's step
     from sphverify.sph.hydro.thermal import ThermalNotConverged
     calls = []
 
@@ -487,7 +526,7 @@ def test_a_failing_implicit_thermal_step_is_named_and_keeps_the_march(monkeypatc
             raise ThermalNotConverged("backward-Euler step did not converge", {})
         return T0, 1
 
-    monkeypatch.setattr(star_method, "backward_euler", failing)
+    monkeypatch.setattr(star_library, "backward_euler", failing)
     with pytest.raises(StarNotRelaxed, match="implicit thermal step 3") as err:
         solve(make_scene("sph-star"), "sph", 500, {"thermal": "implicit", "max_steps": 30})
     assert len(err.value.history["K"]) == 3 and "thermal_solves" in err.value.history
