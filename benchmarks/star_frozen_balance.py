@@ -6,7 +6,7 @@ luminosity deficit and hot envelope come from (docs/hydro.md, "The SPH star").
 
 Relaxes one star on the hydrostatic path (the report's criteria), then replaces T by the
 thermal equilibrium of the frozen particles (the scene's thermal solve,
-:func:`sphverify.methods.star._thermal_solve`, L = int eps dm to 1e-8) and prints per 0.05 R
+:func:`sphverify.sph.hydro.star._thermal_solve`, L = int eps dm to 1e-8) and prints per 0.05 R
 bin the median T/T_ODE - 1 before and after, int eps dm / L_ODE at both temperatures and where
 the radiating particles lie.
 """
@@ -23,8 +23,8 @@ cap = {}
 orig = st._relax_star
 
 
-def wrap(particles, physics, laws, c_v, o, t_dyn):
-    run, solves = orig(particles, physics, laws, c_v, o, t_dyn)
+def wrap(particles, physics, laws, c_v, o, t_dyn, implicit=None):
+    run, solves = orig(particles, physics, laws, c_v, o, t_dyn, implicit)
     cap.update(run=run, laws=laws, physics=physics, c_v=c_v)
     return run, solves
 
