@@ -4,8 +4,8 @@ for bit (docs/hydro.md, "Serial loops, and one parallel sum").
 
     PYTHONPATH=. OPENBLAS_NUM_THREADS=1 python benchmarks/bench_gravity.py [n ...] [--softening f]
 
-``n``: the particles asked of the ``sph-star`` scene (default 1000 3544: 909 and 3053 after
-the glass cut), placed and smoothed as its adapter does (default SPH options, ``eta`` 1.0 as
+``n``: the particles asked of the ``sph-star`` scene (default 1000 3544, each star exactly
+that many), placed and smoothed as its adapter does (default SPH options, ``eta`` 1.0 as
 the report's star). The threads go up to numba's ``NUMBA_NUM_THREADS`` (the cores unless
 set). Each figure is the best of ``REPEAT`` calls after a warm-up call (numba compilation
 excluded): on a shared machine the best is the least disturbed.

@@ -9,7 +9,7 @@ The star's loss is :math:`\\Lambda_i = q_i\\sigma T_i^4/h_i`, q from the first-m
 vector cut at ``q_floor`` = 0.1 (calibrated so that :math:`\\int q\\,dz = h` across a flat
 layer, Brookshaw 1994 eq. 22), kept only where the renormalisation-eigenvalue detector
 (Marrone et al. 2010) marks a surface particle (``StarLaws.cooling`` in
-sphverify/methods/star.py). With T = 1 and sigma = 1 everywhere, for each particle set this
+sphverify/sph/hydro/star.py). With T = 1 and sigma = 1 everywhere, for each particle set this
 prints
 
 - ``L_all/4piR^2`` and ``L_mask/4piR^2``: :math:`\\sum_i V_i\\Lambda_i` without and with the
@@ -26,7 +26,7 @@ prints
 
 Particle sets: uniform balls from :func:`sphverify.sph.hydro.stretched_ball` (the star's
 construction with m(r) = r^3) at eta = 1.0 and 1.2 with the summation density's h; the
-adapter's initial star particles (ODE m(r)); with ``--relaxed`` also the 909-particle star
+adapter's initial star particles (ODE m(r)); with ``--relaxed`` also the 1000-particle star
 relaxed on the hydrostatic path (eta 1.0, softening 0.5), at T = 1 and at its frozen thermal
 equilibrium (the radiating particles' median T over T_eff there). ``--history``: a balanced
 run instead, printing at every tenth thermal solve the mask's geometry at T = 1 beside the

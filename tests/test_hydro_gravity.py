@@ -201,6 +201,27 @@ def test_pair_softening_term_is_the_row_by_row_term(small_star, softening):
     np.testing.assert_allclose(pairs, rows, rtol=1e-14, atol=0)
 
 
+@pytest.mark.parametrize("softening", [1.0, 0.5])
+def test_pair_softening_term_splits_a_tie(softening):
+    # on a cubic lattice of equal masses the interior particles share one h, so their pairs
+    # tie (eps_i = eps_j) and take the branch that gives half the term to each side; the
+    # row sums over both directions are the reference (round-off bound as above); a wrong
+    # tie weight would be off by half a term
+    side = np.arange(8) / 8.0
+    x = np.stack(np.meshgrid(side, side, side, indexing="ij"), -1).reshape(-1, 3)
+    m = np.full(len(x), 1.0 / len(x))
+    sol = adapt_smoothing(x, m, np.full(len(x), 1.3 / 8.0))
+    i = np.repeat(np.arange(len(x)), np.diff(sol.indptr))
+    ties = np.count_nonzero((sol.h[i] == sol.h[sol.indices]) & (i != sol.indices))
+    # an 8^3 cube is mostly surface: 14% of the listed pairs tie (3628 of 26024)
+    assert ties > 0.1 * len(sol.indices)
+    rows = softening_correction(x, m, sol.h, sol.rho, sol.indptr, sol.indices, 2.0,
+                                softening=softening)
+    pairs = pair_softening_correction(x, m, sol, 2.0, softening=softening)
+    assert np.count_nonzero(rows) > 0.2 * len(rows)
+    np.testing.assert_allclose(pairs, rows, rtol=1e-14, atol=0)
+
+
 def test_pair_softening_term_refuses_other_particles(small_star):
     p, sol = small_star
     with pytest.raises(ValueError, match=r"positions must be \(500, 3\)"):

@@ -125,10 +125,13 @@ def test_the_runs_are_the_sweep_and_the_variable_star_costliest_first():
 
 
 def test_each_sweep_point_is_a_different_star():
-    # the star keeps exactly the requested number of glass particles: each sweep point is its
-    # own resolution
-    assert len(set(star.RESOLUTIONS)) == len(star.RESOLUTIONS)
-    assert star.HEADLINE in star.RESOLUTIONS
+    # each sweep point places exactly its count (so no two relax the same star), and the
+    # headline star is the paper's 3544 particles
+    from sphverify.sph.hydro.initial import stretched_ball
+
+    counts = [len(stretched_ball(n, lambda r: r**3, 1.0)[0]) for n in star.RESOLUTIONS]
+    assert counts == list(star.RESOLUTIONS) and len(set(counts)) == len(counts)
+    assert star.HEADLINE == 3544
 
 
 def test_fractions_and_bands_are_what_the_perturbation_implies():

@@ -101,20 +101,22 @@ def test_cli_not_relaxed_is_one_line_and_exit_2(capsys, tmp_path, monkeypatch):
     assert not list(tmp_path.iterdir())
 
 
-@pytest.mark.parametrize("thermal, key, value", [
-    ("explicit", "warm_start", "true"), ("explicit", "thermal_every", "10"),
-    ("explicit", "max_alternations", "5"), ("split", "thermal_speedup", "2")])
-def test_cli_refuses_an_option_its_thermal_path_ignores(capsys, tmp_path, monkeypatch, thermal,
-                                                          key, value):
+@pytest.mark.parametrize("choice, setting, key, value", [
+    ("thermal", "explicit", "warm_start", "true"), ("thermal", "explicit", "thermal_every", "10"),
+    ("thermal", "explicit", "max_alternations", "5"), ("thermal", "split", "thermal_speedup", "2"),
+    ("masses", "equal", "mass_floor", "0.1"), ("masses", "equal", "mass_knee", "0.5")])
+def test_cli_refuses_an_option_its_thermal_path_ignores(capsys, tmp_path, monkeypatch, choice,
+                                                          setting, key, value):
     # explicit never pauses nor solves; split's march has no thermal term and f F = 0 is the
-    # equilibrium of F = 0: the option would be stored with the run and change nothing, so
-    # the run is refused before any particle is placed, in one line naming both options
+    # equilibrium of F = 0; equal masses have no floor nor knee: the option would be stored
+    # with the run and change nothing, so the run is refused before any particle is placed,
+    # in one line naming both options
     monkeypatch.chdir(tmp_path)
     code = main(["run", "sph-star", "--method", "sph", "--n", "500", "--option",
-                 f"thermal={thermal}", "--option", f"{key}={value}"])
+                 f"{choice}={setting}", "--option", f"{key}={value}"])
     err = capsys.readouterr().err.strip()
     assert code == 2 and len(err.splitlines()) == 1, err
-    assert key in err and "'thermal'" in err and repr(thermal) in err, err
+    assert key in err and repr(choice) in err and repr(setting) in err, err
     assert not list(tmp_path.iterdir())
 
 
@@ -262,11 +264,11 @@ def test_the_papers_star_follows_the_ode_over_about_half_the_radius():
     # Brookshaw (1994): with constant masses the 3544-particle SPH star matches the structure
     # equations within about 5 % over about one half of the radius. The claim as the report
     # judges it (sphverify.report.star.CLAIM_FRACTION: one 0.05 R bin short of one half),
-    # on the report's path: hydrostatic stop at the ODE's temperature, eta = 1.0 (3053
-    # particles, about 105 s on one core)
+    # on the report's path: hydrostatic stop at the ODE's temperature, eta = 1.0 (3544
+    # particles, about 2 minutes on one core)
     from sphverify.report.star import CLAIM_FRACTION, OPTIONS
     meta = solve(make_scene("sph-star"), "sph", 3544, dict(OPTIONS)).meta
-    assert meta["particles"] > 3000
+    assert meta["particles"] == 3544
     for field in ("T", "rho"):
         assert meta["within_5pct"][field] >= CLAIM_FRACTION, (field, meta["within_5pct"])
 

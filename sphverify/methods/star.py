@@ -8,7 +8,7 @@ the star's laws (:class:`StarLaws`, :func:`photosphere_factor`) and its thermal 
 (:data:`THERMAL_PATHS`) are library code on arrays, :mod:`sphverify.sph.hydro.star`, whose
 names are importable from here too. The run:
 
-1. places about ``n`` particles with :func:`~sphverify.sph.hydro.stretched_ball` to the ODE's
+1. places ``n`` particles with :func:`~sphverify.sph.hydro.stretched_ball` to the ODE's
    m(r) (equal masses, or masses following rho below ``mass_knee`` times the central density
    down to ``mass_floor``: ``masses = variable``), with h = ``eta`` (m/rho)^(1/3) (the
    relaxed centre's deficit is a smoothing-length error, docs/hydro.md);
@@ -160,28 +160,32 @@ def check_star_options(options: dict) -> dict:
     return options
 
 
-#: per ``thermal`` path, the options it never reads and why (a value other than the default
-#: is refused: it would be recorded with the run while changing nothing)
+#: per (option, value), the options that choice never reads and why (a value other than the
+#: default is refused: it would be recorded with the run while changing nothing)
 _IGNORED = {
-    "explicit": {"warm_start": "no thermal solve to start warm",
+    ("thermal", "explicit"): {"warm_start": "no thermal solve to start warm",
                  "thermal_every": "no pause: the criteria are tested every step",
                  "max_alternations": "no thermal solve to count"},
     # the march carries no thermal term, and the frozen solves' equilibrium F = 0 is that of
     # f F: f changes no bit of a split run (measured: 60 steps and 2 solves at f = 1 and 3)
-    "split": {"thermal_speedup": "the march carries no thermal term and a common factor "
+    ("thermal", "split"): {"thermal_speedup": "the march carries no thermal term and a common factor "
                                  "leaves the frozen solves' equilibrium unchanged"},
+    ("masses", "equal"): {"mass_floor": "equal masses have no floor",
+                          "mass_knee": "equal masses have no knee"},
 }
 
 
 def _refuse_ignored(options: dict) -> None:
-    """A ``ValueError`` naming both options when ``options`` sets one its ``thermal`` path
-    ignores (:data:`_IGNORED`) to other than its default."""
-    thermal = options.get("thermal", STAR_OPTIONS["thermal"])
-    for key, why in _IGNORED.get(thermal, {}).items():
-        if key in options and options[key] != STAR_OPTIONS[key]:
-            raise ValueError(f"sph option {key!r} = {options[key]!r} has no effect with "
-                             f"'thermal' = {thermal!r} ({why}); leave it at "
-                             f"{STAR_OPTIONS[key]!r}")
+    """A ``ValueError`` naming both options when ``options`` sets one that its ``thermal``
+    path or its ``masses`` law ignores (:data:`_IGNORED`) to other than its default."""
+    for (choice, value), ignored in _IGNORED.items():
+        if options.get(choice, STAR_OPTIONS[choice]) != value:
+            continue
+        for key, why in ignored.items():
+            if key in options and options[key] != STAR_OPTIONS[key]:
+                raise ValueError(f"sph option {key!r} = {options[key]!r} has no effect with "
+                                 f"{choice!r} = {value!r} ({why}); leave it at "
+                                 f"{STAR_OPTIONS[key]!r}")
 
 
 #: width of the radial bins of :func:`profile_errors`, in units of the ODE radius
@@ -248,7 +252,7 @@ def profile_errors(solution: Solution, reference) -> dict:
 
 
 def solve_star(scene: Scene, n: int, o) -> Solution:
-    """Relax an SPH star of about ``n`` particles to the scene's ODE star (module doc)."""
+    """Relax an SPH star of ``n`` particles to the scene's ODE star (module doc)."""
     start = time.perf_counter()
     p = scene.params
     if p["a_rad"] != 0:

@@ -65,8 +65,8 @@ __all__ = ["RESOLUTIONS", "HEADLINE", "VARIABLE", "QUICK", "OPTIONS", "MASS_OPTI
 
 SCENE = "sph-star"
 TITLE = "The radiating star"
-#: requested particles of the equal-mass sweep over N (5, 6, 7, 9 glass particles per
-#: radius), chosen by cost (docs/star-section.md); 1000 is the report's sph-star case's
+#: particles of the equal-mass sweep over N (each star keeps exactly the count asked),
+#: chosen by cost (docs/star-section.md); 1000 is the report's sph-star case's
 RESOLUTIONS = (500, 1000, 1400, 3544)
 #: the resolution of the equal-mass profile figures and of the paper's claim
 HEADLINE = 3544
@@ -247,7 +247,7 @@ def _orders(runs) -> dict:
     """Order fits of the inner-half L2 errors over the equal-mass runs that relaxed."""
     relaxed = sorted((r for r in runs if r["masses"] == "equal" and "error" not in r),
                      key=lambda r: r["particles"])
-    # requested counts of one glass resolution give one star: each counts once
+    # a particle count run twice (another requested n of the same count) counts once
     sweep = list({r["particles"]: r for r in reversed(relaxed)}.values())[::-1]
     out = {}
     if len(sweep) < 2:
@@ -313,7 +313,7 @@ def _band(band) -> str:
     return "none" if band is None else f"{band[0]:.2f}-{band[1]:.2f}"
 
 
-_HEADER = ["particles (asked)", "masses", "T within 5 %", "T departs at r", "T 5 % band",
+_HEADER = ["particles", "masses", "T within 5 %", "T departs at r", "T 5 % band",
            "rho within 5 %", "rho departs at r", "rho 5 % band", "L2 T, r < R/2",
            "L2 rho, r < R/2", "R_sph/R_ode", "L_sph/L_ode", "balance at stop", "steps",
            "wall s"]
@@ -323,7 +323,8 @@ def _row(run) -> list:
     if "error" in run:
         return [f"- ({run['n']})", run["masses"], f"**ERROR** `{run['error']}`"] + \
             ["-"] * (len(_HEADER) - 3)
-    cells = [f"{run['particles']} ({run['n']})", run["masses"]]
+    cells = [str(run["particles"]) if run["particles"] == run["n"]
+             else f"{run['particles']} ({run['n']} asked)", run["masses"]]
     for name in ("T", "rho"):
         f = run[name]
         cells += [f"{f['within']:.2f}", f"{f['depart_r']:.3f} ({_pct(f['depart_error'])})",

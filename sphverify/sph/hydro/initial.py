@@ -35,10 +35,12 @@ def glass_resolution(n_particles: int) -> int:
 
 
 def _glass_core(n_particles: int, seed: int):
-    """The ``n_particles`` particles nearest the centre of a relaxed glass ball, positions and
+    r"""The ``n_particles`` particles nearest the centre of a relaxed glass ball, positions and
     radii in units of the cut radius: halfway between the last kept particle and the first left out,
     so that :math:`(s/s_\mathrm{cut})^3` is the fraction of the ball within s, as for a ball
     cut at its own radius."""
+    if isinstance(n_particles, bool) or not isinstance(n_particles, (int, np.integer)):
+        raise ValueError(f"the particle count must be an integer, got {n_particles!r}")
     n_side = glass_resolution(n_particles)
     while True:   # a glass ball of n_side per radius holds about 4 pi n_side^3 / 3 particles
         s, _ = glass_ball(n_side, 1.0, seed=seed)

@@ -15,8 +15,9 @@ describes the run); this module holds what it calls, and knows no Scene or Solut
 - :class:`StarNotRelaxed`, the run's failure (budget, failed solve, thermal runaway past
   :data:`RUNAWAY` times the central temperature).
 
-:func:`_relax_star` and :func:`_thermal_solve` keep their names (the benchmarks wrap them on
-this module or on the adapter, which imports them).
+:func:`_relax_star` and :func:`_thermal_solve` keep their names: the benchmarks wrap
+``_relax_star`` on the adapter (which calls its imported name) and ``_thermal_solve`` here
+(which :func:`_relax_star` calls).
 """
 
 from __future__ import annotations
