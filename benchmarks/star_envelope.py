@@ -3,14 +3,15 @@
 
     PYTHONPATH=. NUMBA_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 \\
         python benchmarks/star_envelope.py run N '{"eta": 1.0, ...}' PATH.npz
-    PYTHONPATH=. python benchmarks/star_envelope.py show PATH.npz [PATH.npz ...]
+    PYTHONPATH=. python benchmarks/star_envelope.py show PATH.npz [PATH.npz ...] [--relaxed]
 
 ``run`` relaxes one star on the hydrostatic path (``thermal = explicit``,
 ``balance_tolerance = 0.99`` unless the JSON says otherwise) and saves its initial and final
 particles (x, m, h, rho, T; radii from the centre of mass) with the options. ``show`` prints,
-for each saved star, per 0.05 R bin (and finer near 0.45-0.5 R):
+for each saved star (``--relaxed``: the relaxed particles only) the inner-half L2 errors
+(the adapter's ``l2_inner``) and per 0.05 R bin (and finer near 0.45-0.5 R):
 
-- the *signed* median of rho_SPH/rho_ODE - 1 and the fraction of particles above the ODE;
+- the *signed* median of T/T_ODE - 1 and of rho_SPH/rho_ODE - 1 and the fraction of particles above the ODE;
 - the structure: the particles' enclosed mass against the ODE's m(r), and the shell density
   Delta m / Delta V of the particles (no kernel) against the ODE's over the same shell;
 - the estimator: rho_SPH against the ODE density smoothed by the cubic spline at the
@@ -18,7 +19,8 @@ for each saved star, per 0.05 R bin (and finer near 0.45-0.5 R):
   exact to quadrature, truncated at R_ode), and against the particles' own shell density
   smoothed the same way (the continuum summation density of the structure the particles
   hold: what is left is the kernel's discrete error, its self term and the free surface);
-- the free surface: the depth below the outermost particle, in units of h.
+- the free surface: the depth below the outermost particle, in units of h;
+- "corrected": rho less its leading smoothing error (:func:`corrected_density`).
 
 It does the same for the initial particles (the glass stretched to the ODE m(r), before any
 motion), where the structure is the ODE's by construction.
@@ -111,15 +113,34 @@ def smoothed(density, r, h, R, nodes=24):
     return out
 
 
+def corrected_density(x, m, h, rho):
+    """The summation density less its leading smoothing error,
+    :math:`\\rho - \\tfrac{\\langle r^2\\rangle}{6}\\nabla^2\\rho`, with
+    :math:`\\langle r^2\\rangle = 0.9 h^2` the cubic spline's second moment (3D) and
+    :math:`\\nabla^2\\rho` Brookshaw's operator applied to rho itself (k = 1: the rate
+    :math:`\\nabla^2\\rho/\\rho`). A measurement of what the particles' structure holds
+    once the kernel's h^2 bias is taken out, not the star's dynamics (which use rho)."""
+    from sphverify.sph.conduction import conduction_rate
+    lap = conduction_rate(x, m, rho, h, rho, 1.0) * rho
+    return rho - 0.15 * h**2 * lap
+
+
 def shell_profile(r, m, edges):
     """The particles' mass per shell volume over ``edges`` (no kernel)."""
     counts = np.histogram(r, edges, weights=m)[0]
     return counts / (4 * np.pi / 3 * np.diff(edges**3))
 
 
-def describe(label, r, m, h, rho, ref, R):
+def describe(label, r, m, h, rho, T, ref, R, corrected=None):
     ode = ref.profile(r)
     err = rho / ode["rho"] - 1.0
+    err_c = None if corrected is None else corrected / ode["rho"] - 1.0
+    err_T = T / ode["T"] - 1.0
+    inner = r < 0.5 * R
+    V = m / rho
+    l2 = {f: float(np.sqrt(np.sum(V[inner] * (v[inner] - ode[f][inner])**2)
+                          / np.sum(V[inner] * ode[f][inner]**2)))
+          for f, v in (("T", T), ("rho", rho))}
     edges = np.arange(0.0, 1.0 + 1e-9, BIN) * R
     fine = np.arange(0.0, 1.0 + 1e-9, 0.0125) * R
     # the structure's density: shell densities on fine shells, interpolated at the particle
@@ -132,8 +153,9 @@ def describe(label, r, m, h, rho, ref, R):
     R_sph = r.max()
     order = np.argsort(r)
     enclosed = np.cumsum(m[order])
-    print(f"{label}: {len(r)} particles, R_sph/R_ode {R_sph / R:.3f}")
-    rows = {"particles": [], "signed": [], "above": [], "shell/ODE": [], "m/m_ODE": [],
+    print(f"{label}: {len(r)} particles, R_sph/R_ode {R_sph / R:.3f}, inner-half L2 "
+          f"T {100 * l2['T']:.2f}%, rho {100 * l2['rho']:.2f}%")
+    rows = {"particles": [], "T signed": [], "signed": [], "above": [], "shell/ODE": [], "m/m_ODE": [],
             "SPH/W*ODE": [], "W*ODE/ODE": [], "SPH/W*shell": [], "W*shell/shell": [],
             "depth/h": [], "h/R%": []}
     for b in range(len(edges) - 1):
@@ -141,8 +163,11 @@ def describe(label, r, m, h, rho, ref, R):
         if not sel.any():
             break
         rows["particles"].append(f"{sel.sum()}")
+        rows["T signed"].append(f"{100 * np.median(err_T[sel]):+.1f}")
         rows["signed"].append(f"{100 * np.median(err[sel]):+.1f}")
         rows["above"].append(f"{np.mean(err[sel] > 0):.2f}")
+        if err_c is not None:
+            rows.setdefault("corrected", []).append(f"{100 * np.median(err_c[sel]):+.1f}")
         sh = shell_profile(r, m, edges[b:b + 2])[0]
         ode_shell = (ref.profile([edges[b + 1]])["m"][0] - ref.profile([edges[b]])["m"][0]) \
             / (4 * np.pi / 3 * (edges[b + 1]**3 - edges[b]**3))
@@ -171,23 +196,25 @@ def describe(label, r, m, h, rho, ref, R):
               f"ODE {1 - ref.profile([x * R])['m'][0] / ref.profile([R])['m'][0]:.4f}")
 
 
-def show(paths):
+def show(paths, flags=()):
     ref = make_scene("sph-star").exact
     R = ref.radius
     for path in paths:
         d = np.load(path)
         print(f"== {path}: n = {int(d['n'])}, options {str(d['options'])}, "
               f"{int(d['steps'])} steps, t = {float(d['t']):.2f}, within {str(d['within'])}")
-        for label, keys in (("initial", ("x0", "m0", "h0", "rho0")),
-                            ("relaxed", ("x", "m", "h", "rho"))):
-            x, m, h, rho = (d[k] for k in keys)
+        states = (("initial", ("x0", "m0", "h0", "rho0", "T0")),
+                  ("relaxed", ("x", "m", "h", "rho", "T")))
+        for label, keys in states[1:] if "--relaxed" in flags else states:
+            x, m, h, rho, T = (d[k] for k in keys)
             centre = m @ x / m.sum()
             r = np.linalg.norm(x - centre, axis=1)
-            describe(label, r, m, h, rho, ref, R)
+            describe(label, r, m, h, rho, T, ref, R, corrected_density(x, m, h, rho))
 
 
 if __name__ == "__main__":
     if sys.argv[1] == "run":
         run(int(sys.argv[2]), json.loads(sys.argv[3]), sys.argv[4])
     else:
-        show(sys.argv[2:])
+        show([a for a in sys.argv[2:] if not a.startswith("--")],
+             [a for a in sys.argv[2:] if a.startswith("--")])
