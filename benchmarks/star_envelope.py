@@ -11,7 +11,8 @@ particles (x, m, h, rho, T; radii from the centre of mass) with the options. ``s
 for each saved star (``--relaxed``: the relaxed particles only) the inner-half L2 errors
 (the adapter's ``l2_inner``) and per 0.05 R bin (and finer near 0.45-0.5 R):
 
-- the *signed* median of T/T_ODE - 1 and of rho_SPH/rho_ODE - 1 and the fraction of particles above the ODE;
+- the *signed* median of T/T_ODE - 1 and of rho_SPH/rho_ODE - 1, and the fraction of
+  particles above the ODE;
 - the structure: the particles' enclosed mass against the ODE's m(r), and the shell density
   Delta m / Delta V of the particles (no kernel) against the ODE's over the same shell;
 - the estimator: rho_SPH against the ODE density smoothed by the cubic spline at the
@@ -100,7 +101,8 @@ def smoothed(density, r, h, R, nodes=24):
     out = np.empty(len(r))
     for i, (ri, hi) in enumerate(zip(r, h)):
         ri = max(ri, 1e-4 * hi)      # the centre as the limit r -> 0
-        rp, wr = pieces(max(0.0, ri - 2 * hi), min(R, ri + 2 * hi), ri + hi * np.array([-1.0, 0.0, 1.0]))
+        rp, wr = pieces(max(0.0, ri - 2 * hi), min(R, ri + 2 * hi),
+                        ri + hi * np.array([-1.0, 0.0, 1.0]))
         angular = np.empty(len(rp))
         for k, x in enumerate(rp):
             lo, up = abs(ri - x), min(ri + x, 2 * hi)
@@ -153,10 +155,16 @@ def describe(label, r, m, h, rho, T, ref, R, corrected=None):
     R_sph = r.max()
     order = np.argsort(r)
     enclosed = np.cumsum(m[order])
+
+    def within(x):
+        """The particles' mass inside radius x."""
+        return enclosed[np.searchsorted(r[order], x) - 1]
+
+    ode_m = lambda x: ref.profile([x])["m"][0]                      # noqa: E731
     print(f"{label}: {len(r)} particles, R_sph/R_ode {R_sph / R:.3f}, inner-half L2 "
           f"T {100 * l2['T']:.2f}%, rho {100 * l2['rho']:.2f}%")
-    rows = {"particles": [], "T signed": [], "signed": [], "above": [], "shell/ODE": [], "m/m_ODE": [],
-            "SPH/W*ODE": [], "W*ODE/ODE": [], "SPH/W*shell": [], "W*shell/shell": [],
+    rows = {"particles": [], "T signed": [], "signed": [], "above": [], "shell/ODE": [],
+            "m/m_ODE": [], "SPH/W*ODE": [], "W*ODE/ODE": [], "SPH/W*shell": [], "W*shell/shell": [],
             "depth/h": [], "h/R%": []}
     for b in range(len(edges) - 1):
         sel = (r >= edges[b]) & (r < edges[b + 1])
@@ -172,8 +180,7 @@ def describe(label, r, m, h, rho, T, ref, R, corrected=None):
         ode_shell = (ref.profile([edges[b + 1]])["m"][0] - ref.profile([edges[b]])["m"][0]) \
             / (4 * np.pi / 3 * (edges[b + 1]**3 - edges[b]**3))
         rows["shell/ODE"].append(f"{100 * (sh / ode_shell - 1):+.1f}")
-        mk = enclosed[np.searchsorted(r[order], edges[b + 1]) - 1]
-        rows["m/m_ODE"].append(f"{100 * (mk / ref.profile([edges[b + 1]])['m'][0] - 1):+.2f}")
+        rows["m/m_ODE"].append(f"{100 * (within(edges[b + 1]) / ode_m(edges[b + 1]) - 1):+.2f}")
         rows["SPH/W*ODE"].append(f"{100 * np.median(rho[sel] / s_ode[sel] - 1):+.1f}")
         rows["W*ODE/ODE"].append(f"{100 * np.median(s_ode[sel] / ode['rho'][sel] - 1):+.1f}")
         rows["SPH/W*shell"].append(f"{100 * np.median(rho[sel] / s_struct[sel] - 1):+.1f}")
@@ -189,11 +196,10 @@ def describe(label, r, m, h, rho, T, ref, R, corrected=None):
     print(f"  0.45-0.50 R: {sel.sum()} particles, rho_SPH/rho_ODE - 1 quartiles "
           + " ".join(f"{100 * q:+.1f}" for q in np.percentile(err[sel], [25, 50, 75]))
           + f"; m(0.45 R), m(0.5 R) against the ODE's: "
-          + " ".join(f"{100 * (enclosed[np.searchsorted(r[order], x * R) - 1] / ref.profile([x * R])['m'][0] - 1):+.2f}%"
-                     for x in (0.45, 0.5)))
+          + " ".join(f"{100 * (within(x * R) / ode_m(x * R) - 1):+.2f}%" for x in (0.45, 0.5)))
     for x in (0.4, 0.5, 0.6, 0.7):
-        print(f"    mass beyond {x:.1f} R: particles {1 - enclosed[np.searchsorted(r[order], x * R) - 1] / enclosed[-1]:.4f}, "
-              f"ODE {1 - ref.profile([x * R])['m'][0] / ref.profile([R])['m'][0]:.4f}")
+        print(f"    mass beyond {x:.1f} R: particles {1 - within(x * R) / enclosed[-1]:.4f}, "
+              f"ODE {1 - ode_m(x * R) / ode_m(R):.4f}")
 
 
 def show(paths, flags=()):
