@@ -224,7 +224,8 @@ def test_the_data_survive_json_and_render_the_same(tmp_path):
 def test_claim_verdict_follows_the_fractions():
     data, _ = _data(_piecewise)
     # T within 0.30, rho 0.0: both short of "about one half"
-    assert "the claim (at least 0.45 R_ode from the centre) does not hold" in star._claim(data)
+    assert (f"the claim (at least {star.CLAIM_FRACTION:.2f} R_ode from the centre) does not hold"
+            in star._claim(data))
     data, _ = _data(_close)
     assert "holds for T and rho" in star._claim(data)
 

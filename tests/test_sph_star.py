@@ -263,9 +263,10 @@ def test_the_centre_deficit_shrinks_with_the_smoothing_length():
 def test_the_papers_star_follows_the_ode_over_about_half_the_radius():
     # Brookshaw (1994): with constant masses the 3544-particle SPH star matches the structure
     # equations within about 5 % over about one half of the radius. The claim as the report
-    # judges it (sphverify.report.star.CLAIM_FRACTION: one 0.05 R bin short of one half),
-    # on the report's path: hydrostatic stop at the ODE's temperature, eta = 1.0 (3544
-    # particles, about 2 minutes on one core)
+    # judges it (sphverify.report.star.CLAIM_FRACTION: one half, 0.50 R_ode),
+    # on the report's path: hydrostatic stop at the ODE's temperature, eta = 0.95 (3544
+    # particles, about 2 minutes on one core; measured rho within 5 % to 0.50 R in three glass
+    # seeds, the 0.45-0.50 R bin at 3.6-4.1 %, docs/star-section.md)
     from sphverify.report.star import CLAIM_FRACTION, OPTIONS
     meta = solve(make_scene("sph-star"), "sph", 3544, dict(OPTIONS)).meta
     assert meta["particles"] == 3544

@@ -11,9 +11,10 @@ profile figures at :data:`HEADLINE` (the paper's 3544), the variable-mass star (
 Options (:data:`OPTIONS`): the hydrostatic criteria (K/|Omega| < 1e-4, virial residual
 < 1 %) with the thermal terms explicit (``thermal = explicit``) and the thermal balance
 tabulated, not required (``balance_tolerance`` 0.99), so each star stops at the ODE's
-temperature; ``eta = 1.0`` and a gravity softening of 0.5 h (h for variable masses,
-:data:`MASS_OPTIONS`), which shrink the relaxed centre's deficit (a smoothing-length error of the condensed core). Why these, and what each
-costs: docs/star-section.md and docs/hydro.md.
+temperature; ``eta = 0.95`` and a gravity softening of 0.5 h (eta 1.0 and h for variable
+masses, :data:`MASS_OPTIONS`): eta sets both the relaxed centre's deficit and the envelope's
+smoothing bias (h^2 of its convex density profile), the softening a sixth of the centre's
+deficit. Why these, and what each costs: docs/star-section.md and docs/hydro.md.
 
 Figures of merit, computed here from each run's particles (radius r_i, T_i, rho_i, m_i) and
 the ODE profile (:class:`sphverify.cases.star.StarReference`):
@@ -76,15 +77,17 @@ VARIABLE = 1000
 QUICK = (500,)
 MASSES = ("equal", "variable")
 #: hydrostatic criteria only (module doc): the thermal balance is tabulated, not required;
-#: eta = 1.0 and the softening 0.5 h, which shrink the centre's deficit (docs/star-section.md)
-OPTIONS = {"thermal": "explicit", "balance_tolerance": 0.99, "eta": 1.0, "softening": 0.5}
-#: per mass law, on top of :data:`OPTIONS`: variable masses keep the softening h (with 0.5 h
-#: the 909-particle variable star did not settle: K/|Omega| 1.4e-4 after 20000 steps)
-MASS_OPTIONS = {"equal": {}, "variable": {"softening": 1.0}}
+#: eta = 0.95 (the envelope's h^2 smoothing bias and the centre's deficit, both measured
+#: against eta at 3544 particles) and the softening 0.5 h (docs/star-section.md)
+OPTIONS = {"thermal": "explicit", "balance_tolerance": 0.99, "eta": 0.95, "softening": 0.5}
+#: per mass law, on top of :data:`OPTIONS`: variable masses keep eta 1.0 and the softening h,
+#: as measured (with 0.5 h the 909-particle variable star did not settle: K/|Omega| 1.4e-4
+#: after 20000 steps)
+MASS_OPTIONS = {"equal": {}, "variable": {"eta": 1.0, "softening": 1.0}}
 #: the relative error a bin may have to count as matching the ODE, and the bin width / R_ode
 WITHIN, BIN = 0.05, 0.05
-#: "about one half of the radius" (Brookshaw 1994, equal masses): one bin short of 0.5
-CLAIM_FRACTION = 0.45
+#: "about one half of the radius" (Brookshaw 1994, equal masses), issue 9's "at least one half"
+CLAIM_FRACTION = 0.5
 
 
 def star_runs(quick: bool) -> list[tuple[str, int]]:
@@ -445,10 +448,12 @@ def render_star_section(data: StarData, fig_dir: Path) -> str:
              f"Smoothing length h = {float(data.options.get('eta', 1.2))} (m/rho)^(1/3) and "
              f"gravity softened over {float(data.options.get('softening', 1.0))} h (SPH "
              "options `eta` and `softening`; the library's defaults are 1.2 and 1; the "
-             "variable-mass star keeps the softening h, with which it settles). The "
-             "relaxed centre is low in rho and T by a smoothing-length error of the condensed "
-             "core, which expands nearly adiabatically; both options shrink it "
-             "(docs/star-section.md). Variable masses (m ~ rho from the centre) make h nearly "
+             "variable-mass star keeps eta 1.0 and the softening h, with which it was "
+             "measured to settle). With the library's h the relaxed centre is low in rho and "
+             "T by a smoothing-length error of the condensed core, which expands nearly "
+             "adiabatically, and the envelope's density is high by the kernel's smoothing "
+             "of its convex profile, ~h^2; the shorter h shrinks both, the softening a sixth "
+             "of the centre's (docs/star-section.md). Variable masses (m ~ rho from the centre) make h nearly "
              "uniform, so their core is coarser than with equal masses and their centre "
              "lower (the variable row): at a given particle count they trade the core for "
              "the envelope.",
