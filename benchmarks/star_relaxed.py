@@ -20,14 +20,27 @@ bin's centre and h over it (the envelope's resolution: docs/hydro.md, "Variable 
 of h, in the sum, the tree and the softening's grad-h term), the same as ``"softening": S``
 in the JSON: the measurement of the softening's share of the deficit.
 ``--json PATH`` writes the run's record (the report's stored form).
+
+For the paths with thermal solves (docs/hydro.md, "The balanced star on every thermal path"):
+the stop's line also gives the radiating particles' median T over T_eff
+(``radiating_T_over_T_eff``) and the detector's ``interior_surface_particles``.
+``--trace K`` prints every K-th thermal solve's pause (on the state the march reached, before
+T is reset): t, steps so far, K/|Omega|, the balance, R_sph/R_ode (outermost particle from
+the centre of mass), the 90 %-mass radius, ``within_5pct`` and ``l2_inner`` of T and rho
+there, the solve's pseudo-steps and Newton iterations and the CPU so far; and at the end
+dR_sph/dt per dynamical time fitted over the pauses after ``t`` = ``--fit-from T0`` (default
+the run's first half). ``--cpu-limit S`` ends the run at the first pause past S seconds of
+CPU and prints how far it got (the last traced pause) instead of the stop's figures.
 """
 
+import importlib
 import json
 import sys
 import time
 
 import numpy as np
 
+import sphverify.methods.star as st
 from sphverify.methods import solve
 from sphverify.methods.star import STAR_OPTIONS
 from sphverify.report.star import figures_of_merit
@@ -67,6 +80,84 @@ def envelope_rows(r, m, rho, medians, ref, eta, bins=20):
               + "; h/|f/f'| " + " ".join(f"{v:5.2f}" for v in h_bin / L))
 
 
+class CpuBudget(Exception):
+    """The run passed ``--cpu-limit`` seconds of CPU at a pause."""
+
+
+def trace_pauses(ref, c_v, every, cpu_limit):
+    """Wrap the star's thermal solve and the KDK step (the pause's time and step count are
+    not reachable from the hook otherwise): returns the list of the pauses' rows and the
+    function that restores both."""
+    rl = importlib.import_module("sphverify.sph.hydro.relax")
+    R = ref.radius
+    clock = {"t": 0.0, "steps": 0}
+    rows = []
+    step, original = rl.kdk_step, st._thermal_solve
+    cpu0 = time.process_time()
+
+    def timed(p, rates, physics, dt):
+        clock["t"] += dt
+        clock["steps"] += 1
+        return step(p, rates, physics, dt)
+
+    def traced(particles, rates, laws, physics, c_v_, **kw):
+        x, m = particles.x, particles.m
+        centre = m @ x / m.sum()
+        r = np.linalg.norm(x - centre, axis=1)
+        order = np.argsort(r)
+        enclosed = np.cumsum(m[order])
+        r90 = float(r[order][np.searchsorted(enclosed, 0.9 * m.sum())])
+        K = 0.5 * float(np.sum(m * np.sum(particles.v**2, axis=1)))
+        Omega = 0.5 * float(np.sum(m * rates.potential))
+        T = particles.u / c_v_
+        err = st._profile_errors(r[order], {"T": T[order], "rho": rates.rho[order]},
+                                 m[order] / rates.rho[order], ref)
+        record = original(particles, rates, laws, physics, c_v_, **kw)
+        row = {"solve": len(rows) + 1, "t": clock["t"], "steps": clock["steps"],
+               "kinetic": K / abs(Omega), "balance": record["balance_before"],
+               "R_sph": float(r.max()) / R, "R_90": r90 / R,
+               "within": (err["within_5pct"]["T"], err["within_5pct"]["rho"]),
+               "l2": (err["l2_inner"]["T"], err["l2_inner"]["rho"]),
+               "ps": record["pseudo_steps"], "nw": record["newton_iterations"],
+               "cpu": time.process_time() - cpu0}
+        rows.append(row)
+        if row["solve"] % every == 0 or row["solve"] == 1:
+            print_row(row)
+        if cpu_limit is not None and row["cpu"] > cpu_limit:
+            raise CpuBudget()
+        return record
+
+    def restore():
+        rl.kdk_step, st._thermal_solve = step, original
+
+    rl.kdk_step, st._thermal_solve = timed, traced
+    return rows, restore
+
+
+def print_row(row):
+    print(f"  solve {row['solve']:>4} t {row['t']:6.2f} steps {row['steps']:>5} K/|Om| "
+          f"{row['kinetic']:.1e} balance {row['balance']:+.4f} R_sph {row['R_sph']:.3f} "
+          f"R_90 {row['R_90']:.3f} within_5pct T {row['within'][0]:.2f} rho "
+          f"{row['within'][1]:.2f} l2_inner T {row['l2'][0]:.4f} rho {row['l2'][1]:.4f} "
+          f"ps {row['ps']} nw {row['nw']} CPU {row['cpu']:.0f} s", flush=True)
+
+
+def creep(rows, t_from):
+    """dR_sph/dt and dR_90/dt (R_ode per dynamical time, least squares) over the pauses at
+    t >= ``t_from``, printed with the number of pauses fitted."""
+    t = np.array([row["t"] for row in rows])
+    use = t >= t_from
+    if np.count_nonzero(use) < 3:
+        print(f"  creep: fewer than 3 pauses after t = {t_from:.2f}")
+        return
+    for key in ("R_sph", "R_90"):
+        y = np.array([row[key] for row in rows])[use]
+        slope = np.polyfit(t[use], y, 1)[0]
+        print(f"  d{key}/dt over t {t[use][0]:.2f}-{t[use][-1]:.2f} "
+              f"({np.count_nonzero(use)} pauses): {slope:+.4f} R_ode per dynamical time "
+              f"({y[0]:.3f} -> {y[-1]:.3f})")
+
+
 def main(argv):
     n = int(argv[0])
     options = {"thermal": "explicit", "balance_tolerance": 0.99}
@@ -78,8 +169,27 @@ def main(argv):
     scene = make_scene("sph-star")
     ref = scene.exact
     R = ref.radius
+    rows = restore = None
+    if "--trace" in argv or "--cpu-limit" in argv:
+        every = int(argv[argv.index("--trace") + 1]) if "--trace" in argv else 10**9
+        limit = float(argv[argv.index("--cpu-limit") + 1]) if "--cpu-limit" in argv else None
+        c_v = scene.params["gas_constant"] / ((5.0 / 3.0 - 1.0) * scene.params["mu"])
+        rows, restore = trace_pauses(ref, c_v, every, limit)
+    t_from = float(argv[argv.index("--fit-from") + 1]) if "--fit-from" in argv else None
     start, cpu = time.perf_counter(), time.process_time()
-    sol = solve(scene, "sph", n, options)
+    try:
+        sol = solve(scene, "sph", n, options)
+    except (CpuBudget, st.StarNotRelaxed) as err:
+        print(f"n = {n}, options {options}: ended ({type(err).__name__}: {err}) after "
+              f"{time.perf_counter() - start:.1f} s wall (CPU {time.process_time() - cpu:.1f} s)")
+        if rows:
+            print("  the last pause reached:")
+            print_row(rows[-1])
+            creep(rows, rows[-1]["t"] / 2 if t_from is None else t_from)
+        return
+    finally:
+        if restore is not None:
+            restore()
     meta = sol.meta
     print(f"n = {n}: {meta['particles']} particles, options {options}, softening {factor:g} h: "
           f"{time.perf_counter() - start:.1f} s wall (CPU {time.process_time() - cpu:.1f} s), "
@@ -88,6 +198,12 @@ def main(argv):
           f"balance {meta['history']['balance'][-1]:+.4f}, K/|Omega| "
           f"{meta['K'] / abs(meta['Omega']):.1e}, virial {meta['virial']:+.1e}, L_sph/L_ode "
           f"{meta['luminosity'] / meta['luminosity_ode']:.3f}, path {meta['thermal']}")
+    t_rad = meta.get("radiating_T_over_T_eff")
+    print(f"  radiating particles {meta['surface_particles']}, their median T/T_eff "
+          f"{'n/a' if t_rad is None else f'{t_rad:.3f}'}, interior_surface_particles "
+          f"{meta['interior_surface_particles']}")
+    if rows:
+        creep(rows, meta["time"] / 2 if t_from is None else t_from)
     record = json.loads(json.dumps(record_of(sol, scene), default=float))
     merit = figures_of_merit(record, ref)
     for f in ("T", "rho"):
