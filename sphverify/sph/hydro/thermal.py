@@ -40,6 +40,16 @@ budget raises :class:`ThermalNotConverged` with its history, never returns NaN.
 :func:`backward_euler` takes one physical backward-Euler step of the same frozen equation
 (the SPH star's ``thermal = implicit`` path, once per KDK step): mass-weighted, it changes
 the heat content by exactly :math:`\\Delta t(\\int\\varepsilon\\,dm - L)` at the new T (tested).
+
+Neighbours: the pairs within the mean support :math:`q_s(h_i+h_j)/2` come from
+:func:`frozen_neighbours`, the compiled cell-grid search of
+:mod:`sphverify.sph.hydro.search` with each particle's own radius :math:`q_s h_i`, unless
+the caller passes a list. Not :func:`sphverify.sph.neighbours.find_neighbours`: its kd-tree
+pass takes every pair within :math:`q_s\\max_i h_i` and filters after, and in a star h
+grows ten times from the centre to the envelope, so that radius reaches across most of the
+star and the pass builds a large fraction of all N^2/2 pairs (at 3544 particles half the
+CPU of a thermal pause, much of it the kernel's page faults: docs/hydro.md, "The balanced
+star on every thermal path").
 """
 
 from __future__ import annotations
@@ -54,16 +64,45 @@ from scipy import sparse
 
 from sphverify.sph.conduction import ConductionOperator
 from sphverify.sph.hydro.relax import RelaxationNotConverged
+from sphverify.sph.hydro.search import candidates, cell_grid, symmetric_pairs
 from sphverify.sph.implicit import ImplicitSolveError, Newton, SplitJacobian
+from sphverify.sph.kernels import get_kernel
+from sphverify.sph.neighbours import NeighbourList, neighbours_from_pairs
 from sphverify.sph.radiating import _jacobian_entries
+from sphverify.sph.validate import as_positions, as_smoothing_length
 
 __all__ = ["ThermalLaws", "ThermalEquilibrium", "ThermalNotConverged", "FrozenThermal",
-           "thermal_equilibrium", "backward_euler", "GROWTH", "CUT"]
+           "thermal_equilibrium", "backward_euler", "frozen_neighbours", "GROWTH", "CUT"]
 
 #: pseudo-time step growth after a converged backward-Euler step
 GROWTH = 4.0
 #: pseudo-time step cut after a step whose Newton iteration failed
 CUT = 0.25
+
+
+def frozen_neighbours(x, h, *, kernel: str = "cubic") -> NeighbourList:
+    """The :class:`~sphverify.sph.neighbours.NeighbourList` of particles ``x`` with smoothing
+    lengths ``h``: every pair with :math:`|x_i - x_j| < q_s (h_i + h_j)/2` (the pair set of
+    :func:`~sphverify.sph.neighbours.find_neighbours`), found by the compiled cell-grid
+    search with particle i's own radius :math:`q_s h_i` (module doc: the cost does not grow
+    with the largest h).
+
+    A pair within the mean support lies within :math:`q_s\\max(h_i, h_j)`, so the row of
+    the particle with the larger h holds it; each pair is kept once there (ties: the lower
+    space index), written in both directions, and filtered to the mean support.
+    """
+    x = as_positions(x)
+    h = as_smoothing_length(h, len(x))
+    radius = get_kernel(kernel).support * h
+    grid = cell_grid(x, radius)
+    hs = h[grid.order]
+    indptr, indices, r2 = candidates(grid, radius[grid.order])
+    rows = np.repeat(np.arange(len(hs)), np.diff(indptr))
+    once = (hs[rows] > hs[indices]) | ((hs[rows] == hs[indices]) & (rows < indices))
+    counts = np.bincount(rows[once], minlength=len(hs))
+    indptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    both = symmetric_pairs(indptr, indices[once], r2[once])
+    return neighbours_from_pairs(x, h, grid.order, *both, kernel=kernel)
 
 
 class ThermalNotConverged(RelaxationNotConverged):
@@ -111,6 +150,8 @@ class FrozenThermal:
 
     def __init__(self, x, m, rho, h, c_v: float, laws: ThermalLaws, *, kernel="cubic",
                  neighbours=None):
+        if neighbours is None:
+            neighbours = frozen_neighbours(x, h, kernel=kernel)
         self.n = len(m)
         self.m, self.rho, self.c_v, self.laws = np.asarray(m, float), np.asarray(rho, float), \
             float(c_v), laws
@@ -167,8 +208,9 @@ class FrozenThermal:
 
 def thermal_equilibrium(x, m, rho, h, T0, c_v: float, laws: ThermalLaws, *, dt0: float,
                         kernel: str = "cubic", tol: float = 1e-8, max_steps: int = 200,
-                        dt_max: float = 1e12) -> ThermalEquilibrium:
-    """Steady T of the frozen particles (module doc), from ``T0``, first pseudo-step ``dt0``.
+                        dt_max: float = 1e12, neighbours=None) -> ThermalEquilibrium:
+    """Steady T of the frozen particles (module doc), from ``T0``, first pseudo-step ``dt0``;
+    on ``neighbours`` (a list for (x, h)) when given, else on :func:`frozen_neighbours`.
 
     Raises :class:`ThermalNotConverged` (with the per-step history) when the residual is not
     below ``tol`` within ``max_steps`` pseudo-time steps (accepted and rejected), when the
@@ -182,7 +224,7 @@ def thermal_equilibrium(x, m, rho, h, T0, c_v: float, laws: ThermalLaws, *, dt0:
                                   "and finite", history)
     if not (dt0 > 0 and math.isfinite(dt0)):
         raise ValueError(f"first pseudo-time step must be positive, got {dt0!r}")
-    system = FrozenThermal(x, m, rho, h, c_v, laws, kernel=kernel)
+    system = FrozenThermal(x, m, rho, h, c_v, laws, kernel=kernel, neighbours=neighbours)
     newton = Newton(system.rate, system.jacobian, tol=1e-12, max_iter=12)
     dt, steps = float(dt0), 0
     res = system.relative_residual(T)
