@@ -31,6 +31,11 @@ there, the solve's pseudo-steps and Newton iterations and the CPU so far; and at
 dR_sph/dt per dynamical time fitted over the pauses after ``t`` = ``--fit-from T0`` (default
 the run's first half). ``--cpu-limit S`` ends the run at the first pause past S seconds of
 CPU and prints how far it got (the last traced pause) instead of the stop's figures.
+``--cell-grid-pauses`` runs the star with the change to ``sphverify/methods/star.py`` that
+docs/hydro.md recommends: ``StarLaws.cooling`` and ``StarLaws.frozen``, when given no
+neighbour list (the pause's luminosity on ``split`` and the frozen laws of every thermal
+solve), build it by :func:`sphverify.sph.hydro.thermal.frozen_neighbours` instead of each
+builder's kd-tree pass (the same pairs: ``benchmarks/star_pause_cost.py``).
 """
 
 import importlib
@@ -78,6 +83,29 @@ def envelope_rows(r, m, rho, medians, ref, eta, bins=20):
         L = scale_length(ref, f, centres)
         print(f"  {f:>3}: ODE |f/f'|/R x100 " + " ".join(f"{100 * v:5.1f}" for v in L / R)
               + "; h/|f/f'| " + " ".join(f"{v:5.2f}" for v in h_bin / L))
+
+
+def cell_grid_pauses():
+    """Give ``StarLaws.cooling`` and ``StarLaws.frozen`` the cell-grid list when called
+    without one (module doc); returns the function that restores both."""
+    from sphverify.sph.hydro.thermal import frozen_neighbours
+    cooling, frozen = st.StarLaws.cooling, st.StarLaws.frozen
+
+    def cooling_on_grid(self, x, m, rho, h, T, neighbours=None):
+        if neighbours is None:
+            neighbours = frozen_neighbours(x, h, kernel=self.kernel)
+        return cooling(self, x, m, rho, h, T, neighbours)
+
+    def frozen_on_grid(self, x, m, rho, h, neighbours=None, speedup=1.0):
+        if neighbours is None:
+            neighbours = frozen_neighbours(x, h, kernel=self.kernel)
+        return frozen(self, x, m, rho, h, neighbours=neighbours, speedup=speedup)
+
+    st.StarLaws.cooling, st.StarLaws.frozen = cooling_on_grid, frozen_on_grid
+
+    def restore():
+        st.StarLaws.cooling, st.StarLaws.frozen = cooling, frozen
+    return restore
 
 
 class CpuBudget(Exception):
@@ -176,6 +204,9 @@ def main(argv):
         c_v = scene.params["gas_constant"] / ((5.0 / 3.0 - 1.0) * scene.params["mu"])
         rows, restore = trace_pauses(ref, c_v, every, limit)
     t_from = float(argv[argv.index("--fit-from") + 1]) if "--fit-from" in argv else None
+    if "--cell-grid-pauses" in argv:
+        cell_grid_pauses()
+        print("pauses on the cell-grid neighbour list (--cell-grid-pauses)")
     start, cpu = time.perf_counter(), time.process_time()
     try:
         sol = solve(scene, "sph", n, options)
