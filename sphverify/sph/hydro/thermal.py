@@ -47,9 +47,9 @@ Neighbours: the pairs within the mean support :math:`q_s(h_i+h_j)/2` come from
 the caller passes a list. Not :func:`sphverify.sph.neighbours.find_neighbours`: its kd-tree
 pass takes every pair within :math:`q_s\\max_i h_i` and filters after, and in a star h
 grows ten times from the centre to the envelope, so that radius reaches across most of the
-star and the pass builds a large fraction of all N^2/2 pairs (at 3544 particles half the
-CPU of a thermal pause, much of it the kernel's page faults: docs/hydro.md, "The balanced
-star on every thermal path").
+star and the pass builds a large fraction of all N^2/2 pairs (0.78 of them at 3544
+particles: 0.67 s of CPU, half of it the kernel's page faults, against 0.024 s here;
+docs/hydro.md, "The balanced star on every thermal path").
 """
 
 from __future__ import annotations
