@@ -27,7 +27,8 @@ import numpy as np
 from sphverify.sph.hydro.model import phase
 from sphverify.sph.hydro.relax import RelaxationNotConverged, relax
 from sphverify.sph.hydro.thermal import (FrozenThermal, ThermalLaws, ThermalNotConverged,
-                                         backward_euler, thermal_equilibrium)
+                                         backward_euler, frozen_neighbours,
+                                         thermal_equilibrium)
 from sphverify.sph.surface import SurfaceTerm, detect_surface
 
 __all__ = ["StarLaws", "StarNotRelaxed", "photosphere_factor", "THERMAL_PATHS", "RUNAWAY",
@@ -134,10 +135,14 @@ class StarLaws:
         """Free-surface loss per unit volume, :math:`q\\sigma T^4/h` (Brookshaw 1994,
         sec. 5), with q from the current particles, kept only on the particles the
         renormalisation-eigenvalue detector (Marrone et al. 2010) marks as surface (both on
-        ``neighbours``, the list of (x, h) when given, else built here): in a
+        ``neighbours``, the list of (x, h) when given, else built here by
+        :func:`~sphverify.sph.hydro.thermal.frozen_neighbours`, whose cost does not grow with
+        the largest h, which in a star is ten times the smallest): in a
         centrally condensed star the density gradient makes the first moment non-zero
         throughout the interior, which would radiate seven times the star's luminosity at
         1000 particles (docs/hydro.md)."""
+        if neighbours is None:
+            neighbours = frozen_neighbours(x, h, kernel=self.kernel)
         with phase("surface vector"):
             term = SurfaceTerm.build(x, m / rho, h, kernel=self.kernel, form="first-moment",
                                      law="radiative", coefficient=self.sigma,
@@ -156,7 +161,11 @@ class StarLaws:
     def frozen(self, x, m, rho, h, neighbours=None, speedup=1.0) -> ThermalLaws:
         """The thermal laws on frozen particles: the surface term and the detector's mask
         computed once, here (on ``neighbours``, the list of (x, h), when given), and kept
-        for the whole steady solve; with ``speedup`` f every term times f."""
+        for the whole steady solve (the list built by
+        :func:`~sphverify.sph.hydro.thermal.frozen_neighbours` when not given); with
+        ``speedup`` f every term times f."""
+        if neighbours is None:
+            neighbours = frozen_neighbours(x, h, kernel=self.kernel)
         term = SurfaceTerm.build(x, m / rho, h, kernel=self.kernel, form="first-moment",
                                  law="radiative", coefficient=self.sigma,
                                  q_floor=self.q_floor, neighbours=neighbours)
@@ -265,14 +274,17 @@ def _thermal_solve(particles, rates, laws, physics, c_v, warm=None):
     with ``warm`` (the last solve's ``dt_last``), ``warm / WARM_START`` if that is longer."""
     T = particles.u / c_v
     before = laws.balance(particles, rates, c_v)
-    frozen = laws.frozen(particles.x, particles.m, rates.rho, rates.h)
+    # one neighbour list for the surface term, the detector and the solve's operator
+    pairs = frozen_neighbours(particles.x, rates.h, kernel=physics.kernel)
+    frozen = laws.frozen(particles.x, particles.m, rates.rho, rates.h, neighbours=pairs)
     k = laws.conductivity(T, rates.rho)
     # first pseudo-step: ten explicit diffusion limits (the solve grows it from there)
     dt0 = 10.0 * float(np.min(0.1 * rates.h**2 * rates.rho * c_v / k))
     if warm is not None:
         dt0 = max(dt0, warm / WARM_START)
     eq = thermal_equilibrium(particles.x, particles.m, rates.rho, rates.h, T, c_v, frozen,
-                             dt0=dt0, kernel=physics.kernel, tol=THERMAL_TOLERANCE)
+                             dt0=dt0, kernel=physics.kernel, tol=THERMAL_TOLERANCE,
+                             neighbours=pairs)
     particles.u = c_v * eq.T
     return {"balance_before": float(before), "balance_after": float(eq.balance),
             "luminosity_before": float(laws.luminosity),
