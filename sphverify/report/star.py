@@ -439,11 +439,13 @@ def render_star_section(data: StarData, fig_dir: Path) -> str:
              "criteria alone stop the run, at the ODE's temperature (the balance column). "
              "The thermally balanced star (the scene's default `thermal = solve`, or "
              "`split`, whose steps are free of the conduction's diffusion limit) reaches the "
-             "balance within 1 %, but its envelope runs hot and lifts off: the surface term, "
-             "applied on the outermost (detected) particles, radiates less per unit area "
-             "than a photosphere at their temperature, so each thermal solve heats that "
-             "layer above T_eff (docs/hydro.md); at 3544 asked it costs more than this "
-             "report's budget allows (docs/star-section.md).",
+             "balance within 1 %, but with Brookshaw's local surface term its envelope runs "
+             "hot and lifts off: applied on the outermost (detected) particles, the term "
+             "radiates less per unit area than a photosphere at their temperature, so each "
+             "thermal solve heats that layer above T_eff (docs/hydro.md). With that loss "
+             "scaled to a photosphere's (`surface_flux = photosphere`) the 3544-particle star "
+             "balances in about two minutes, with T within 5 % to 0.50 R_ode and rho to "
+             "0.45 R_ode, one bin short of the hydrostatic star's (docs/star-section.md).",
              "",
              f"Smoothing length h = {float(data.options.get('eta', 1.2))} (m/rho)^(1/3) and "
              f"gravity softened over {float(data.options.get('softening', 1.0))} h (SPH "
