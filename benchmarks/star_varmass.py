@@ -2,13 +2,14 @@
 (docs/hydro.md, "Variable masses beyond 3544 particles").
 
     PYTHONPATH=. NUMBA_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 \\
-        python benchmarks/star_varmass.py N ['{"mass_knee": 0.1, ...}'] [--steps S]
+        python benchmarks/star_varmass.py N ['{"mass_knee": 0.1, ...}'] [--steps S] \\
+        [--save PATH.npz]
 
 Relaxes one star on the hydrostatic path at the ODE's temperature: ``thermal = explicit``
 with the thermal terms slowed 10^6 times (``thermal_speedup`` 1e-6: the same hydrostatic
 equilibrium, T changed by adiabatic and viscous work only) and ``balance_tolerance``
-0.999999 (the hydro criteria only: with the envelope's particles near the ODE's edge, where
-T_ODE falls to zero, L is a few % of the generation), eta 1.0, softening 0.5 h, ``masses =
+0.999999 (the hydro criteria only: the envelope's particles reach near the ODE's edge, where
+T_ODE falls to zero, and cool as they expand, so L is about 1e-3 of the generation), eta 1.0, softening 0.5 h, ``masses =
 variable``; the JSON updates these options. Why 1e-6 and not the 0.01 of the 3544-particle
 runs: with ``mass_floor`` 1e-3 the envelope's light particles reach densities where the
 Kramers diffusivity (k/(rho c_v), k ~ T^6.5/rho^2) is largest, and at 0.01 the explicit
@@ -72,6 +73,19 @@ def bin_rows(r, m, rho, medians, ref, eta, bins=20):
             print("  0.1 (h/L_rho)^2 %" + " ".join(f"{10 * v**2:5.1f}" for v in h_bin / L))
 
 
+def signed_rows(r, fields, ref, bins=20):
+    """Per 0.05 R bin the median of f/f_ODE - 1 with its sign (high or low), for T and rho,
+    (the median |f/f_ODE - 1| does not say which)."""
+    R = ref.radius
+    ode = ref.profile(r)
+    which = np.floor(r / (BIN * R)).astype(int)
+    for f in ("T", "rho"):
+        rel = np.asarray(fields[f]) / ode[f] - 1.0
+        print(f"  {f:>3} signed, %    " + " ".join(
+            f"{100 * np.median(rel[which == k]):+5.1f}" if np.any(which == k) else "  nan"
+            for k in range(bins)))
+
+
 def main(argv):
     n = int(argv[0])
     options = dict(OPTIONS)
@@ -107,7 +121,8 @@ def main(argv):
           f"({wall / meta['steps']:.3f} s wall per step), t = {meta['time']:.2f}, dt median "
           f"{np.median(dt):.2e} (last 20: {np.median(dt[-20:]):.2e}), R_sph/R_ode "
           f"{meta['radius'] / R:.3f}, K/|Omega| {meta['K'] / abs(meta['Omega']):.1e}, virial "
-          f"{meta['virial']:+.1e}, balance {meta['history']['balance'][-1]:+.3f}, L_sph/L_ode "
+          f"{meta['virial']:+.1e}, L/int eps dm - 1 "
+          f"{meta['luminosity'] / meta['generation'] - 1.0:+.3e}, L_sph/L_ode "
           f"{meta['luminosity'] / meta['luminosity_ode']:.3f}")
     for f in ("T", "rho"):
         print(f"  {f:>3}: within_5pct {meta['within_5pct'][f]:.2f}, l2_inner "
@@ -116,6 +131,10 @@ def main(argv):
     print(f"  masses: max/min {m.max() / m.min():.1f}, max {m.max():.3e}")
     bin_rows(np.asarray(sol.x), m, sol.fields["rho"], meta["profile_median"], ref,
              options["eta"])
+    signed_rows(np.asarray(sol.x), sol.fields, ref)
+    if "--save" in argv:   # the relaxed particles, for a later look at the profile
+        np.savez(argv[argv.index("--save") + 1], r=sol.x, T=sol.fields["T"],
+                 rho=sol.fields["rho"], m=m)
 
 
 if __name__ == "__main__":
