@@ -9,8 +9,9 @@ Relaxes one star on the hydrostatic path at the ODE's temperature: ``thermal = e
 with the thermal terms slowed 10^6 times (``thermal_speedup`` 1e-6: the same hydrostatic
 equilibrium, T changed by adiabatic and viscous work only) and ``balance_tolerance``
 0.999999 (the hydro criteria only: the envelope's particles reach near the ODE's edge, where
-T_ODE falls to zero, and cool as they expand, so L is about 1e-3 of the generation), eta 1.0, softening 0.5 h, ``masses =
-variable``; the JSON updates these options. Why 1e-6 and not the 0.01 of the 3544-particle
+T_ODE falls to zero, and cool as they expand, so L is about 2e-3 of the generation), eta
+1.0, softening 0.5 h, ``masses = variable``, ``mass_knee`` 0.1, ``mass_floor`` 1e-3; the
+JSON updates these options. Why 1e-6 and not the 0.01 of the 3544-particle
 runs: with ``mass_floor`` 1e-3 the envelope's light particles reach densities where the
 Kramers diffusivity (k/(rho c_v), k ~ T^6.5/rho^2) is largest, and at 0.01 the explicit
 diffusion limit pulled the step of the 20000-particle star to ~1e-4 by step 391
