@@ -12,6 +12,8 @@ import time
 
 import numpy as np
 
+import numpy as np
+
 __all__ = ["best", "percent_row", "star_run_line"]
 
 
@@ -48,3 +50,14 @@ def star_run_line(n, meta, radius_ode, options, wall, cpu, label="") -> str:
             f"K/|Omega| {meta['K'] / abs(meta['Omega']):.1e}, virial {meta['virial']:+.1e}, "
             f"L_sph/L_ode {meta['luminosity'] / meta['luminosity_ode']:.3f}, "
             f"path {meta['thermal']}")
+
+
+def binned_h(r, m, rho, eta, radius, width, bins):
+    """Per radial bin of ``width`` x ``radius`` from the centre: the bins' centres, each
+    particle's bin index and the bin's median h = eta (m/rho)^(1/3) (NaN when empty)."""
+    h = eta * (np.asarray(m) / np.asarray(rho)) ** (1.0 / 3.0)
+    centres = (np.arange(bins) + 0.5) * width * radius
+    which = np.floor(np.asarray(r) / (width * radius)).astype(int)
+    h_bin = np.array([np.median(h[which == k]) if np.any(which == k) else np.nan
+                      for k in range(bins)])
+    return centres, which, h_bin

@@ -39,7 +39,7 @@ import sys
 import time
 
 import numpy as np
-from _timing import percent_row, star_run_line   # benchmarks/_timing.py (the script's directory)
+from _timing import binned_h, percent_row, star_run_line   # benchmarks/_timing.py (the script's directory)
 
 import sphverify.methods.star as st
 from sphverify.methods import solve
@@ -65,11 +65,7 @@ def envelope_rows(r, m, rho, medians, ref, eta, bins=20):
     """Print per 0.05 R bin out to R: the particles, the median h = eta (m/rho)^(1/3), and
     for T and rho the median error, the ODE's |f/f'| at the bin's centre and h over it."""
     R = ref.radius
-    h = eta * (np.asarray(m) / np.asarray(rho))**(1.0 / 3.0)
-    centres = (np.arange(bins) + 0.5) * BIN * R
-    which = np.floor(np.asarray(r) / (BIN * R)).astype(int)
-    h_bin = np.array([np.median(h[which == k]) if np.any(which == k) else np.nan
-                      for k in range(bins)])
+    centres, which, h_bin = binned_h(r, m, rho, eta, R, BIN, bins)
     print("  per 0.05 R bin to R: particles " + " ".join(
         f"{np.count_nonzero(which == k)}" for k in range(bins)))
     print("  median h/R x100 " + percent_row(h_bin / R))

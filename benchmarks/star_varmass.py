@@ -34,6 +34,7 @@ import sys
 import time
 
 import numpy as np
+from _timing import binned_h   # benchmarks/_timing.py (the script's directory)
 
 from sphverify.methods import solve
 from sphverify.methods.star import StarNotRelaxed
@@ -57,11 +58,7 @@ def bin_rows(r, m, rho, medians, ref, eta, bins=20):
     """Per 0.05 R bin out to R: particles, median h/R, and for T and rho the median error,
     h/|f/f'| at the bin's centre; for rho also the law 0.1 (h/L_rho)^2."""
     R = ref.radius
-    h = eta * (np.asarray(m) / np.asarray(rho)) ** (1.0 / 3.0)
-    centres = (np.arange(bins) + 0.5) * BIN * R
-    which = np.floor(np.asarray(r) / (BIN * R)).astype(int)
-    h_bin = np.array([np.median(h[which == k]) if np.any(which == k) else np.nan
-                      for k in range(bins)])
+    centres, which, h_bin = binned_h(r, m, rho, eta, R, BIN, bins)
     print("  r/R (bin start)  " + " ".join(f"{BIN * k:5.2f}" for k in range(bins)))
     print("  particles        " + " ".join(f"{np.count_nonzero(which == k):5d}"
                                            for k in range(bins)))
