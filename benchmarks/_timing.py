@@ -61,3 +61,50 @@ def binned_h(r, m, rho, eta, radius, width, bins):
     h_bin = np.array([np.median(h[which == k]) if np.any(which == k) else np.nan
                       for k in range(bins)])
     return centres, which, h_bin
+
+
+class _Captured(Exception):
+    """Raised by :func:`star_start`'s stand-in relaxation, to stop the adapter there."""
+
+
+def _with_relaxation(stand_in, n, options):
+    """``solve`` the ``sph-star`` scene at ``n`` particles with ``options``, the adapter's
+    relaxation (``sphverify.methods.star._relax_star``, which it calls by that name) replaced
+    by ``stand_in(original, *args)`` for the call; returns the Solution (None if stopped)."""
+    from sphverify.methods import solve
+    from sphverify.methods import star as star_method
+    from sphverify.scene import make_scene
+
+    original = star_method._relax_star
+    star_method._relax_star = lambda *args: stand_in(original, *args)
+    try:
+        return solve(make_scene("sph-star"), "sph", n, options)
+    except _Captured:
+        return None
+    finally:
+        star_method._relax_star = original
+
+
+def star_start(n, options):
+    """The particles and physics the star's adapter hands to its relaxation (not relaxed)."""
+    state = {}
+
+    def capture(original, particles, physics, *args):
+        state["particles"], state["physics"] = particles, physics
+        raise _Captured
+
+    _with_relaxation(capture, n, options)
+    return state["particles"], state["physics"]
+
+
+def relaxed_star(n, options):
+    """The relaxed star: its Solution and what the adapter's relaxation had and returned
+    (``run``, ``laws``, ``physics``, ``c_v``: the Solution reduces the particles to radii)."""
+    state = {}
+
+    def keep(original, particles, physics, laws, c_v, *args):
+        run, solves = original(particles, physics, laws, c_v, *args)
+        state.update(run=run, laws=laws, physics=physics, c_v=c_v)
+        return run, solves
+
+    return _with_relaxation(keep, n, options), state

@@ -16,37 +16,16 @@ import sys
 import numba
 import numpy as np
 
-from _timing import best   # benchmarks/_timing.py: the script's directory is on sys.path
+from _timing import best, star_start   # benchmarks/_timing.py (the script's directory)
 
-from sphverify.methods import solve
-from sphverify.methods import star as star_method
-from sphverify.scene import make_scene
 from sphverify.sph.hydro import adapt_smoothing, direct_gravity
 
 REPEAT = 7
 
 
-class _Captured(Exception):
-    pass
-
-
 def star_particles(n):
     """The particles the star's adapter hands to its relaxation, and their smoothing lengths."""
-    state = {}
-
-    def capture(particles, physics, *args):
-        state["particles"], state["physics"] = particles, physics
-        raise _Captured
-
-    original = star_method._relax_star
-    star_method._relax_star = capture
-    try:
-        solve(make_scene("sph-star"), "sph", n, {"thermal": "explicit", "eta": 1.0})
-    except _Captured:
-        pass
-    finally:
-        star_method._relax_star = original
-    p, physics = state["particles"], state["physics"]
+    p, physics = star_start(n, {"thermal": "explicit", "eta": 1.0})
     h = adapt_smoothing(p.x, p.m, p.h, eta=physics.eta).h
     return p, h
 

@@ -24,7 +24,7 @@ import sys
 import time
 
 import numpy as np
-from _timing import best   # benchmarks/_timing.py: the script's directory is on sys.path
+from _timing import best, star_start   # benchmarks/_timing.py (the script's directory)
 
 from sphverify.sph.hydro import Physics, SelfGravity, adapt_smoothing, direct_gravity, tree_gravity
 from sphverify.sph.hydro.forces import pair_forces
@@ -94,31 +94,10 @@ def star(n, options):
         print(f"{name:>18} {sec:>8.2f} {sec / wall:>6.1%}")
 
 
-class _Captured(Exception):
-    pass
-
-
 def star_evaluations(n, repeat=5):
-    from sphverify.methods import solve
-    from sphverify.methods import star as star_method
-    from sphverify.scene import make_scene
     from sphverify.sph.hydro.model import PHASE_SECONDS
 
-    state = {}
-
-    def capture(particles, physics, *args):
-        state["particles"], state["physics"] = particles, physics
-        raise _Captured
-
-    original = star_method._relax_star
-    star_method._relax_star = capture
-    try:
-        solve(make_scene("sph-star"), "sph", n, {"thermal": "explicit"})
-    except _Captured:
-        pass
-    finally:
-        star_method._relax_star = original
-    p, physics = state["particles"], state["physics"]
+    p, physics = star_start(n, {"thermal": "explicit"})
     evaluate(p, physics)  # warm-up: compilation, h from the initial guess
     h = p.h.copy()
     PHASE_SECONDS.clear()

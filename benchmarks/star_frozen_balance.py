@@ -16,25 +16,15 @@ import time
 
 import numpy as np
 import sphverify.methods.star as st
-from sphverify.methods import solve
+from _timing import relaxed_star   # benchmarks/_timing.py (the script's directory)
 from sphverify.scene import make_scene
-# keep the relaxation's final particles (the Solution reduces them to radii)
-cap = {}
-orig = st._relax_star
 
-
-def wrap(particles, physics, laws, c_v, o, t_dyn, implicit=None):
-    run, solves = orig(particles, physics, laws, c_v, o, t_dyn, implicit)
-    cap.update(run=run, laws=laws, physics=physics, c_v=c_v)
-    return run, solves
-
-
-st._relax_star = wrap
 n = int(sys.argv[1])
 opts = {"thermal": "explicit", "balance_tolerance": 0.99}
 opts.update(json.loads(sys.argv[2]) if len(sys.argv) > 2 else {})
 scene = make_scene("sph-star"); ref = scene.exact; R = ref.radius
-sol = solve(scene, "sph", n, opts)
+# keep the relaxation's final particles (the Solution reduces them to radii)
+sol, cap = relaxed_star(n, opts)
 run, laws, physics, c_v = cap["run"], cap["laws"], cap["physics"], cap["c_v"]
 p, rates = run.particles, run.rates
 centre = np.sum(p.m[:, None] * p.x, axis=0) / p.m.sum(); r = np.linalg.norm(p.x - centre, axis=1)

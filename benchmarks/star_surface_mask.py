@@ -39,6 +39,7 @@ import sys
 import time
 
 import numpy as np
+from _timing import relaxed_star as relax_star   # benchmarks/_timing.py (the directory)
 
 from sphverify.scene import make_scene
 from sphverify.sph.hydro.initial import stretched_ball
@@ -114,19 +115,9 @@ def initial_star(n, eta):
 
 def relaxed_star():
     import sphverify.methods.star as st
-    from sphverify.methods import solve
-    cap = {}
-    original = st._relax_star
-
-    def keep(particles, physics, laws, c_v, o, t_dyn, implicit=None):
-        run, solves = original(particles, physics, laws, c_v, o, t_dyn, implicit)
-        cap.update(run=run, laws=laws, physics=physics, c_v=c_v)
-        return run, solves
-
-    st._relax_star = keep
     start = time.process_time()
-    solve(make_scene("sph-star"), "sph", 1000, {"eta": 1.0, "thermal": "explicit",
-                                                "balance_tolerance": 0.99, "softening": 0.5})
+    _, cap = relax_star(1000, {"eta": 1.0, "thermal": "explicit",
+                               "balance_tolerance": 0.99, "softening": 0.5})
     run, laws, physics, c_v = cap["run"], cap["laws"], cap["physics"], cap["c_v"]
     p, rates = run.particles, run.rates
     print(f"relaxed star: {run.steps} steps, t = {run.time:.2f}, "
