@@ -55,6 +55,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from sphverify.sph.neighbours import squared_distance
+
 __all__ = ["softened_potential", "softened_force", "softening_correction",
            "pair_softening_correction", "direct_gravity",
            "tree_gravity", "gravity", "check_softening", "GRAVITY_METHODS"]
@@ -117,11 +119,7 @@ def _zeta(x, m, h, eps, rho, indptr, indices, G):
             j = indices[p]
             if eps[j] > eps[i]:
                 continue
-            r2 = 0.0
-            for a in range(3):
-                d = x[i, a] - x[j, a]
-                r2 += d * d
-            r = np.sqrt(r2)
+            r = np.sqrt(squared_distance(x, i, j))
             if r >= 2.0 * eps[i]:
                 continue
             acc += (0.5 if eps[j] == eps[i] else 1.0) * m[j] * _dphi_dh(r, eps[i], h[i])
@@ -130,19 +128,16 @@ def _zeta(x, m, h, eps, rho, indptr, indices, G):
 
 
 @numba.njit(cache=True)
-def _zeta_pairs(x, m, h, eps, rho, indptr, indices, G):
-    # each unordered pair once (the smoothing's space-ordered half list): its term goes to
-    # the particle whose softening is the pair's (both at a tie, half each)
-    n = x.shape[0]
+def _zeta_pairs(m, h, eps, rho, indptr, indices, r2, G):
+    # each unordered pair once (the smoothing's space-ordered half list, with the r^2 its
+    # search found): its term goes to the particle whose softening is the pair's (both at a
+    # tie, half each)
+    n = m.shape[0]
     acc = np.zeros(n)
     for i in range(n):
         for p in range(indptr[i], indptr[i + 1]):
             j = indices[p]
-            r2 = 0.0
-            for a in range(3):
-                d = x[i, a] - x[j, a]
-                r2 += d * d
-            r = np.sqrt(r2)
+            r = np.sqrt(r2[p])
             tie = 0.5 if eps[j] == eps[i] else 1.0
             if eps[j] <= eps[i] and r < 2.0 * eps[i]:
                 acc[i] += tie * m[j] * _dphi_dh(r, eps[i], h[i])
@@ -190,8 +185,10 @@ def pair_softening_correction(x, m, solution, G: float = 1.0,
     The same terms, summed another way: each unordered pair is visited once and its term
     :math:`m_j\partial\phi(r_{ij}, f h_i)/\partial h_i` added to the particle whose
     softening is the pair's (to both, half each, at a tie), so no caller-order list of
-    both directions is built. Each particle's sum runs in another order than
-    :func:`softening_correction`'s: the two agree to round-off (tested).
+    both directions is built, and each pair's distance is the r^2 the search stored with it
+    (``x`` is checked against the solution's particles, not read again). Each particle's sum
+    runs in another order than :func:`softening_correction`'s: the two agree to round-off
+    (tested).
     """
     f = check_softening(softening)
     order = solution.order
@@ -205,10 +202,10 @@ def pair_softening_correction(x, m, solution, G: float = 1.0,
         raise ValueError(f"masses must be a scalar or have one value a particle ({n}), got "
                          f"shape {m.shape}")
     h = np.ascontiguousarray(solution.h[order], dtype=float)
-    zeta_s = _zeta_pairs(np.ascontiguousarray(x[order]),
-                         np.ascontiguousarray(np.broadcast_to(m, (n,))[order]), h, f * h,
+    zeta_s = _zeta_pairs(np.ascontiguousarray(np.broadcast_to(m, (n,))[order]), h, f * h,
                          np.ascontiguousarray(solution.rho[order], dtype=float),
-                         solution.pair_indptr, solution.pair_indices, float(G))
+                         solution.pair_indptr, solution.pair_indices, solution.pair_r2,
+                         float(G))
     zeta = np.empty(n)
     zeta[order] = zeta_s
     return zeta
