@@ -4,8 +4,9 @@ Particles: a jittered cubic lattice (seeded), shuffled so that the caller's orde
 h = 1.15 spacing (about 49 neighbours with the cubic kernel's 2h support). The neighbour list
 is built once (timed separately) and reused, as fixed-particle scenes do.
 
-Two tables. The first is the pair loop that evaluates the kernel for every pair
-(``ConductionOperator``): serial, parallel, and its numpy twin. The second sets, side by side,
+One table. Rows ``operator kernel``: the pair loop that evaluates the kernel for every pair
+(``ConductionOperator``): serial (1 thr), parallel, and its numpy twin. Rows ``operator
+weights`` set side by side
 
 - (a) that loop on one thread (``ConductionOperator.rate_function``, its fast path),
 - (b) the fixed-particle operator with precomputed pair weights (``conduction_operator``),
@@ -21,23 +22,24 @@ spends outside its row loop (argument checks, the gather of T and k into space o
 check, the scatter of the result back, allocation).
 
 A pair interaction is one directed (i, j) term; figures are pairs per second, the best of
-``--repeat`` calls; in the second table each round calls (a), (b), the bare row loop and (c)
-once in turn, so that a busy spell of the machine falls on all of them alike. Other jobs change
-the figures (two threads suffer most when a core is taken): the load average is printed before
-and after, with the bandwidth of a numpy copy for scale.
+``--repeat`` calls; for the ``weights`` rows each round calls (a), (b), the bare row loop and (c)
+once in turn, so that a busy spell of the machine falls on all of them alike (columns: (a)
+``kernel 1 thr /s``, (b) ``1 thr /s``, (c) ``2 thr /s``, ``vs kernel`` b/a, ``speed-up`` c/b).
+Other jobs change the figures (two threads suffer most when a core is taken): the load average
+is in the header and the record, with the bandwidth of a numpy copy for scale.
 
     python benchmarks/bench_conduction.py [--n 20000 200000] [--repeat 9] [--no-numpy]
+        [--threads T] [--json OUT]
 """
 
 from __future__ import annotations
 
 import argparse
-import os
 import time
 
 import numba
 import numpy as np
-from _timing import best   # benchmarks/_timing.py: the script's directory is on sys.path
+from harness import Benchmark, best   # benchmarks/harness.py (the script's directory)
 
 from sphverify.sph import ConductionOperator, conduction_operator, find_neighbours
 from sphverify.sph import operator as fixed
@@ -64,10 +66,6 @@ def interleaved(runs, repeat: int) -> list[float]:
     return [min(spent) for spent in times]
 
 
-def load_average() -> str:
-    return " ".join(f"{v:.2f}" for v in os.getloadavg())
-
-
 def copy_bandwidth(nbytes: int, repeat: int) -> float:
     """Bytes read and written per second by a numpy copy of ``nbytes``."""
     a = np.ones(nbytes // 8)
@@ -75,10 +73,7 @@ def copy_bandwidth(nbytes: int, repeat: int) -> float:
     return 2 * a.nbytes / best(lambda: np.copyto(b, a), repeat, warm=False)
 
 
-def kernel_loop_table(cases, repeat: int, with_numpy: bool, threads: int) -> None:
-    print("Pair loop evaluating the kernel per pair (ConductionOperator), cubic, arithmetic")
-    print(f"{'N':>8} {'neigh':>6} {'list s':>7} {'serial /s':>11} {'parallel /s':>12} "
-          f"{'speed-up':>8} {'numpy /s':>10}")
+def kernel_loop_rows(bench, cases, repeat: int, with_numpy: bool, threads: int) -> None:
     for case in cases:
         x, m, rho, h, T, k, nl, list_time = case
         serial = ConductionOperator(x, m, h, neighbours=nl)
@@ -89,13 +84,14 @@ def kernel_loop_table(cases, repeat: int, with_numpy: bool, threads: int) -> Non
         numba.set_num_threads(threads)
         t_parallel = best(lambda: parallel.rate(T, k, rho), repeat, warm=False)
         pairs = nl.n_pairs
-        numpy_rate = "-"
+        numpy_rate = None
         if with_numpy:
             twin = ConductionOperator(x, m, h, neighbours=nl, backend="numpy")
-            numpy_rate = f"{pairs / best(lambda: twin.rate(T, k, rho), 1, warm=False):.3e}"
-        print(f"{len(x):>8} {nl.mean_neighbours:>6.1f} {list_time:>7.3f} "
-              f"{pairs / t_serial:>11.3e} {pairs / t_parallel:>12.3e} "
-              f"{t_serial / t_parallel:>8.2f} {numpy_rate:>10}")
+            numpy_rate = pairs / best(lambda: twin.rate(T, k, rho), 1, warm=False)
+        bench.row(N=len(x), neigh=nl.mean_neighbours, **{"list s": list_time},
+                  operator="kernel", k="array", mean="arithmetic", call="rate",
+                  **{"1 thr /s": pairs / t_serial, f"{threads} thr /s": pairs / t_parallel,
+                     "speed-up": t_serial / t_parallel, "numpy /s": numpy_rate})
 
 
 def loop_only(op, T, k, premultiplied: bool) -> tuple:
@@ -116,17 +112,15 @@ def loop_only(op, T, k, premultiplied: bool) -> tuple:
 
 #: (k per particle or constant, mean, call): ``rate`` is ``op.rate(T, k)``, ``fixed k`` is
 #: ``op.rate_function(k)(T)``, with the weights multiplied by kappa_ij once
+FORMATS = {"neigh": ".1f", "list s": ".3f", "build s": ".3f", "B/pair": ".1f",
+           "kernel 1 thr /s": ".2e", "1 thr /s": ".3e", "numpy /s": ".3e", "speed-up": ".2f",
+           "vs kernel": ".2f", "GB/s": ".1f", "outside ms": ".2f", "copy_GB_per_s": ".1f"}
 VARIANTS = [("array", "arithmetic", "rate"), ("array", "harmonic", "rate"),
             ("constant", "arithmetic", "rate"), ("array", "arithmetic", "fixed k"),
             ("array", "harmonic", "fixed k")]
 
 
-def fixed_table(cases, repeat: int, threads: int) -> None:
-    print("(a) kernel per pair, 1 thread; (b) precomputed weights, 1 thread; (c) the same, "
-          f"{threads} threads")
-    print(f"{'N':>8} {'k':>8} {'mean':>10} {'call':>7} {'build s':>7} {'B/pair':>6} "
-          f"{'(a) /s':>9} {'(b) /s':>9} {'(c) /s':>9} {'b/a':>5} {'c/b':>5} {'b GB/s':>6} "
-          f"{'b==c':>5} {'outside ms':>10}")
+def fixed_rows(bench, cases, repeat: int, threads: int) -> None:
     for case in cases:
         x, m, rho, h, T, k_array, nl, _ = case
         pairs = nl.n_pairs
@@ -136,7 +130,7 @@ def fixed_table(cases, repeat: int, threads: int) -> None:
                 k, rho)
             conduction_operator(x, m, rho, h, neighbours=nl, mean=mean)  # compile / load
             build = best(lambda: conduction_operator(x, m, rho, h, neighbours=nl, mean=mean),
-                            3, warm=False)
+                         3, warm=False)
             op = conduction_operator(x, m, rho, h, neighbours=nl, mean=mean)
             if call == "rate":
                 serial = lambda: op.rate(T, k)  # noqa: E731
@@ -154,40 +148,40 @@ def fixed_table(cases, repeat: int, threads: int) -> None:
             one = serial()
             numba.set_num_threads(threads)
             same = np.array_equal(one, parallel())
-            print(f"{len(x):>8} {kind:>8} {mean:>10} {call:>7} {build:>7.3f} "
-                  f"{op.bytes_per_pair:>6.1f} {pairs / t_a:>9.2e} {pairs / t_b:>9.2e} "
-                  f"{pairs / t_c:>9.2e} {t_a / t_b:>5.2f} {t_b / t_c:>5.2f} "
-                  f"{op.bytes_per_pair * pairs / t_b / 1e9:>6.1f} {str(same):>5} "
-                  f"{(t_b - t_loop) * 1e3:>10.2f}")
+            bench.row(N=len(x), operator="weights", k=kind, mean=mean, call=call, **{
+                "build s": build, "B/pair": op.bytes_per_pair, "kernel 1 thr /s": pairs / t_a,
+                "1 thr /s": pairs / t_b, f"{threads} thr /s": pairs / t_c,
+                "speed-up": t_b / t_c, "vs kernel": t_a / t_b,
+                "GB/s": op.bytes_per_pair * pairs / t_b / 1e9, "same bits": bool(same),
+                "outside ms": (t_b - t_loop) * 1e3})
 
 
 def main(argv=None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--n", type=int, nargs="+", default=[20_000, 200_000])
-    parser.add_argument("--repeat", type=int, default=9)
-    parser.add_argument("--no-numpy", action="store_true", help="skip the slow numpy twin")
-    args = parser.parse_args(argv)
+    bench = Benchmark(__file__, __doc__, repeat=9, formats=FORMATS)
+    bench.parser.add_argument("--n", type=int, nargs="+", default=[20_000, 200_000],
+                              help="particles asked of the lattice (default 20000 200000)")
+    bench.parser.add_argument("--no-numpy", action="store_true", help="skip the slow numpy twin")
+    args = bench.parse(argv)
     rng = np.random.default_rng(12345)
-    threads = min(2, numba.config.NUMBA_NUM_THREADS)
-    print(f"load average (1, 5, 15 min): {load_average()}; numba threads available: "
-          f"{numba.config.NUMBA_NUM_THREADS}, used: 1 and {threads}")
-    print(f"numpy copy of 80 MB: {copy_bandwidth(80_000_000, args.repeat) / 1e9:.1f} GB/s "
-          "(bytes read + written)")
+    threads = min(2, args.threads)
+    bench.formats.update({f"{threads} thr /s": ".3e"})
+    bench.note(threads_compared=f"1 and {threads}",
+               copy_GB_per_s=copy_bandwidth(80_000_000, args.repeat) / 1e9)
     cases = []
     for n_target in args.n:
         x, dx = lattice(n_target, rng)
         n = len(x)
         h = 1.15 * dx
-        list_time = best(lambda: find_neighbours(x, h), 3, warm=False)
+        list_time = best(lambda: find_neighbours(x, h), 3, warm=True)
         nl = find_neighbours(x, h)
         cases.append((x, np.full(n, dx**3), np.ones(n), h, rng.random(n), 1.0 + rng.random(n),
                       nl, list_time))
-    print()
-    kernel_loop_table(cases, args.repeat, not args.no_numpy, threads)
-    print()
-    fixed_table(cases, args.repeat, threads)
-    print(f"\nload average at the end: {load_average()}")
-    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    try:
+        kernel_loop_rows(bench, cases, args.repeat, not args.no_numpy, threads)
+        fixed_rows(bench, cases, args.repeat, threads)
+    finally:
+        numba.set_num_threads(args.threads)
+    bench.finish()
 
 
 if __name__ == "__main__":

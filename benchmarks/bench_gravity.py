@@ -2,25 +2,20 @@
 parallel one (targets over numba's threads) at 1, 2, ... threads, and whether they agree bit
 for bit (docs/hydro.md, "Serial loops, and one parallel sum").
 
-    PYTHONPATH=. OPENBLAS_NUM_THREADS=1 python benchmarks/bench_gravity.py [n ...] [--softening f]
+    OPENBLAS_NUM_THREADS=1 python benchmarks/bench_gravity.py [--n 1000 3544] [--softening f]
+        [--repeat 7] [--threads T] [--json OUT]
 
-``n``: the particles asked of the ``sph-star`` scene (default 1000 3544, each star exactly
-that many), placed and smoothed as its adapter does (default SPH options, ``eta`` 1.0 as
-the report's star). The threads go up to numba's ``NUMBA_NUM_THREADS`` (the cores unless
-set). Each figure is the best of ``REPEAT`` calls after a warm-up call (numba compilation
-excluded): on a shared machine the best is the least disturbed.
+``--n``: the particles asked of the ``sph-star`` scene (each star exactly that many), placed
+and smoothed as its adapter does (default SPH options, ``eta`` 1.0). The parallel sum runs at
+1 .. ``--threads`` threads. Each figure is the best of ``--repeat`` calls after a warm-up call
+(numba compilation excluded): on a shared machine the best is the least disturbed.
 """
-
-import sys
 
 import numba
 import numpy as np
-
-from _timing import best, star_start   # benchmarks/_timing.py (the script's directory)
+from harness import Benchmark, best, star_start   # benchmarks/harness.py (the script's directory)
 
 from sphverify.sph.hydro import adapt_smoothing, direct_gravity
-
-REPEAT = 7
 
 
 def star_particles(n):
@@ -30,33 +25,36 @@ def star_particles(n):
     return p, h
 
 
-def main(argv):
-    f = float(argv[argv.index("--softening") + 1]) if "--softening" in argv else 1.0
-    sizes = [int(a) for a in argv if a.isdigit()] or [1000, 3544]
-    most = numba.config.NUMBA_NUM_THREADS
-    print(f"direct gravity sum, softening {f:g} h, best of {REPEAT}; numba threads up to {most}")
-    print(f"{'N':>6} {'pairs':>9} {'serial s':>9} " + " ".join(
-        f"{f'par {t} thr s':>12}" for t in range(1, most + 1)) + f" {'ns/pair':>8} same bits")
-    old = numba.get_num_threads()
-    for n in sizes:
+def main(argv=None):
+    bench = Benchmark(__file__, __doc__, repeat=7, formats={"serial s": ".4f", "ns/pair": ".2f"})
+    bench.parser.add_argument("--n", type=int, nargs="+", default=[1000, 3544],
+                              help="particles of the sph-star scene (default 1000 3544)")
+    bench.parser.add_argument("--softening", type=float, default=1.0,
+                              help="softening length over h (default 1)")
+    args = bench.parse(argv)
+    f, most = args.softening, args.threads
+    for n in args.n:
         p, h = star_particles(n)
         eps = f * h
         serial = direct_gravity(p.x, p.m, eps, parallel=False)
-        t_serial = best(lambda: direct_gravity(p.x, p.m, eps, parallel=False), REPEAT)
-        t_par, same = [], True
+        t_serial = best(lambda: direct_gravity(p.x, p.m, eps, parallel=False), args.repeat)
+        pairs = len(p.x) * (len(p.x) - 1)
+        row = {"N": len(p.x), "softening/h": f, "pairs": pairs, "serial s": t_serial}
+        same = True
         try:
             for t in range(1, most + 1):
                 numba.set_num_threads(t)
                 got = direct_gravity(p.x, p.m, eps, parallel=True)
                 same &= np.array_equal(got[0], serial[0]) and np.array_equal(got[1], serial[1])
-                t_par.append(best(lambda: direct_gravity(p.x, p.m, eps, parallel=True), REPEAT))
+                row[f"par {t} thr s"] = best(lambda: direct_gravity(p.x, p.m, eps, parallel=True),
+                                             args.repeat)
+                bench.formats[f"par {t} thr s"] = ".4f"
         finally:
-            numba.set_num_threads(old)
-        pairs = len(p.x) * (len(p.x) - 1)
-        print(f"{len(p.x):>6} {pairs:>9} {t_serial:>9.4f} "
-              + " ".join(f"{t:>12.4f}" for t in t_par)
-              + f" {1e9 * t_serial / pairs:>8.2f} {same}")
+            numba.set_num_threads(most)
+        row.update({"ns/pair": 1e9 * t_serial / pairs, "same bits": bool(same)})
+        bench.row(**row)
+    bench.finish()
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    main()

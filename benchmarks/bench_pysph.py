@@ -1,7 +1,7 @@
 """Per-step neighbour rebuild and pair sums of moving particles: sphverify against PySPH
 1.0b2, on one thread, on the same particles.
 
-    PYTHONPATH=. python benchmarks/bench_pysph.py [--side 58] [--repeat 3] [--profile]
+    python benchmarks/bench_pysph.py [--side 58] [--repeat 3] [--profile] [--json OUT]
 
 Needs PySPH (``pip install pysph``; not a dependency of sphverify). Particles: a cubic lattice
 of ``side``^3 sites (58^3 = 195 112, about 2e5) in a unit-density box, each site jittered by a
@@ -28,11 +28,11 @@ sphverify:
   (``SmoothingSolution.indptr``, built on first use) and ``hydro_forces`` row by row over it.
 
 Each figure is one call after a warm-up call (compilation excluded), repeated ``repeat`` times;
-the min and the median of the wall and of the CPU time are printed (one thread: the CPU time is
+the min and the median of the wall and of the CPU time are tabulated (one thread: the CPU time is
 the work, the wall time adds whatever else the machine runs); pairs/s counts directed pairs
 j != i (PySPH's own cache also holds each particle itself, counted separately). The ratios are
 PySPH's time over sphverify's, > 1 when sphverify is faster. Results and the profile:
-docs/pysph-comparison.md.
+docs/notes/pysph-comparison.md.
 """
 
 from __future__ import annotations
@@ -42,11 +42,11 @@ import os
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-import argparse  # noqa: E402
 import statistics  # noqa: E402
 import time  # noqa: E402
 
 import numpy as np  # noqa: E402
+from harness import Benchmark  # noqa: E402  benchmarks/harness.py (the script's directory)
 
 from sphverify.sph.density import summation_density  # noqa: E402
 from sphverify.sph.hydro.forces import hydro_forces, pair_forces  # noqa: E402
@@ -177,21 +177,19 @@ def _stat(times, clock: int, f) -> float:
     return f([t[clock] for t in times])
 
 
-def report(label: str, t: dict, counts: dict) -> None:
+def report(bench, label: str, t: dict, counts: dict) -> None:
     n = counts["N"]
     pairs = counts["fixed-h pairs"]
-    print(f"\n{label}: N = {n}, fixed-h pairs j != i {pairs} ({pairs / n:.1f} a particle), "
-          f"PySPH cache entries {counts['pysph cache entries']} (self included), "
-          f"adapt_smoothing force pairs {counts['adapt_smoothing pairs']} "
-          f"({counts['adapt_smoothing pairs'] / n:.1f} a particle)")
-    print(f"{'':38s} {'wall min':>9s} {'wall med':>9s} {'cpu min':>8s} {'cpu med':>8s} "
-          f"{'pairs/s (cpu min)':>18s}")
+    bench.note(**{f"{label}: particles": n, f"{label}: fixed-h pairs j != i": pairs,
+                  f"{label}: PySPH cache entries (self included)": counts["pysph cache entries"],
+                  f"{label}: adapt_smoothing force pairs": counts["adapt_smoothing pairs"]})
     for name, times in t.items():
         p = counts["adapt_smoothing pairs"] if "forces" in name or "adapt" in name \
             or "CSR" in name else pairs
-        print(f"{name:38s} {_stat(times, 0, min):9.3f} {_stat(times, 0, statistics.median):9.3f} "
-              f"{_stat(times, 1, min):8.3f} {_stat(times, 1, statistics.median):8.3f} "
-              f"{p / _stat(times, 1, min):18.3e}")
+        bench.row(order=label, measured=name, **{
+            "wall min": _stat(times, 0, min), "wall med": _stat(times, 0, statistics.median),
+            "cpu min": _stat(times, 1, min), "cpu med": _stat(times, 1, statistics.median),
+            "pairs/s (cpu min)": p / _stat(times, 1, min)})
 
     def total(names, clock, f):
         return sum(_stat(t[k], clock, f) for k in names)
@@ -222,12 +220,11 @@ def report(label: str, t: dict, counts: dict) -> None:
           "pysph MomentumEquation eval"),
          ("sphverify adapt_smoothing + caller CSR", "sphverify hydro_forces (row by row)")),
     ]
-    print(f"{'ratio: PySPH time / sphverify time (> 1: sphverify faster)':76s} "
-          f"{'wall min':>8s} {'wall med':>8s} {'cpu min':>8s} {'cpu med':>8s}")
     for name, a, b in rows:
         cells = [total(a, clock, f) / total(b, clock, f)
                  for clock in (0, 1) for f in (min, statistics.median)]
-        print(f"{name:76s} " + " ".join(f"{c:8.2f}" for c in cells))
+        bench.row(order=label, measured="ratio PySPH/sphverify: " + name.strip(),
+                  **dict(zip(("wall min", "wall med", "cpu min", "cpu med"), cells)))
 
 
 def _cpu(fun) -> float:
@@ -236,7 +233,7 @@ def _cpu(fun) -> float:
     return time.process_time() - t0
 
 
-def profile(side: int, shuffle: bool) -> None:
+def profile(bench, side: int, shuffle: bool) -> None:
     """Where sphverify's moving step spends its CPU time: the phases of find_neighbours and
     of adapt_smoothing (the cell grid; the per-particle search, Newton iteration and force
     pairs listed once; for comparison the search alone into stored candidates), the pairs'
@@ -302,34 +299,40 @@ def profile(side: int, shuffle: bool) -> None:
         cpu[name] = min(_cpu(fun) for _ in range(3))  # the least disturbed of three
     named = [k for k in cpu if k.startswith("  ") and not k.startswith("  cKDTree")]
     cpu["  rest: reordering, checks"] = cpu["adapt_smoothing (total)"] - sum(cpu[k] for k in named)
-    print(f"\n{'shuffled' if shuffle else 'spatially ordered'}, N = {n}: cells "
-          f"{'x'.join(str(int(k)) for k in grid.shape)} of {grid.side / dx:.2f} spacings, "
-          f"{len(cand[1]) / n:.1f} candidates a particle (|r_ij| < 1.1 q_s h_i), "
-          f"{len(gathered[1]) / n:.1f} force pairs listed once, {len(space[1]) / n:.1f} force "
-          f"pairs, h from {sol.h.min() / dx:.2f} to {sol.h.max() / dx:.2f} spacings; CPU s")
+    label = "shuffled" if shuffle else "spatially ordered"
+    bench.note(**{f"{label}, N = {n}": (
+        f"cells {'x'.join(str(int(k)) for k in grid.shape)} of {grid.side / dx:.2f} spacings, "
+        f"{len(cand[1]) / n:.1f} candidates a particle (|r_ij| < 1.1 q_s h_i), "
+        f"{len(gathered[1]) / n:.1f} force pairs listed once, {len(space[1]) / n:.1f} force "
+        f"pairs, h from {sol.h.min() / dx:.2f} to {sol.h.max() / dx:.2f} spacings")})
     for name, value in cpu.items():
-        print(f"{name:44s} {value:7.3f}")
+        bench.row(order=label, piece=name, **{"cpu s": value})
+
+
+FORMATS = {k: ".3f" for k in ("wall min", "wall med", "cpu min", "cpu med", "cpu s")}
+FORMATS["pairs/s (cpu min)"] = ".3e"
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--side", type=int, default=58, help="lattice sites per side")
-    parser.add_argument("--repeat", type=int, default=3)
-    parser.add_argument("--profile", action="store_true",
-                        help="profile sphverify's rebuild instead of timing both codes")
-    args = parser.parse_args(argv)
+    bench = Benchmark(__file__, __doc__, repeat=3, formats=FORMATS)
+    bench.parser.add_argument("--side", type=int, default=58, help="lattice sites per side")
+    bench.parser.add_argument("--profile", action="store_true",
+                              help="profile sphverify's rebuild instead of timing both codes")
+    args = bench.parse(argv)
     if args.profile:
         for shuffle in (False, True):
-            profile(args.side, shuffle)
+            profile(bench, args.side, shuffle)
+        bench.finish()
         return
-    import numba
-    import pysph
-
-    print(f"PySPH {pysph.__version__}, numba {numba.__version__}, numba threads "
-          f"{numba.config.NUMBA_NUM_THREADS}, OMP_NUM_THREADS {os.environ['OMP_NUM_THREADS']}")
+    try:
+        import pysph
+    except ImportError:
+        bench.parser.error("PySPH is not installed (pip install pysph); --profile runs without it")
+    bench.note(PySPH=pysph.__version__, OMP_NUM_THREADS=os.environ.get("OMP_NUM_THREADS"))
     for shuffle in (False, True):
         t, counts = measure(args.side, shuffle, args.repeat)
-        report("shuffled" if shuffle else "spatially ordered (lattice order)", t, counts)
+        report(bench, "shuffled" if shuffle else "spatially ordered", t, counts)
+    bench.finish()
 
 
 if __name__ == "__main__":

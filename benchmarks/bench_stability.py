@@ -21,19 +21,20 @@ Sections (``--only`` picks some):
   time, the time error (L2 against Heun at 1/16 of the step on the same particles, relative)
   and the error against the eigen-series.
 
-Timings are wall times of one run on whatever the machine is doing; the load average is
-printed. Run on one thread for reproducible figures:
+Timings are wall times on whatever the machine is doing (rkl2-cost: the best of ``--repeat``
+runs after a compiling run at N = 8; bar and implicit: one run, compilation included); the
+load average is in the header and the record. Run on one thread for reproducible figures:
 
-    NUMBA_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python benchmarks/bench_stability.py [--only ...]
+    NUMBA_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python benchmarks/bench_stability.py \\
+        [--only SECTION ...] [--bar-n 25 50] [--json OUT]
 """
 
 from __future__ import annotations
 
-import argparse
-import os
 import time
 
 import numpy as np
+from harness import Benchmark, best   # benchmarks/harness.py (the script's directory)
 
 from sphverify.methods import solve
 from sphverify.scene import make_scene
@@ -45,29 +46,29 @@ SECTIONS = ("adjoint", "bar", "rkl2-limits", "rkl2-cost", "implicit")
 OPERATORS = ("brookshaw", "double-sum", "double-adjoint")
 
 
-def adjoint(steps=300):
-    print("## operators on periodic sets (cubic, h = 1.5): eigen / measured limit (Heun), "
-          "max Re(lambda)/|lambda|")
+def adjoint(bench, steps=300):
+    """Operators on periodic sets (cubic, h = 1.5): eigen / measured limit (Heun) and
+    max Re(lambda)/|lambda| per operator."""
     cases = [("cubic", "lattice", 1, 64), ("cubic", "jitter", 1, 64), ("cubic", "frac", 1, 64),
              ("gaussian", "jitter", 1, 64), ("gaussian", "frac", 1, 64),
              ("cubic", "jitter", 2, 16), ("cubic", "jitter", 3, 8), ("cubic", "glass", 3, 8)]
     for kernel, placement, dim, n in cases:
         pset = particle_set(placement, n, dim)
-        cells = []
         limits = {}
         for op in OPERATORS:
             A, m = operator_matrix(pset, kernel=kernel, operator=op)
             eig = spectrum(A, m, symmetric=op != "double-sum", dense=True)
             limits[op] = spectrum_limit(eig, "modified-euler")
             meas = measured_limit(A, m, "modified-euler", steps=steps, rtol=1e-3)
-            cells.append(f"{op} {limits[op]:.4f}/{meas:.4f} {eig.real.max() / abs(eig).max():+.1e}")
-        ratio = limits["double-adjoint"] / limits["brookshaw"]
-        print(f"{kernel:8s} {placement:7s} {dim}D N={pset.n:4d} | " + " | ".join(cells)
-              + f" | adjoint/Brookshaw {ratio:.2f}")
+            bench.row(section="adjoint", kernel=kernel, placement=placement, dim=dim, N=pset.n,
+                      operator=op, eigen=limits[op], measured=meas,
+                      **{"max Re/|l|": eig.real.max() / abs(eig).max(),
+                         "adjoint/Brookshaw": (limits[op] / limits["brookshaw"]
+                                               if op == "double-adjoint" else None)})
 
 
-def bar(ns=(25, 50, 100, 200)):
-    print("## bar-steady L2 error over N (order by least squares)")
+def bar(bench, ns=(25, 50, 100, 200)):
+    """bar-steady's L2 error over N (order by least squares)."""
     scene = make_scene("bar-steady")
     for placement in ("uniform", "frac", "jitter"):
         for op in OPERATORS:
@@ -78,75 +79,80 @@ def bar(ns=(25, 50, 100, 200)):
                 run = solve(scene, "sph", n, options)
                 errors.append(errors_against(run, exact=scene.exact)["l2"])
                 meta = run.meta
-            order = fit_order(list(ns), errors).order
-            print(f"{placement:7s} {op:14s} " + " ".join(f"{e:.2e}" for e in errors)
-                  + f"  order {order:+.2f}  max Re(lambda) at N={ns[-1]}: "
-                  f"{meta.get('max_real_eigenvalue', float('nan')):+.2e}"
-                  f"  ({time.perf_counter() - start:.0f} s)")
+            bench.row(section="bar", placement=placement, operator=op,
+                      N=" ".join(str(n) for n in ns), l2=" ".join(f"{e:.2e}" for e in errors),
+                      order=fit_order(list(ns), errors).order,
+                      **{"max Re(l)": meta.get("max_real_eigenvalue", float("nan")),
+                         "wall s": time.perf_counter() - start})
 
 
-def rkl2_limits(stages=(4, 10, 11, 20), steps=300):
-    print("## RKL2: eigen-limit / Euler's against (s^2 + s - 2)/4, measured / eigen")
+def rkl2_limits(bench, stages=(4, 10, 11, 20), steps=300):
+    """RKL2: eigen-limit over Euler's against (s^2 + s - 2)/4; measured over eigen."""
     for placement, dim, n in (("frac", 1, 64), ("jitter", 2, 16), ("glass", 3, 8)):
         A, m = operator_matrix(particle_set(placement, n, dim))
         euler = eigen_limit(A, m, "euler", symmetric=True)
         for s in stages:
             eigen = eigen_limit(A, m, "rkl2", symmetric=True, stages=s)
             measured = measured_limit(A, m, "rkl2", steps=steps, rtol=1e-3, stages=s)
-            print(f"{placement:7s} {dim}D s={s:2d}: eigen {eigen:9.4f} = {eigen / euler:7.3f} "
-                  f"Euler (formula {(s * s + s - 2) / 4:7.3f}), measured/eigen "
-                  f"{measured / eigen:.4f}")
+            bench.row(section="rkl2-limits", placement=placement, dim=dim, stages=s,
+                      eigen=eigen, **{"eigen/Euler": eigen / euler,
+                                      "formula": (s * s + s - 2) / 4,
+                                      "measured/eigen": measured / eigen})
 
 
-def rkl2_cost(ns=(64, 128), stages=(4, 10, 20)):
-    print("## slab-robin, SPH: Euler / Heun / RKL2 at cfl 0.4 of their own Gershgorin step")
+def rkl2_cost(bench, ns=(64, 128), stages=(4, 10, 20), repeat=1):
+    """slab-robin, SPH: Euler / Heun / RKL2 at cfl 0.4 of their own Gershgorin step."""
     scene = make_scene("slab-robin")
     for n in ns:
         reference = solve(scene, "sph", n, {"integrator": "modified-euler", "cfl": 0.025})
         ref = reference.fields["T"]
         runs = [("euler", {}), ("modified-euler", {})] + [("rkl2", {"stages": s}) for s in stages]
         for integrator, extra in runs:
-            solve(scene, "sph", 8, {"integrator": integrator, **extra})  # compile outside
-            start = time.perf_counter()
-            run = solve(scene, "sph", n, {"integrator": integrator, **extra})
-            wall = time.perf_counter() - start
+            options = {"integrator": integrator, **extra}
+            solve(scene, "sph", 8, options)  # compile outside
+            wall = best(lambda: solve(scene, "sph", n, options), repeat, warm=False)
+            run = solve(scene, "sph", n, options)
             per_step = extra.get("stages", 2 if integrator == "modified-euler" else 1)
-            time_error = float(np.linalg.norm(run.fields["T"] - ref) / np.linalg.norm(ref))
-            space = errors_against(run, exact=scene.exact)["l2"]
-            label = integrator + (f" s={extra['stages']}" if extra else "")
-            print(f"N={n:4d} {label:15s} steps {run.cost.steps:6d} evaluations "
-                  f"{run.cost.steps * per_step:6d} wall {wall:7.3f} s  time error "
-                  f"{time_error:.2e}  L2 vs exact {space:.4e}")
+            bench.row(section="rkl2-cost", N=n,
+                      integrator=integrator + (f" s={extra['stages']}" if extra else ""),
+                      steps=run.cost.steps, evaluations=run.cost.steps * per_step,
+                      **{"wall s": wall,
+                         "time error": float(np.linalg.norm(run.fields["T"] - ref)
+                                             / np.linalg.norm(ref)),
+                         "l2": errors_against(run, exact=scene.exact)["l2"]})
 
 
-def implicit(ns=(32, 64)):
+def implicit(bench, ns=(32, 64)):
+    """slab-radiative, SPH: Heun at its sharp limit against TR-BDF2 at equal time error."""
     from sphverify.report.stability import implicit_rows
-    print("## slab-radiative, SPH: Heun at its sharp limit against TR-BDF2 at equal time error")
     for row in implicit_rows(ns, max_steps=4096):
         n = row["n"]
-        print(f"N={n:3d} Heun cfl {row['cfl']:.3f}: steps {row['explicit_steps']:6d} "
-              f"evaluations {2 * row['explicit_steps']:6d} wall {row['explicit_wall_s']:.3f} s "
-              f"time error {row['explicit_error']:.2e}")
+        bench.row(section="implicit", N=n, integrator=f"Heun cfl {row['cfl']:.3f}",
+                  steps=row["explicit_steps"], evaluations=2 * row["explicit_steps"],
+                  **{"wall s": row["explicit_wall_s"], "time error": row["explicit_error"]})
         for run in row["implicit"]:
-            print(f"N={n:3d} TR-BDF2 steps {run['steps']:5d} wall {run['wall_s']:.3f} s "
-                  f"time error {run['error']:.2e}")
+            bench.row(section="implicit", N=n, integrator="TR-BDF2", steps=run["steps"],
+                      **{"wall s": run["wall_s"], "time error": run["error"]})
 
 
-def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--only", nargs="+", choices=SECTIONS, default=list(SECTIONS))
-    parser.add_argument("--bar-n", type=int, nargs="+", default=[25, 50, 100, 200])
-    args = parser.parse_args()
-    print(f"load average before: {os.getloadavg()}")
-    start = time.perf_counter()
+FORMATS = {"eigen": ".4f", "measured": ".4f", "max Re/|l|": "+.1e", "adjoint/Brookshaw": ".2f",
+           "order": "+.2f", "max Re(l)": "+.2e", "wall s": ".3f", "eigen/Euler": ".3f",
+           "formula": ".3f", "measured/eigen": ".4f", "time error": ".2e", "l2": ".4e"}
+
+
+def main(argv=None):
+    bench = Benchmark(__file__, __doc__, repeat=1, formats=FORMATS)
+    bench.parser.add_argument("--only", nargs="+", choices=SECTIONS, default=list(SECTIONS))
+    bench.parser.add_argument("--bar-n", type=int, nargs="+", default=[25, 50, 100, 200])
+    args = bench.parse(argv)
     for name in args.only:
         if name == "bar":
-            bar(tuple(args.bar_n))
+            bar(bench, tuple(args.bar_n))
+        elif name == "rkl2-cost":
+            rkl2_cost(bench, repeat=args.repeat)
         else:
-            {"adjoint": adjoint, "rkl2-limits": rkl2_limits, "rkl2-cost": rkl2_cost,
-             "implicit": implicit}[name]()
-        print()
-    print(f"load average after: {os.getloadavg()}; {time.perf_counter() - start:.0f} s")
+            {"adjoint": adjoint, "rkl2-limits": rkl2_limits, "implicit": implicit}[name](bench)
+    bench.finish()
 
 
 if __name__ == "__main__":

@@ -2,24 +2,24 @@
 
 Fill a store first with ``sphverify report [--quick] --store STORE`` (the same code), then
 
-    python benchmarks/rerender.py --store STORE [--quick] [--out DIR]
+    python benchmarks/rerender.py --store STORE [--quick] [--out DIR] [--repeat K] [--json OUT]
 
-builds the report once more without a pool (every section and case in this process, so that
-each phase's time is its own) and prints: the wall time; each section beside the sweeps; the
+builds the report once (untimed: imports, caches) and then ``--repeat`` times more without a pool (every section and case in this process, so that
+each phase's time is its own) and tabulates, per re-render (the phases' mean; the wall time the
+best): each section beside the sweeps; the
 case sections (tables and figures); the SPH sphere study; the HTML page; the time matplotlib
 spent in ``savefig``; how many runs and section values were computed rather than read (0 and
 0 when the store is filled with this code: nothing recomputed). Figures are seconds on this
-machine; other jobs on it change them, so the load average is printed before and after.
+machine; other jobs on it change them, so the load average is in the header and the record.
 """
 
 from __future__ import annotations
 
-import argparse
-import os
 import time
 from collections import defaultdict
 from pathlib import Path
 
+from harness import Benchmark, best   # benchmarks/harness.py (the script's directory)
 from matplotlib.figure import Figure
 
 import sphverify.report.build as build
@@ -65,25 +65,29 @@ def _instrument() -> list:
     return computed
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--store", required=True)
-    parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--out", default="/tmp/sphverify-rerender")
-    args = parser.parse_args()
+def main(argv=None) -> None:
+    bench = Benchmark(__file__, __doc__, repeat=1, formats={"s": ".2f", "wall s": ".1f"})
+    bench.parser.add_argument("--store", required=True)
+    bench.parser.add_argument("--quick", action="store_true")
+    bench.parser.add_argument("--out", default="/tmp/sphverify-rerender")
+    args = bench.parse(argv)
     if not Path(args.store).exists():
-        parser.error(f"no store at {args.store!r}: fill one with sphverify report first")
+        bench.parser.error(f"no store at {args.store!r}: fill one with sphverify report first")
     computed = _instrument()
-    print(f"load average before: {os.getloadavg()[0]:.2f}")
-    start = time.perf_counter()
-    build.write_report(Path(args.out), quick=args.quick, store=ResultStore(args.store),
-                       workers=1)
-    wall = time.perf_counter() - start
-    print(f"re-render wall time: {wall:.1f} s (quick={args.quick}, one process)")
+    store = ResultStore(args.store)
+
+    def render():
+        build.write_report(Path(args.out), quick=args.quick, store=store, workers=1)
+
+    render()  # warm-up: imports, numba's cache, matplotlib's fonts
+    TIMES.clear(), COUNTS.clear(), computed.clear()
+    wall = best(render, args.repeat, warm=False)
+    bench.note(**{"wall s": wall, "quick": args.quick,
+                  "runs solved": COUNTS["runs solved"] / args.repeat,
+                  "section values computed": len(computed) / args.repeat})
     for label, seconds in TIMES.items():
-        print(f"  {label}: {seconds:.2f} s ({COUNTS[label]} calls)")
-    print(f"runs solved: {COUNTS['runs solved']}; section values computed: {len(computed)}")
-    print(f"load average after: {os.getloadavg()[0]:.2f}")
+        bench.row(phase=label, s=seconds / args.repeat, calls=COUNTS[label] / args.repeat)
+    bench.finish()
 
 
 if __name__ == "__main__":

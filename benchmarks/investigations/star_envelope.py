@@ -1,9 +1,9 @@
 """The relaxed SPH star's envelope density against the ODE star: estimator or structure
-(docs/hydro.md, "The envelope's density at 3544 particles").
+(docs/notes/star-envelope.md).
 
-    PYTHONPATH=. NUMBA_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 \\
-        python benchmarks/star_envelope.py run N '{"eta": 1.0, ...}' PATH.npz
-    PYTHONPATH=. python benchmarks/star_envelope.py show PATH.npz [PATH.npz ...] [--relaxed]
+    NUMBA_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 \\
+        python -m benchmarks.investigations.star_envelope run N '{"eta": 1.0, ...}' PATH.npz
+    python -m benchmarks.investigations.star_envelope show PATH.npz [PATH.npz ...] [--relaxed]
 
 ``run`` relaxes one star on the hydrostatic path (``thermal = explicit``,
 ``balance_tolerance = 0.99`` unless the JSON says otherwise) and saves its initial and final
@@ -27,11 +27,13 @@ It does the same for the initial particles (the glass stretched to the ODE m(r),
 motion), where the structure is the ODE's by construction.
 """
 
+import contextlib
 import json
 import sys
 import time
 
 import numpy as np
+from benchmarks.harness import patched
 
 import sphverify.methods.star as star_module
 from sphverify.methods import solve
@@ -41,8 +43,10 @@ from sphverify.sph.kernels import get_kernel
 BIN = 0.05
 
 
+@contextlib.contextmanager
 def _capture():
-    """Wrap the adapter's relaxation so the run's final particles and rates are kept."""
+    """Within the block, the adapter's relaxation keeps the run's initial and final particles
+    and rates in the dict yielded; the original relaxation is restored on leaving."""
     kept = {}
     original = star_module._relax_star
 
@@ -52,18 +56,18 @@ def _capture():
         kept["run"], kept["c_v"] = run, c_v
         return run, solves
 
-    star_module._relax_star = relax_and_keep
-    return kept
+    with patched(star_module, _relax_star=relax_and_keep):
+        yield kept
 
 
 def run(n, options, path):
     from sphverify.sph.hydro.smoothing import adapt_smoothing
     o = {"thermal": "explicit", "balance_tolerance": 0.99}
     o.update(options)
-    kept = _capture()
-    start = time.perf_counter()
-    sol = solve(make_scene("sph-star"), "sph", n, o)
-    wall = time.perf_counter() - start
+    with _capture() as kept:
+        start = time.perf_counter()
+        sol = solve(make_scene("sph-star"), "sph", n, o)
+        wall = time.perf_counter() - start
     fin, rates, c_v = kept["run"].particles, kept["run"].rates, kept["c_v"]
     eta = o.get("eta", star_module.STAR_OPTIONS["eta"])
     x0, m0, u0 = kept["initial"]
@@ -218,9 +222,15 @@ def show(paths, flags=()):
             describe(label, r, m, h, rho, T, ref, R, corrected_density(x, m, h, rho))
 
 
-if __name__ == "__main__":
-    if sys.argv[1] == "run":
-        run(int(sys.argv[2]), json.loads(sys.argv[3]), sys.argv[4])
+def main(argv):
+    if argv[:1] == ["run"] and len(argv) == 4:
+        run(int(argv[1]), json.loads(argv[2]), argv[3])
+    elif argv[:1] == ["show"] and len(argv) > 1:
+        show([a for a in argv[1:] if not a.startswith("--")],
+             [a for a in argv[1:] if a.startswith("--")])
     else:
-        show([a for a in sys.argv[2:] if not a.startswith("--")],
-             [a for a in sys.argv[2:] if a.startswith("--")])
+        print(__doc__)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])

@@ -1,9 +1,9 @@
-"""How much of Brookshaw's surface layer the star's detector mask keeps (docs/hydro.md, "The
-star's surface mask against the layer's calibration").
+"""How much of Brookshaw's surface layer the star's detector mask keeps (docs/notes/star-balance.md,
+"The star's surface mask against the layer's calibration").
 
-    PYTHONPATH=. NUMBA_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 \\
-        python benchmarks/star_surface_mask.py [--relaxed]
-        python benchmarks/star_surface_mask.py [--renormalised] --history N ['{...}']
+    NUMBA_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 \\
+        python -m benchmarks.investigations.star_surface_mask [--relaxed]
+        python -m benchmarks.investigations.star_surface_mask [--renormalised] --history N ['{...}']
 
 The star's loss is :math:`\\Lambda_i = q_i\\sigma T_i^4/h_i`, q from the first-moment surface
 vector cut at ``q_floor`` = 0.1 (calibrated so that :math:`\\int q\\,dz = h` across a flat
@@ -20,7 +20,7 @@ prints
   layer's :math:`\\int q\\,dz/h`) the masked particles carry;
 - ``L_mask/4pi r_rad^2``: the masked luminosity per unit area of the sphere through the
   masked particles' median radius r_rad, which is :math:`(T_\\mathrm{eff}/T)^4` of
-  benchmarks/star_balance_history.py for a uniform T;
+  benchmarks/investigations/star_balance_history.py for a uniform T;
 - per depth bin below R (units of the outer layer's mean h): the share of the unmasked
   :math:`\\sum V q/h` and the fraction of it the mask keeps.
 
@@ -30,7 +30,7 @@ adapter's initial star particles (ODE m(r)); with ``--relaxed`` also the 1000-pa
 relaxed on the hydrostatic path (eta 1.0, softening 0.5), at T = 1 and at its frozen thermal
 equilibrium (the radiating particles' median T over T_eff there). ``--history``: a balanced
 run instead, printing at every tenth thermal solve the mask's geometry at T = 1 beside the
-solved T/T_eff of benchmarks/star_balance_history.py; with ``--renormalised`` that run
+solved T/T_eff of benchmarks/investigations/star_balance_history.py; with ``--renormalised`` that run
 carries the remedy, the SPH option ``surface_flux = photosphere``
 (:func:`sphverify.methods.star.photosphere_factor`).
 """
@@ -39,7 +39,7 @@ import sys
 import time
 
 import numpy as np
-from _timing import relaxed_star as relax_star   # benchmarks/_timing.py (the directory)
+from benchmarks.harness import patched, relaxed_star as relax_star
 
 from sphverify.scene import make_scene
 from sphverify.sph.hydro.initial import stretched_ball
@@ -168,8 +168,6 @@ def history(n, options):
               f"{np.median(T[mask]) / t_eff:>7.3f}", flush=True)
         return record
 
-    rl.kdk_step = timed
-    st._thermal_solve = traced
     print(f"n = {n}, {options}; at T = 1: mask/all of sum V q/h, the unmasked sum within 2 h "
           f"of R_sph over 4 pi R_sph^2, the masked over 4 pi r_rad^2 (flux) and flux^-1/4; "
           f"the solved median T of the masked over T_eff")
@@ -177,7 +175,8 @@ def history(n, options):
           f"{'outer/4piR':>9} {'flux':>8} {'flux^-¼':>8} {'T/Teff':>7}")
     start = time.process_time()
     try:
-        sol = solve(scene, "sph", n, options)
+        with patched(rl, kdk_step=timed), patched(st, _thermal_solve=traced):
+            sol = solve(scene, "sph", n, options)
     except st.StarNotRelaxed as err:
         print(f"not relaxed (CPU {time.process_time() - start:.0f} s): {str(err)[:200]}")
         return

@@ -1,9 +1,8 @@
 """What one thermal pause of the SPH star costs, by piece, with the kd-tree neighbour pass
-and with the compiled cell-grid list (docs/hydro.md, "The balanced star on every thermal
-path").
+and with the compiled cell-grid list (docs/notes/star-thermal-paths.md).
 
-    PYTHONPATH=. NUMBA_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 \\
-        python benchmarks/star_pause_cost.py N ['{"eta": 1.0, ...}'] [--repeat K]
+    NUMBA_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 \\
+        python -m benchmarks.investigations.star_pause_cost N ['{"eta": 1.0, ...}'] [--repeat K]
 
 On the star's initial particles (``solve``'s stretched ball at the ODE's T, h and rho from one
 evaluation of the march's physics; the relaxed star's h spans the same tenfold range from the

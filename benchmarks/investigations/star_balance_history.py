@@ -1,8 +1,8 @@
 """The balanced SPH star over its thermal solves: what the coupled hydro-thermal relaxation
-does between the pauses (docs/hydro.md, "The SPH star").
+does between the pauses (docs/notes/star-balance.md).
 
-    PYTHONPATH=. NUMBA_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 \\
-        python benchmarks/star_balance_history.py N ['{"thermal": "split", "eta": 1.0}']
+    NUMBA_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 \\
+        python -m benchmarks.investigations.star_balance_history N ['{"thermal": "split", "eta": 1.0}']
 
 Relaxes one star with the SPH options given as JSON (default: the scene's defaults) and prints,
 at every thermal solve (a pause where the criteria failed, on the state the march reached,
@@ -23,7 +23,7 @@ import sys
 import time
 
 import numpy as np
-from _timing import star_run_line   # benchmarks/_timing.py (the script's directory)
+from benchmarks.harness import patched, star_run_line
 
 import sphverify.sph.hydro.star as st   # where _relax_star calls _thermal_solve
 from sphverify.methods import solve
@@ -88,10 +88,9 @@ def main(argv):
         t_now[0] += dt
         return step(p, rates, physics, dt)
 
-    rl.kdk_step = timed
-    st._thermal_solve = traced
     start, cpu = time.perf_counter(), time.process_time()
-    sol = solve(scene, "sph", n, options)
+    with patched(rl, kdk_step=timed), patched(st, _thermal_solve=traced):
+        sol = solve(scene, "sph", n, options)
     meta = sol.meta
     print(star_run_line(n, meta, R, options, time.perf_counter() - start,
                         time.process_time() - cpu))

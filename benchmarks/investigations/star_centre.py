@@ -1,7 +1,7 @@
-"""Where the SPH star's central deficit comes from (docs/hydro.md, "The SPH star").
+"""Where the SPH star's central deficit comes from (docs/notes/star-centre.md).
 
-    PYTHONPATH=. NUMBA_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 \\
-        python benchmarks/star_centre.py [N ...] [--eta 1.2,1.0] [--masses equal]
+    NUMBA_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 \\
+        python -m benchmarks.investigations.star_centre [N ...] [--eta 1.2,1.0] [--masses equal]
 
 For each requested particle count, on the *initial* particles (the glass stretched to the ODE
 m(r), before any motion), prints per 0.05 R bin:
@@ -15,7 +15,7 @@ m(r), before any motion), prints per 0.05 R bin:
   ODE's hydrostatic balance, which the softened gravity has to hold;
 - the median h / R.
 
-The relaxed star's figures are printed by ``benchmarks/star_relaxed.py``.
+The relaxed star's figures are printed by ``benchmarks/investigations/star_relaxed.py``.
 """
 
 import sys
