@@ -1,5 +1,6 @@
 """Scenes, the store, sweeps and the command line, end to end."""
 
+import dataclasses
 import json
 import math
 import subprocess
@@ -74,8 +75,7 @@ def test_sweep_stores_and_reuses(tmp_path, monkeypatch):
     def refuse(*args):
         raise AssertionError("a stored run was recomputed")
 
-    monkeypatch.setitem(METHODS, "sph", Method("sph", refuse, METHODS["sph"].defaults,
-                                               METHODS["sph"].check))
+    monkeypatch.setitem(METHODS, "sph", dataclasses.replace(METHODS["sph"], solve=refuse))
     again = sweep("bar-steady", "sph", [25, 50], store=store, progress=False)
     assert [r["errors"] for r in again.runs] == [r["errors"] for r in first.runs]
 

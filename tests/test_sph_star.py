@@ -126,10 +126,16 @@ def test_cli_refuses_an_option_its_thermal_path_ignores(capsys, tmp_path, monkey
     {"thermal": "explicit", "thermal_speedup": 2.0, "warm_start": False}])
 def test_options_a_path_reads_are_accepted(options):
     # the same options where they act (solves to warm-start; thermal terms to speed up), or
-    # at their defaults, pass the check
+    # at their defaults, pass the check; one at its default where the path does not read it
+    # is left out of the run's record (and store key)
     from sphverify.methods import resolve_options
+    from sphverify.methods.star import STAR_TABLE
     resolved = resolve_options(make_scene("sph-star"), "sph", options)
-    assert all(resolved[key] == value for key, value in options.items())
+    for key, value in options.items():
+        if STAR_TABLE[key].applies({**STAR_TABLE.defaults(), **options}):
+            assert resolved[key] == value
+        else:
+            assert key not in resolved and value == STAR_TABLE[key].default
 
 
 def test_cli_thermal_runaway_is_one_line_exit_2_and_stores_nothing(capsys, tmp_path,
@@ -494,11 +500,6 @@ def test_backward_euler_with_a_long_step_lands_on_the_equilibrium(frozen_star):
     T, _ = backward_euler(system, start, 1e6 * _dt0(frozen_star))
     assert system.relative_residual(T) < 1e-6
     assert np.max(np.abs(T / eq.T - 1.0)) < 1e-5
-
-
-def test_every_thermal_option_names_its_path():
-    from sphverify.methods.star import _CHOICES, THERMAL_PATHS
-    assert set(THERMAL_PATHS) == set(_CHOICES["thermal"])
 
 
 @pytest.mark.parametrize("path", ["split", "implicit"])

@@ -31,11 +31,12 @@ from dataclasses import dataclass, field, fields, replace
 from types import MappingProxyType
 from typing import Any, Callable, Mapping
 
+from sphverify.methods.options import Option, OptionTable
 from sphverify.scene import Band, Scene, coerce
 from sphverify.solution import Solution, malformed
 
-__all__ = ["Method", "METHODS", "register_method", "method_names", "get_method",
-           "resolve_options", "solve"]
+__all__ = ["Method", "METHODS", "Option", "OptionTable", "register_method", "method_names",
+           "get_method", "option_table", "resolve_options", "solve"]
 
 #: method name -> the adapter module that registers it (imported on first use)
 ADAPTERS = {
@@ -68,7 +69,11 @@ class Method:
     name : registered name.
     solve : ``solve(scene, resolution, options) -> Solution``; ``options`` are resolved.
     defaults : ``defaults(scene) -> options``, the method's options on that scene with their
-        defaults (which options apply can depend on the scene's kind).
+        defaults (which options apply can depend on the scene's kind); derived from
+        ``table`` where the method declares one.
+    table : ``table(scene) -> OptionTable``, the declaration of the method's options on that
+        scene (type, default, valid values, when each applies, help), or None for a method
+        that gives ``defaults`` alone (a third-party method, say).
     check : ``check(scene, options) -> options``, validating typed options and resolving
         derived ones (``"auto"`` choices); raises ``ValueError`` naming the bad value.
     scenes : the registered scenes a third-party method applies to (a built-in method is
@@ -90,6 +95,7 @@ class Method:
     resolutions: Mapping[str, tuple[tuple[int, ...], tuple[int, ...]]] = \
         field(default_factory=dict, hash=False)
     package: str | None = None
+    table: Callable[[Scene], OptionTable] | None = None
 
     def __post_init__(self):
         # frozen in spirit too: the tables are read-only copies, a list of scenes a tuple
@@ -114,14 +120,20 @@ def _rebuild_method(values: dict) -> Method:
 METHODS: dict[str, Method] = {}
 
 
-def register_method(name: str, *, defaults: Callable[[Scene], Options] = _no_options,
+def register_method(name: str, *, table: Callable[[Scene], OptionTable] | None = None,
+                    defaults: Callable[[Scene], Options] = _no_options,
                     check: Callable[[Scene, dict], dict] = _accept):
-    """Decorator registering ``solve(scene, resolution, options) -> Solution`` as ``name``."""
+    """Decorator registering ``solve(scene, resolution, options) -> Solution`` as ``name``,
+    with its options declared by ``table(scene)`` (or only their ``defaults(scene)``)."""
 
     def decorate(solver):
         if name in METHODS:
             raise ValueError(f"method {name!r} is registered twice")
-        METHODS[name] = Method(name, solver, defaults, check)
+        if table is not None:
+            METHODS[name] = Method(name, solver, lambda scene: table(scene).defaults(), check,
+                                   table=table)
+        else:
+            METHODS[name] = Method(name, solver, defaults, check)
         return solver
 
     return decorate
@@ -157,13 +169,29 @@ def _applies(scene: Scene, method: str) -> None:
         )
 
 
-def resolve_options(scene: Scene, method: str, options: Options | None = None) -> dict:
-    """``options`` merged into the method's defaults for ``scene``, typed and validated.
-
-    Unknown keys and ill-typed or out-of-range values raise ``ValueError`` naming them.
-    """
+def option_table(scene: Scene, method: str) -> OptionTable | None:
+    """The declaration of ``method``'s options on ``scene``, or None for a method that gives
+    its defaults alone."""
     spec = get_method(method)
     _applies(scene, method)
+    return spec.table(scene) if spec.table is not None else None
+
+
+def resolve_options(scene: Scene, method: str, options: Options | None = None) -> dict:
+    """``options`` merged into the method's defaults for ``scene``, typed and validated: the
+    options the chosen set-up reads, which are a run's record and store key.
+
+    Unknown keys, ill-typed or out-of-range values, and an option set where it does not
+    apply (``cfl`` with an implicit integrator, say) raise ``ValueError`` naming them.
+    """
+    spec = get_method(method)
+    table = option_table(scene, method)
+    owner = f"method {method!r}"
+    if table is not None:
+        resolved = spec.check(scene, table.resolve(f"{owner} on scene {scene.name!r}",
+                                                   options))
+        table.refuse_inapplicable(owner, resolved)
+        return table.applicable(resolved)
     defaults = spec.defaults(scene)
     resolved = dict(defaults)
     for key, value in (options or {}).items():
@@ -171,7 +199,7 @@ def resolve_options(scene: Scene, method: str, options: Options | None = None) -
             known = ", ".join(sorted(defaults)) or "none"
             raise ValueError(f"method {method!r} has no option {key!r} on scene "
                              f"{scene.name!r}; its options are: {known}")
-        resolved[key] = coerce(f"method {method!r}", key, value, defaults[key])
+        resolved[key] = coerce(owner, key, value, defaults[key])
     return spec.check(scene, resolved)
 
 
@@ -181,7 +209,9 @@ def solve(scene: Scene, method: str, resolution: int, options: Options | None = 
     resolved = resolve_options(scene, method, options)
     if isinstance(resolution, bool) or not isinstance(resolution, int) or resolution < 2:
         raise ValueError(f"resolution must be an integer >= 2, got {resolution!r}")
-    solution = spec.solve(scene, resolution, MappingProxyType(resolved))
+    # the options a set-up does not read stay at their defaults, so the solver sees them all
+    given = {**spec.defaults(scene), **resolved}
+    solution = spec.solve(scene, resolution, MappingProxyType(given))
     problem = malformed(solution, scene.name, method, resolution, scene.field)
     if problem:
         source = f" (from package {spec.package})" if spec.package else ""

@@ -1,8 +1,7 @@
 """The ``sph`` method: a scene, the SPH options and a resolution, turned into an SPH run.
 
 The SPH options (kernel, h/spacing, particle placement, surface form and calibration,
-integrator, ...) are the method's; which ones apply depends on the scene's kind
-(:data:`OPTIONS`). Resolution is particles across the bar or slab, particles per radius of a
+integrator, ...) are the method's, each declared once in :data:`TABLES` by scene kind. Resolution is particles across the bar or slab, particles per radius of a
 ball, :math:`10\\,h/\\Delta` for the flat-surface flux, or lattice sites per side of the contact
 box.
 """
@@ -18,6 +17,7 @@ import numpy as np
 
 from sphverify import physics
 from sphverify.methods import register_method
+from sphverify.methods.options import Option, OptionTable
 from sphverify.scene import Scene
 from sphverify.solution import Cost, Solution
 from sphverify.sph.bar import solve_bar
@@ -30,88 +30,144 @@ from sphverify.sph.neighbours import find_neighbours
 from sphverify.sph.particles import place_on_interval
 from sphverify.sph.radiating import (FLUX_AT, RadiatingBody, ball_body, march_cooling,
                                      slab_body)
-from sphverify.methods.star import STAR_OPTIONS, check_star_options, solve_star
+from sphverify.methods.star import STAR_TABLE, check_star_options, solve_star
 from sphverify.sph.surface import (SURFACE_FORMS, SurfaceTerm, detect_surface, lattice_flux,
                                    number_density_volume, renormalisation_eigenvalue)
 
-__all__ = ["OPTIONS", "sph_options", "check_options", "solve_sph"]
+__all__ = ["TABLES", "OPTIONS", "sph_table", "sph_options", "check_options", "solve_sph"]
 
-_BODY = {
-    "kernel": "cubic",            # smoothing kernel
-    "h_factor": 1.5,              # h / particle spacing (the cubic's flux-table default)
-    "form": "first-moment",       # surface vector: first-moment (eq. 23) | colour-gradient
-    "law": "boundary",            # boundary (sigma T^4 or H T, from the scene) | paper
-    "mean": "arithmetic",         # mean of k in the pair term
-    "calibration": "lattice",     # continuum (quadrature C) | lattice (C / flat-lattice flux)
-    "flux_at": "particle",        # particle (Brookshaw) | surface (law at the extrapolated T_s)
-    "q_floor": "auto",            # q cut at this floor, rescaled (noise of disorder); auto:
-                                  # 0 on a lattice, GLASS_Q_FLOOR on a glass
-    "integrator": "modified-euler",  # euler | modified-euler | rkl2 | backward-euler | tr-bdf2
-    "cfl": 0.4,                   # explicit: fraction of the (Gershgorin) step limit
-    "stages": RKL2_STAGES,        # rkl2: stages per super-step (limit (s^2 + s - 2)/4 Euler's)
-    "allow_unstable": False,      # explicit: march with a cfl above the sharp limit, on purpose
-    "steps": 64,                  # implicit: time steps to t_end (the first step's size with
-                                  # time_tol)
-    "time_tol": 0.0,              # tr-bdf2: steps by error estimate, local error <= time_tol
-                                  # max|T| per step (0: fixed steps)
-}
-_BALL = {"placement": "lattice",  # lattice (cut to the ball) | glass (relaxed)
-         "seed": 0,               # glass seed
-         "curvature": "ball"}     # ball (O(h/R) curvature factor) | none
+def _explicit(o) -> bool:
+    return o["integrator"] in INTEGRATORS and not INTEGRATORS[o["integrator"]].implicit
 
-#: scene kind -> the SPH options that apply and their defaults
-OPTIONS: dict[str, dict[str, Any]] = {
-    "bar": {
-        "placement": "uniform",   # uniform | frac | jitter
-        "jitter": 0.3,            # jitter amplitude in spacings (placement = jitter)
-        "seed": 0,                # jitter seed
-        "source": "smoothed",     # direct | smoothed (with the operator's weights)
-        "operator": "brookshaw",  # brookshaw | double-sum | double-adjoint (Biriukov & Price)
-        "kernel": "cubic",
-        "h_factor": 1.5,
-        "integrator": "auto",     # auto | steady | euler | modified-euler
-        "cfl": 0.5,               # fraction of the explicit stability limit
-        "allow_unstable": False,  # march with cfl > 1, beyond the sharp limit, on purpose
-        "t_march": 1.5,           # marching end time: exp(-pi^2 t) ~ 4e-7 of the transient left
-    },
-    "slab": dict(_BODY),
-    "sphere": {**_BODY, **_BALL},
-    "surface-slab": {"kernel": "cubic", "form": "first-moment"},
-    "surface-ball": {"kernel": "cubic", "h_factor": 1.5, "form": "first-moment",
-                     "calibration": "lattice", "q_floor": "auto", **_BALL},
-    "surface-contact": {"kernel": "cubic", "h_factor": 1.5, "placement": "lattice", "seed": 0,
-                        "ball_resolution": 10},
-    "sph-star": dict(STAR_OPTIONS),
-}
+
+def _implicit(o) -> bool:
+    return o["integrator"] in INTEGRATORS and INTEGRATORS[o["integrator"]].implicit
+
+
+def _kernel() -> Option:
+    return Option("kernel", "cubic", "smoothing kernel", choices=tuple(kernel_names()))
+
+
+def _h_factor() -> Option:
+    return Option("h_factor", 1.5, "h / particle spacing (the cubic's flux-table default)",
+                  low=0.0, low_open=True)
+
+
+def _form() -> Option:
+    return Option("form", "first-moment",
+                  "surface vector: first-moment (Brookshaw 1994, eq. 23) | colour-gradient (eq. 24)",
+                  choices=tuple(SURFACE_FORMS))
+
+
+def _calibration() -> Option:
+    return Option("calibration", "lattice",
+                  "surface calibration: continuum (quadrature C) | lattice (C over the flat "
+                  "lattice's flux)", choices=("continuum", "lattice"))
+
+
+def _q_floor_option() -> Option:
+    return Option("q_floor", "auto", "surface function cut at this floor and rescaled (the "
+                  "noise of disorder), in [0, 1); auto: 0 on a lattice, "
+                  f"{GLASS_Q_FLOOR} on a glass")
+
+
+def _placement(choices: tuple) -> Option:
+    return Option("placement", choices[0], "particle placement", choices=choices)
+
+
+def _seed(when: str, placements: tuple) -> Option:
+    return Option("seed", 0, "random seed of the placement", low=0,
+                  applies=lambda o: o["placement"] in placements, when=when)
+
 
 #: the surface function's floor on a glass (``q_floor = "auto"``): its interior particles'
 #: noise is q ~ 0.02, at most 0.06 at h = 1.5 spacings, at every resolution
 GLASS_Q_FLOOR = 0.1
 
-#: the valid values of the options that are choices, per scene kind where they differ
-_CHOICES = {
-    "form": tuple(SURFACE_FORMS),
-    "law": ("boundary", "paper"),
-    "mean": ("arithmetic", "harmonic"),
-    "calibration": ("continuum", "lattice"),
-    "curvature": ("ball", "none"),
-    "flux_at": FLUX_AT,
-    "source": ("direct", "smoothed"),
-    "operator": ("brookshaw", "double-sum", "double-adjoint"),
+_BODY = (
+    _kernel(), _h_factor(), _form(),
+    Option("law", "boundary", "surface law: boundary (sigma T^4 or H T, from the scene) | "
+           "paper (Brookshaw's q k T / h^2)", choices=("boundary", "paper")),
+    Option("mean", "arithmetic", "mean of k in the pair term",
+           choices=("arithmetic", "harmonic")),
+    _calibration(),
+    Option("flux_at", "particle", "where the surface law is evaluated: particle (Brookshaw) | "
+           "surface (at the extrapolated surface temperature)", choices=tuple(FLUX_AT)),
+    _q_floor_option(),
+    Option("integrator", "modified-euler", "time integrator", choices=tuple(INTEGRATORS)),
+    Option("cfl", 0.4, "fraction of the (Gershgorin) explicit step limit", low=0.0,
+           low_open=True, applies=_explicit, when="'integrator' is explicit"),
+    Option("stages", RKL2_STAGES, "RKL2 stages per super-step (limit (s^2 + s - 2)/4 "
+           "Euler's)", low=2, applies=lambda o: o["integrator"] == "rkl2",
+           when="'integrator' = 'rkl2'"),
+    Option("allow_unstable", False, "march with a cfl above the sharp limit, on purpose",
+           applies=_explicit, when="'integrator' is explicit"),
+    Option("steps", 64, "implicit time steps to t_end (the first step's size with time_tol)",
+           low=1, applies=_implicit, when="'integrator' is implicit"),
+    Option("time_tol", 0.0, "tr-bdf2 steps by error estimate, local error <= time_tol "
+           "max|T| per step (0: fixed steps)", low=0.0, high=1.0, high_open=True,
+           applies=lambda o: o["integrator"] == "tr-bdf2", when="'integrator' = 'tr-bdf2'"),
+)
+_BALL = (
+    _placement(("lattice", "glass")),
+    _seed("'placement' = 'glass'", ("glass",)),
+    Option("curvature", "ball", "surface curvature factor: ball (O(h/R)) | none",
+           choices=("ball", "none")),
+)
+
+
+def _not_steady(o) -> bool:
+    return o["integrator"] != "steady"
+
+
+#: scene kind -> the SPH options that apply there, each declared once
+TABLES: dict[str, OptionTable] = {
+    "bar": OptionTable((
+        _placement(("uniform", "frac", "jitter")),
+        Option("jitter", 0.3, "jitter amplitude, in spacings", low=0.0, high=0.5,
+               high_open=True, applies=lambda o: o["placement"] == "jitter",
+               when="'placement' = 'jitter'"),
+        _seed("'placement' = 'jitter'", ("jitter",)),
+        Option("source", "smoothed", "source: direct | smoothed (with the operator's weights)",
+               choices=("direct", "smoothed")),
+        Option("operator", "brookshaw", "second derivative: brookshaw | double-sum | "
+               "double-adjoint (Biriukov & Price 2019)",
+               choices=("brookshaw", "double-sum", "double-adjoint")),
+        _kernel(), _h_factor(),
+        Option("integrator", "auto", "auto (steady for brookshaw, modified-euler for the "
+               "double sums) | steady | euler | modified-euler",
+               choices=("auto", "steady", "euler", "modified-euler")),
+        Option("cfl", 0.5, "fraction of the explicit stability limit", low=0.0, low_open=True,
+               applies=_not_steady, when="'integrator' is not 'steady'"),
+        Option("allow_unstable", False, "march with cfl > 1, beyond the sharp limit, on purpose",
+               applies=_not_steady, when="'integrator' is not 'steady'"),
+        Option("t_march", 1.5, "marching end time: exp(-pi^2 t) ~ 4e-7 of the transient left",
+               low=0.0, low_open=True, applies=_not_steady, when="'integrator' is not 'steady'"),
+    )),
+    "slab": OptionTable(_BODY),
+    "sphere": OptionTable(_BODY + _BALL),
+    "surface-slab": OptionTable((_kernel(), _form())),
+    "surface-ball": OptionTable((_kernel(), _h_factor(), _form(), _calibration(),
+                                 _q_floor_option()) + _BALL),
+    "surface-contact": OptionTable((
+        _kernel(), _h_factor(), _placement(("lattice", "glass")),
+        _seed("'placement' = 'glass'", ("glass",)),
+        Option("ball_resolution", 10, "particles per radius of the ball beside the contact",
+               low=2))),
+    "sph-star": STAR_TABLE,
 }
-_PLACEMENTS = {"bar": ("uniform", "frac", "jitter")}
+#: scene kind -> the defaults of :data:`TABLES`
+OPTIONS = {kind: table.defaults() for kind, table in TABLES.items()}
+
+
+def sph_table(scene: Scene) -> OptionTable:
+    if scene.kind not in TABLES:
+        raise ValueError(f"no SPH set-up for scenes of kind {scene.kind!r} ({scene.name})")
+    return TABLES[scene.kind]
 
 
 def sph_options(scene: Scene) -> Mapping[str, Any]:
-    if scene.kind not in OPTIONS:
-        raise ValueError(f"no SPH set-up for scenes of kind {scene.kind!r} ({scene.name})")
-    return OPTIONS[scene.kind]
-
-
-def _choose(options, key, valid):
-    if key in options and options[key] not in valid:
-        raise ValueError(f"sph option {key!r} must be one of {tuple(valid)}, "
-                         f"got {options[key]!r}")
+    return sph_table(scene).defaults()
 
 
 def _q_floor(value, placement: str) -> float:
@@ -127,76 +183,25 @@ def _q_floor(value, placement: str) -> float:
     return floor
 
 
-def _reset_unused(scene: Scene, options: dict) -> None:
-    """Options that the chosen set-up does not read take their defaults, so that one run is
-    recorded (and stored) under one set of options: the step fraction of an implicit or steady
-    run, the step count of an explicit one, the seed of a lattice, the jitter of a placement
-    without it."""
-    defaults = OPTIONS[scene.kind]
-    unused = []
-    integrator = options.get("integrator")
-    if integrator in INTEGRATORS and INTEGRATORS[integrator].implicit or integrator == "steady":
-        unused += ["cfl", "t_march"]
-    elif integrator in INTEGRATORS:
-        unused += ["steps", "time_tol"]
-    if integrator != "rkl2":
-        unused += ["stages"]
-    if integrator in INTEGRATORS and INTEGRATORS[integrator].implicit and scene.kind != "bar":
-        unused += ["allow_unstable"]
-    if options.get("placement") in ("lattice", "uniform", "frac"):
-        unused += ["seed", "jitter"]
-    for key in unused:
-        if key in options:
-            options[key] = defaults[key]
-
-
 def check_options(scene: Scene, options: dict) -> dict:
-    """Validate the SPH options; ``integrator = "auto"`` on the bar becomes ``"steady"`` for
-    Brookshaw's operator and ``"modified-euler"`` for the double summations (marched so that
-    the first one's growth shows)."""
+    """The SPH options' checks across options (each option's own type, choices and range
+    are checked by its declaration, :data:`TABLES`); ``integrator = "auto"`` on the bar
+    becomes ``"steady"`` for Brookshaw's operator and ``"modified-euler"`` for the double
+    summations (marched so that the first one's growth shows)."""
     if scene.kind == "sph-star":
         return check_star_options(options)
-    _choose(options, "kernel", kernel_names())
-    for key, valid in _CHOICES.items():
-        _choose(options, key, valid)
-    _choose(options, "placement", _PLACEMENTS.get(scene.kind, ("lattice", "glass")))
-    for key in ("h_factor", "cfl", "t_march"):
-        if key in options and not (options[key] > 0 and math.isfinite(options[key])):
-            raise ValueError(f"sph option {key!r} must be positive and finite, "
-                             f"got {options[key]!r}")
-    if "jitter" in options and not (0.0 <= options["jitter"] < 0.5):
-        raise ValueError(f"sph option 'jitter' must be in [0, 0.5) spacings, "
-                         f"got {options['jitter']!r}")
-    if "stages" in options and not (isinstance(options["stages"], int)
-                                    and not isinstance(options["stages"], bool)
-                                    and options["stages"] >= 2):
-        raise ValueError(f"sph option 'stages' (RKL2) must be an integer >= 2, "
-                         f"got {options['stages']!r}")
-    if "steps" in options and options["steps"] < 1:
-        raise ValueError(f"sph option 'steps' must be at least 1, got {options['steps']!r}")
-    if "ball_resolution" in options and options["ball_resolution"] < 2:
-        raise ValueError(f"sph option 'ball_resolution' must be at least 2, "
-                         f"got {options['ball_resolution']!r}")
     if scene.kind == "bar":
-        _choose(options, "integrator", ("auto", "steady", "euler", "modified-euler"))
         if options["integrator"] == "auto":
             marched = options["operator"] != "brookshaw"
             options["integrator"] = "modified-euler" if marched else "steady"
         if options["operator"] != "brookshaw" and options["integrator"] == "steady":
             raise ValueError(f"operator {options['operator']!r} is time-marched: use integrator "
                              "'euler' or 'modified-euler', not 'steady'")
-    elif "integrator" in options:
-        _choose(options, "integrator", tuple(INTEGRATORS))
-    if options.get("time_tol", 0.0) != 0.0:
-        if not 0.0 < options["time_tol"] < 1.0:
-            raise ValueError(f"sph option 'time_tol' must lie in (0, 1), or be 0 for fixed "
-                             f"steps, got {options['time_tol']!r}")
-        if options.get("integrator") != "tr-bdf2":
-            raise ValueError(f"sph option 'time_tol' (steps by error estimate) needs "
-                             f"integrator 'tr-bdf2', got {options.get('integrator')!r}")
+    if options.get("time_tol", 0.0) != 0.0 and options.get("integrator") != "tr-bdf2":
+        raise ValueError(f"sph option 'time_tol' (steps by error estimate) needs "
+                         f"integrator 'tr-bdf2', got {options.get('integrator')!r}")
     if "q_floor" in options:
         options["q_floor"] = _q_floor(options["q_floor"], options.get("placement", "lattice"))
-    _reset_unused(scene, options)
     if options.get("law") == "paper" and options.get("flux_at") == "surface":
         raise ValueError("sph option flux_at = 'surface' extrapolates with the boundary law; "
                          "use law = 'boundary'")
@@ -440,7 +445,7 @@ _SETUPS = {
 }
 
 
-@register_method("sph", defaults=sph_options, check=check_options)
+@register_method("sph", table=sph_table, check=check_options)
 def solve_sph(scene: Scene, resolution: int, options) -> Solution:
     """Solve ``scene`` with SPH at ``resolution`` (see module) with the SPH ``options``."""
     return _SETUPS[scene.kind](scene, resolution, options)

@@ -2,7 +2,7 @@
 
 The scene carries its ODE star (``scene.exact``, a :class:`sphverify.cases.star.StarReference`):
 its radius, m(r), rho(r), T(r) and the eigenvalue :math:`\\varepsilon_0`, so this adapter
-reaches the SPH library only. It holds the options (:data:`STAR_OPTIONS`,
+reaches the SPH library only. It holds the options (:data:`STAR_TABLE`,
 :func:`check_star_options`), :func:`solve_star` (Scene to Solution) and :func:`profile_errors`;
 the star's laws (:class:`StarLaws`, :func:`photosphere_factor`) and its thermal paths
 (:data:`THERMAL_PATHS`) are library code on arrays, :mod:`sphverify.sph.hydro.star`, whose
@@ -70,6 +70,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from sphverify.methods.options import Option, OptionTable
 from sphverify.scene import Scene
 from sphverify.solution import Cost, Solution
 from sphverify.sph.hydro import Particles, Physics, SelfGravity, Viscosity, energies
@@ -82,110 +83,82 @@ from sphverify.sph.hydro.star import (RUNAWAY, THERMAL_PATHS, THERMAL_TOLERANCE,
                                       _thermal_solve, photosphere_factor)
 from sphverify.verify.norms import relative_errors
 
-__all__ = ["STAR_OPTIONS", "check_star_options", "solve_star", "StarLaws", "StarNotRelaxed",
+__all__ = ["STAR_TABLE", "STAR_OPTIONS", "check_star_options", "solve_star", "StarLaws", "StarNotRelaxed",
            "profile_errors", "PROFILE_BIN", "PROFILE_THRESHOLD", "photosphere_factor",
            "THERMAL_PATHS", "RUNAWAY", "THERMAL_TOLERANCE", "WARM_START"]
 
 
-#: the SPH options of the star and their defaults
-STAR_OPTIONS = {
-    "masses": "equal",            # equal (the paper) | variable (mass ~ rho to mass_floor)
-    "mass_floor": 0.05,           # variable masses: floor of m_i / m_max
-    "mass_knee": 1.0,             # variable masses: equal above this rho / rho_c, m ~ rho
-                                  # below (1: m ~ rho from the centre)
-    "t_damp": 0.5,                # damping time, in units of sqrt(R^3/(G M))
-    "thermal_speedup": 1.0,       # conduction, generation and surface loss times this factor:
-                                  # the same equilibrium, reached in a 1/factor thermal time
-                                  # (not with split: no thermal term in its march)
-    "kinetic_fraction": 1e-4,     # stop: K / |Omega| below this
-    "virial_tolerance": 0.01,     # stop: |2K + 3 int P dV + Omega| / |Omega| below this
-    "balance_tolerance": 0.01,    # stop: |L_surface / int eps dm - 1| below this
-    "thermal": "solve",           # split: adiabatic + viscous march, T set to the thermal
-                                  # equilibrium of the frozen particles at each pause |
-                                  # implicit: the same pauses, the thermal terms by one
-                                  # backward-Euler step per KDK step between them |
-                                  # solve: the same pauses, explicit thermal terms between |
-                                  # explicit: the hydro's explicit terms only (1% not
-                                  # reached in budget: docs/hydro.md)
-    "thermal_every": 25,          # steps between thermal solves (and criteria tests)
-    "warm_start": False,          # a thermal solve's pseudo-time starts near the last one's
-                                  # final step instead of ten explicit diffusion limits
-    "max_alternations": 400,      # thermal solves at most, before StarNotRelaxed
-                                  # (these three: not with explicit, which never solves)
-    "t_max": 40.0,                # budget: time, in dynamical times
-    "max_steps": 20_000,          # budget: steps
-    "q_floor": 0.1,               # surface function floor (interior noise of a glass)
-    "surface_flux": "local",      # local: Brookshaw's q sigma T^4/h on the detected particles;
-                                  # photosphere: that loss scaled so that at a uniform T the
-                                  # detected layer radiates sigma T^4 4 pi r_s^2 (StarLaws)
-    "gravity": "auto",            # auto (direct up to 5000 particles, else tree) | direct | tree
-    "softening": 1.0,             # gravity's softening length over h, in (0, 1] (docs/hydro.md:
-                                  # the softening's share of the centre's deficit)
-    "kernel": "cubic",
-    "eta": 1.2,                   # h = eta (m/rho)^(1/3): 1.2 is ~58 neighbours in the
-                                  # support (docs/hydro.md: the centre's deficit against eta)
-    "seed": 0,                    # glass seed
-    "progress": False,            # tqdm bar on the relaxation
-}
-_CHOICES = {"masses": ("equal", "variable"),
-            "thermal": ("solve", "split", "implicit", "explicit"),
-            "gravity": ("auto", "direct", "tree"), "kernel": ("cubic",),
-            "surface_flux": ("local", "photosphere")}
 #: above this particle count the tree replaces the direct sum (docs/hydro.md: cost)
 DIRECT_MAX = 5000
 
 
+def _variable(o) -> bool:
+    return o["masses"] == "variable"
+
+
+def _solves(o) -> bool:
+    return o["thermal"] != "explicit"
+
+
+_POSITIVE = {"low": 0.0, "low_open": True}
+_FRACTION = {"low": 0.0, "high": 1.0, "low_open": True, "high_open": True}
+
+#: the SPH options of the star, each declared once
+STAR_TABLE = OptionTable((
+    Option("masses", "equal", "particle masses: equal (the paper) | variable (mass ~ rho to "
+           "mass_floor)", choices=("equal", "variable")),
+    Option("mass_floor", 0.05, "variable masses: floor of m_i / m_max", low=0.0, high=1.0,
+           low_open=True, applies=_variable, when="'masses' is not 'equal'"),
+    Option("mass_knee", 1.0, "variable masses: equal above this rho / rho_c, m ~ rho below "
+           "(1: m ~ rho from the centre)", low=0.0, high=1.0, low_open=True,
+           applies=_variable, when="'masses' is not 'equal'"),
+    Option("t_damp", 0.5, "damping time, in units of sqrt(R^3/(G M))", **_POSITIVE),
+    Option("thermal_speedup", 1.0, "conduction, generation and surface loss times this "
+           "factor: the same equilibrium, reached in a 1/factor thermal time", **_POSITIVE,
+           applies=lambda o: o["thermal"] != "split",
+           when="'thermal' is not 'split' (its march carries no thermal term, and a common "
+                "factor leaves the frozen solves' equilibrium unchanged)"),
+    Option("kinetic_fraction", 1e-4, "stop: K / |Omega| below this", **_FRACTION),
+    Option("virial_tolerance", 0.01, "stop: |2K + 3 int P dV + Omega| / |Omega| below this",
+           **_FRACTION),
+    Option("balance_tolerance", 0.01, "stop: |L_surface / int eps dm - 1| below this",
+           **_FRACTION),
+    Option("thermal", "solve", "thermal path: " + "; ".join(
+        f"{name}: {text}" for name, text in THERMAL_PATHS.items()),
+        choices=tuple(THERMAL_PATHS)),
+    Option("thermal_every", 25, "steps between thermal solves (and criteria tests)", low=1,
+           applies=_solves, when="'thermal' is not 'explicit' (which tests every step)"),
+    Option("warm_start", False, "a thermal solve's pseudo-time starts near the last one's "
+           "final step instead of ten explicit diffusion limits", applies=_solves,
+           when="'thermal' is not 'explicit' (which never solves)"),
+    Option("max_alternations", 400, "thermal solves at most, before StarNotRelaxed", low=1,
+           applies=_solves, when="'thermal' is not 'explicit' (which never solves)"),
+    Option("t_max", 40.0, "budget: time, in dynamical times", **_POSITIVE),
+    Option("max_steps", 20_000, "budget: steps", low=1),
+    Option("q_floor", 0.1, "surface function floor (interior noise of a glass)", low=0.0,
+           high=1.0, high_open=True),
+    Option("surface_flux", "local", "surface loss: local (Brookshaw's q sigma T^4/h on the "
+           "detected particles) | photosphere (that loss scaled so that at a uniform T the "
+           "detected layer radiates sigma T^4 4 pi r_s^2)", choices=("local", "photosphere")),
+    Option("gravity", "auto", f"self-gravity: auto (direct up to {DIRECT_MAX} particles, "
+           "else tree) | direct | tree", choices=("auto", "direct", "tree")),
+    Option("softening", 1.0, "gravity's softening length over h, in (0, 1] (docs/hydro.md: "
+           "the softening's share of the centre's deficit)", low=0.0, high=1.0,
+           low_open=True),
+    Option("kernel", "cubic", "smoothing kernel", choices=("cubic",)),
+    Option("eta", 1.2, "h = eta (m/rho)^(1/3): 1.2 is ~58 neighbours in the support",
+           **_POSITIVE),
+    Option("seed", 0, "glass seed", low=0),
+    Option("progress", False, "tqdm bar on the relaxation", shapes_result=False),
+))
+#: the star's option defaults (of :data:`STAR_TABLE`)
+STAR_OPTIONS = STAR_TABLE.defaults()
+
+
 def check_star_options(options: dict) -> dict:
-    for key, valid in _CHOICES.items():
-        if options.get(key, valid[0]) not in valid:
-            raise ValueError(f"sph option {key!r} must be one of {valid}, got {options[key]!r}")
-    for key in ("t_damp", "t_max", "max_steps", "thermal_speedup", "max_alternations",
-                "thermal_every", "eta"):
-        if key in options and not options[key] > 0:
-            raise ValueError(f"sph option {key!r} must be positive, got {options[key]!r}")
-    for key in ("kinetic_fraction", "virial_tolerance", "balance_tolerance"):
-        if key in options and not 0 < options[key] < 1:
-            raise ValueError(f"sph option {key!r} must lie in (0, 1), got {options[key]!r}")
-    if "mass_floor" in options and not 0 < options["mass_floor"] <= 1:
-        raise ValueError(f"sph option 'mass_floor' (non-positive masses otherwise) must lie in "
-                         f"(0, 1], got {options['mass_floor']!r}")
-    if "mass_knee" in options and not 0 < options["mass_knee"] <= 1:
-        raise ValueError(f"sph option 'mass_knee' (a density in units of the central one) "
-                         f"must lie in (0, 1], got {options['mass_knee']!r}")
-    if "q_floor" in options and not 0 <= options["q_floor"] < 1:
-        raise ValueError(f"sph option 'q_floor' must lie in [0, 1), got {options['q_floor']!r}")
-    if "softening" in options:   # the softening length over h; the grad-h term's pairs reach 2h
-        check_softening(options["softening"])
-    _refuse_ignored(options)
+    """The star's checks across options (each option's own are its declaration's)."""
+    check_softening(options["softening"])  # the grad-h term's pairs reach 2h
     return options
-
-
-#: per (option, value), the options that choice never reads and why (a value other than the
-#: default is refused: it would be recorded with the run while changing nothing)
-_IGNORED = {
-    ("thermal", "explicit"): {"warm_start": "no thermal solve to start warm",
-                 "thermal_every": "no pause: the criteria are tested every step",
-                 "max_alternations": "no thermal solve to count"},
-    # the march carries no thermal term, and the frozen solves' equilibrium F = 0 is that of
-    # f F: f changes no bit of a split run (measured: 60 steps and 2 solves at f = 1 and 3)
-    ("thermal", "split"): {"thermal_speedup": "the march carries no thermal term and a common factor "
-                                 "leaves the frozen solves' equilibrium unchanged"},
-    ("masses", "equal"): {"mass_floor": "equal masses have no floor",
-                          "mass_knee": "equal masses have no knee"},
-}
-
-
-def _refuse_ignored(options: dict) -> None:
-    """A ``ValueError`` naming both options when ``options`` sets one that its ``thermal``
-    path or its ``masses`` law ignores (:data:`_IGNORED`) to other than its default."""
-    for (choice, value), ignored in _IGNORED.items():
-        if options.get(choice, STAR_OPTIONS[choice]) != value:
-            continue
-        for key, why in ignored.items():
-            if key in options and options[key] != STAR_OPTIONS[key]:
-                raise ValueError(f"sph option {key!r} = {options[key]!r} has no effect with "
-                                 f"{choice!r} = {value!r} ({why}); leave it at "
-                                 f"{STAR_OPTIONS[key]!r}")
 
 
 #: width of the radial bins of :func:`profile_errors`, in units of the ODE radius
