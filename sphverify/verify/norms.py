@@ -36,12 +36,27 @@ def relative_errors(values, reference, weights) -> dict[str, float]:
     scale = np.max(np.abs(ref))
     if scale == 0:
         raise ValueError("the reference is identically zero: relative errors are undefined")
-    diff = u - ref
-    return {
-        "l1": float(np.sum(w * np.abs(diff)) / np.sum(w * np.abs(ref))),
-        "l2": float(np.sqrt(np.sum(w * diff**2) / np.sum(w * ref**2))),
-        "linf": float(np.max(np.abs(diff)) / scale),
-    }
+    # Scaled before any square or sum, so that no intermediate overflows where the norm itself
+    # does not (T ~ 1e300 squared is inf, and inf/inf NaN): the reference in units of its
+    # largest magnitude, the difference in units of the reference's scale and then of its own
+    # largest magnitude, the weights in units of the largest. Each norm is homogeneous of
+    # degree zero in these scales, so for ordinary inputs the result is the unscaled formula's
+    # to rounding.
+    with np.errstate(over="ignore", under="ignore", divide="ignore"):
+        r = ref / scale
+        d = u / scale - r  # inf only when the error itself exceeds the float range
+        w = w / np.max(w)
+        dmax = float(np.max(np.abs(d)))
+        if dmax == 0.0:
+            return {"l1": 0.0, "l2": 0.0, "linf": 0.0}
+        if not np.isfinite(dmax):  # beyond the float range at some point: all three inf
+            return {"l1": np.inf, "l2": np.inf, "linf": np.inf}
+        d = d / dmax
+        return {
+            "l1": float(dmax * (np.sum(w * np.abs(d)) / np.sum(w * np.abs(r)))),
+            "l2": float(dmax * np.sqrt(np.sum(w * d * d) / np.sum(w * r * r))),
+            "linf": dmax,
+        }
 
 
 def errors_against(solution: Solution, exact=None, reference: Solution | None = None,
