@@ -268,7 +268,18 @@ def load_scene(path: str | Path) -> Scene:
     unknown = set(data) - {"scene", "params"}
     if unknown:
         raise ValueError(f"{path}: unknown top-level keys {sorted(unknown)}")
-    return make_scene(data["scene"], data.get("params", {}))
+    if not isinstance(data["scene"], str):
+        raise ValueError(f"{path}: the key 'scene' must be one scene name (a string, "
+                         f"scene = \"slab-robin\"), got {data['scene']!r}")
+    params = data.get("params", {})
+    if not isinstance(params, dict):
+        raise ValueError(f"{path}: the key 'params' must be a table of parameters "
+                         f"([params] with key = value lines), got {params!r}")
+    for key, value in params.items():
+        if not isinstance(value, (str, int, float, bool)):
+            raise ValueError(f"{path}: parameter {key!r} in [params] must be a number, string "
+                             f"or boolean, got {value!r}")
+    return make_scene(data["scene"], params)
 
 
 # -- validation helpers used by scene builders ---------------------------------------------
