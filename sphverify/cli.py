@@ -19,11 +19,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from contextlib import contextmanager
 from pathlib import Path
 
-from sphverify.store import DEFAULT_STORE, _jsonable
+from sphverify.store import DEFAULT_STORE, jsonable
 from sphverify.cluster import WorkerLost
 from sphverify.pools import sigterm_exits
 
@@ -62,7 +63,7 @@ def _scene(name: str, pairs: list[str]):
 
 
 #: the grid methods' time settings, scene parameters once: ``--set`` passes them to the method
-_TIME_SETTINGS = ("time_scheme", "time_grading", "n_steps", "n_steps_p2")
+_TIME_SETTINGS = ("time_scheme", "time_grading", "n_steps", "nonlinear_tol", "max_iter")
 
 
 def _scene_and_options(args):
@@ -84,7 +85,34 @@ def _scene_and_options(args):
 
 
 def _print_json(obj) -> None:
-    print(json.dumps(_jsonable(obj)))
+    # strict JSON: a non-finite number is null, named in the object's "nonfinite" note
+    print(json.dumps(jsonable(obj), allow_nan=False))
+
+
+def _number(record: dict, section: str, key: str, spec: str) -> str:
+    """``record[section][key]`` formatted by ``spec``; a non-finite one (stored as None) as what
+    the record's ``"nonfinite"`` note says it was (nan, inf)."""
+    value = record[section][key]
+    if value is None:
+        text = (record.get("nonfinite") or {}).get(f"{section}.{key}", "null")
+        return format(text, spec.rstrip("eEfFgG%").split(".")[0] or "")
+    return format(value, spec)
+
+
+def _workers(text: str) -> int:
+    """``--workers``: a whole number of processes, at least 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1 (1 runs in this process), "
+                                         f"got {value}")
+    return value
+
+
+def _announce(line: str) -> None:
+    print(f"sphverify: {line}", file=sys.stderr, flush=True)
 
 
 @contextmanager
@@ -127,13 +155,13 @@ def _cmd_run(args) -> int:
     from sphverify.sweep import run_case
 
     scene, options = _scene_and_options(args)
-    record = run_case(scene, args.method, args.n, options)
+    record = jsonable(run_case(scene, args.method, args.n, options, announce=_announce))
     if args.json:
         _print_json(record)
     else:
-        e = record["errors"]
-        print(f"{scene.name} {args.method} n={args.n}: L1 {e['l1']:.3e}  L2 {e['l2']:.3e}  "
-              f"Linf {e['linf']:.3e}  wall {record['wall_s']:.3f} s  steps {record['steps']}")
+        l1, l2, linf = (_number(record, "errors", k, ".3e") for k in ("l1", "l2", "linf"))
+        print(f"{scene.name} {args.method} n={args.n}: L1 {l1}  L2 {l2}  "
+              f"Linf {linf}  wall {record['wall_s']:.3f} s  steps {record['steps']}")
     return 0
 
 
@@ -151,9 +179,8 @@ def _cmd_sweep(args) -> int:
         return 0
     print(f"{'n':>6} {'L1':>10} {'L2':>10} {'Linf':>10} {'wall s':>8}")
     for run in result.runs:
-        e = run["errors"]
-        print(f"{run['n']:>6} {e['l1']:>10.3e} {e['l2']:>10.3e} {e['linf']:>10.3e} "
-              f"{run['wall_s']:>8.3f}")
+        l1, l2, linf = (_number(run, "errors", k, ">10.3e") for k in ("l1", "l2", "linf"))
+        print(f"{run['n']:>6} {l1} {l2} {linf} {run['wall_s']:>8.3f}")
     print("observed order (least squares): " + "  ".join(
         f"{norm} {result.order(norm):.2f}" for norm in ("l1", "l2", "linf")))
     return 0
@@ -230,7 +257,7 @@ def _parser() -> argparse.ArgumentParser:
 
     sweep = sub.add_parser("sweep", help="run one scene over resolutions")
     common(sweep, many=True)
-    sweep.add_argument("--workers", type=int, default=2)
+    sweep.add_argument("--workers", type=_workers, default=2)
     sweep.add_argument("--store", default=str(DEFAULT_STORE))
     sweep.add_argument("--no-store", action="store_true", help="do not read or write the store")
     sweep.add_argument("--scheduler", metavar="ADDRESS", help=_SCHEDULER)
@@ -239,7 +266,7 @@ def _parser() -> argparse.ArgumentParser:
     report = sub.add_parser("report", help="write the verification report")
     report.add_argument("--quick", action="store_true", help="small resolutions only")
     report.add_argument("--out", default="reports")
-    report.add_argument("--workers", type=int, default=2)
+    report.add_argument("--workers", type=_workers, default=2)
     report.add_argument("--store", default=str(DEFAULT_STORE))
     report.add_argument("--no-store", action="store_true")
     report.add_argument("--methods", nargs="+", metavar="METHOD",
@@ -273,7 +300,16 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         with sigterm_exits():  # a sweep or report stopped by SIGTERM stops its workers too
-            return args.func(args)
+            status = args.func(args)
+        sys.stdout.flush()  # a closed pipe shows here, not at the interpreter's exit
+        return status
+    except BrokenPipeError:
+        # the reader went away (``--json | head``): stop quietly, as a filter killed by SIGPIPE
+        # would. Python's documented handling: point stdout at devnull so the flush at exit
+        # does not raise again.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141  # 128 + SIGPIPE, the shell's status of a writer whose reader left
     except (ValueError, FloatingPointError, OSError, WorkerLost) as err:
         return _fail(str(err))
     except KeyboardInterrupt:

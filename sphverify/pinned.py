@@ -140,8 +140,8 @@ def make_pinned(name: str, resolution: int = PINNED_RESOLUTION, solutions=None) 
 
 def write_pinned(record: dict) -> Path:
     path = Path(__file__).resolve().parents[1] / "references" / f"pinned-{record['scene']}.json"
-    from sphverify.store import _jsonable
-    path.write_text(json.dumps(_jsonable(record), separators=(",", ":")) + "\n")
+    from sphverify.store import jsonable
+    path.write_text(json.dumps(jsonable(record), separators=(",", ":"), allow_nan=False) + "\n")
     return path
 
 

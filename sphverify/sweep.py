@@ -9,6 +9,7 @@ sweep killed at any moment loses no finished run (``tests/test_resume.py``).
 
 from __future__ import annotations
 
+import json
 import math
 import threading
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
@@ -23,12 +24,12 @@ from sphverify.pinned import load_pinned
 from sphverify.pools import process_pool, worker_start
 from sphverify.scene import Scene, make_scene
 from sphverify.solution import Solution
-from sphverify.store import ResultStore, run_key
+from sphverify.store import ResultStore, run_key, to_json
 from sphverify.verify import errors_against, fit_order
 
 __all__ = ["record_of", "run_case", "sweep", "start_sweep", "PendingSweep", "Sweep",
            "reference_for", "reference_job", "reference_resolution", "submit",
-           "SharedReference"]
+           "SharedReference", "reference_source"]
 
 
 def reference_resolution(scene: Scene, quick: bool = False) -> int:
@@ -39,18 +40,40 @@ def reference_resolution(scene: Scene, quick: bool = False) -> int:
     return scene.reference_resolution or 4 * max(scene.sweep_resolutions(scene.reference, quick))
 
 
-def reference_for(scene: Scene, quick: bool = False) -> Solution | None:
+def reference_for(scene: Scene, quick: bool = False, announce=None) -> Solution | None:
     """The reference run (the reference method with its default options), or None when the
     scene has a closed form: the pinned reference in ``references/`` when it was made with
     the scene's parameters at the reference resolution or finer (:mod:`sphverify.pinned`),
-    else a new run."""
+    else a new run.
+
+    ``announce`` (a callable taking one line) is told before a new run is computed, with its
+    method and resolution, and after it, with the seconds it took: a reference computed on
+    the fly can cost far more than the run it measures."""
     if scene.exact is not None:
         return None
     resolution = reference_resolution(scene, quick)
     pinned = load_pinned(scene, min_resolution=resolution)
     if pinned is not None:
         return pinned
-    return solve(scene, scene.reference, resolution)
+    if announce is not None:
+        announce(f"no pinned reference for {scene.name} at these parameters: computing "
+                 f"{scene.reference} at n={resolution} (a fine run: expect tens of seconds or more)")
+    reference = solve(scene, scene.reference, resolution)
+    if announce is not None:
+        announce(f"reference {scene.reference} n={resolution} computed in "
+                 f"{reference.cost.wall_s:.1f} s")
+    return reference
+
+
+def reference_source(reference: Solution | None) -> dict:
+    """What a run was measured against: ``{"source": "exact"}``, the pinned file, or a reference
+    computed now (its method, resolution and seconds)."""
+    if reference is None:
+        return {"source": "exact"}
+    entry = {"method": reference.method, "n": reference.resolution}
+    if "pinned" in reference.meta:
+        return {"source": "pinned", "file": reference.meta["pinned"], **entry}
+    return {"source": "computed", **entry, "wall_s": reference.cost.wall_s}
 
 
 def record_of(solution: Solution, scene: Scene, reference: Solution | None = None) -> dict:
@@ -76,6 +99,7 @@ def record_of(solution: Solution, scene: Scene, reference: Solution | None = Non
         "energy_error": solution.energy_error,
         "luminosity": luminosity,
         "meta": dict(solution.meta),
+        "reference": reference_source(reference if scene.exact is None else None),
     }
 
 
@@ -123,10 +147,12 @@ def _solve_job(args) -> Solution:
         raise
 
 
-def run_case(scene: Scene, method: str, n: int, options: Mapping[str, Any] | None = None) -> dict:
-    """One run, measured against the exact solution or the scene's reference."""
+def run_case(scene: Scene, method: str, n: int, options: Mapping[str, Any] | None = None,
+             announce=None) -> dict:
+    """One run, measured against the exact solution or the scene's reference (``announce``:
+    see :func:`reference_for`)."""
     solution = solve(scene, method, n, options)  # first, so that bad options fail early
-    return record_of(solution, scene, reference_for(scene))
+    return record_of(solution, scene, reference_for(scene, announce=announce))
 
 
 class _Later:
@@ -202,11 +228,15 @@ class Sweep:
         return [r["n"] for r in self.runs]
 
     def errors(self, norm: str) -> list[float]:
-        return [r["errors"][norm] for r in self.runs]
+        """The runs' errors; a non-finite one (stored as None) is NaN."""
+        return [math.nan if r["errors"][norm] is None else r["errors"][norm] for r in self.runs]
 
     def order(self, norm: str) -> float:
+        errors = self.errors(norm)
+        if not all(math.isfinite(e) for e in errors):
+            return math.nan  # no order through a non-finite error
         try:
-            return fit_order(self.resolutions, self.errors(norm)).order
+            return fit_order(self.resolutions, errors).order
         except ValueError:
             return math.nan
 
@@ -231,11 +261,13 @@ class PendingSweep:
         self.resolutions = resolutions
         self.records: dict[int, dict] = {}
         self.pending: dict[int, tuple[str, Any]] = {}
-        for n in resolutions:
-            key = run_key(scene.name, method, n, scene.params, options)
-            stored = store.get(key) if store is not None else None
-            if stored is not None:
-                self.records[n] = {**stored, "reused": True}
+        keys = {n: run_key(scene.name, method, n, scene.params, options) for n in resolutions}
+        # every stored row is read before any run is submitted: a store that cannot be read
+        # fails before the work
+        stored = {n: store.get(key) if store is not None else None for n, key in keys.items()}
+        for n, key in keys.items():
+            if stored[n] is not None:
+                self.records[n] = {**stored[n], "reused": True}
             else:
                 job = (scene.name, dict(overrides), method, n, dict(options))
                 self.pending[n] = (key, submit(executor, _solve_job, job))
@@ -281,7 +313,9 @@ class PendingSweep:
         self.pending = {}
 
     def _keep(self, n: int, key: str, solution: Solution, reference) -> None:
-        record = record_of(solution, self.scene, reference)
+        # the JSON round trip makes a fresh record what a stored one reads back as (a
+        # non-finite number None, named in the record's "nonfinite" note)
+        record = json.loads(to_json(record_of(solution, self.scene, reference)))
         if self.store is not None:
             self.store.put(key, record)  # stored as each finishes: a kill loses none
         self.records[n] = {**record, "reused": False}

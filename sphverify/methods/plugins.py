@@ -15,23 +15,34 @@ or whose ``scenes`` (a tuple or list of names), ``bands`` (each a Band or a call
 ``resolutions`` (each a pair of non-empty tuples of integers >= 2) are malformed, gives a
 :class:`MethodPluginWarning` naming the package and the error and is left out; the other
 methods stay usable.
+
+:func:`plugin_source_files` lists the source files a plugin method's runs execute (its
+package's), which the results store hashes into the key of each run by it
+(:func:`sphverify.store.method_fingerprint`): a change of the plugin's code recomputes.
 """
 
 from __future__ import annotations
 
+import importlib
 import numbers
+import sys
 import warnings
 from dataclasses import replace
+from functools import lru_cache
 from importlib.metadata import entry_points
+from pathlib import Path
 from typing import Mapping
 
 from sphverify.methods import ADAPTERS, Method
 
-__all__ = ["GROUP", "MethodPluginWarning", "plugin_methods", "reload_plugins", "extend_scene"]
+__all__ = ["GROUP", "MethodPluginWarning", "plugin_methods", "reload_plugins", "extend_scene",
+           "plugin_source_files"]
 
 GROUP = "sphverify.methods"
 
 _loaded: dict[str, Method] | None = None
+#: method name -> the modules its code comes from (the entry point's and its solver's)
+_modules: dict[str, tuple[str, ...]] = {}
 
 
 class MethodPluginWarning(UserWarning):
@@ -116,6 +127,8 @@ def _load() -> dict[str, Method]:
                           f"registered: {problem}", MethodPluginWarning, stacklevel=3)
             continue
         found[ep.name] = replace(method, package=package)
+        _modules[ep.name] = tuple(dict.fromkeys(
+            [ep.value.split(":")[0].strip(), getattr(method.solve, "__module__", None) or ""]))
     return found
 
 
@@ -132,6 +145,8 @@ def reload_plugins() -> Mapping[str, Method]:
     """Forget the loaded entry points and load them again (after installing a package)."""
     global _loaded
     _loaded = None
+    _modules.clear()
+    plugin_source_files.cache_clear()
     return plugin_methods()
 
 
@@ -150,3 +165,34 @@ def extend_scene(scene):
                             **{m.name: m.resolutions[scene.name] for m in extra
                                if scene.name in m.resolutions}},
     )
+
+
+def _package_files(module_name: str) -> list[Path]:
+    """The source files of the top-level package (or single module) ``module_name`` is in."""
+    top = module_name.split(".")[0]
+    module = sys.modules.get(top)
+    if module is None:
+        try:
+            module = importlib.import_module(top)
+        except Exception:
+            return []
+    paths = getattr(module, "__path__", None)
+    if paths is not None:  # a package (a namespace package may span several directories)
+        return sorted(p for root in paths for p in Path(root).rglob("*.py"))
+    file = getattr(module, "__file__", None)
+    return [Path(file)] if file else []
+
+
+@lru_cache(maxsize=None)
+def plugin_source_files(name: str) -> tuple[Path, ...]:
+    """The source files that make the third-party method ``name``: every ``*.py`` file of the
+    top-level package of its entry point's module and of its solver's module (the code a run
+    by it executes, beside sphverify's own); empty for a method that is not a plugin.
+    Computed once per process (:func:`reload_plugins` forgets it)."""
+    if name not in plugin_methods():
+        return ()
+    files: dict[Path, None] = {}
+    for module_name in _modules.get(name, ()):
+        if module_name:
+            files.update(dict.fromkeys(p.resolve() for p in _package_files(module_name)))
+    return tuple(sorted(files))
