@@ -6,6 +6,7 @@
     sphverify sweep SCENE --method sph --n 25 50 100 [--set ...] [--option ...] [--json]
                     [--scheduler ADDRESS|local]
     sphverify report [--quick] [--out reports] [--methods METHOD ...]
+    sphverify options SCENE [--method M] [--json]
     sphverify stability --kernel cubic --dim 1 --h-factor 1.5 --integrator modified-euler \
         --placement lattice --n 64 [--operator brookshaw] [--stages S] [--dt DT] [--json]
 
@@ -207,6 +208,44 @@ _SCHEDULER = ("run on the Dask scheduler at ADDRESS (tcp://host:port), or 'local
               "LocalCluster of --workers processes; needs the extra .[cluster]")
 
 
+def _cmd_options(args) -> int:
+    from sphverify.methods import get_method, option_table
+    from sphverify.scene import load_scene, make_scene
+
+    scene = load_scene(args.scene) if args.scene.endswith(".toml") else make_scene(args.scene)
+    methods = [args.method] if args.method else list(scene.methods)
+    tables = {}
+    for method in methods:
+        table = option_table(scene, method)
+        tables[method] = table.rows() if table is not None else [
+            {"option": k, "type": type(v).__name__, "default": v, "valid": "", "applies": "",
+             "help": ""} for k, v in get_method(method).defaults(scene).items()]
+    if args.json:
+        _print_json({"scene": scene.name, "methods": tables})
+        return 0
+    for method, rows in tables.items():
+        print(f"{scene.name} --method {method}: {len(rows)} option(s)")
+        if not rows:
+            continue
+        width = {key: max(len(key), *(len(str(row[key])) for row in rows))
+                 for key in ("option", "type", "default", "valid")}
+        print("  " + "  ".join(f"{key:<{width[key]}}" for key in width) + "  help")
+        for row in rows:
+            applies = "" if row["applies"] in ("always", "") else f" (when {row['applies']})"
+            print("  " + "  ".join(f"{str(row[key]):<{width[key]}}" for key in width)
+                  + f"  {row['help']}{applies}")
+    return 0
+
+
+def _stability_default(name: str):
+    """The default of ``stability_limits``'s argument ``name``: declared there, once."""
+    import inspect
+
+    from sphverify.stability import stability_limits
+
+    return inspect.signature(stability_limits).parameters[name].default
+
+
 def _cmd_stability(args) -> int:
     from sphverify.stability import stability_limits
 
@@ -275,24 +314,37 @@ def _parser() -> argparse.ArgumentParser:
     report.set_defaults(func=_cmd_report)
 
     stability = sub.add_parser("stability", help="explicit time-step limits of one case")
-    stability.add_argument("--kernel", default="cubic")
-    stability.add_argument("--dim", type=int, default=1)
-    stability.add_argument("--h-factor", type=float, default=1.5, help="h / spacing")
-    stability.add_argument("--integrator", default="modified-euler")
-    stability.add_argument("--placement", default="lattice")
-    stability.add_argument("--n", type=int, default=64, help="particles per axis (6 to 24 "
+    d = _stability_default
+    stability.add_argument("--kernel", default=d("kernel"), help="smoothing kernel")
+    stability.add_argument("--dim", type=int, default=d("dim"), help="dimension, 1 to 3")
+    stability.add_argument("--h-factor", type=float, default=d("h_factor"), help="h / spacing")
+    stability.add_argument("--integrator", default=d("integrator"),
+                           help="euler | modified-euler | rkl2")
+    stability.add_argument("--placement", default=d("placement"),
+                           help="lattice | jitter | frac (1D) | glass (3D)")
+    stability.add_argument("--n", type=int, default=d("n"), help="particles per axis (6 to 24 "
                            "for the glass)")
-    stability.add_argument("--operator", default="brookshaw")
-    stability.add_argument("--stages", type=int, default=None,
+    stability.add_argument("--operator", default=d("operator"),
+                           help="brookshaw | brookshaw-harmonic | double-sum | double-adjoint")
+    stability.add_argument("--stages", type=int, default=d("stages"),
                            help="RKL2's stages (integrator rkl2 only)")
-    stability.add_argument("--jitter", type=float, default=0.3, help="in spacings")
-    stability.add_argument("--seed", type=int, default=0)
-    stability.add_argument("--steps", type=int, default=1000,
+    stability.add_argument("--jitter", type=float, default=d("jitter"), help="in spacings")
+    stability.add_argument("--seed", type=int, default=d("seed"),
+                           help="seed of the jitter, glass and perturbation")
+    stability.add_argument("--steps", type=int, default=d("steps"),
                            help="steps per run of the measured limit")
-    stability.add_argument("--dt", type=float, default=None, help="also the amplification "
+    stability.add_argument("--dt", type=float, default=d("dt"), help="also the amplification "
                            "of this step (in spacing^2/kappa) over --steps steps")
     stability.add_argument("--json", action="store_true", help="print one JSON object")
     stability.set_defaults(func=_cmd_stability)
+
+    options = sub.add_parser("options", help="every option of a scene's methods: type, "
+                             "default, valid values, when it applies, help")
+    options.add_argument("scene", help="a registered scene name, or a TOML file naming one")
+    options.add_argument("--method", default=None,
+                         help="one method (default: every method of the scene)")
+    options.add_argument("--json", action="store_true", help="print one JSON object")
+    options.set_defaults(func=_cmd_options)
     return parser
 
 

@@ -204,9 +204,9 @@ def coerce(owner: str, key: str, value: Any, default: Any) -> Any:
                     raise ValueError(text)
                 return text.lower() in ("true", "1", "yes")
             if kind is int:
-                return int(text)
-            if kind is float:
-                return float(text)
+                value = int(text)
+            elif kind is float:
+                value = float(text)  # checked for finiteness below
         except ValueError:
             raise ValueError(
                 f"{owner}: parameter {key!r} expects {kind.__name__}, got {value!r}"

@@ -53,6 +53,8 @@ class Option:
     applies : ``applies(options) -> bool`` on the resolved options: whether the chosen set-up
         reads this option.
     when : the condition ``applies`` tests, in words (for messages and ``sphverify options``).
+    values : the valid values in words where neither ``choices`` nor a range says them
+        (``"auto | [0, 1)"``), for ``sphverify options``.
     shapes_result : False for an option that changes how a run is shown, never its numbers
         (a progress bar): it is not part of the run's record or store key.
     """
@@ -67,6 +69,7 @@ class Option:
     high_open: bool = False
     applies: Callable[[Mapping[str, Any]], bool] = _always
     when: str = ""
+    values: str = ""
     shapes_result: bool = True
 
     @property
@@ -75,6 +78,8 @@ class Option:
 
     def valid(self) -> str:
         """The valid values in words: ``a | b``, ``(0, 1]``, or the type."""
+        if self.values:
+            return self.values
         if self.choices:
             return " | ".join(str(c) for c in self.choices)
         if self.low is None and self.high is None:

@@ -67,8 +67,8 @@ def _calibration() -> Option:
 
 def _q_floor_option() -> Option:
     return Option("q_floor", "auto", "surface function cut at this floor and rescaled (the "
-                  "noise of disorder), in [0, 1); auto: 0 on a lattice, "
-                  f"{GLASS_Q_FLOOR} on a glass")
+                  f"noise of disorder); auto: 0 on a lattice, {GLASS_Q_FLOOR} on a glass",
+                  values="auto | [0, 1)")
 
 
 def _placement(choices: tuple) -> Option:
