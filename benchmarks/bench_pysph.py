@@ -32,7 +32,7 @@ the min and the median of the wall and of the CPU time are tabulated (one thread
 the work, the wall time adds whatever else the machine runs); pairs/s counts directed pairs
 j != i (PySPH's own cache also holds each particle itself, counted separately). The ratios are
 PySPH's time over sphverify's, > 1 when sphverify is faster. Results and the profile:
-docs/pysph-comparison.md.
+docs/notes/pysph-comparison.md.
 """
 
 from __future__ import annotations

@@ -50,7 +50,7 @@ def test_adjoint_matrix_is_the_library_rate(rng):
 
 @pytest.mark.parametrize("kernel,placement", [("cubic", "frac"), ("gaussian", "jitter")])
 def test_no_growing_mode_where_the_first_double_summation_grows(kernel, placement):
-    # the sets on which the first double summation has Re(lambda) > 0 (docs/stability.md):
+    # the sets on which the first double summation has Re(lambda) > 0 (docs/notes/stability-claims.md):
     # the adjoint pair's matrix passes the mass-symmetry check (spectrum(symmetric=True)
     # raises otherwise) and its spectrum is real and non-positive to round-off
     pset = particle_set(placement, 64, 1)
@@ -97,7 +97,7 @@ def test_stable_is_not_accurate_on_the_disordered_bar():
 def test_uniform_bar_error_is_first_order_at_best():
     # on uniform particles both double summations are nearly the same operator (the walls'
     # summation densities are the only difference) with the odd-even zero mode; measured
-    # (docs/stability.md) 7.4 % at N = 50 and 2.5 % at N = 200, order 0.9, against
+    # (docs/notes/stability-claims.md) 7.4 % at N = 50 and 2.5 % at N = 200, order 0.9, against
     # Brookshaw's 3.8e-3 and 2.4e-4, order 2: the bound below is the order, not the value
     errors = [errors_against(solve(BAR, "sph", n, {"operator": "double-adjoint"}),
                              exact=BAR.exact)["l2"] for n in (25, 50)]

@@ -22,7 +22,7 @@ def _quick(name):
 
 
 #: the SPH star's default thermal-equilibrium solve takes minutes and balances an envelope
-#: that runs hot (docs/hydro.md, "The SPH star"; tests/test_sph_star.py covers it): here the
+#: that runs hot (docs/notes/star-balance.md; tests/test_sph_star.py covers it): here the
 #: hydrostatic relaxation at the ODE's temperature, as the report's star section runs it
 SMOKE_OPTIONS = {("sph-star", "sph"): {"thermal": "explicit", "balance_tolerance": 0.99}}
 

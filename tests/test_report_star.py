@@ -35,7 +35,7 @@ def _step(edges_values, r):
 
 
 #: the perturbations of the stub: T 2 % inside 0.3 R, 10 % beyond; rho 8 % low at the centre
-#: (r < 0.1 R), 1 % to 0.45 R, 20 % high beyond (the real star's pattern, docs/hydro.md)
+#: (r < 0.1 R), 1 % to 0.45 R, 20 % high beyond (the real star's pattern, docs/notes/star-centre.md)
 T_STEPS = [(0.3, 0.02), (np.inf, 0.10)]
 RHO_STEPS = [(0.1, -0.08), (0.45, 0.01), (np.inf, 0.20)]
 
@@ -288,7 +288,7 @@ def test_quick_section_builds_for_real(tmp_path):
     assert "**ERROR**" not in text
     for run in data.runs:
         # the relaxed star is smaller than the ODE star (its envelope is unresolved) and the
-        # inner-half T error is measured at 5-10 % at 500-1000 particles (docs/hydro.md);
+        # inner-half T error is measured at 5-10 % at 500-1000 particles (docs/notes/star-balance.md);
         # 0.25 bounds "the run is a star, not noise"
         assert 0.3 < run["radius_ratio"] < 1.2
         assert run["T"]["l2_inner"] < 0.25 and run["rho"]["l2_inner"] < 0.5

@@ -177,7 +177,7 @@ SLOW_RUN = ["run", "sph-star", "--method", "sph", "--n", "1000", "--json"]
 
 @pytest.fixture(scope="module")
 def record(tmp_path_factory):
-    """The CLI's run object of the relaxed 1000-particle star (docs/hydro.md: 1950 steps)."""
+    """The CLI's run object of the relaxed 1000-particle star (docs/notes/star-balance.md: 1950 steps)."""
     import contextlib
     import io
     import os
@@ -213,7 +213,7 @@ def test_relaxed_star_meets_its_criteria(record):
 @pytest.mark.slow
 def test_every_thermal_solve_balanced_its_frozen_star(record):
     solves = record["meta"]["thermal_solves"]
-    assert solves, "1% is not reached by the explicit terms alone (docs/hydro.md)"
+    assert solves, "1% is not reached by the explicit terms alone (docs/notes/star-balance.md)"
     # each solve stops at sum m|F| <= 1e-8 int eps dm, which bounds |L / int eps dm - 1|
     assert all(abs(s["balance_after"]) <= 1e-8 for s in solves)
     assert all(s["residual"] <= 1e-8 for s in solves)
@@ -232,7 +232,7 @@ def test_profile_figures_of_merit_are_in_meta(record):
 
 
 #: relative L2 error (volume-weighted) in the inner half: measured T 0.077, rho 0.075 at 909
-#: particles, thermally balanced (docs/hydro.md); the bound leaves 25% over the measured values
+#: particles, thermally balanced (docs/notes/star-balance.md); the bound leaves 25% over the measured values
 ERROR_BOUND = {"T": 0.096, "rho": 0.094}
 
 
@@ -253,7 +253,7 @@ def test_relaxed_star_inner_half_against_the_ode(record, field):
 @pytest.mark.slow
 def test_the_centre_deficit_shrinks_with_the_smoothing_length():
     # the relaxed centre is low in rho by a smoothing-length error of the condensed core
-    # (docs/hydro.md, "The centre's deficit"): h ~ eta, so an error ~ h^2 falls by at least
+    # (docs/notes/star-centre.md): h ~ eta, so an error ~ h^2 falls by at least
     # (1.0/1.2)^2 = 0.69 from eta 1.2 to 1.0 (measured 12.9% -> 4.4% at 515 particles, 12.3%
     # -> 5.8% at 909, on the report's hydrostatic path; ~12 s each)
     options = {"thermal": "explicit", "balance_tolerance": 0.99}
@@ -284,7 +284,7 @@ def test_the_time_scale_split_stops_balanced_on_the_marched_state():
     # thermal = split: the march carries no thermal term, T is the frozen equilibrium after
     # each solve; the stop is tested at a pause on the state the march reached (L evaluated
     # there), so the stored balance is that state's, within the 1% tolerance (515
-    # particles: 3300 steps, 131 solves, balance +0.008, about 50 s of CPU, docs/hydro.md; the
+    # particles: 3300 steps, 131 solves, balance +0.008, about 50 s of CPU, docs/notes/star-balance.md; the
     # envelope is not stationary there: R_sph 1.76 R_ode, outer particles lifted off)
     meta = solve(make_scene("sph-star"), "sph", 500,
                  {"thermal": "split", "eta": 1.0, "warm_start": True}).meta
@@ -584,7 +584,7 @@ def test_an_unknown_surface_flux_is_refused():
 @pytest.mark.slow
 def test_the_photosphere_flux_keeps_the_balanced_layer_at_its_effective_temperature():
     # the balanced star (split, 515 particles): with the local term the radiating layer's
-    # median T climbs to 1.2-1.4 T_eff and lifts off (docs/hydro.md); with the photosphere
+    # median T climbs to 1.2-1.4 T_eff and lifts off (docs/notes/star-balance.md); with the photosphere
     # flux it radiates L at its own T: median T/T_eff within 10 % of 1 (measured 0.97-0.99
     # at 909 particles; T_eff from sigma T_eff^4 = L/(4 pi r^2), r the layer's median radius),
     # in balance within 1 %, the outermost particle inside the ODE radius (no lift-off)

@@ -1,5 +1,5 @@
 """The balanced SPH star over its thermal solves: what the coupled hydro-thermal relaxation
-does between the pauses (docs/hydro.md, "The SPH star").
+does between the pauses (docs/notes/star-balance.md, docs/notes/star-thermal-paths.md).
 
     NUMBA_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 \\
         python -m benchmarks.investigations.star_balance_history N ['{"thermal": "split", "eta": 1.0}']

@@ -1,4 +1,4 @@
-"""Where the SPH star's central deficit comes from (docs/hydro.md, "The SPH star").
+"""Where the SPH star's central deficit comes from (docs/notes/star-centre.md).
 
     NUMBA_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 \\
         python -m benchmarks.investigations.star_centre [N ...] [--eta 1.2,1.0] [--masses equal]

@@ -1,5 +1,5 @@
 """The relaxed SPH star's envelope density against the ODE star: estimator or structure
-(docs/hydro.md, "The envelope's density at 3544 particles").
+(docs/notes/star-envelope.md).
 
     NUMBA_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 \\
         python -m benchmarks.investigations.star_envelope run N '{"eta": 1.0, ...}' PATH.npz

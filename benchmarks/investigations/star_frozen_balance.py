@@ -1,5 +1,5 @@
 """The thermal equilibrium of the hydrostatic SPH star, frozen: where the balanced star's
-luminosity deficit and hot envelope come from (docs/hydro.md, "The SPH star").
+luminosity deficit and hot envelope come from (docs/notes/star-balance.md).
 
     NUMBA_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 \\
         python -m benchmarks.investigations.star_frozen_balance N ['{"eta": 1.0}']

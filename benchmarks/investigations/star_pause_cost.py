@@ -1,6 +1,6 @@
 """What one thermal pause of the SPH star costs, by piece, with the kd-tree neighbour pass
-and with the compiled cell-grid list (docs/hydro.md, "The balanced star on every thermal
-path").
+and with the compiled cell-grid list (docs/notes/star-thermal-paths.md, "The pauses'
+neighbour search").
 
     NUMBA_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 \\
         python -m benchmarks.investigations.star_pause_cost N ['{"eta": 1.0, ...}'] [--repeat K]

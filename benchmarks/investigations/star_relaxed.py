@@ -1,5 +1,5 @@
 """The relaxed SPH star's centre against the ODE star: which term sets its deficit
-(docs/hydro.md, "The SPH star"; the initial particles:
+(docs/notes/star-centre.md; the initial particles:
 ``benchmarks/investigations/star_centre.py``).
 
     NUMBA_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 \\
@@ -14,15 +14,15 @@ per 0.05 R bin; over r < 0.15 R the mean of ln(T/T_ode) and ln(rho/rho_ode) and 
 particles' enclosed mass against the ODE's m(r) (the structure, apart from the density
 estimator); per 0.05 R bin out to R, the particle count, the median h (h = eta
 (m/rho)^(1/3)) and, for T and rho, the median error, the ODE's scale length |f/f'| at the
-bin's centre and h over it (the envelope's resolution: docs/hydro.md, "Variable
-masses at 3544 particles").
+bin's centre and h over it (the envelope's resolution: docs/notes/star-masses.md, "3544
+particles").
 
 ``--softening S`` is the SPH option ``softening`` (the gravity's softening length S h instead
 of h, in the sum, the tree and the softening's grad-h term), the same as ``"softening": S``
 in the JSON: the measurement of the softening's share of the deficit.
 ``--json PATH`` writes the run's record (the report's stored form).
 
-For the paths with thermal solves (docs/hydro.md, "The balanced star on every thermal path"):
+For the paths with thermal solves (docs/notes/star-thermal-paths.md):
 the stop's line also gives the radiating particles' median T over T_eff
 (``radiating_T_over_T_eff``) and the detector's ``interior_surface_particles``.
 ``--trace K`` prints every K-th thermal solve's pause (on the state the march reached, before

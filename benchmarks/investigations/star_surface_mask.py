@@ -1,5 +1,5 @@
-"""How much of Brookshaw's surface layer the star's detector mask keeps (docs/hydro.md, "The star's
-surface mask against the layer's calibration").
+"""How much of Brookshaw's surface layer the star's detector mask keeps (docs/notes/star-balance.md,
+"The surface mask against the layer's calibration").
 
     NUMBA_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 \\
         python -m benchmarks.investigations.star_surface_mask [--relaxed]

@@ -1,6 +1,6 @@
 """The variable-mass SPH star against the ODE star at the particle counts its envelope needs
-(docs/hydro.md, "Variable masses
-beyond 3544 particles").
+(docs/notes/star-masses.md, "Beyond
+3544 particles").
 
     NUMBA_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 \\
         python -m benchmarks.investigations.star_varmass N ['{"mass_knee": 0.1, ...}'] [--steps S] \\
@@ -16,8 +16,8 @@ JSON updates these options. Why 1e-6 and not the 0.01 of the 3544-particle
 runs: with ``mass_floor`` 1e-3 the envelope's light particles reach densities where the
 Kramers diffusivity (k/(rho c_v), k ~ T^6.5/rho^2) is largest, and at 0.01 the explicit
 diffusion limit pulled the step of the 20000-particle star to ~1e-4 by step 391
-(docs/hydro.md, "Variable masses
-beyond 3544 particles"). ``thermal = split`` with a
+(docs/notes/star-masses.md, "Beyond
+3544 particles"). ``thermal = split`` with a
 tolerance near 1 is not the same run: below ``t_min`` the criteria fail at every pause, so
 each pause solves for the thermal equilibrium.
 
@@ -28,7 +28,7 @@ run can be estimated. A finished run prints the figures of ``benchmarks/investig
 that issue 9's target is judged on: ``within_5pct``, the per 0.05 R bin medians of |T/T_ode
 - 1| and |rho/rho_ode - 1|, the particles and median h per bin, h over the ODE's scale
 lengths |f/f'|, and 0.1 (h/L_rho)^2, the envelope's smoothing error law measured at 3544
-particles (docs/hydro.md, "Variable masses at 3544 particles").
+particles (docs/notes/star-masses.md, "3544 particles").
 """
 
 import json

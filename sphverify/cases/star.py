@@ -85,7 +85,7 @@ def build_sph_star(params: Mapping[str, Any]) -> Scene:
         # relative L2 error of T over the particles inside R/2. Measured on the report's
         # hydrostatic path (eta 1.0, softening 1): 3.6e-2, 3.2e-2, 3.2e-2, 1.8e-2 at 515, 909,
         # 1450, 3053 particles, the former glass cuts (the report's own are in its star section);
-        # the balanced star (thermal = solve) misses it (6-8 %: docs/hydro.md)
+        # the balanced star (thermal = solve) misses it (6-8 %: docs/notes/star-balance.md)
         bands={"sph": Band(order=None, max_error=0.05, norm="l2_inner",
                            reason="T inside R/2, the region the paper says equal masses "
                                   "model (within 5 %); the envelope is unresolved, so no "

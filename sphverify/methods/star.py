@@ -11,7 +11,7 @@ names are importable from here too. The run:
 1. places ``n`` particles with :func:`~sphverify.sph.hydro.stretched_ball` to the ODE's
    m(r) (equal masses, or masses following rho below ``mass_knee`` times the central density
    down to ``mass_floor``: ``masses = variable``), with h = ``eta`` (m/rho)^(1/3) (the
-   relaxed centre's deficit is a smoothing-length error, docs/hydro.md);
+   relaxed centre's deficit is a smoothing-length error, docs/notes/star-centre.md);
 2. sets :math:`u = c_v T_\\mathrm{ODE}(r)`, :math:`c_v = \\mathcal R/((\\gamma-1)\\mu)`;
 3. relaxes under damped hydrodynamics (pressure, Monaghan viscosity, softened self-gravity,
    damping :math:`-\\mathbf v/t_\\mathrm{damp}`) with conduction by Brookshaw's operator,
@@ -40,7 +40,7 @@ names are importable from here too. The run:
    same way but carries the three thermal terms explicitly between the pauses (its step
    falls to the diffusion limit once the solves heat the envelope; ``split`` reaches the
    balance in fewer, Courant-limited steps but over ~4 times the physical time, with outer
-   particles lifted off, docs/hydro.md); ``thermal =
+   particles lifted off, docs/notes/star-thermal-paths.md); ``thermal =
    implicit`` carries them by one backward-Euler step per KDK step on the geometry at the
    step's start (:func:`~sphverify.sph.hydro.thermal.backward_euler`); ``thermal =
    explicit`` keeps the explicit terms only (the Kelvin-Helmholtz time, ~80 dynamical
@@ -88,7 +88,7 @@ __all__ = ["STAR_TABLE", "STAR_OPTIONS", "check_star_options", "solve_star", "St
            "THERMAL_PATHS", "RUNAWAY", "THERMAL_TOLERANCE", "WARM_START"]
 
 
-#: above this particle count the tree replaces the direct sum (docs/hydro.md: cost)
+#: above this particle count the tree replaces the direct sum (docs/notes/hydro-performance.md: cost)
 DIRECT_MAX = 5000
 
 
@@ -302,7 +302,7 @@ def solve_star(scene: Scene, n: int, o) -> Solution:
                                                                       - 2.0 * fin.h)))
     # the radiating layer's median T over the effective temperature of a sphere through it
     # (sigma T_eff^4 = L / 4 pi r^2, r its median radius): near 1 when the layer radiates
-    # like a photosphere at its own T (docs/hydro.md, the balanced star's hot envelope)
+    # like a photosphere at its own T (docs/notes/star-balance.md, the hot envelope)
     meta["radiating_T_over_T_eff"] = None
     if mask.any() and laws.luminosity > 0:
         r_rad = float(np.median(r[mask]))

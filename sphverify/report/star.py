@@ -14,7 +14,8 @@ tabulated, not required (``balance_tolerance`` 0.99), so each star stops at the 
 temperature; ``eta = 0.95`` and a gravity softening of 0.5 h (eta 1.0 and h for variable
 masses, :data:`MASS_OPTIONS`): eta sets both the relaxed centre's deficit and the envelope's
 smoothing bias (h^2 of its convex density profile), the softening a sixth of the centre's
-deficit. Why these, and what each costs: docs/star-section.md and docs/hydro.md.
+deficit. Why these, and what each costs: docs/star-section.md, docs/notes/star-centre.md and
+docs/notes/star-envelope.md.
 
 Figures of merit, computed here from each run's particles (radius r_i, T_i, rho_i, m_i) and
 the ODE profile (:class:`sphverify.cases.star.StarReference`):

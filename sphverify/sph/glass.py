@@ -3,7 +3,7 @@ stated tolerance, and bodies cut from it.
 
 A glass relaxed inside the body itself never settles: at a free surface the colour function's
 gradient does not vanish, so the longer it relaxes the more it packs a crust and empties the
-interior (docs/sphere-convergence.md). A periodic box has no surface. The box (a *tile* of
+interior (docs/notes/sphere-convergence.md). A periodic box has no surface. The box (a *tile* of
 ``cells**3`` particles) is relaxed once by particle shifting,
 :math:`\\delta\\mathbf r_i = -\\beta h^2 \\sum_j V_j \\nabla_i W_{ij}` (Lind et al. 2012,
 *J. Comput. Phys.* 231, 1499: particles move down the gradient of the particle concentration),

@@ -22,7 +22,7 @@ the pair potential is :math:`G m_i m_j \\phi(r_{ij}, h_{ij})` with (Price & Mona
 tests). The softening length is :math:`\\epsilon_i = f h_i`, a fixed ``softening`` factor
 :math:`0 < f \\le 1` times the smoothing length (f = 1 the default: the gas's own kernel; a
 shorter softening cuts the softening's share of the relaxed star's central deficit,
-docs/hydro.md). The pair's softening is :math:`\\epsilon_{ij} = \\max(\\epsilon_i, \\epsilon_j)`,
+docs/notes/star-centre.md). The pair's softening is :math:`\\epsilon_{ij} = \\max(\\epsilon_i, \\epsilon_j)`,
 the convention of pytreegrav (Grudić & Gurvich 2021, whose softening radius is the kernel
 support, :math:`2\\epsilon` here), so that the direct sum checks the tree's multipole
 approximation and nothing else. The direct sum is O(N^2); each target sums its sources in
@@ -33,7 +33,7 @@ angle, walked serially) is the O(N log N) path.
 
 Since h follows the density, the pair potential changes through h as well as r; the
 softening's grad-h term (:func:`softening_correction`) puts that change into the force, so that
-total energy is conserved to the integrator's error (docs/hydro.md). With
+total energy is conserved to the integrator's error (docs/notes/hydro-performance.md). With
 :math:`\\epsilon_i = f h_i` the potential's h derivative is
 
 .. math::

@@ -14,7 +14,7 @@ gives a particle count profile :math:`N(r)`, while keeping the glass's local ord
   dr'`, and :math:`m_i \\propto \\mu(r_i)`, scaled so the masses add up to M. The envelope then
   keeps particles it would lose with equal masses. ``knee`` k = 1 is mass proportional to
   density from the centre (the number density uniform in the core, so the core is *coarser*
-  than with equal masses, docs/hydro.md); k < 1 keeps the core's equal masses and resolution.
+  than with equal masses, docs/notes/star-masses.md); k < 1 keeps the core's equal masses and resolution.
 """
 
 from __future__ import annotations

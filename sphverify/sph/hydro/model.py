@@ -19,7 +19,7 @@ A :class:`Physics` names the terms a scene pays for; a term left ``None`` is not
   pairs :math:`q_s \\max(h_i, h_j)`
   (:meth:`~sphverify.sph.hydro.smoothing.SmoothingSolution.neighbour_list`), so one
   evaluation makes one neighbour search, the smoothing's (a search costs more than these
-  sums, docs/hydro.md).
+  sums, docs/notes/hydro-performance.md).
 
 The gas is ideal: :math:`P = (\\gamma - 1)\\rho u`, :math:`c = \\sqrt{\\gamma P/\\rho}`,
 :math:`T = u/c_v`. Pressure is always on: it is what makes the particles a gas.
@@ -70,7 +70,7 @@ class Viscosity:
 
 @dataclass(frozen=True)
 class SelfGravity:
-    """Softened self-gravity; ``theta`` the tree's opening angle (docs/hydro.md: measured).
+    """Softened self-gravity; ``theta`` the tree's opening angle (docs/notes/hydro-performance.md: measured).
 
     ``softening`` f: the softening length is f h (0 < f <= 1; 1, the gas's own kernel, by
     default), in the sum, the tree and the softening's grad-h term alike

@@ -68,7 +68,7 @@ def photosphere_factor(x, m, power) -> float:
     ``power``-weighted mean :math:`r^2` about the centre of mass: with :math:`p_i = V_i q_i/h_i`
     on the radiating particles (0 elsewhere) the factor that makes their loss
     :math:`q\\sigma T^4/h` sum to :math:`\\sigma T^4\\,4\\pi r_s^2` at a uniform T, a
-    photosphere's through the layer (docs/hydro.md, "The star's surface mask against the
+    photosphere's through the layer (docs/notes/star-balance.md, "The surface mask against the
     layer's calibration"). 1 when no particle radiates."""
     power = np.asarray(power, dtype=float)
     total = float(power.sum())
@@ -86,7 +86,7 @@ class StarLaws:
     ``photosphere``: the detected layer's loss times :func:`photosphere_factor`, computed at
     every evaluation (and once per frozen solve), so the layer radiates like a photosphere
     through it instead of by Brookshaw's local calibration (which a layer of a few
-    condensed-star particles does not meet: docs/hydro.md)."""
+    condensed-star particles does not meet: docs/notes/star-balance.md)."""
 
     T_limit = float("inf")
 
@@ -140,7 +140,7 @@ class StarLaws:
         the largest h, which in a star is ten times the smallest): in a
         centrally condensed star the density gradient makes the first moment non-zero
         throughout the interior, which would radiate seven times the star's luminosity at
-        1000 particles (docs/hydro.md)."""
+        1000 particles (docs/notes/star-balance.md)."""
         if neighbours is None:
             neighbours = frozen_neighbours(x, h, kernel=self.kernel)
         with phase("surface vector"):

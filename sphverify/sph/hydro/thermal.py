@@ -49,7 +49,7 @@ pass takes every pair within :math:`q_s\\max_i h_i` and filters after, and in a 
 grows ten times from the centre to the envelope, so that radius reaches across most of the
 star and the pass builds a large fraction of all N^2/2 pairs (0.78 of them at 3544
 particles: 0.67 s of CPU, half of it the kernel's page faults, against 0.024 s here;
-docs/hydro.md, "The balanced star on every thermal path").
+docs/notes/star-thermal-paths.md, "The pauses' neighbour search").
 """
 
 from __future__ import annotations

@@ -269,7 +269,7 @@ def surface_function(n: np.ndarray, *, kernel: str = "cubic", form: str = "first
     small :math:`|\\mathbf n_i|` of disordered interior particles, which is noise, not surface,
     radiates nothing. On a glass at h = 1.5 spacings that noise is
     :math:`q \\approx 0.02` (largest 0.06) at every resolution, and without a floor its share of
-    the luminosity grows as the particle number per radius (docs/sphere-convergence.md).
+    the luminosity grows as the particle number per radius (docs/notes/sphere-convergence.md).
     """
     n = np.asarray(n, dtype=float)
     if n.ndim != 2:
