@@ -69,13 +69,22 @@ def test_backward_euler_stays_bounded_and_positive_far_beyond_the_limit(steps):
     assert 0.1 < T.min() and T.max() <= 10.0 + 1e-9
 
 
-def test_tr_bdf2_needs_steps_below_its_trapezoidal_positivity_limit():
+def test_tr_bdf2_stays_positive_beyond_its_trapezoidal_positivity_limit():
     # TR-BDF2's first stage is the trapezoidal rule over gamma dt (gamma = 2 - sqrt 2): on the
     # surface's own decay dT/dt = -(s/4) T its factor (1 - gamma dt s/8)/(1 + gamma dt s/8)
     # is negative for dt > 8/(gamma s), 6.8 explicit limits. 16 steps (13 limits each) cross
-    # it and the temperature goes negative (refused by the law); 64 steps (3.3) do not
+    # it: those steps are retaken in halves (sphverify.sph.implicit.admissible_step) and the
+    # temperature stays within the maximum principle's [T_ext, T0]; 64 steps (3.3) need none
     scene = make_scene("slab-radiative", SHORT)
-    with pytest.raises(ValueError, match="non-negative"):
-        solve(scene, "sph", 32, {"integrator": "tr-bdf2", "steps": 16})
-    T = solve(scene, "sph", 32, {"integrator": "tr-bdf2", "steps": 64}).fields["T"]
+    run = solve(scene, "sph", 32, {"integrator": "tr-bdf2", "steps": 16})
+    assert 0.1 < run.fields["T"].min() and run.fields["T"].max() <= 10.0 + 1e-9
+    assert run.meta["rejected"] >= 1
+    fine = solve(scene, "sph", 32, {"integrator": "tr-bdf2", "steps": 64})
+    assert fine.meta["rejected"] == 0
+    T = fine.fields["T"]
     assert 0.1 < T.min() and T.max() <= 10.0 + 1e-9
+    # and the 16 steps are as accurate as the 64: against 1024 steps (no step retaken),
+    # measured 3.9e-4 and 3.4e-4 (relative L2); 1e-3 allows for the platform
+    reference = solve(scene, "sph", 32, {"integrator": "tr-bdf2", "steps": 1024}).fields["T"]
+    gap = np.linalg.norm(run.fields["T"] - reference) / np.linalg.norm(reference)
+    assert gap < 1e-3, gap

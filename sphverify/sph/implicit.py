@@ -21,6 +21,14 @@ for :math:`X`, by Newton's method with the sparse Jacobian :math:`J = \\partial 
   factorised once for the whole march. Chosen over BDF2 (needs a start-up step and a history)
   and over SDIRK2 (two different stage matrices for the same order).
 
+  Its trapezoidal stage is A-stable but not L-stable: a stiff component of the step,
+  :math:`\\gamma\\Delta t|\\lambda|/2 > 1`, changes sign in it, so a surface that cools fast
+  (a large H or :math:`\\sigma T^3`) swings below zero and the T^4 law is met with T < 0. No
+  linear method of second order keeps T positive for every step (Bolley & Crouzeix 1978), so
+  :func:`admissible_step` rejects such a step and takes it as two halves, each again
+  rejected and halved up to :data:`HALVINGS` times, the last by backward Euler (positive at
+  any step). A smooth problem never meets it and keeps the scheme's second order.
+
 Linear systems: a sparse LU (SuperLU) for narrow-banded (1D) systems up to :data:`DIRECT_MAX`
 unknowns; otherwise conjugate gradients (symmetric Jacobians) or GMRES with a Jacobi
 preconditioner, whose cost grows linearly with the number of pairs (a 3D LU fills in almost
@@ -39,7 +47,8 @@ from scipy.sparse import linalg as splinalg
 
 __all__ = ["Newton", "SplitJacobian", "ImplicitSolveError", "backward_euler_step",
            "tr_bdf2_step", "tr_bdf2_error_step", "march_adaptive", "Adaptive", "DIRECT_MAX",
-           "GAMMA", "ERROR_CONSTANT"]
+           "GAMMA", "ERROR_CONSTANT", "HALVINGS", "InadmissibleStateError",
+           "admissible_step"]
 
 #: unknowns up to which stage matrices are factorised by a sparse LU
 DIRECT_MAX = 40_000
@@ -55,6 +64,16 @@ ERROR_CONSTANT = (-3.0 * GAMMA**2 + 4.0 * GAMMA - 2.0) / (12.0 * (2.0 - GAMMA))
 
 class ImplicitSolveError(FloatingPointError):
     """Newton's method (or its linear solver) did not converge in an implicit step."""
+
+
+class InadmissibleStateError(ImplicitSolveError):
+    """A stage or a Newton iterate left the range the state must stay in (T < 0): the step
+    is retried shorter (:func:`admissible_step`, :func:`march_adaptive`)."""
+
+
+#: times a step of TR-BDF2 that leaves the admissible range is halved (at most 2^HALVINGS
+#: sub-steps in its place) before its last sub-steps are taken by backward Euler
+HALVINGS = 4
 
 
 @dataclass(frozen=True)
@@ -221,6 +240,29 @@ def tr_bdf2_error_step(newton: Newton, T: np.ndarray, dt: float):
     return new, newton.filter(raw, a_dt, new)
 
 
+def admissible_step(step, newton: Newton, X: np.ndarray, dt: float, admissible,
+                    halvings: int = HALVINGS) -> tuple[np.ndarray, int, int]:
+    """``step(newton, X, dt)``, or, if it raises :class:`InadmissibleStateError` (or Newton
+    fails) or ends outside ``admissible(X) -> bool``, two steps of ``dt/2``, each treated
+    alike, ``halvings`` times; below that, backward Euler (see module). Returns the new
+    state, the stage solves and the steps rejected."""
+    try:
+        new, used = step(newton, X, dt)
+        if admissible(new):
+            return new, used, 0
+    except ImplicitSolveError:
+        used = 0
+    if halvings <= 0:
+        new, last = backward_euler_step(newton, X, dt)
+        if not admissible(new):
+            raise InadmissibleStateError(f"implicit step {newton.step_index}: backward Euler "
+                                         f"left the admissible range (step {dt:.3g})")
+        return new, used + last, 1
+    middle, first, r1 = admissible_step(step, newton, X, 0.5 * dt, admissible, halvings - 1)
+    new, second, r2 = admissible_step(step, newton, middle, 0.5 * dt, admissible, halvings - 1)
+    return new, used + first + second, 1 + r1 + r2
+
+
 @dataclass(frozen=True)
 class Adaptive:
     """An adaptive march: the final state, the accepted times with ``observe`` of the state at
@@ -235,14 +277,16 @@ class Adaptive:
 
 
 def march_adaptive(newton: Newton, X0: np.ndarray, t_end: float, dt0: float, tol: float,
-                   *, n: int, observe=None, max_steps: int = 100_000) -> Adaptive:
+                   *, n: int, observe=None, max_steps: int = 100_000,
+                   admissible=None) -> Adaptive:
     """TR-BDF2 to ``t_end``, each step's estimated local error of the first ``n`` unknowns
     (T; :func:`tr_bdf2_error_step`) at most ``tol`` times :math:`\\max|T|`.
 
     A step is accepted when :math:`\\rho = \\max|e| / (\\mathrm{tol}\\max|T|) \\le 1`; the next
     step is :math:`\\Delta t\\min(4, \\max(0.2, 0.9\\rho^{-1/3}))` (the error is
     :math:`O(\\Delta t^3)` per step), starting from ``dt0``. A step whose Newton iteration
-    fails is retried at a quarter of its length. ``observe(X)``, if given, is recorded at the
+    fails, or whose state fails ``admissible(X) -> bool`` (if given), is retried at a quarter
+    of its length. ``observe(X)``, if given, is recorded at the
     start and after every accepted step. Raises :class:`ImplicitSolveError` if the
     step falls below :math:`10^{-12} t_{end}` or ``max_steps`` steps are tried.
     """
@@ -258,6 +302,8 @@ def march_adaptive(newton: Newton, X0: np.ndarray, t_end: float, dt0: float, tol
         dt = min(dt, t_end - t)
         try:
             new, error = tr_bdf2_error_step(newton, X, dt)
+            if admissible is not None and not admissible(new):
+                raise InadmissibleStateError(f"step {dt:.3g} left the admissible range")
         except ImplicitSolveError:
             rejected, dt = rejected + 1, 0.25 * dt
             continue

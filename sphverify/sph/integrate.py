@@ -44,12 +44,52 @@ from sphverify.march import March
 from sphverify.sph.implicit import backward_euler_step, tr_bdf2_step
 
 __all__ = ["Integrator", "INTEGRATORS", "register_integrator", "march", "rkl2_step",
-           "RKL2_STAGES", "explicit_step", "real_stability_interval"]
+           "RKL2_STAGES", "explicit_step", "real_stability_interval", "STEP_SECONDS",
+           "PAIR_SECONDS", "EXPLICIT_BUDGET_S", "explicit_cost", "check_explicit_budget",
+           "evaluations_per_step"]
 
 #: RKL2's default number of stages (a stable step 27 times forward Euler's)
 RKL2_STAGES = 10
 
 Rate = Callable[[np.ndarray], np.ndarray]
+
+#: the cost model of an explicit SPH march, from timings of
+#: :func:`sphverify.sph.radiating.march_cooling` with Heun on 2 shared cores: a fixed cost per
+#: step (the interpreter: 0.31 ms on 16 slab particles, 0.35 ms on 200) ...
+STEP_SECONDS = 3e-4
+#: ... plus this per directed neighbour pair and rate evaluation (2.2e8 pair updates per
+#: second on 2176 sphere particles, 3.2e8 on 7208, 7e7 on 17256 with the cores contended);
+#: the estimate is within a factor of about 3 of the measured wall either way
+PAIR_SECONDS = 5e-9
+#: explicit marches estimated above this wall time are refused before they start, naming the
+#: implicit integrators (any step): a minute is long for a run that gives no progress, and the
+#: explicit step limit shrinks as 1/H or 1/(sigma T^3) with no bound (sphere-robin at
+#: H = 1e6 would take hours); the largest explicit run of the report (slab-robin, 128
+#: particles at cfl 0.025, 1.8e5 steps) is estimated at 56 s
+EXPLICIT_BUDGET_S = 60.0
+
+
+def explicit_cost(steps: int, evaluations: int, pairs: int) -> float:
+    """Estimated wall time (s) of ``steps`` explicit steps of ``evaluations`` rate evaluations
+    each over ``pairs`` directed neighbour pairs (:data:`STEP_SECONDS`, :data:`PAIR_SECONDS`)."""
+    return float(steps) * (STEP_SECONDS + evaluations * pairs * PAIR_SECONDS)
+
+
+def check_explicit_budget(t_end: float, dt: float, evaluations: int, pairs: int, *,
+                          what: str, remedy: str) -> int:
+    """Refuse, before the march, an explicit run of ``ceil(t_end/dt)`` steps estimated
+    (:func:`explicit_cost`) above :data:`EXPLICIT_BUDGET_S`; one line naming the step count,
+    the step limit behind it, the estimate and ``remedy``. Returns the step count."""
+    steps = float(np.ceil(t_end / dt * (1.0 - 1e-12)))
+    if not np.isfinite(steps):
+        raise ValueError(f"{what}: time step {dt:.3g} to t_end = {t_end:.3g} gives no finite "
+                         f"number of steps; {remedy}")
+    cost = explicit_cost(steps, evaluations, pairs)
+    if cost > EXPLICIT_BUDGET_S:
+        raise ValueError(f"{what} needs {steps:.3g} steps (t_end {t_end:.3g} / stable step "
+                         f"{dt:.3g}), estimated {cost:.3g} s, above the budget of "
+                         f"{EXPLICIT_BUDGET_S:g} s; {remedy}")
+    return int(steps)
 
 
 @dataclass(frozen=True)
@@ -147,6 +187,14 @@ def real_stability_interval(integrator: str, stages: int | None = None) -> float
         return 2.0
     s = RKL2_STAGES if stages is None else int(stages)
     return (s * s + s - 2.0) / 2.0
+
+
+def evaluations_per_step(integrator: str, stages: int | None = None) -> int:
+    """Rate evaluations of one step of an explicit integrator (RKL2: its stages)."""
+    explicit_step(integrator, stages)  # checks the name and the stages
+    if integrator == "rkl2":
+        return RKL2_STAGES if stages is None else int(stages)
+    return 2 if integrator == "modified-euler" else 1
 
 
 def march(rate: Rate, T0: np.ndarray, t_end: float, dt: float, *, integrator: str = "euler",

@@ -31,14 +31,17 @@ from scipy.sparse import linalg as splinalg
 from sphverify import physics
 from sphverify.march import March
 from sphverify.sph.boundary import Wall, mirror
-from sphverify.sph.implicit import Newton, SplitJacobian, march_adaptive
-from sphverify.sph.integrate import INTEGRATORS, explicit_step
+from sphverify.sph.implicit import (InadmissibleStateError, Newton, SplitJacobian,
+                                    admissible_step, march_adaptive)
+from sphverify.sph.integrate import (INTEGRATORS, check_explicit_budget, evaluations_per_step,
+                                     explicit_step)
 from sphverify.sph.kernels import get_kernel
 from sphverify.sph.neighbours import find_neighbours
 from sphverify.sph.operator import conduction_operator
 from sphverify.sph.surface import SurfaceTerm
 
-__all__ = ["RadiatingBody", "FLUX_AT", "slab_body", "ball_body", "march_cooling"]
+__all__ = ["RadiatingBody", "FLUX_AT", "slab_body", "ball_body", "march_cooling",
+           "energy_scale"]
 
 
 class RadiatingBody:
@@ -361,9 +364,13 @@ def march_cooling(system: RadiatingBody, T0: np.ndarray, t_end: float, dt: float
     ``stages`` for RKL2);
     implicit ones (:mod:`sphverify.sph.implicit`) take any ``dt`` and solve each stage by
     Newton's method on :meth:`RadiatingBody.jacobian`. Returns a :class:`~sphverify.march.March`
-    with the luminosity history and the energy budget :math:`|E(t) - E(0) + E_{rad}(t)| / E(0)`.
+    with the luminosity history and the energy budget :math:`|E(t) - E(0) + E_{rad}(t)|`
+    relative to :func:`energy_scale` (:math:`|E(0)|` unless the body gains more or is headed
+    higher: a start at :math:`T_0 = 0` has a budget too).
 
-    Raises ``FloatingPointError`` if T leaves the range it must stay in by the maximum
+    An explicit march estimated above :data:`~sphverify.sph.integrate.EXPLICIT_BUDGET_S` is
+    refused before it starts (``ValueError`` naming its step count and the implicit
+    integrators). Raises ``FloatingPointError`` if T leaves the range it must stay in by the maximum
     principle (a step above the stability limit), instead of returning NaN, and
     :class:`~sphverify.sph.implicit.ImplicitSolveError` (naming the step and the residual) if
     Newton's method fails.
@@ -376,32 +383,54 @@ def march_cooling(system: RadiatingBody, T0: np.ndarray, t_end: float, dt: float
     n_steps = int(np.ceil(t_end / dt * (1.0 - 1e-12)))
     dt = t_end / n_steps
 
+    spec = INTEGRATORS[integrator]
+    bound = 2.0 * max(float(np.max(np.abs(T0))), system.surface.T_ext, 1e-300)
+
     def rate(state):
         T = state[:n]
+        if spec.implicit and not np.min(T) >= 0.0:  # a stage or Newton iterate below 0 K
+            raise InadmissibleStateError(f"T = {np.min(T):.3g} < 0 in an implicit stage")
         return np.concatenate([system.rate(T), [system.luminosity(T)]])
 
-    spec = INTEGRATORS[integrator]
+    def admissible(state):  # by the maximum principle T stays in [0, max(T0, T_ext)]
+        T = state[:n]
+        return bool(np.min(T) >= 0.0 and np.max(T) <= bound)
+
+    rejected = 0
     if spec.implicit:
         jacobian = _state_jacobian(system)
         newton = Newton(rate, jacobian(np.concatenate([T0, [0.0]])) if system.linear
                         else jacobian, integrated=1, symmetric=system.symmetric)
 
-        def step(state, dt):
-            return spec.step(newton, state, dt)
+        if integrator == "tr-bdf2":  # its trapezoidal stage is not L-stable (see implicit)
+            def step(state, dt):
+                nonlocal rejected
+                new, used, more = admissible_step(spec.step, newton, state, dt, admissible)
+                rejected += more
+                return new, used
+        else:
+            def step(state, dt):
+                return spec.step(newton, state, dt)
     else:
         explicit = explicit_step(integrator, stages)
+        check_explicit_budget(t_end, dt, evaluations_per_step(integrator, stages),
+                              system.neighbours.n_pairs,
+                              what=f"explicit {integrator} on {n} particles",
+                              remedy="an implicit integrator takes any step: sph option "
+                                     "integrator=backward-euler or tr-bdf2 "
+                                     "(--option integrator=tr-bdf2)")
 
         def step(state, dt):
             return explicit(rate, state, dt)
 
     state = np.concatenate([T0, [0.0]])
-    bound = 2.0 * max(float(np.max(np.abs(T0))), system.surface.T_ext, 1e-300)
     if tol > 0.0:
         if integrator != "tr-bdf2":
             raise ValueError(f"time-step control by error estimate needs integrator "
                              f"'tr-bdf2', got {integrator!r}")
         adaptive = march_adaptive(newton, state, t_end, dt, tol, n=n,
-                                  observe=lambda X: system.luminosity(X[:n]))
+                                  observe=lambda X: system.luminosity(X[:n]),
+                                  admissible=admissible)
         steps, state = len(adaptive.times) - 1, adaptive.state
         times, lum, radiated = list(adaptive.times), adaptive.observed, [state[n]]
         control = {"rejected": adaptive.rejected, "dt_min": adaptive.dt_min,
@@ -409,7 +438,7 @@ def march_cooling(system: RadiatingBody, T0: np.ndarray, t_end: float, dt: float
         if not np.all(np.abs(state[:n]) <= bound):
             raise FloatingPointError(f"temperature left [-{bound:g}, {bound:g}]")
     else:
-        steps, control = n_steps, {}
+        steps = n_steps
         evaluations = 0
         times, lum, radiated = [0.0], [system.luminosity(T0)], [0.0]
         for k in range(1, n_steps + 1):
@@ -423,10 +452,26 @@ def march_cooling(system: RadiatingBody, T0: np.ndarray, t_end: float, dt: float
             times.append(k * dt)
             lum.append(system.luminosity(T))
             radiated.append(state[n])
+        # TR-BDF2's steps retaken in halves (a stage below 0 K; implicit.admissible_step)
+        control = {"rejected": rejected} if integrator == "tr-bdf2" else {}
     E0, E1 = system.energy(T0), system.energy(state[:n])
     return March(T=state[:n], t=t_end, steps=steps,
                  evaluations=newton.iterations if spec.implicit else evaluations,
                  control=control,
                  times=np.array(times), luminosity=np.array(lum),
-                 energy_error=float(abs(E1 - E0 + radiated[-1]) / abs(E0)),
+                 energy_error=float(abs(E1 - E0 + radiated[-1])
+                                    / energy_scale(system, T0, times, lum)),
                  radiated=float(radiated[-1]))
+
+
+def energy_scale(system: RadiatingBody, T0: np.ndarray, times, luminosity) -> float:
+    """The energy the budget's error is relative to: the largest of :math:`|E(0)|`, the
+    energy :math:`|E(T_{ext})|` of the body at the external temperature (where it is heading)
+    and the energy exchanged, :math:`\\int |L|\\,dt` (trapezoidal over the recorded
+    luminosities). Not zero unless the body starts at :math:`T = T_{ext} = 0` and nothing moves,
+    when the budget's residual is exactly zero too and the scale is 1 (an absolute error).
+    A start at :math:`T_0 = 0` thus measures the budget against the energy the body gains."""
+    exchanged = float(np.trapezoid(np.abs(luminosity), times)) if len(times) > 1 else 0.0
+    at_ext = system.energy(np.full(system.n, float(system.surface.T_ext)))
+    scale = max(abs(system.energy(T0)), abs(at_ext), exchanged)
+    return scale if scale > 0.0 else 1.0
