@@ -9,12 +9,15 @@ import math
 import numpy as np
 import pytest
 
-from sphverify.methods import method_names, resolve_options, solve
+from sphverify.methods import get_method, method_names, option_table, resolve_options, solve
 from sphverify.scene import make_scene, scene_names
 from sphverify.store import ResultStore, run_key
 from sphverify.sweep import record_of, reference_for
 
 PAIRS = [(name, method) for name in scene_names() for method in make_scene(name).methods]
+#: the SPH star's smallest quick resolution relaxes 1000 particles (25-45 s on the
+#: hydrostatic path, docs/star-section.md): run with --runslow
+SLOW_PAIRS = {("sph-star", "sph")}
 
 
 def _quick(name):
@@ -27,7 +30,19 @@ def _quick(name):
 SMOKE_OPTIONS = {("sph-star", "sph"): {"thermal": "explicit", "balance_tolerance": 0.99}}
 
 
-@pytest.mark.parametrize("name,method", PAIRS, ids=[f"{s}-{m}" for s, m in PAIRS])
+def _applying(scene, method, recorded):
+    """The names of the declared options that the set-up of ``recorded`` reads: each option
+    whose own ``applies`` holds on the record's options (the others at their defaults)."""
+    table = option_table(scene, method)
+    if table is None:
+        return set(get_method(method).defaults(scene))
+    full = {**table.defaults(), **recorded}
+    return {o.name for o in table if o.shapes_result and o.applies(full)}
+
+
+@pytest.mark.parametrize("name,method", [
+    pytest.param(s, m, id=f"{s}-{m}", marks=[pytest.mark.slow] if (s, m) in SLOW_PAIRS else [])
+    for s, m in PAIRS])
 def test_every_scene_and_method_runs_and_is_measured(name, method, tmp_path):
     scene = _quick(name)
     given = SMOKE_OPTIONS.get((name, method), {})
@@ -35,7 +50,12 @@ def test_every_scene_and_method_runs_and_is_measured(name, method, tmp_path):
     n = scene.sweep_resolutions(method, quick=True, options=options)[0]
     solution = solve(scene, method, n, given)
     assert solution.method == method and solution.resolution == n
-    assert dict(solution.options) == options
+    # the record holds exactly the declared options its set-up reads, with the values given
+    recorded = dict(solution.options)
+    table = option_table(scene, method)
+    declared = set(recorded) if table is None else set(recorded) & set(table.names())
+    assert declared == _applying(scene, method, recorded), (recorded, options)
+    assert all(recorded[key] == value for key, value in given.items()), (recorded, given)
     values = solution.fields[scene.field]
     assert values.shape == solution.x.shape == solution.weights.shape
     assert np.all(solution.weights > 0)
