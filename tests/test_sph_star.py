@@ -163,8 +163,11 @@ def test_runaway_guard_names_the_particle_and_refuses_nan():
     scene = make_scene("sph-star")
     laws = StarLaws(scene.params, scene.exact.eps0)
     laws.T_limit = 10.0
-    T = np.array([1.0, 2.0, 3.0])
-    assert laws.check_temperature(T) is not None
+    # a finite T at or below the limit comes back as it is (the limit itself is not a runaway)
+    T = np.array([1.0, 2.0, 10.0])
+    checked = laws.check_temperature(T)
+    assert checked.dtype == float and np.array_equal(checked, T)
+    assert np.array_equal(laws.check_temperature([3, 4]), [3.0, 4.0])
     for bad in (11.0, np.nan, np.inf):
         with pytest.raises(StarNotRelaxed, match=r"thermal runaway.*particle 1"):
             laws.check_temperature(np.array([1.0, bad, 3.0]))
@@ -200,23 +203,32 @@ def test_cli_run_prints_the_run_object(record):
 
 
 @pytest.mark.slow
-def test_relaxed_star_meets_its_criteria(record):
-    meta = record["meta"]
-    # the stop's own criteria, at the stored state (a state the march reached, not one just
-    # solved for): balance 1%, K/|Omega| 1e-4, virial 1e-2
-    assert abs(meta["luminosity"] / meta["generation"] - 1.0) < 0.01
-    assert meta["K"] / abs(meta["Omega"]) < 1e-4 and abs(meta["virial"]) < 0.01
-    from sphverify.methods.star import THERMAL_PATHS
-    assert meta["thermal"] == "solve" and meta["thermal_path"] == THERMAL_PATHS["solve"]
+def test_the_stored_star_is_the_balanced_one(record):
+    # int eps dm recomputed from the stored particles (m, rho, T) and the scene's law
+    # eps0 rho^lam T^nu: the record holds the state the balance was tested on (a state the
+    # march reached, not one solved for after the stop), and that state's luminosity is within
+    # the 1% balance of its generation. (K/|Omega| and the virial ratio are not checked here:
+    # the record holds no velocities, and a relaxation that misses them raises StarNotRelaxed,
+    # tested by test_a_budget_too_small_ends_with_the_history.)
+    meta, scene = record["meta"], make_scene("sph-star")
+    m, rho, T = (np.asarray(a) for a in (meta["m"], meta["rho"], record["profile"]["T"]))
+    lam, nu = scene.params["lam"], scene.params["nu"]
+    generation = float(np.sum(m * scene.exact.eps0 * rho**lam * T**nu))
+    assert meta["generation"] == pytest.approx(generation, rel=1e-10)
+    assert abs(meta["luminosity"] / generation - 1.0) < 0.01
+    assert meta["thermal"] == "solve"      # the scene's default path, which solves
 
 
 @pytest.mark.slow
 def test_every_thermal_solve_balanced_its_frozen_star(record):
     solves = record["meta"]["thermal_solves"]
     assert solves, "1% is not reached by the explicit terms alone (docs/notes/star-balance.md)"
-    # each solve stops at sum m|F| <= 1e-8 int eps dm, which bounds |L / int eps dm - 1|
-    assert all(abs(s["balance_after"]) <= 1e-8 for s in solves)
-    assert all(s["residual"] <= 1e-8 for s in solves)
+    # each solve stops at its residual sum m|F| / int eps dm (a solve that does not reach
+    # 1e-8 raises); the conduction's pair fluxes cancel in sum m F = int eps dm - L, so the
+    # solved state's |L / int eps dm - 1| is at most that residual: a non-conservative
+    # operator, or a balance measured on another state than the one solved, breaks this
+    assert all(abs(s["balance_after"]) <= s["residual"] * (1 + 1e-6) + 1e-14 for s in solves), \
+        [(s["balance_after"], s["residual"]) for s in solves]
 
 
 @pytest.mark.slow
@@ -226,13 +238,16 @@ def test_profile_figures_of_merit_are_in_meta(record):
         assert set(meta[key]) == {"T", "rho"}
     R = record["meta"]["radius_ode"]
     assert all(0 <= meta["depart_radius"][f] <= R for f in ("T", "rho"))
-    # the detector's false positives deeper than 2h: 2 of 82 radiating particles measured;
+    # the detector's false positives deeper than 2h: 2 of 82 radiating particles measured on
+    # the former 909-particle cut of this request (docs/star-section.md, "Resolutions");
     # the bound says most radiating particles are at the surface
     assert 0 <= meta["interior_surface_particles"] <= 0.25 * meta["surface_particles"]
 
 
-#: relative L2 error (volume-weighted) in the inner half: measured T 0.077, rho 0.075 at 909
-#: particles, thermally balanced (docs/notes/star-balance.md); the bound leaves 25% over the measured values
+#: relative L2 error (volume-weighted) in the inner half of the thermally balanced star:
+#: measured T 0.077, rho 0.075 on the former 909-particle cut of this 1000-particle request
+#: (docs/star-section.md, "Resolutions"; docs/notes/star-balance.md), not re-measured on the
+#: 1000 particles the run now keeps; the bound leaves 25% over those values
 ERROR_BOUND = {"T": 0.096, "rho": 0.094}
 
 
