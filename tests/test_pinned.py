@@ -20,11 +20,8 @@ def test_pinned_reference_is_documented_and_used(name):
     for key in ("params", "method", "resolution", "n_steps", "time_scheme", "code",
                 "estimated_error", "profile", "luminosity"):
         assert key in data, key
-    error = data["estimated_error"]
-    # P2 at 512 elements: spatial error ~1e-10 (P2 at 256 is 1e-9-7e-8 off it, divided by
-    # 2^3 - 1), the time error a tenth of that; the three finest runs converge at order 3
-    assert error["space_l2"] < 2e-8 and error["time_l2"] < error["space_l2"]
-    assert abs(error["observed_order"] - 3.0) < 0.5
+    # the stated errors are checked against fresh runs in
+    # test_regenerated_reference_agrees_with_pinned_within_its_error
     scene = make_scene(name)
     reference = reference_for(scene)
     assert reference.meta["pinned"] == pinned_path(name).name
@@ -61,22 +58,32 @@ def test_kramers_sphere_order_in_band(method, resolutions):
     assert errors[-1] < band.max_error
 
 
-@pytest.mark.slow
-def test_regenerated_reference_agrees_with_pinned_within_its_error():
-    """A fresh P2 run at 64 elements (and 32 for its Richardson estimate) agrees with the
-    pinned sphere-radiative reference within the fresh run's estimated error plus the pinned
-    file's stated error, a factor 2 allowed for the estimates themselves: a stale file, or a
-    change of the solver's answer, fails."""
-    name = "sphere-radiative"
+@pytest.mark.parametrize("name", [
+    pytest.param("slab-radiative", marks=pytest.mark.slow),
+    "sphere-radiative",
+    pytest.param("sphere-kramers", marks=pytest.mark.slow)])
+def test_regenerated_reference_agrees_with_pinned_within_its_error(name):
+    """Fresh P2 runs at 32 elements (and 16 for its Richardson estimate, order 3) against the
+    pinned reference, which was computed at 512 (~20 s for the radiative slab or sphere, 45 s
+    for the Kramers sphere; the sphere runs by default):
+
+    - the fresh run agrees with the pinned profile within the fresh run's estimated error plus
+      the pinned file's stated error, a factor 2 allowed for the estimates themselves: a stale
+      file, or a change of the solver's answer, fails; and the 16-element run is off by more
+      than that (the check is not vacuous);
+    - the file's stated spatial error is what P2's order 3 +- 0.5 predicts at 512 elements
+      from the fresh estimate at 32: e_32 (32/512)^p. Measured (p = 3): 1.2e-11, 4.6e-11,
+      7.0e-9 against the stated 1.6e-11, 6.0e-11, 1.3e-8."""
     pinned = load_pinned(make_scene(name))
-    fine, coarse = run(name, "skfem-p2", 64), run(name, "skfem-p2", 32)
+    fine, coarse = run(name, "skfem-p2", 32), run(name, "skfem-p2", 16)
     estimate = errors_against(coarse, reference=fine)["l2"] / (2.0**3 - 1.0)
     stated = pinned.meta["estimated_error"]
     allowed = 2.0 * (estimate + stated["space_l2"] + stated["time_l2"])
     difference = errors_against(fine, reference=pinned)["l2"]
     assert difference < allowed, (difference, allowed)
-    # and the estimate is not vacuous: the 64-element run is off by more than allowed
     assert errors_against(coarse, reference=pinned)["l2"] > allowed
+    ratio = fine.resolution / pinned.resolution
+    assert estimate * ratio**3.5 < stated["space_l2"] < estimate * ratio**2.5, (estimate, stated)
 
 
 def test_kirchhoff_half_cell_is_exact_for_a_steady_power_law_slab():
