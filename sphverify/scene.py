@@ -51,10 +51,13 @@ __all__ = [
 class Band:
     """Pass criterion of one method on one scene.
 
-    A run set passes when the fitted observed order (of norm ``norm``) lies within
-    ``order +- tol`` and the error at the finest resolution is below ``max_error``.
-    ``order=None`` means only the error bound is checked (a method not expected to converge
-    at a fixed rate, e.g. on disordered particles), and ``max_error=inf`` only the order.
+    A run set passes when the fitted observed order (of norm ``norm``) and the local order
+    of its finest pair of resolutions (the asymptotic range) both lie within ``order +- tol``
+    and the error at the finest resolution is below ``max_error``
+    (:func:`sphverify.verify.check_band`). ``order=None`` means only the error bound is
+    checked (a method not expected to converge at a fixed rate, e.g. on disordered
+    particles), at every resolution from ``from_resolution`` on (the finest alone when
+    None); ``max_error=inf`` means only the order.
     """
 
     order: float | None
@@ -62,6 +65,7 @@ class Band:
     max_error: float = math.inf
     norm: str = "l2"
     reason: str = ""
+    from_resolution: int | None = None
 
 
 @dataclass(frozen=True)

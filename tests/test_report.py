@@ -95,6 +95,25 @@ def test_verdicts_say_what_they_mean():
     assert verdict_label(True, "the double summation") == "predicted failure, refuted"
     assert expectation(Band(2.0, 0.2, 1e-3)) == "order 2 ± 0.2, error ≤ 1.0e-03"
     assert expectation(Band(None, 0.0, 0.05)) == "error ≤ 5.0e-02"
+    # a floor at the finest pair is its own verdict, not PASS
+    from sphverify.verify import check_band
+    stalled = check_band(Band(2.0, 0.3, 1e-2), [10, 20, 40, 80, 160],
+                         [1.6e-1, 4e-2, 1e-2, 2.5e-3, 1.5e-3])
+    assert verdict_label(stalled) == "stalled at N = 160"
+
+
+def test_the_star_case_is_judged_on_its_balance_and_luminosity_too():
+    # a star within its profile band that radiates a quarter of what it generates (the
+    # report's hydrostatic star at 3544 particles) is not a radiating equilibrium figure
+    from sphverify.report.cases import report_cases
+    from sphverify.verify.star import check_requirements
+
+    star = next(case for case in report_cases() if case.scene == "sph-star")
+    unbalanced = {"luminosity": 0.260, "generation": 0.996, "luminosity_ode": 1.0}
+    balanced = {"luminosity": 0.99, "generation": 0.995, "luminosity_ode": 1.0}
+    missed = check_requirements(star.requirements, unbalanced)
+    assert len(missed) == 2 and "balance" in missed[0] and "L_sph/L_ode" in missed[1]
+    assert check_requirements(star.requirements, balanced) == []
 
 
 def test_contents_links_reach_their_sections_in_markdown_and_html(tmp_path):

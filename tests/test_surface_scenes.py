@@ -9,7 +9,7 @@ import pytest
 
 from sphverify.methods import solve
 from sphverify.scene import make_scene
-from sphverify.verify import errors_against, fit_order
+from sphverify.verify import check_band, errors_against
 
 #: fine enough that the references' own errors (below 1e-4) are far below the SPH errors
 REFERENCE_RESOLUTION = 128
@@ -36,8 +36,10 @@ CASES = [pytest.param("slab-radiative"), pytest.param("slab-robin"),
 def test_sph_against_reference_converges(name):
     # The surface term spreads the boundary flux over a layer of depth ~h and evaluates the
     # law at the layer's temperatures, not the boundary's: an O(h) error, first order (the
-    # slabs measure 0.99 and 0.95). The spheres add the cut lattice's staircase surface: the
-    # scene's band is wide and its cap is met already at the quick sweep's finest resolution.
+    # slabs measure 0.99 and 0.95 and pass their band). The spheres reach first order on the
+    # coarse pairs and then flatten on the lattice cut to a ball (docs/notes/
+    # sphere-convergence.md: 6..12 per radius, local orders 1.20, 0.72, 0.10 on sphere-robin):
+    # their verdict is first order reached, then stalled, never a wrong order.
     scene = make_scene(name)
     band = scene.band("sph")
     resolutions = scene.sweep_resolutions("sph", quick=True)
@@ -45,8 +47,10 @@ def test_sph_against_reference_converges(name):
     if scene.exact is None:
         reference = solve(scene, scene.reference, REFERENCE_RESOLUTION)
     errors = [_l2(scene, solve(scene, "sph", n), reference) for n in resolutions]
-    assert abs(fit_order(resolutions, errors).order - band.order) < band.tol
-    assert errors[-1] < band.max_error
+    verdict = check_band(band, resolutions, errors)
+    expected = ("PASS",) if scene.kind == "slab" else ("PASS", "STALLED")
+    assert verdict.verdict in expected, (verdict.why, errors)
+    assert all(a > b for a, b in zip(errors, errors[1:])), errors   # refining always helps
 
 
 @pytest.mark.parametrize("name", ["slab-radiative", "slab-robin", "sphere-radiative",

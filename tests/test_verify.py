@@ -80,6 +80,25 @@ def test_band_pass_and_fail():
     assert check_band(Band(None, 0.0, 1e-3), n, e).passed
 
 
+def test_a_floor_at_the_finest_pair_is_stalled_not_pass():
+    # second order down to N = 80, then a floor: the fit over all five still says 1.75, in
+    # 2 +- 0.3, but the finest pair's 0.74 shows the sweep has left its asymptotic range
+    n, e = [10, 20, 40, 80, 160], [1.6e-1, 4e-2, 1e-2, 2.5e-3, 1.5e-3]
+    result = check_band(Band(2.0, 0.3, 1e-2), n, e)
+    assert (result.verdict, result.stalled_at, result.passed) == ("STALLED", 160, False)
+    assert abs(result.local_order - math.log(2.5 / 1.5) / math.log(2)) < 1e-12
+    # the same with the floor at N = 80 and the finest error above its bound: FAIL
+    assert check_band(Band(2.0, 0.3, 1e-3), n, e).verdict == "FAIL"
+
+
+def test_an_error_only_band_holds_from_the_resolution_it_names():
+    # the bound 5e-2 from N = 50 on: 0.168 at N = 50 fails it although N = 400 meets it
+    n, e = [25, 50, 200, 400], [0.3, 0.168, 0.107, 0.04]
+    assert not check_band(Band(None, 0.0, 5e-2, from_resolution=50), n, e).passed
+    assert check_band(Band(None, 0.0, 5e-2, from_resolution=400), n, e).passed
+    assert check_band(Band(None, 0.0, 5e-2), n, e).passed      # the finest alone
+
+
 def test_norms_refuse_bad_input():
     with pytest.raises(ValueError, match="non-finite"):
         relative_errors([np.nan], [1.0], [1.0])

@@ -10,9 +10,10 @@ from sphverify.scene import Band, Scene, positive, register_scene
 _LATTICE = Band(order=2.0, tol=0.2, max_error=1e-3, norm="l2",
                 reason="second-order consistent on a lattice; the mirror kink in T'' "
                        "near the walls is an O(h^2) global error")
-_DISORDERED = Band(order=None, max_error=0.05, norm="l2",
+_DISORDERED = Band(order=None, max_error=0.05, norm="l2", from_resolution=50,
                    reason="Brookshaw's operator is not consistent on disordered particles; "
-                          "the paper's claim is only that the error stays small")
+                          "the paper's claim is only that the error stays small, from its "
+                          "own about 50 particles on: the bound holds at every N >= 50")
 
 
 def _sph_band(options) -> Band:

@@ -45,7 +45,7 @@ from tqdm import tqdm
 
 from sphverify.pools import stop_pool
 from sphverify.report.case_section import CaseResult, finish_case, start_case
-from sphverify.report.case_section import CONFIRMED, FAIL, OBSERVED, PASS, REFUTED
+from sphverify.report.case_section import CONFIRMED, FAIL, OBSERVED, PASS, REFUTED, STALLED
 from sphverify.report.cases import GROUPS, ReportCase, group_of, report_cases
 from sphverify.report.claims import bar_findings
 from sphverify.report.render import slug, table, to_html
@@ -171,14 +171,16 @@ def _summary(results: dict[str, CaseResult]) -> list[str]:
     groups: dict[str, list] = {}
     for result in results.values():
         groups.setdefault(group_of(result.case.scene), []).extend(result.summary)
-    counts = Counter(row[-1].replace(" (preview)", "") for rows in groups.values()
-                     for row in rows)
+    counts = Counter(_counted(row[-1]) for rows in groups.values() for row in rows)
     lines = ["## Summary", "", *_overview(results),
              "Verdicts: " + ", ".join(f"{counts[label]} {label}" for label in
-                                      (PASS, FAIL, CONFIRMED, REFUTED, OBSERVED)
+                                      (PASS, STALLED, FAIL, CONFIRMED, REFUTED, OBSERVED)
                                       if counts[label]) + ". "
-             "PASS / FAIL: the fitted order and the finest error against the band the scene "
-             "states; *predicted failure, confirmed / refuted*: a negative result (the paper's "
+             "PASS: the fitted order and the finest pair's local order inside the band the "
+             "scene states, and the finest error under its bound; *stalled at N*: the bound "
+             "and the fitted order hold but the finest pair's order falls below the band (the "
+             "sweep has left its asymptotic range: an error floor); FAIL: anything else; "
+             "*predicted failure, confirmed / refuted*: a negative result (the paper's "
              "double summation, a source that keeps the lattice defect) that should fail its "
              "band; *observed*: no expectation, no verdict.", ""]
     for title in [t for t, _ in GROUPS] + ["Other"]:
@@ -188,6 +190,12 @@ def _summary(results: dict[str, CaseResult]) -> list[str]:
 
 
 _SHORT = {CONFIRMED: "confirmed", REFUTED: "refuted"}
+
+
+def _counted(verdict: str) -> str:
+    """A summary verdict as counted: ``stalled at N = 12`` counts as stalled."""
+    verdict = verdict.replace(" (preview)", "")
+    return STALLED if verdict.startswith("stalled at N") else verdict
 
 
 def _overview(results: dict[str, CaseResult]) -> list[str]:

@@ -6,6 +6,7 @@ in :attr:`CaseResult.figures`."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,8 +21,10 @@ from sphverify.report.render import table
 from sphverify.scene import make_scene
 from sphverify.sweep import SharedReference, Sweep, start_sweep, submit
 from sphverify.verify import check_band, observed_orders
+from sphverify.verify.star import check_requirements
 
-__all__ = ["CaseResult", "StartedCase", "start_case", "finish_case"]
+__all__ = ["CaseResult", "StartedCase", "start_case", "finish_case", "verdict_label",
+           "PASS", "FAIL", "STALLED", "CONFIRMED", "REFUTED", "OBSERVED"]
 
 
 @dataclass
@@ -61,18 +64,23 @@ class StartedCase:
     pending: list
 
 
-#: the verdicts: against a band, for a predicted failure, and for no expectation
+#: the verdicts: against a band (PASS, stalled at N, FAIL), for a predicted failure, and for
+#: no expectation
 PASS, FAIL = "PASS", "FAIL"
+STALLED = "stalled at N"
 CONFIRMED, REFUTED = "predicted failure, confirmed", "predicted failure, refuted"
 OBSERVED = "observed"
 
 
-def verdict_label(passed: bool, predicted_failure: str = "") -> str:
-    """PASS / FAIL against a band; for a case predicted to fail it (a negative result of the
-    paper or of the analysis), whether the prediction is confirmed or refuted."""
+def verdict_label(result, predicted_failure: str = "") -> str:
+    """The verdict of a :class:`~sphverify.verify.BandResult` (or a bare passed/failed):
+    PASS, ``stalled at N = n`` (the finest pair's order below the band: out of the
+    asymptotic range) or FAIL; for a case predicted to fail its band (a negative result of
+    the paper or of the analysis), whether the prediction is confirmed or refuted."""
+    passed = result if isinstance(result, bool) else result.passed
     if predicted_failure:
         return REFUTED if passed else CONFIRMED
-    return PASS if passed else FAIL
+    return (PASS if passed else FAIL) if isinstance(result, bool) else result.label
 
 
 def expectation(band) -> str:
@@ -157,14 +165,22 @@ def finish_case(started: StartedCase, fig_dir: Path, figures=None) -> CaseResult
         lines += [f"Method `{sw.method}`:", "", table(header, rows), ""]
         if band is not None:
             verdict = check_band(band, sw.resolutions, errors_l2)
+            missed = check_requirements(case.requirements, sw.runs[-1]["meta"])
+            if missed:  # the band alone does not make the physics: a figure missed fails
+                why = "; ".join(missed) if verdict.why == "within band" else \
+                    "; ".join([verdict.why] + missed)
+                verdict = dataclasses.replace(verdict, passed=False, verdict=FAIL, why=why)
             expected = expectation(band)
-            status = verdict_label(verdict.passed, case.predicted_failure)
+            status = verdict_label(verdict, case.predicted_failure)
             if preview:
                 status += " (preview)"
             predicted = (f" Predicted to fail: {case.predicted_failure}."
                          if case.predicted_failure else "")
+            local = ("" if math.isnan(verdict.local_order)
+                     else f"; finest pair's local order {verdict.local_order:.2f}")
             lines += [f"Fitted {band.norm.upper()} order {verdict.order:.2f} ± "
-                      f"{verdict.order_stderr:.2f}; finest error {verdict.finest_error:.2e}; "
+                      f"{verdict.order_stderr:.2f}{local}; finest error "
+                      f"{verdict.finest_error:.2e}; "
                       f"expected {expected}: **{status}** ({verdict.why}). {band.reason}"
                       f"{predicted}", ""]
             summary.append([case.title, sw.method, sw.resolutions[-1],

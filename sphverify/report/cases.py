@@ -42,6 +42,9 @@ class ReportCase:
     options: dict = field(default_factory=dict)
     #: why this case is predicted to fail its band (a negative result), or "" if it is not
     predicted_failure: str = ""
+    #: figures of the finest run's meta that must hold beside the band
+    #: (:class:`sphverify.verify.star.Requirement`)
+    requirements: tuple = ()
 
 
 BAR_CASES = (
@@ -85,11 +88,16 @@ def _star_case() -> ReportCase:
     (:data:`sphverify.report.star.OPTIONS`), so that the case and the section share one run at
     the case's resolution instead of relaxing the same star twice."""
     from sphverify.report.star import OPTIONS
+    from sphverify.verify.star import STAR_EQUILIBRIUM
 
     return ReportCase("sph-star", "sph-star", "sph-star", options=dict(OPTIONS),
+                      requirements=STAR_EQUILIBRIUM,
                       note="Stopped by the star section's criteria (the hydrostatic ones, "
                            "thermal balance not required), so both share this run; the "
-                           "section \"The radiating star\" has its sweep and figures.")
+                           "section \"The radiating star\" has its sweep and figures. The "
+                           "verdict judges the profile band, the thermal balance and the "
+                           "luminosity together: the paper's star is a radiating equilibrium "
+                           "figure.")
 
 
 def report_cases() -> list[ReportCase]:

@@ -20,6 +20,7 @@ th { background: #eee; }
 img { max-width: 100%; }
 code { background: #f3f3f3; padding: 0 0.2rem; }
 .pass { color: #070; font-weight: bold; } .fail { color: #b00; font-weight: bold; }
+.stalled { color: #a60; font-weight: bold; }
 .predicted { color: #850; font-weight: bold; } .observed { color: #555; }
 """
 
@@ -27,7 +28,7 @@ code { background: #f3f3f3; padding: 0 0.2rem; }
 #: the verdict of a table cell -> its colour class
 _CLASS = {"PASS": "pass", "FAIL": "fail", "confirmed": "predicted", "refuted": "predicted",
           "predicted failure, confirmed": "predicted", "predicted failure, refuted": "predicted",
-          "observed": "observed"}
+          "observed": "observed", "stalled": "stalled"}
 
 
 def slug(title: str) -> str:
@@ -58,7 +59,7 @@ def to_html(text: str, base: Path, title: str) -> str:
     body = markdown.markdown(text, extensions=["tables", "fenced_code", "toc"],
                              extension_configs={"toc": {"slugify": lambda v, sep: slug(v)}})
     body = re.sub(r'src="([^"]+\.png)"', lambda m: _embed(m, base), body)
-    body = re.sub(r"<td>(PASS|FAIL|predicted failure, [a-z]+|confirmed|refuted|observed)"
+    body = re.sub(r"<td>(PASS|FAIL|stalled|predicted failure, [a-z]+|confirmed|refuted|observed)"
                   r"(\b[^<]*)</td>", lambda m: f'<td class="{_CLASS[m.group(1)]}">'
                   f"{m.group(1)}{m.group(2)}</td>", body)
     return (f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
