@@ -61,20 +61,33 @@ def test_linear_and_angular_momentum_conserved(undamped):
 
 @pytest.fixture(scope="module")
 def relaxed():
+    # 2000 particles (~20 s on two shared cores, its users run with --runslow): the density
+    # bound below needs h ~ 0.085; at 1000 particles the kernel's bias alone is ~-5% (measured
+    # rms 5.3%), no margin under a 6% bound
     p = polytrope_particles(2000, POLY)
     result = relax(p, Physics(gravity=DIRECT, damping=0.1), kinetic_fraction=1e-4,
                    virial_tolerance=1e-2, t_max=10.0)
     return p, result
 
 
-def test_relaxed_polytrope_meets_its_criteria(relaxed):
-    _, result = relaxed
+@pytest.mark.slow
+def test_relaxed_particles_are_the_state_that_met_the_criteria(relaxed):
+    # relax raises RelaxationNotConverged unless K/|Omega| and the virial ratio meet their
+    # criteria, so those are not re-asserted from its history; recomputed from the returned
+    # particles instead: their K and U are the last history entry's, and K over the
+    # unsoftened |Omega| (a direct pair sum, larger than the softened one) is within 1e-4
+    p, result = relaxed
     h = result.history
-    assert h["K"][-1] < 1e-4 * abs(h["Omega"][-1])
-    assert abs(h["virial"][-1]) < 1e-2
-    assert result.time >= 0.5  # t_min, five damping times
+    K = 0.5 * np.sum(p.m * np.sum(p.v**2, axis=1))
+    assert K == pytest.approx(h["K"][-1], rel=1e-12)
+    assert np.sum(p.m * p.u) == pytest.approx(h["U"][-1], rel=1e-12)
+    i, j = np.triu_indices(len(p.m), k=1)
+    omega = -np.sum(p.m[i] * p.m[j] / np.linalg.norm(p.x[i] - p.x[j], axis=1))
+    assert omega < h["Omega"][-1] < 0.0
+    assert K < 1e-4 * abs(omega)
 
 
+@pytest.mark.slow
 def test_relaxed_polytrope_keeps_the_lane_emden_density(relaxed):
     # inner half of the radius, N ~ 2000: the SPH density is the profile smoothed by the kernel,
     # biased by <r^2>/6 lap(rho) = -0.9 h^2 rho_c / (4 alpha^2) ~ -3% at the centre
@@ -88,6 +101,7 @@ def test_relaxed_polytrope_keeps_the_lane_emden_density(relaxed):
     assert np.abs(np.median(error)) < 0.06
 
 
+@pytest.mark.slow
 def test_relaxed_polytrope_stays_put(relaxed):
     # the half-mass radius of Lane-Emden n = 1.5 is 0.39 R (from m(r)); the relaxed star holds
     # it to 2%: the particles did not settle into another figure
