@@ -287,11 +287,22 @@ def test_quick_section_builds_for_real(tmp_path):
     assert len(list((tmp_path / "fig").glob("*.png"))) == 6  # rho, T and history per law
     assert "**ERROR**" not in text
     for run in data.runs:
-        # the relaxed star is smaller than the ODE star (its envelope is unresolved) and the
-        # inner-half T error is measured at 5-10 % at 500-1000 particles (docs/notes/star-balance.md);
-        # 0.25 bounds "the run is a star, not noise"
+        # the relaxed star is smaller than the ODE star (its envelope is unresolved)
         assert 0.3 < run["radius_ratio"] < 1.2
-        assert run["T"]["l2_inner"] < 0.25 and run["rho"]["l2_inner"] < 0.5
+    runs = {run["masses"]: run for run in data.runs}
+    equal, variable = runs["equal"], runs["variable"]
+    # the paper's claim (Brookshaw 1994, equal masses): T and rho within about 5 % over about
+    # one half of the radius. A relative error within 5 % at every particle inside R/2 bounds
+    # the volume-weighted relative L2 there by 5 %. (Measured at 500 particles: T 3.2 %,
+    # rho 4.8 %.)
+    assert equal["T"]["l2_inner"] < 0.05 and equal["rho"]["l2_inner"] < 0.05
+    # the paper claims no inner half for variable masses: m ~ rho makes h nearly uniform, so
+    # at the same particle count the core is coarser (larger h there: a larger smoothing
+    # error of the inner density) and the envelope finer (the star reaches further out)
+    # than with equal masses (docs/notes/star-masses.md). Measured at 500 particles: inner rho
+    # 15.4 % against 4.8 %, radius 0.67 against 0.53 R_ode
+    assert variable["rho"]["l2_inner"] > equal["rho"]["l2_inner"]
+    assert variable["radius_ratio"] > equal["radius_ratio"]
 
 
 class _Recording:
