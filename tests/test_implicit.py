@@ -142,10 +142,11 @@ def _slab_march(tol, steps):
 
 
 def test_error_controlled_steps_follow_their_tolerance():
-    # TR-BDF2 with steps chosen by its (filtered) error estimate, against 2048 fixed steps
-    # (time error ~3e-8 there): the final error follows the per-step tolerance (measured
-    # 6.9e-5 and 1.7e-5 at 1e-4 and 1e-5, with 25 and 48 steps) and shrinks with it
-    reference = _slab_march(0.0, 2048)
+    # TR-BDF2 with steps chosen by its (filtered) error estimate, against 512 fixed steps
+    # (time error ~3e-8 at 2048, so ~5e-7 at 512 for order 2: 3 % of the smaller error
+    # below): the final error follows the per-step tolerance (measured 6.9e-5 and 1.7e-5 at
+    # 1e-4 and 1e-5, with 25 and 48 steps, against 2048 steps) and shrinks with it
+    reference = _slab_march(0.0, 512)
     errors, steps = [], []
     for tol in (1e-4, 1e-5):
         run = _slab_march(tol, 64)

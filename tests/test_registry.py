@@ -15,9 +15,14 @@ from sphverify.store import ResultStore, run_key
 from sphverify.sweep import record_of, reference_for
 
 PAIRS = [(name, method) for name in scene_names() for method in make_scene(name).methods]
-#: the SPH star's smallest quick resolution relaxes 1000 particles (25-45 s on the
-#: hydrostatic path, docs/star-section.md): run with --runslow
-SLOW_PAIRS = {("sph-star", "sph")}
+#: run with --runslow: the SPH star's smallest quick resolution relaxes 1000 particles (25-45 s
+#: on the hydrostatic path, docs/star-section.md); FiPy on the Zel'dovich waves, the lumped
+#: cooling and the Kramers sphere, and P2 on the spherical wave (20-90 s each on two shared
+#: cores). FiPy and FiPy-naive stay in the default suite on the radiative and Robin slabs and
+#: spheres, and every scene keeps its skfem run
+SLOW_PAIRS = {("sph-star", "sph"), ("zeldovich-spherical", "skfem-p2")} | {
+    (scene, method) for scene in ("zeldovich-planar", "zeldovich-spherical", "lumped-cooling",
+                                  "sphere-kramers") for method in ("fipy", "fipy-naive")}
 
 
 def _quick(name):

@@ -26,7 +26,8 @@ def _l2(scene, solution, reference):
     return errors_against(solution, exact=scene.exact, reference=reference)["l2"]
 
 
-CASES = [pytest.param("slab-radiative"), pytest.param("slab-robin"),
+#: slab-radiative takes ~60 s on two shared cores: slab-robin is the default suite's case
+CASES = [pytest.param("slab-radiative", marks=pytest.mark.slow), pytest.param("slab-robin"),
          pytest.param("sphere-radiative", marks=pytest.mark.slow),
          pytest.param("sphere-robin", marks=pytest.mark.slow),
          pytest.param("sphere-kramers", marks=pytest.mark.slow)]
