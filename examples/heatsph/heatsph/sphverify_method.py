@@ -81,11 +81,13 @@ def solve(scene, resolution: int, options) -> Solution:
 
 METHOD = Method(
     name="heatsph", solve=solve, defaults=_defaults, check=_check, scenes=SCENES,
-    # second order: the mirrors' linear extrapolation across the wall, O(dx^2); the kernel's
-    # lattice moment defect (9.0e-5 in 1D at h = 1.2 spacings) is a floor below these sweeps
+    # second order: the mirrors' linear extrapolation across the wall, O(dx^2), down to a
+    # floor (on the Robin slab about 1.2e-5 to 1.7e-5 at 160 and 320 particles, where the
+    # finest pair's order falls to 0.8 and below): the slab's sweep stops at 40, above the
+    # floor, and its bound is the 80-particle one moved to 40 by the order, 5e-5 x 2^2
     bands={
         "bar-steady": Band(2.0, 0.3, 5e-4, "l2", "mirror images exact for linear profiles: O(dx^2)"),
-        "slab-robin": Band(2.0, 0.3, 5e-5, "l2", "Robin mirrors linear across the wall: O(dx^2)"),
+        "slab-robin": Band(2.0, 0.3, 2e-4, "l2", "Robin mirrors linear across the wall: O(dx^2)"),
         "sphere-robin": Band(2.0, 0.4, 6e-3, "l2",
                              "O(dr^2) as the slab; the spiral shells' angular disorder widens "
                              "the band"),
@@ -94,7 +96,7 @@ METHOD = Method(
     # 8 shells (2136 particles) take 1.5-3 s, 12 shells (7225) 54 s
     resolutions={
         "bar-steady": ((10, 20, 40, 80),) * 2,
-        "slab-robin": ((10, 20, 40, 80),) * 2,
+        "slab-robin": ((10, 20, 40),) * 2,
         "sphere-robin": ((4, 6, 8),) * 2,
     },
 )
