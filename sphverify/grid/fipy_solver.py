@@ -44,7 +44,7 @@ with warnings.catch_warnings():
     import fipy
 
 from sphverify.grid.problem import DiffusionProblem, GridRun
-from sphverify.grid.timestepping import march
+from sphverify.grid.timestepping import StageFailure, march
 
 __all__ = ["solve_fipy", "FACE_RULES", "half_cell_face_value", "shell_volumes"]
 
@@ -201,21 +201,27 @@ def solve_fipy(problem: DiffusionProblem, resolution: int, face_rule: str) -> Gr
         return rate
 
     def stage(T_base, dt, gamma, explicit):
-        """Solve storage (Y - T_base)/dt = gamma F(Y) + explicit by sweeps from T_base."""
+        """Solve storage (Y - T_base)/dt = gamma F(Y) + explicit by sweeps from T_base; a
+        sweep outside the laws' domain (a negative face temperature) or no convergence is a
+        :class:`StageFailure` (the march halves the step)."""
         T.setValue(T_base)
         T.updateOld()
-        scale = max(float(np.max(np.abs(T_base))), 1e-300)
+        scale = max(float(np.max(np.abs(T_base))), problem.temperature_scale, 1e-300)
         current = T_base.copy()
         for sweep in range(1, problem.max_iter + 1):
-            k_face.setValue(gamma * face_conductivity(problem.conductivity, current))
-            source = np.zeros(n) + explicit
-            coeff = np.zeros(n)
-            if problem.flux is not None:
-                Tb, dTb = boundary_state(current)
-                q = problem.flux(np.array([Tb]))[0]
-                dq = problem.flux_dT(np.array([Tb]))[0] * dTb
-                coeff[-1] = -gamma * boundary_weight * dq
-                source[-1] -= gamma * boundary_weight * (q - dq * current[-1])
+            try:
+                k_face.setValue(gamma * face_conductivity(problem.conductivity, current))
+                source = np.zeros(n) + explicit
+                coeff = np.zeros(n)
+                if problem.flux is not None:
+                    Tb, dTb = boundary_state(current)
+                    q = problem.flux(np.array([Tb]))[0]
+                    dq = problem.flux_dT(np.array([Tb]))[0] * dTb
+                    coeff[-1] = -gamma * boundary_weight * dq
+                    source[-1] -= gamma * boundary_weight * (q - dq * current[-1])
+            except (ValueError, RuntimeError) as err:
+                raise StageFailure(f"fipy ({face_rule} face): sweep {sweep} left the laws' "
+                                   f"domain: {err}") from err
             implicit_coeff.setValue(coeff)
             explicit_source.setValue(source)
             equation.solve(var=T, dt=dt, solver=solver)
@@ -224,8 +230,8 @@ def solve_fipy(problem: DiffusionProblem, resolution: int, face_rule: str) -> Gr
             current = new
             if linear or change <= problem.tol * scale:
                 return current, sweep
-        raise RuntimeError(f"fipy ({face_rule} face): sweeps did not converge in {problem.max_iter} "
-                           f"iterations (last change {change:.3e})")
+        raise StageFailure(f"fipy ({face_rule} face): sweeps did not converge in "
+                           f"{problem.max_iter} iterations (last change {change:.3e})")
 
     result, time_error = march(problem, np.array(T.value, dtype=float), stage, tendency,
                                luminosity, energy, samples=lambda values: values,
@@ -234,6 +240,7 @@ def solve_fipy(problem: DiffusionProblem, resolution: int, face_rule: str) -> Gr
         x=centres, T=result.T, weights=solid * shells, dof=n, march=result,
         meta={"time_scheme": problem.scheme, "n_steps": problem.n_steps,
               "time_grading": problem.grading, "time_error_l2": time_error,
-              "sweeps": result.evaluations, "boundary_face": face_rule,
+              "sweeps": result.evaluations, "rejected_steps": result.control["rejected_steps"],
+              "boundary_face": face_rule,
               "points": "cell centres", "linear_solver": "LinearLUSolver(tol=1e-14)"},
     )

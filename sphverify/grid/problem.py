@@ -25,12 +25,31 @@ import numpy as np
 
 from sphverify.march import March
 
-__all__ = ["DiffusionProblem", "GridRun", "SCHEMES"]
+__all__ = ["DiffusionProblem", "GridRun", "SCHEMES", "ROUND_OFF", "round_off_clipped"]
 
 #: the time schemes of :mod:`sphverify.grid.timestepping`
 SCHEMES = ("backward-euler", "crank-nicolson", "sdirk3")
 
 Law = Callable[[np.ndarray], np.ndarray]
+
+#: temperatures down to -ROUND_OFF times the temperature scale are round-off of a zero
+#: temperature: the stage solves' own error, the unit round-off times the condition number of
+#: the stage matrix (below 1e6 on these grids), is under 1e-10 of the scale, and 1e-9 of it
+#: is no physical temperature
+ROUND_OFF = 1e-9
+
+
+def round_off_clipped(law: Law, scale: float) -> Law:
+    """``law`` evaluated at :math:`\\max(T, 0)` where :math:`T \\ge -10^{-9}` ``scale``
+    (:data:`ROUND_OFF`): a temperature that far below zero is zero, not a refusal. A lower
+    one is passed on, so the law refuses it with its value."""
+    floor = -ROUND_OFF * scale
+
+    def clipped(T):
+        T = np.asarray(T, dtype=float)
+        return law(np.where((T < 0.0) & (T >= floor), 0.0, T))
+
+    return clipped
 
 
 @dataclass(frozen=True)
@@ -56,6 +75,10 @@ class DiffusionProblem:
         temperature scale, and the iteration cap.
     estimate_time_error : repeat the march with half the steps and report Richardson's
         estimate of the time error (:func:`sphverify.grid.timestepping.march`).
+    temperature_scale : the largest temperature the problem's data name (initial and
+        external), :math:`\\ge 0`: the scale of the nonlinear tolerance and of the energy
+        error when the state itself is zero (a body at :math:`T_0 = 0` heated from outside),
+        and of the round-off allowed below zero (:func:`round_off_clipped`).
     """
 
     radial: bool
@@ -76,8 +99,12 @@ class DiffusionProblem:
     tol: float
     max_iter: int
     estimate_time_error: bool = False
+    temperature_scale: float = 0.0
 
     def __post_init__(self):
+        if not (math.isfinite(self.temperature_scale) and self.temperature_scale >= 0.0):
+            raise ValueError(f"temperature_scale must be finite and non-negative, got "
+                             f"{self.temperature_scale!r}")
         if self.scheme not in SCHEMES:
             raise ValueError(f"time scheme must be one of {SCHEMES}, got {self.scheme!r}")
         if isinstance(self.n_steps, bool) or not isinstance(self.n_steps, int) \

@@ -33,9 +33,9 @@ from skfem import (Basis, BilinearForm, ElementLineP1, ElementLineP2, FacetBasis
 from skfem.helpers import dot, grad
 
 from sphverify.grid.problem import DiffusionProblem, GridRun
-from sphverify.grid.timestepping import march
+from sphverify.grid.timestepping import StageFailure, march
 
-__all__ = ["solve_skfem", "ELEMENTS"]
+__all__ = ["solve_skfem", "damped_newton", "ELEMENTS"]
 
 ELEMENTS = {1: ElementLineP1, 2: ElementLineP2}
 #: Gauss points per element for the reported samples: exact for the mass of degree 2p
@@ -58,6 +58,66 @@ def _gauss_samples(problem: DiffusionProblem, n: int, order: int):
     if problem.radial:
         weights = weights * 4.0 * math.pi * x**2
     return x, weights
+
+
+#: Armijo's sufficient decrease of the residual norm, and the smallest damping tried
+_ARMIJO = 1e-4
+_MIN_DAMPING = 2.0**-30
+
+
+def damped_newton(residual, T, tol: float, max_iter: int, exact_first_step: bool = False,
+                  name: str = "Newton"):
+    """Solve ``residual(T)[0] = 0`` by Newton's method damped with a backtracking line search;
+    returns the root and the iteration count, or raises
+    :class:`~sphverify.grid.timestepping.StageFailure` (the march then halves the step).
+
+    ``residual(T)`` returns the residual vector and its (sparse) Jacobian. The full Newton
+    step is taken whenever it reduces the residual's Euclidean norm by Armijo's factor
+    :math:`1 - 10^{-4}\\lambda`; otherwise the step length :math:`\\lambda` is halved until
+    it does (Dennis & Schnabel, *Numerical Methods for Unconstrained Optimization and
+    Nonlinear Equations*, 1983, section 6.3). Near the root the full step is always
+    accepted, so convergence stays quadratic. Converged when the full Newton step is at most
+    ``tol`` in the maximum norm.
+
+    Why damping: on a heat wave with :math:`k = k_0 T^n` the Jacobian is degenerate ahead of
+    the front (:math:`k = k' = 0` there), so the linearised stage cannot carry heat past the
+    first cold node and the undamped step piles it there. On zeldovich-planar (P1, 300
+    elements, first backward-Euler half step :math:`\\Delta t = 3.3\\times10^{-3}`) the first
+    full step lifts the front node from 0 to 1.93, above the wave's peak 1.53, and the
+    residual grows from 1.26 to 1.8e3; the undamped iteration then wanders (updates 1-50) and
+    never converges. The line search shortens exactly those steps.
+    """
+    T = np.array(T, dtype=float, copy=True)
+    R, J = residual(T)
+    norm = float(np.linalg.norm(R))
+    change = math.inf
+    for iteration in range(1, max_iter + 1):
+        try:
+            update = splu(J.tocsc()).solve(R)
+        except RuntimeError as err:  # SuperLU: a singular stage matrix
+            raise StageFailure(f"{name}: Newton's linear solve failed: {err}") from err
+        change = float(np.max(np.abs(update)))
+        if exact_first_step:
+            return T - update, iteration
+        if change <= tol:
+            return T - update, iteration
+        damping = 1.0
+        while True:
+            trial = T - damping * update
+            try:
+                R_trial, J_trial = residual(trial)
+                trial_norm = float(np.linalg.norm(R_trial))
+            except ValueError:  # a trial outside a law's domain (T < 0 at a radiating face)
+                trial_norm = math.inf
+            if trial_norm <= (1.0 - _ARMIJO * damping) * norm:
+                break
+            damping *= 0.5
+            if damping < _MIN_DAMPING:
+                raise StageFailure(f"{name}: Newton's line search found no decrease of the "
+                                   f"residual {norm:.3e} (iteration {iteration})")
+        T, R, J, norm = trial, R_trial, J_trial, trial_norm
+    raise StageFailure(f"{name}: Newton did not converge in {max_iter} iterations "
+                       f"(last update {change:.3e})")
 
 
 def solve_skfem(problem: DiffusionProblem, resolution: int, order: int) -> GridRun:
@@ -134,20 +194,16 @@ def solve_skfem(problem: DiffusionProblem, resolution: int, order: int) -> GridR
         return -operator(T)[0]
 
     def stage(T_base, dt, gamma, explicit):
-        """Solve M (Y - T_base)/dt = gamma F(Y) + explicit by Newton from T_base."""
-        scale = max(float(np.max(np.abs(T_base))), 1e-300)
-        T = T_base.copy()
-        for iteration in range(1, problem.max_iter + 1):
+        """Solve M (Y - T_base)/dt = gamma F(Y) + explicit by damped Newton from T_base (see
+        :func:`damped_newton`)."""
+        def residual(T):
             R, J = operator(T)
-            residual = M @ (T - T_base) / dt + gamma * R - explicit
-            update = splu((M / dt + gamma * J).tocsc()).solve(residual)
-            T = T - update
-            change = float(np.max(np.abs(update)))
-            # with constant k and a linear flux the first Newton step is the exact solve
-            if linear or change <= problem.tol * scale:
-                return T, iteration
-        raise RuntimeError(f"skfem P{order}: Newton did not converge in {problem.max_iter} "
-                           f"iterations (last update {change:.3e})")
+            return M @ (T - T_base) / dt + gamma * R - explicit, (M / dt + gamma * J)
+
+        scale = max(float(np.max(np.abs(T_base))), problem.temperature_scale, 1e-300)
+        # with constant k and a linear flux the first Newton step is the exact solve
+        return damped_newton(residual, T_base, problem.tol * scale, problem.max_iter,
+                             exact_first_step=linear, name=f"skfem P{order}")
 
     T_init = problem.initial(basis.doflocs[0])
     x, weights = _gauss_samples(problem, n, order)
@@ -158,6 +214,7 @@ def solve_skfem(problem: DiffusionProblem, resolution: int, order: int) -> GridR
         x=x, T=probes @ result.T, weights=weights, dof=basis.N, march=result,
         meta={"time_scheme": problem.scheme, "n_steps": problem.n_steps,
               "time_grading": problem.grading, "time_error_l2": time_error,
-              "newton_iterations": result.evaluations, "element": f"P{order}",
+              "newton_iterations": result.evaluations,
+              "rejected_steps": result.control["rejected_steps"], "element": f"P{order}",
               "points": f"{_SAMPLE_POINTS[order]} Gauss points per element"},
     )

@@ -30,9 +30,28 @@ The conduction operator conserves energy (:math:`\\mathbf{1}^T F(T) = -L(T)`), s
 
 up to the nonlinear-solver tolerance: the luminosity integral uses each scheme's own weights.
 
+The energy error is that sum relative to the budget's scale, the largest of :math:`|E^0|`,
+:math:`|E^N|`, :math:`\\sum_n \\Delta t_n \\sum_j b_j |L(Y_j)|` and the energy of the body at the
+problem's temperature scale (``problem.temperature_scale``: the initial and the external
+temperatures), so a body that starts at :math:`T = 0` and is heated from outside has a
+finite error, not a division by zero.
+
 Time levels :math:`t_j = t_0 + (t_{end} - t_0)(j/N)^g` with grading :math:`g \\ge 1` concentrate
 steps at the start, where the uniform initial state, incompatible with the cooling boundary,
 relaxes fastest.
+
+**Rejected steps.** A step whose implicit stage has no solution (the solver raises
+:class:`StageFailure`: Newton finds no admissible iterate, or does not converge) is rejected
+and replaced by two half steps of the same scheme, recursively down to 1/4096 of the step
+(:data:`MAX_HALVINGS`). The exact solution of these problems
+stays positive, so a small enough step always has a stage solution in the laws' domain; the
+schemes are not positivity preserving above a step limit, however: on slab-radiative at
+:math:`T_0 = 10`, :math:`T_{ext} = 0.1`, :math:`\\sigma = 100` (16 P1 elements, 26 graded
+steps) the third SDIRK stage of the first step, :math:`\\Delta t = 3.0\\times10^{-4}`, would
+put the radiating face at :math:`T = -1.56` (its combination weight :math:`b_2 = -0.645` is
+negative), where :math:`\\sigma T^4` is not a cooling law. A rejection only shortens the steps
+where a stage fails, so a smooth problem, on which none fails, keeps the scheme's order; the
+count is ``March.control["rejected_steps"]``.
 """
 
 from __future__ import annotations
@@ -44,7 +63,7 @@ import numpy as np
 from sphverify.grid.problem import DiffusionProblem
 from sphverify.march import March
 
-__all__ = ["march", "tableau", "step_sizes", "ORDER"]
+__all__ = ["march", "tableau", "step_sizes", "ORDER", "StageFailure", "MAX_HALVINGS"]
 
 _GAMMA = 0.43586652150845899941601945  # root of x^3 - 3x^2 + 3x/2 - 1/6 in (1/6, 1/2)
 _TAU = 0.5 * (1.0 + _GAMMA)
@@ -59,6 +78,12 @@ _TABLES = {
 }
 #: classical order of each scheme
 ORDER = {"backward-euler": 1, "crank-nicolson": 2, "sdirk3": 3}
+#: how many times a rejected step is halved before the march gives up (a factor 4096)
+MAX_HALVINGS = 12
+
+
+class StageFailure(FloatingPointError):
+    """An implicit stage the solver could not solve: the step is rejected and halved."""
 
 
 def tableau(scheme: str) -> tuple[tuple[float, ...], ...]:
@@ -84,37 +109,61 @@ def _steps(problem: DiffusionProblem, n_steps: int):
             + [(float(dt), "crank-nicolson") for dt in steps[1:]])
 
 
+def _step(table, T, dt, stage, tendency, luminosity):
+    """One step of the scheme with Butcher rows ``table``: the new state, the Newton
+    iterations, and the step's radiated energy by the scheme's weights."""
+    rates, powers, iterations = [], [], 0
+    for i, row in enumerate(table):
+        explicit = sum((a * F for a, F in zip(row[:-1], rates)), 0.0)
+        if row[-1] == 0.0:  # an explicit first stage: the step's start
+            Y, its = T, 0
+        else:
+            Y, its = stage(T, dt, row[-1], explicit)
+        iterations += its
+        if i < len(table) - 1:
+            rates.append(tendency(Y))
+            powers.append(luminosity(Y))
+    powers.append(luminosity(Y))
+    return Y, iterations, powers
+
+
 def _march(problem: DiffusionProblem, T: np.ndarray, n_steps: int, stage, tendency,
            luminosity, energy) -> March:
     t = problem.t0
     times, lum = [t], [luminosity(T)]
-    radiated = 0.0
+    radiated = radiated_abs = 0.0
     energy0 = energy(T)
-    iterations = 0
-    levels = _steps(problem, n_steps)
-    for dt, scheme in levels:
+    iterations = rejected = taken = 0
+    # a stack of (dt, scheme, halvings): a rejected step returns as two halves
+    pending = [(dt, scheme, 0) for dt, scheme in reversed(_steps(problem, n_steps))]
+    while pending:
+        dt, scheme, halvings = pending.pop()
         table = tableau(scheme)
-        rates, powers = [], []
-        for i, row in enumerate(table):
-            explicit = sum((a * F for a, F in zip(row[:-1], rates)), 0.0)
-            if row[-1] == 0.0:  # an explicit first stage: the step's start
-                Y, its = T, 0
-            else:
-                Y, its = stage(T, dt, row[-1], explicit)
-            iterations += its
-            if i < len(table) - 1:
-                rates.append(tendency(Y))
-                powers.append(luminosity(Y))
+        try:
+            Y, its, powers = _step(table, T, dt, stage, tendency, luminosity)
+        except StageFailure as failure:
+            if halvings >= MAX_HALVINGS:
+                raise StageFailure(f"{failure} at t = {t:.6g}, after {halvings} halvings of "
+                                   f"the step (now {dt:.3g})") from failure
+            rejected += 1
+            pending += [(0.5 * dt, scheme, halvings + 1)] * 2
+            continue
+        iterations += its
+        taken += 1
         T = Y
         t += dt
         times.append(t)
-        lum.append(luminosity(T))
-        powers.append(lum[-1])
+        lum.append(powers[-1])
         radiated += dt * sum(b * L for b, L in zip(table[-1], powers))
-    energy_error = abs(energy(T) - energy0 + radiated) / abs(energy0)
-    return March(T=T, t=t, steps=len(levels), evaluations=iterations, times=np.array(times),
+        radiated_abs += dt * sum(abs(b * L) for b, L in zip(table[-1], powers))
+    energy_end = energy(T)
+    at_scale = abs(energy(np.full_like(T, problem.temperature_scale)))
+    scale = max(abs(energy0), abs(energy_end), radiated_abs, at_scale)
+    residual = abs(energy_end - energy0 + radiated)
+    energy_error = residual / scale if scale > 0.0 else 0.0  # all terms zero: T = 0 throughout
+    return March(T=T, t=t, steps=taken, evaluations=iterations, times=np.array(times),
                  luminosity=np.array(lum), energy_error=float(energy_error),
-                 radiated=float(radiated))
+                 radiated=float(radiated), control={"rejected_steps": rejected})
 
 
 def march(problem: DiffusionProblem, T: np.ndarray, stage, tendency, luminosity, energy,
@@ -135,5 +184,7 @@ def march(problem: DiffusionProblem, T: np.ndarray, stage, tendency, luminosity,
     fine, coarse = samples(result.T), samples(half.T)
     ratio = problem.n_steps / (problem.n_steps // 2)
     norm = math.sqrt(float(np.sum(weights * fine**2)))
-    estimate = math.sqrt(float(np.sum(weights * (fine - coarse) ** 2))) / norm
+    difference = math.sqrt(float(np.sum(weights * (fine - coarse) ** 2)))
+    # T = 0 throughout (nothing to heat or cool): both marches agree exactly
+    estimate = difference / norm if norm > 0.0 else (0.0 if difference == 0.0 else math.inf)
     return result, estimate / (ratio ** ORDER[problem.scheme] - 1.0)

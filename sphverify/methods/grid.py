@@ -22,7 +22,7 @@ import numpy as np
 
 from sphverify import physics
 from sphverify.grid.fipy_solver import solve_fipy
-from sphverify.grid.problem import DiffusionProblem, GridRun
+from sphverify.grid.problem import DiffusionProblem, GridRun, round_off_clipped
 from sphverify.grid.skfem_solver import solve_skfem
 from sphverify.grid.timestepping import ORDER
 from sphverify.methods import register_method
@@ -53,6 +53,14 @@ def _boundary_laws(scene: Scene):
         return (lambda T: physics.radiative_flux(T, p["sigma"], p["T_ext"]),
                 lambda T: physics.radiative_flux_dT(T, p["sigma"], p["T_ext"]))
     return None, None
+
+
+def _temperature_scale(scene: Scene, initial, extent: float) -> float:
+    """The largest temperature the data name: the initial profile's and the external one."""
+    scale = float(np.max(np.abs(initial(np.linspace(0.0, extent, 1025)))))
+    if scene.has("robin-boundary") or scene.has("radiative-boundary"):
+        scale = max(scale, abs(float(scene.params["T_ext"])))
+    return scale
 
 
 #: the automatic step count N = ceil(c n^(p/q)) of a method of spatial order p, with a time
@@ -163,7 +171,15 @@ def problem_from_scene(scene: Scene, options=None, n_steps_key: str = "n_steps",
         def initial(x):
             return np.full(np.shape(x), T0, dtype=float)
 
+    # a round-off below zero of the data's temperature scale is a zero temperature, not one
+    # the laws refuse (a body at T0 = 0 heated from outside)
+    scale = _temperature_scale(scene, initial, p["R"] if radial else p["L"])
+    if law.constant:  # k does not depend on T: any T below zero reads the same k
+        conductivity, conductivity_dT = _cold_clipped(law.k), _cold_clipped(law.k_dT)
+    if flux is not None:
+        flux, flux_dT = round_off_clipped(flux, scale), round_off_clipped(flux_dT, scale)
     return DiffusionProblem(
+        temperature_scale=scale,
         radial=radial, extent=p["R"] if radial else p["L"],
         heat_capacity=p["rho"] * p["c_v"], conductivity=conductivity,
         conductivity_dT=conductivity_dT, constant_conductivity=law.constant,
