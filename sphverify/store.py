@@ -40,7 +40,7 @@ import numpy as np
 
 __all__ = ["ResultStore", "StoreError", "run_key", "run_inputs", "code_fingerprint",
            "software_versions", "reference_fingerprint", "method_fingerprint", "jsonable",
-           "to_json", "DEFAULT_STORE", "StoredValues", "stored", "using_values"]
+           "to_json", "value_json", "DEFAULT_STORE", "StoredValues", "stored", "using_values"]
 
 DEFAULT_STORE = Path("results") / "sphverify.sqlite"
 
@@ -359,6 +359,13 @@ def _plain(value: Any) -> Any:
     raise TypeError(f"a stored value must be JSON-able data, got {type(value).__name__}")
 
 
+def value_json(value: Any) -> str:
+    """A report section's value as the store keeps it: JSON with its non-finite floats kept
+    (NaN and Infinity, which Python's json reads back), so that a stored value draws and
+    prints as the fresh one."""
+    return json.dumps(_plain(value))
+
+
 class StoredValues:
     """The values a section reads (``known``, key -> JSON text) and those it computes now
     (``new``, key -> (name, JSON text)), which the report puts into its store."""
@@ -406,7 +413,7 @@ def stored(fn):
                              ).hexdigest()
         text = values.get(key) if values is not None else None
         if text is None:
-            text = json.dumps(_plain(fn(*args, **kwargs)))
+            text = value_json(fn(*args, **kwargs))
             if values is not None:
                 values.put(key, name, text)
         return json.loads(text)

@@ -213,10 +213,10 @@ def test_the_data_survive_json_and_render_the_same(tmp_path):
     import json
     from dataclasses import asdict
 
-    from sphverify.store import to_json
+    from sphverify.store import value_json
 
     data, _ = _data(_piecewise)
-    again = star.StarData(**json.loads(to_json(asdict(data))))
+    again = star.StarData(**json.loads(value_json(asdict(data))))
     assert (star.render_star_section(again, tmp_path / "a")
             == star.render_star_section(data, tmp_path / "b"))
 

@@ -444,10 +444,12 @@ def test_profile_errors_depart_at_the_first_bin_beyond_five_percent():
     assert errors["depart_radius"]["T"] == pytest.approx(0.6 * R)
     assert errors["within_5pct"] == pytest.approx({"T": 0.6, "rho": 1.0})
     assert errors["l2_inner"]["T"] == pytest.approx(0.03, rel=1e-9)   # a uniform 3% inside R/2
-    # an empty shell (0.30-0.35 R) is not modelled: both fields depart at its inner edge
+    # an empty shell (0.30-0.35 R) inside the star holds no estimate: it is passed over, and
+    # T departs where it did, rho not at all (sphverify/verify/profile.py)
     keep = (r < 0.3 * R) | (r >= 0.35 * R)
     errors = profile_errors(_profile(ref, r[keep], T_factor[keep], 1.04), ref)
-    assert errors["depart_radius"] == pytest.approx({"T": 0.3 * R, "rho": 0.3 * R})
+    assert errors["depart_radius"] == pytest.approx({"T": 0.6 * R, "rho": R})
+    assert np.isnan(errors["median"]["T"][6]) and np.isnan(errors["median"]["rho"][6])
 
 
 def test_profile_errors_refuse_a_star_with_no_particle_inside_half_the_radius():

@@ -81,7 +81,7 @@ from sphverify.sph.hydro.initial import stretched_ball
 from sphverify.sph.hydro.star import (RUNAWAY, THERMAL_PATHS, THERMAL_TOLERANCE, WARM_START,
                                       StarLaws, StarNotRelaxed, _ImplicitThermal, _relax_star,
                                       _thermal_solve, photosphere_factor)
-from sphverify.verify.norms import relative_errors
+from sphverify.verify.profile import PROFILE_BIN, PROFILE_THRESHOLD, profile_figures
 
 __all__ = ["STAR_TABLE", "STAR_OPTIONS", "check_star_options", "solve_star", "StarLaws", "StarNotRelaxed",
            "profile_errors", "PROFILE_BIN", "PROFILE_THRESHOLD", "photosphere_factor",
@@ -161,41 +161,19 @@ def check_star_options(options: dict) -> dict:
     return options
 
 
-#: width of the radial bins of :func:`profile_errors`, in units of the ODE radius
-PROFILE_BIN = 0.05
-#: a bin departs from the ODE profile when its median relative error exceeds this
-PROFILE_THRESHOLD = 0.05
-
-
 def _profile_errors(r, fields, weights, reference):
     R = reference.radius
-    edges = np.arange(0.0, 1.0 + 0.5 * PROFILE_BIN, PROFILE_BIN) * R
     ode = reference.profile(r)
-    which = np.digitize(r, edges) - 1
-    out = {"bin_edges": edges.tolist(), "median": {}, "within_5pct": {}, "depart_radius": {},
-           "l2_inner": {}}
-    inner = r < 0.5 * R
-    if not inner.any():
+    if not np.any(np.asarray(r) < 0.5 * R):
         raise ValueError(f"no particle inside half the ODE radius {R!r}: cannot measure the "
                          "inner-half error")
-    for name in ("T", "rho"):
-        values, exact = np.asarray(fields[name], dtype=float), ode[name]
-        inside = r < R
-        rel = np.full(len(r), np.inf)
-        rel[inside] = np.abs(values[inside] / exact[inside] - 1.0)
-        medians = [float(np.median(rel[which == b])) if np.any(which == b) else float("nan")
-                   for b in range(len(edges) - 1)]
-        depart = R
-        for b, med in enumerate(medians):
-            if not med <= PROFILE_THRESHOLD:          # also an empty bin (NaN): not modelled
-                depart = float(edges[b])
-                break
-        out["median"][name] = medians
-        out["depart_radius"][name] = depart
-        out["within_5pct"][name] = depart / R
-        out["l2_inner"][name] = relative_errors(values[inner], exact[inner],
-                                                weights[inner])["l2"]
-    return out
+    figures = profile_figures(r, fields, {name: ode[name] for name in fields}, weights, R)
+    edges = np.arange(0.0, 1.0 + 0.5 * PROFILE_BIN, PROFILE_BIN) * R
+    return {"bin_edges": edges.tolist(),
+            "median": {name: f["medians"] for name, f in figures.items()},
+            "within_5pct": {name: f["within"] for name, f in figures.items()},
+            "depart_radius": {name: f["within"] * R for name, f in figures.items()},
+            "l2_inner": {name: f["l2_inner"] for name, f in figures.items()}}
 
 
 def profile_errors(solution: Solution, reference) -> dict:
@@ -211,7 +189,9 @@ def profile_errors(solution: Solution, reference) -> dict:
     - ``median[f]``: per bin, the median over its particles of :math:`|f/f_\mathrm{ODE}-1|`
       (NaN for an empty bin; a particle at or beyond R counts as an infinite error);
     - ``depart_radius[f]``: the inner edge of the first bin, counted from the centre, whose
-      median exceeds :data:`PROFILE_THRESHOLD` (5%) or that holds no particle; R if none;
+      median exceeds :data:`PROFILE_THRESHOLD` (5%), or of the first empty bin beyond the
+      outermost particle (an empty bin inside it is passed over); R if none
+      (:func:`sphverify.verify.profile.within_fraction`);
     - ``within_5pct[f]``: ``depart_radius[f] / R``, the fraction of the ODE radius over which
       f is within 5% from the centre out;
     - ``l2_inner[f]``: the relative L2 error, volume weighted,

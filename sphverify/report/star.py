@@ -58,7 +58,8 @@ from sphverify.report.render import table
 from sphverify.scene import make_scene
 from sphverify.sweep import start_sweep
 from sphverify.verify import fit_order
-from sphverify.verify.norms import relative_errors
+from sphverify.verify.profile import (PROFILE_BIN, PROFILE_THRESHOLD, best_band,
+                                      bin_medians, inner_l2, within_fraction)
 
 __all__ = ["RESOLUTIONS", "HEADLINE", "VARIABLE", "QUICK", "OPTIONS", "MASS_OPTIONS", "MASSES", "WITHIN", "BIN",
            "CLAIM_FRACTION", "SCENE", "TITLE", "star_runs", "bin_medians", "within_fraction",
@@ -86,7 +87,8 @@ OPTIONS = {"thermal": "explicit", "balance_tolerance": 0.99, "eta": 0.95, "softe
 #: after 20000 steps)
 MASS_OPTIONS = {"equal": {}, "variable": {"eta": 1.0, "softening": 1.0}}
 #: the relative error a bin may have to count as matching the ODE, and the bin width / R_ode
-WITHIN, BIN = 0.05, 0.05
+#: the figures of merit's bin width and threshold (sphverify.verify.profile)
+WITHIN, BIN = PROFILE_THRESHOLD, PROFILE_BIN
 #: "about one half of the radius" (Brookshaw 1994, equal masses), issue 9's "at least one half"
 CLAIM_FRACTION = 0.5
 
@@ -101,75 +103,6 @@ def star_runs(quick: bool) -> list[tuple[str, int]]:
 
 
 # ---------------------------------------------------------------- figures of merit
-
-
-def _relative(values, ode) -> np.ndarray:
-    """|f/f_ODE - 1| per particle; a particle where the ODE vanishes (at or beyond R_ode)
-    counts as infinitely wrong, never as NaN."""
-    values, ode = np.asarray(values, dtype=float), np.asarray(ode, dtype=float)
-    out = np.full(values.shape, np.inf)
-    inside = ode > 0
-    out[inside] = np.abs(values[inside] / ode[inside] - 1.0)
-    return out
-
-
-def bin_medians(r, values, ode, radius: float, width: float = BIN) -> np.ndarray:
-    """Median |relative error| per bin [k, k+1) * width * radius, k = 0 .. 1/width - 1
-    (NaN for a bin that holds no particle)."""
-    if not radius > 0 or not 0 < width <= 1:
-        raise ValueError(f"bins need radius > 0 and width in (0, 1], got radius={radius!r}, "
-                         f"width={width!r}")
-    r = np.asarray(r, dtype=float)
-    error = _relative(values, ode)
-    count = int(round(1.0 / width))
-    index = np.floor(r / (width * radius)).astype(int)
-    return np.array([float(np.median(error[index == k])) if np.any(index == k) else math.nan
-                     for k in range(count)])
-
-
-def within_fraction(medians, r_max: float, radius: float, width: float = BIN,
-                    limit: float = WITHIN) -> tuple[float, float]:
-    """The fraction of ``radius`` from the centre out to the inner edge of the first bin whose
-    median exceeds ``limit``, and that bin's median (NaN if it is empty or no bin fails).
-
-    An empty bin inside the outermost particle ``r_max`` is passed over; an empty bin beyond
-    it ends the region (the SPH star has ended)."""
-    for k, median in enumerate(medians):
-        edge = k * width
-        if math.isnan(median):
-            if edge * radius >= r_max:
-                return edge, math.nan
-            continue
-        if median > limit:
-            return edge, float(median)
-    return len(medians) * width, math.nan
-
-
-def best_band(medians, width: float = BIN, limit: float = WITHIN) -> tuple[float, float] | None:
-    """The longest run of consecutive bins within ``limit`` (empty bins break it), as
-    (inner, outer) fractions of the radius; the innermost of equal runs; None if none."""
-    best, start = None, None
-    for k, median in enumerate(list(medians) + [math.inf]):
-        ok = not math.isnan(median) and median <= limit
-        if ok and start is None:
-            start = k
-        elif not ok and start is not None:
-            if best is None or k - start > best[1] - best[0]:
-                best = (start, k)
-            start = None
-    return None if best is None else (best[0] * width, best[1] * width)
-
-
-def inner_l2(r, values, ode, weights, radius: float) -> float:
-    """Volume-weighted relative L2 error over r < radius/2
-    (:func:`~sphverify.verify.norms.relative_errors` on those particles)."""
-    r, w = np.asarray(r, dtype=float), np.asarray(weights, dtype=float)
-    inner = r < 0.5 * radius
-    if not np.any(inner):
-        raise ValueError(f"no particle inside half the radius {radius!r}: cannot measure the "
-                         "inner-half error")
-    return relative_errors(np.asarray(values, dtype=float)[inner],
-                           np.asarray(ode, dtype=float)[inner], w[inner])["l2"]
 
 
 def _profiles(record) -> dict[str, np.ndarray]:
