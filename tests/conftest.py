@@ -1,11 +1,23 @@
-"""Shared test set-up: floating-point errors raise, a seeded generator, the Agg backend, and
-``--runslow`` for the long sweeps."""
+"""Shared test set-up: floating-point errors raise, a seeded generator, the Agg backend,
+``--runslow`` for the long sweeps, and the hypothesis profiles of the command-line properties."""
+
+from datetime import timedelta
 
 import matplotlib
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, settings
 
 matplotlib.use("Agg")
+
+# tests/test_cli_properties.py: derandomized (the same examples on every machine, no example
+# database), each example a command run in-process under a 60 s deadline. "cli-quick" runs in
+# the default suite; "cli-slow" in the test marked slow (--runslow), biased to cheap runs.
+_CLI = dict(derandomize=True, database=None, deadline=timedelta(seconds=60),
+            suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+            print_blob=True)
+settings.register_profile("cli-quick", max_examples=25, **_CLI)
+settings.register_profile("cli-slow", max_examples=500, **_CLI)
 
 
 def pytest_addoption(parser):
