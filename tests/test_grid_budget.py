@@ -7,7 +7,6 @@ import pytest
 
 from sphverify.cases.diffusion import biot_number
 from sphverify.methods import resolve_options
-from sphverify.methods.grid import time_options
 from sphverify.scene import make_scene
 from sphverify.verify import errors_against, richardson
 from tests.test_grid_helpers import run
@@ -34,7 +33,7 @@ def test_energy_budget_closes(scene_name, method, scheme):
     luminosity is integrated with the scheme's own weights (the stages' b_j); what is left is
     the nonlinear tolerance 1e-10 on the update, times the few steps, far below the 1e-8
     asked."""
-    solution = run(scene_name, method, 16, time_scheme=scheme, n_steps=10, n_steps_p2=10)
+    solution = run(scene_name, method, 16, time_scheme=scheme, n_steps=10)
     assert solution.energy_error < 1e-8
 
 
@@ -99,7 +98,7 @@ def test_bad_parameters_raise_naming_the_value(scene_name, key, value):
 
 
 BAD_OPTIONS = [("slab-robin", "skfem", "n_steps", -1), ("slab-robin", "fipy", "n_steps", 1.5),
-               ("zeldovich-planar", "skfem-p2", "n_steps_p2", -3),
+               ("zeldovich-planar", "skfem-p2", "n_steps", -3),
                ("slab-robin", "skfem", "time_grading", 0.5),
                ("sphere-robin", "fipy", "time_grading", math.inf),
                ("slab-robin", "skfem-p2", "time_scheme", "euler")]
@@ -114,17 +113,19 @@ def test_bad_time_options_raise_naming_the_value(scene_name, method, key, value)
 def test_time_settings_are_method_options_not_scene_parameters():
     """The scene states physics: its parameters hold no time step; each grid method's options
     hold them, with the defaults of the scene's kind, and the step count a method does not
-    read keeps its default (one run, one set of options)."""
+    hold them, with the defaults of the scene's kind; P2's step count has its own default
+    (its O(h^3) error needs finer steps)."""
+    settings = {"time_scheme", "time_grading", "n_steps", "nonlinear_tol", "max_iter"}
     for name in ("slab-robin", "sphere-kramers", "zeldovich-planar", "lumped-cooling"):
         scene = make_scene(name)
-        assert not {"time_scheme", "time_grading", "n_steps", "n_steps_p2"} & set(scene.params)
-        assert resolve_options(scene, "fipy") == time_options(scene)
+        assert not settings & set(scene.params)
+        assert set(resolve_options(scene, "fipy")) == settings
     # the lumped sphere is a sphere, but keeps its fixed Crank-Nicolson steps
-    assert time_options(make_scene("lumped-cooling"))["n_steps"] == 200
-    assert time_options(make_scene("sphere-robin"))["n_steps"] == 0
-    p1 = resolve_options(make_scene("zeldovich-planar"), "skfem", {"n_steps_p2": 7})
-    p2 = resolve_options(make_scene("zeldovich-planar"), "skfem-p2", {"n_steps": 7})
-    assert (p1["n_steps_p2"], p2["n_steps"]) == (400, 100)
+    assert resolve_options(make_scene("lumped-cooling"), "skfem")["n_steps"] == 200
+    assert resolve_options(make_scene("sphere-robin"), "skfem")["n_steps"] == 0
+    p1 = resolve_options(make_scene("zeldovich-planar"), "skfem")
+    p2 = resolve_options(make_scene("zeldovich-planar"), "skfem-p2")
+    assert (p1["n_steps"], p2["n_steps"]) == (100, 400)
 
 
 def test_the_command_routes_a_time_setting_given_as_a_parameter_to_the_method(capsys):

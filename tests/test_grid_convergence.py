@@ -26,7 +26,7 @@ SPATIAL = [pytest.param(scene, method, marks=SLOW if (method.startswith("fipy") 
 @pytest.mark.parametrize("scene_name,method", SPATIAL)
 def test_spatial_order_same_time_steps(scene_name, method):
     # the same Crank-Nicolson steps for all: the time error is common to both and cancels
-    steps = dict(n_steps=FAST_STEPS, n_steps_p2=FAST_STEPS, time_scheme="crank-nicolson",
+    steps = dict(n_steps=FAST_STEPS, time_scheme="crank-nicolson",
                  time_grading=1.0)
     band = make_scene(scene_name).bands[method]
     reference = as_function(run(scene_name, "skfem-p2", REFERENCE_RESOLUTION, **steps))

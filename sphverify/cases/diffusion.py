@@ -32,7 +32,7 @@ RESOLUTIONS = (8, 16, 32, 64)
 QUICK = (8, 16, 32)
 
 _COMMON = {
-    "rho": 1.0, "c_v": 1.0, "T0": 1.0, "T_ext": 0.1, "nonlinear_tol": 1e-10, "max_iter": 50,
+    "rho": 1.0, "c_v": 1.0, "T0": 1.0, "T_ext": 0.1,
 }
 
 
@@ -45,9 +45,6 @@ def _validate(params, size_key: str) -> None:
         non_negative(params, "H")
     if "sigma" in params:
         positive(params, "sigma")
-    positive(params, "nonlinear_tol")
-    if params["max_iter"] < 1:
-        raise ValueError(f"parameter 'max_iter' must be at least 1, got {params['max_iter']!r}")
 
 
 def _bands(fipy_naive_reason: str, finest: dict) -> dict:
@@ -72,8 +69,10 @@ SPH_SLAB_RESOLUTIONS = ((25, 50, 100, 200), (25, 50, 100))
 SPH_SPHERE_RESOLUTIONS = ((6, 8, 10, 12), (6, 8, 10))
 _SPH_SLAB_REASON = ("the surface term spreads the boundary flux over a layer about h deep: "
                     "an O(h) error, first order")
-_SPH_SPHERE_REASON = ("first order at best, as for the slab; the staircase surface of the "
-                      "lattice cut to a ball adds noise and the observed order flattens")
+_SPH_SPHERE_REASON = ("first order, as for the slab: the surface term cools the layer about "
+                      "h deep with the law at its own temperature, an O(h) error; on the "
+                      "lattice cut to a ball the sweep stalls (docs/notes/"
+                      "sphere-convergence.md; flux_at = surface removes the layer's error)")
 
 
 #: SPH with the boundary law at the extrapolated surface temperature (option flux_at)
@@ -124,7 +123,7 @@ class CoolingCase:
                             k=params["k"], rho=params["rho"], c_v=params["c_v"],
                             H=params["H"], T0=params["T0"], T_ext=params["T_ext"])
         brookshaw = (Band(1.0, 0.2, self.sph_cap, "l2", _SPH_SLAB_REASON) if self.kind == "slab"
-                     else Band(0.8, 0.4, self.sph_cap, "l2", _SPH_SPHERE_REASON))
+                     else Band(1.0, 0.2, self.sph_cap, "l2", _SPH_SPHERE_REASON))
         at_surface = _SLAB_AT_SURFACE if self.kind == "slab" else _SPHERE_AT_SURFACE
 
         def sph(options):

@@ -8,8 +8,8 @@ from :mod:`sphverify.physics`, boundary from the scene's terms) and solves it on
 :data:`SCENE_TIME_OPTIONS`): ``time_scheme``, ``time_grading`` (steps graded as
 :math:`t_i = t_{end} (i/N)^g`), ``n_steps`` and ``n_steps_p2`` (the step count of P2, whose
 O(h^3) error needs a finer time resolution); a step count of 0 is chosen from the resolution
-by :func:`auto_steps`. The Newton tolerance and iteration cap (``nonlinear_tol``,
-``max_iter``) are read from the scene. Every run repeats its march with half the steps and
+by :func:`auto_steps`; ``nonlinear_tol`` and ``max_iter`` are Newton's tolerance and
+iteration cap per step. Each option is declared once, :func:`grid_table`. Every run repeats its march with half the steps and
 records the estimated time error as ``meta["time_error_l2"]``.
 """
 
@@ -26,10 +26,11 @@ from sphverify.grid.problem import DiffusionProblem, GridRun, round_off_clipped
 from sphverify.grid.skfem_solver import solve_skfem
 from sphverify.grid.timestepping import ORDER
 from sphverify.methods import register_method
+from sphverify.methods.options import Option, OptionTable
 from sphverify.scene import Scene
 from sphverify.solution import Cost, Solution
 
-__all__ = ["problem_from_scene", "time_options", "TIME_OPTIONS", "SCENE_TIME_OPTIONS",
+__all__ = ["problem_from_scene", "grid_table", "time_options", "TIME_OPTIONS", "SCENE_TIME_OPTIONS",
            "TIME_SCHEMES"]
 
 GRID_KINDS = ("slab", "sphere", "planar", "spherical", "lumped")
@@ -108,31 +109,30 @@ def time_options(scene: Scene) -> dict:
     return dict(TIME_OPTIONS[scene.kind])
 
 
-def _checked(scene: Scene, options: dict, steps_key: str) -> dict:
-    """Validate the time options; the step count the method does not read (``n_steps_p2`` for
-    all but P2, ``n_steps`` for P2) takes its default, so one run is stored under one set."""
-    for key in ("n_steps", "n_steps_p2"):
-        n_steps = options[key]
-        if isinstance(n_steps, bool) or not isinstance(n_steps, int) or n_steps < 0:
-            raise ValueError(f"grid option {key!r} must be a positive integer (or 0: chosen "
-                             f"by the resolution), got {n_steps!r}")
-    grading = options["time_grading"]
-    if not grading >= 1.0 or not math.isfinite(grading):
-        raise ValueError(f"grid option 'time_grading' must be finite and at least 1, got "
-                         f"{grading!r}")
-    if options["time_scheme"] not in TIME_SCHEMES:
-        raise ValueError(f"grid option 'time_scheme' must be one of {TIME_SCHEMES}, got "
-                         f"{options['time_scheme']!r}")
-    unused = "n_steps" if steps_key == "n_steps_p2" else "n_steps_p2"
-    return {**options, unused: time_options(scene)[unused]}
+def grid_table(scene: Scene, steps_key: str = "n_steps") -> OptionTable:
+    """The grid methods' options on ``scene``: the time discretisation (defaults by scene
+    kind, :data:`TIME_OPTIONS`) and Newton's settings. ``steps_key`` names the entry of
+    :data:`TIME_OPTIONS` that holds the method's default step count: ``n_steps_p2`` for P2
+    (its O(h^3) error needs finer steps), ``n_steps`` for the others."""
+    t = time_options(scene)
+    return OptionTable((
+        Option("time_scheme", t["time_scheme"], "time scheme", choices=TIME_SCHEMES),
+        Option("time_grading", t["time_grading"], "steps graded as t_i = t_end (i/N)^g",
+               low=1.0),
+        Option("n_steps", t[steps_key], "time steps to t_end (0: chosen from the resolution, "
+               "auto_steps)", low=0),
+        Option("nonlinear_tol", 1e-10, "Newton's tolerance on each step's update", low=0.0,
+               low_open=True),
+        Option("max_iter", 50, "Newton iterations per time step at most", low=1),
+    ))
 
 
-def _check_steps(scene: Scene, options: dict) -> dict:
-    return _checked(scene, options, "n_steps")
+def _p1_table(scene: Scene) -> OptionTable:
+    return grid_table(scene, "n_steps")
 
 
-def _check_steps_p2(scene: Scene, options: dict) -> dict:
-    return _checked(scene, options, "n_steps_p2")
+def _p2_table(scene: Scene) -> OptionTable:
+    return grid_table(scene, "n_steps_p2")
 
 
 def problem_from_scene(scene: Scene, options=None, n_steps_key: str = "n_steps",
@@ -144,9 +144,9 @@ def problem_from_scene(scene: Scene, options=None, n_steps_key: str = "n_steps",
     ``space_order`` on ``resolution`` cells.
     """
     p = scene.params
-    t = {**time_options(scene), **(options or {})}
     if scene.kind not in GRID_KINDS:
         raise ValueError(f"grid solvers do not handle scene kind {scene.kind!r}")
+    t = {**grid_table(scene, n_steps_key).defaults(), **(options or {})}
     radial = scene.kind in ("sphere", "spherical", "lumped")
     law = physics.conductivity_law(p.get("conductivity", "constant"), p)
     conductivity, conductivity_dT = law.k, law.k_dT
@@ -154,7 +154,7 @@ def problem_from_scene(scene: Scene, options=None, n_steps_key: str = "n_steps",
         conductivity, conductivity_dT = _cold_clipped(law.k), _cold_clipped(law.k_dT)
     flux, flux_dT = _boundary_laws(scene)
     scheme = t["time_scheme"]
-    n_steps = t[n_steps_key]
+    n_steps = t["n_steps"]
     if n_steps == 0:
         n_steps = auto_steps(space_order, ORDER[scheme], resolution)
     exact = scene.exact
@@ -186,8 +186,8 @@ def problem_from_scene(scene: Scene, options=None, n_steps_key: str = "n_steps",
         flux=flux, flux_dT=flux_dT, linear_flux=not scene.has("radiative-boundary"),
         initial=initial, t0=t0, t_end=scene.t_end,
         n_steps=n_steps, scheme=scheme,
-        grading=t["time_grading"], tol=p.get("nonlinear_tol", 1e-12),
-        max_iter=p.get("max_iter", 50), estimate_time_error=True,
+        grading=t["time_grading"], tol=t["nonlinear_tol"], max_iter=t["max_iter"],
+        estimate_time_error=True,
     )
 
 
@@ -217,26 +217,26 @@ def _skfem(scene: Scene, n: int, order: int, method: str, options) -> Solution:
     return _solution(scene, method, n, solve_skfem(problem, n, order), problem, start)
 
 
-@register_method("fipy", defaults=time_options, check=_check_steps)
+@register_method("fipy", table=_p1_table)
 def fipy_second_order(scene: Scene, resolution: int, options) -> Solution:
     """FiPy finite volumes with the boundary face value from the half-cell balance
     (second order)."""
     return _fipy(scene, resolution, "half-cell", "fipy", options)
 
 
-@register_method("fipy-naive", defaults=time_options, check=_check_steps)
+@register_method("fipy-naive", table=_p1_table)
 def fipy_naive(scene: Scene, resolution: int, options) -> Solution:
     """FiPy finite volumes with the boundary cell's value on the face (first order)."""
     return _fipy(scene, resolution, "cell", "fipy-naive", options)
 
 
-@register_method("skfem", defaults=time_options, check=_check_steps)
+@register_method("skfem", table=_p1_table)
 def skfem_p1(scene: Scene, resolution: int, options) -> Solution:
     """scikit-fem P1 Galerkin with Newton per step."""
     return _skfem(scene, resolution, 1, "skfem", options)
 
 
-@register_method("skfem-p2", defaults=time_options, check=_check_steps_p2)
+@register_method("skfem-p2", table=_p2_table)
 def skfem_p2(scene: Scene, resolution: int, options) -> Solution:
     """scikit-fem P2 Galerkin with Newton per step."""
     return _skfem(scene, resolution, 2, "skfem-p2", options)
