@@ -11,10 +11,13 @@ import numpy as np
 import pytest
 from scipy import sparse
 
+from sphverify.sph.bar import minimum_particles, solve_bar
 from sphverify.sph.bodies import ball_lattice
 from sphverify.sph.implicit import (GAMMA, InadmissibleStateError, Newton, admissible_step,
                                     tr_bdf2_step)
 from sphverify.sph.integrate import EXPLICIT_BUDGET_S, check_explicit_budget, explicit_cost
+from sphverify.sph.kernels import get_kernel
+from sphverify.sph.particles import place_on_interval
 from sphverify.sph.radiating import ball_body, energy_scale, march_cooling, slab_body
 
 
@@ -68,10 +71,10 @@ def test_energy_error_of_a_body_at_zero_everywhere_is_zero():
 # -- the explicit budget ---------------------------------------------------------------------
 
 def test_stiff_robin_surface_is_refused_before_the_march(monkeypatch):
-    body = _slab(H=1e5)
+    body = _slab(H=1e6)
     dt = body.stable_step(1.0, 0.4)
     steps = int(np.ceil(0.2 / dt * (1 - 1e-12)))
-    # the explicit limit shrinks as 1/H: ~3.3e5 steps, above the budget at 0.3 ms a step
+    # the explicit limit shrinks as 1/H: ~3.3e6 steps, above the budget at 0.3 ms a step
     assert explicit_cost(steps, 2, body.neighbours.n_pairs) > EXPLICIT_BUDGET_S
 
     def no_rate(T):
@@ -162,3 +165,33 @@ def test_a_smooth_run_takes_no_halved_step():
     body = _slab()
     run = march_cooling(body, np.ones(body.n), 0.2, 0.2 / 8, "tr-bdf2")
     assert run.control == {"rejected": 0}
+
+
+# -- the bar's smallest set-up ------------------------------------------------------------------
+
+@pytest.mark.parametrize("kernel,h_factor,operator,need", [
+    ("cubic", 1.5, "brookshaw", 3),        # support 2 h = 3 spacings must fit in the bar
+    ("cubic", 2.0, "brookshaw", 4),
+    ("gaussian", 1.5, "brookshaw", 5),     # support 3 h = 4.5 spacings
+    ("cubic", 1.5, "double-sum", 6),       # mirrors two supports deep: 6 spacings
+])
+def test_the_bar_below_its_smallest_set_up_is_refused(kernel, h_factor, operator, need):
+    assert minimum_particles(h_factor, get_kernel(kernel).support,
+                             2 if operator != "brookshaw" else 1) == need
+    integrator = "steady" if operator == "brookshaw" else "modified-euler"
+    with pytest.raises(ValueError, match=f"at least {need} particles") as refused:
+        solve_bar(place_on_interval("uniform", need - 1), kernel=kernel, h_factor=h_factor,
+                  operator=operator, integrator=integrator)
+    assert "\n" not in str(refused.value)
+    run = solve_bar(place_on_interval("uniform", need), kernel=kernel, h_factor=h_factor,
+                    operator=operator, integrator=integrator, t_end=0.05)
+    assert np.all(np.isfinite(run.T))
+
+
+@pytest.mark.parametrize("n", [3, 4, 8])
+def test_the_smallest_bars_are_positive(n):
+    # T'' = -1 with T(0) = T(1) = 0 is positive inside; Brookshaw's operator with a full
+    # support of mirrors is an M-matrix (positive pair weights), so T > 0 from n = 3 on
+    # (at n = 2 the missing images of images gave T = -0.0625)
+    run = solve_bar(place_on_interval("uniform", n))
+    assert np.all(run.T > 0)

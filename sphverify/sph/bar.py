@@ -20,18 +20,25 @@ from scipy.sparse import linalg as splinalg
 from sphverify.sph.boundary import MirrorSet, Wall, mirror
 from sphverify.sph.conduction import ConductionOperator
 from sphverify.sph.density import summation_density
-from sphverify.sph.integrate import march
+from sphverify.sph.integrate import check_explicit_budget, evaluations_per_step, march
 from sphverify.sph.kernels import get_kernel
 from sphverify.sph.neighbours import find_neighbours
 from sphverify.sph.sources import smoothed_source
 
 __all__ = ["BarRun", "solve_bar", "reduced_operator", "spectrum", "BAR_INTEGRATORS",
-           "DOUBLE_SUMS"]
+           "DOUBLE_SUMS", "minimum_particles"]
 
 #: "steady" solves the sparse system; the others march from T = 0
 BAR_INTEGRATORS = ("steady", "euler", "modified-euler")
 #: the operators that are only marched
 DOUBLE_SUMS = ("double-sum", "double-adjoint")
+
+#: the bar's marches are refused above this estimated wall time (s), before they start
+#: (sphverify.sph.integrate.check_explicit_budget): its marched sweep reaches 200 particles,
+#: 2.35e5 Heun steps, estimated 73 s, measured 46 s with Brookshaw's operator and 101 s with
+#: the double sum; the next refinement, 400 particles (9.4e5 steps, estimated 306 s, measured
+#: 556 s with the double sum), is refused
+BAR_BUDGET_S = 200.0
 
 # Dense eigenvalues are cheap up to here and tell whether an operator can grow at all.
 _SPECTRUM_MAX_N = 800
@@ -86,6 +93,26 @@ def _check_chain(x_all, n, h, h_factor, kern):
                          f"{widest * n / kern.support:.4g}")
 
 
+def minimum_particles(h_factor: float, support: float, layers: int = 1) -> int:
+    """The fewest particles on which the bar's mirrors hold a kernel's support: each end is
+    mirrored once (the particles within ``layers`` supports of it), so that reach,
+    :math:`\\mathrm{layers} \\times \\mathrm{support} \\times h` with :math:`h = h_f/n`, must
+    fit within the bar's length 1; beyond it a particle's neighbourhood lacks the images of
+    images it would need and the operator's answer is no bar's (at n = 2, h/spacing = 1.5:
+    T = -0.0625 for T'' = -1 with T(0) = T(1) = 0)."""
+    return max(2, int(np.ceil(layers * support * h_factor * (1.0 - 1e-12))))
+
+
+def _check_reach(n, h_factor, kern, layers, operator):
+    need = minimum_particles(h_factor, kern.support, layers)
+    if n < need:
+        what = f"operator {operator!r}'s two supports" if layers > 1 else "the kernel's support"
+        raise ValueError(f"the bar needs at least {need} particles at h/spacing = {h_factor!r} "
+                         f"with kernel {kern.name!r}: each end mirrors at most one bar length, "
+                         f"less than {what}, {layers * kern.support * h_factor / n:.3g} bar "
+                         f"lengths at n = {n}")
+
+
 def spectrum(rate_linear, n: int) -> np.ndarray:
     """Eigenvalues of the linear map ``T -> rate_linear(T)`` on n values, assembled by columns."""
     M = np.column_stack([rate_linear(e) for e in np.eye(n)])
@@ -100,7 +127,8 @@ def solve_bar(x: np.ndarray, *, S: float = 1.0, h_factor: float = 1.5, kernel: s
 
     Parameters
     ----------
-    x : particle positions in [0, 1].
+    x : particle positions in [0, 1], at least :func:`minimum_particles` of them (refused
+        below).
     S : source of :math:`T'' = -S`.
     h_factor : h times the number of particles (h / mean spacing).
     kernel, mean : kernel name; mean of k in the pair term (arithmetic | harmonic).
@@ -132,6 +160,7 @@ def solve_bar(x: np.ndarray, *, S: float = 1.0, h_factor: float = 1.5, kernel: s
     h = h_factor / n
     marching = integrator != "steady"
     layers = 2 if operator in DOUBLE_SUMS else 1  # the double sum's flux needs 2 supports
+    _check_reach(n, h_factor, kern, layers, operator)
     mirrors = mirror(x, [Wall(0, 0.0, "dirichlet"), Wall(0, 1.0, "dirichlet")],
                      width=layers * kern.support * h)
     x_all = np.concatenate([x, mirrors.x])
@@ -190,6 +219,12 @@ def solve_bar(x: np.ndarray, *, S: float = 1.0, h_factor: float = 1.5, kernel: s
                                  "step is certainly unstable (on a complex spectrum the true limit may "
                                  "be smaller: see sphverify.stability); set allow_unstable "
                                  "(sph option allow_unstable=true) to march beyond it")
+        check_explicit_budget(t_end, dt, evaluations_per_step(integrator),
+                              neighbours.n_pairs, what=f"the bar's {integrator} march on {n} "
+                              f"particles", remedy="the steady solve (sph option "
+                              "integrator=steady, Brookshaw's operator) takes no steps" if
+                              operator == "brookshaw" else "use fewer particles or a shorter "
+                              "t_march (sph options)", budget=BAR_BUDGET_S)
         result = march(rate, np.zeros(n), t_end, dt, integrator=integrator,
                        bound=S / 8.0)
         T, steps, t = result.T, result.steps, result.t

@@ -62,11 +62,11 @@ STEP_SECONDS = 3e-4
 #: the estimate is within a factor of about 3 of the measured wall either way
 PAIR_SECONDS = 5e-9
 #: explicit marches estimated above this wall time are refused before they start, naming the
-#: implicit integrators (any step): a minute is long for a run that gives no progress, and the
-#: explicit step limit shrinks as 1/H or 1/(sigma T^3) with no bound (sphere-robin at
-#: H = 1e6 would take hours); the largest explicit run of the report (slab-robin, 128
-#: particles at cfl 0.025, 1.8e5 steps) is estimated at 56 s
-EXPLICIT_BUDGET_S = 60.0
+#: implicit integrators (any step): the explicit step limit shrinks as 1/H or 1/(sigma T^3)
+#: with no bound (sphere-robin at H = 1e6, 2176 particles: 1.1e6 steps, estimated 40
+#: minutes), and a run gives no progress; two minutes is twice the largest explicit run of
+#: the report (slab-robin, 128 particles at cfl 0.025: 1.8e5 steps, estimated 56 s)
+EXPLICIT_BUDGET_S = 120.0
 
 
 def explicit_cost(steps: int, evaluations: int, pairs: int) -> float:
@@ -76,19 +76,21 @@ def explicit_cost(steps: int, evaluations: int, pairs: int) -> float:
 
 
 def check_explicit_budget(t_end: float, dt: float, evaluations: int, pairs: int, *,
-                          what: str, remedy: str) -> int:
+                          what: str, remedy: str, budget: float | None = None) -> int:
     """Refuse, before the march, an explicit run of ``ceil(t_end/dt)`` steps estimated
-    (:func:`explicit_cost`) above :data:`EXPLICIT_BUDGET_S`; one line naming the step count,
-    the step limit behind it, the estimate and ``remedy``. Returns the step count."""
+    (:func:`explicit_cost`) above ``budget`` seconds (:data:`EXPLICIT_BUDGET_S` if None); one
+    line naming the step count, the step limit behind it, the estimate and ``remedy``.
+    Returns the step count."""
+    budget = EXPLICIT_BUDGET_S if budget is None else budget
     steps = float(np.ceil(t_end / dt * (1.0 - 1e-12)))
     if not np.isfinite(steps):
         raise ValueError(f"{what}: time step {dt:.3g} to t_end = {t_end:.3g} gives no finite "
                          f"number of steps; {remedy}")
     cost = explicit_cost(steps, evaluations, pairs)
-    if cost > EXPLICIT_BUDGET_S:
+    if cost > budget:
         raise ValueError(f"{what} needs {steps:.3g} steps (t_end {t_end:.3g} / stable step "
                          f"{dt:.3g}), estimated {cost:.3g} s, above the budget of "
-                         f"{EXPLICIT_BUDGET_S:g} s; {remedy}")
+                         f"{budget:g} s; {remedy}")
     return int(steps)
 
 
