@@ -281,21 +281,21 @@ class _Captured(Exception):
 
 def _with_relaxation(stand_in, n, options):
     """``solve`` the ``sph-star`` scene at ``n`` particles with ``options``, the adapter's
-    relaxation (``sphverify.methods.star._relax_star``, which it calls by that name) replaced
+    relaxation (``sphverify.methods.star.relax_star``, which it calls by that name) replaced
     by ``stand_in(original, *args)`` for the call and restored after it; returns the Solution
     (None if stopped)."""
     from sphverify.methods import solve
     from sphverify.methods import star as star_method
     from sphverify.scene import make_scene
 
-    original = star_method._relax_star
-    star_method._relax_star = lambda *args: stand_in(original, *args)
+    original = star_method.relax_star
+    star_method.relax_star = lambda *args: stand_in(original, *args)
     try:
         return solve(make_scene("sph-star"), "sph", n, options)
     except _Captured:
         return None
     finally:
-        star_method._relax_star = original
+        star_method.relax_star = original
 
 
 def star_start(n, options):

@@ -481,7 +481,7 @@ def test_softening_option_reaches_the_gravity(monkeypatch):
         seen.append(physics.gravity)
         raise StarNotRelaxed("captured", {})
 
-    monkeypatch.setattr(star_method, "_relax_star", capture)
+    monkeypatch.setattr(star_method, "relax_star", capture)
     with pytest.raises(StarNotRelaxed, match="captured"):
         solve(make_scene("sph-star"), "sph", 500, {"softening": 0.5})
     assert seen[0].softening == 0.5

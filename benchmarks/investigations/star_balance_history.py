@@ -25,7 +25,7 @@ import time
 import numpy as np
 from benchmarks.harness import patched, star_run_line
 
-import sphverify.sph.hydro.star as st   # where _relax_star calls _thermal_solve
+import sphverify.sph.hydro.star as st   # where relax_star calls _thermal_solve
 from sphverify.methods import solve
 from sphverify.scene import make_scene
 

@@ -48,7 +48,7 @@ def _capture():
     """Within the block, the adapter's relaxation keeps the run's initial and final particles
     and rates in the dict yielded; the original relaxation is restored on leaving."""
     kept = {}
-    original = star_module._relax_star
+    original = star_module.relax_star
 
     def relax_and_keep(particles, physics, laws, c_v, o, t_dyn, implicit=None):
         kept["initial"] = (particles.x.copy(), particles.m.copy(), particles.u.copy())
@@ -56,7 +56,7 @@ def _capture():
         kept["run"], kept["c_v"] = run, c_v
         return run, solves
 
-    with patched(star_module, _relax_star=relax_and_keep):
+    with patched(star_module, relax_star=relax_and_keep):
         yield kept
 
 

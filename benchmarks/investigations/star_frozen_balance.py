@@ -16,6 +16,7 @@ import time
 
 import numpy as np
 import sphverify.methods.star as st
+import sphverify.sph.hydro.star as hydro_star
 from benchmarks.harness import relaxed_star
 from sphverify.scene import make_scene
 
@@ -41,7 +42,7 @@ def main(argv):
     print(f"n={n} {opts}: R_sph/R {r.max()/R:.3f}")
     print("  hydrostatic T/T_ode-1 %", med(T0 / ode["T"] - 1))
     t = time.perf_counter()
-    rec = st._thermal_solve(p, rates, laws, physics, c_v)
+    rec = hydro_star._thermal_solve(p, rates, laws, physics, c_v)
     T1 = p.u / c_v
     gen = float(np.sum(p.m * laws.generation(rates.rho, T1)))
     print(f"  frozen thermal equilibrium ({time.perf_counter()-t:.1f} s, balance after {rec['balance_after']:.1e}): int eps dm / L_ode {gen / ref.luminosity:.3f}; at the hydrostatic T: {float(np.sum(p.m * laws.generation(rates.rho, T0)))/ref.luminosity:.3f}")

@@ -49,14 +49,14 @@ def initial_state(n, options):
         state.update(particles=particles, physics=physics, laws=laws, c_v=c_v)
         raise _Captured
 
-    original = st._relax_star
-    st._relax_star = capture
+    original = st.relax_star
+    st.relax_star = capture
     try:
         solve(make_scene("sph-star"), "sph", n, options)
     except _Captured:
         pass
     finally:
-        st._relax_star = original
+        st.relax_star = original
     rates = evaluate(state["particles"], state["physics"])
     return state["particles"], rates, state["laws"], state["c_v"]
 

@@ -86,7 +86,7 @@ def trace_pauses(ref, c_v, every, cpu_limit):
     not reachable from the hook otherwise): returns the list of the pauses' rows and the
     function that restores both."""
     rl = importlib.import_module("sphverify.sph.hydro.relax")
-    lib = importlib.import_module("sphverify.sph.hydro.star")   # where _relax_star calls it
+    lib = importlib.import_module("sphverify.sph.hydro.star")   # where relax_star calls it
     R = ref.radius
     clock = {"t": 0.0, "steps": 0}
     rows = []

@@ -115,6 +115,7 @@ def initial_star(n, eta):
 
 def relaxed_star():
     import sphverify.methods.star as st
+    import sphverify.sph.hydro.star as hydro_star
     start = time.process_time()
     _, cap = relax_star(1000, {"eta": 1.0, "thermal": "explicit",
                                "balance_tolerance": 0.99, "softening": 0.5})
@@ -123,7 +124,7 @@ def relaxed_star():
     print(f"relaxed star: {run.steps} steps, t = {run.time:.2f}, "
           f"CPU {time.process_time() - start:.0f} s")
     report("relaxed star n=1000 eta=1.0, T = 1", p.x, p.m, rates.h, rates.rho)
-    st._thermal_solve(p, rates, laws, physics, c_v)
+    hydro_star._thermal_solve(p, rates, laws, physics, c_v)
     report("relaxed star, its frozen thermal equilibrium", p.x, p.m, rates.h, rates.rho,
            T=p.u / c_v)
 
@@ -134,7 +135,7 @@ def history(n, options):
     against the solved median T of the masked particles over T_eff."""
     import importlib
 
-    import sphverify.sph.hydro.star as st   # where _relax_star calls _thermal_solve
+    import sphverify.sph.hydro.star as st   # where relax_star calls _thermal_solve
     from sphverify.methods import solve
     scene = make_scene("sph-star")
     R = scene.exact.radius

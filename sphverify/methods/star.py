@@ -66,7 +66,7 @@ radius from the centre of mass.
 from __future__ import annotations
 
 import time
-from dataclasses import replace
+from dataclasses import fields, replace
 
 import numpy as np
 
@@ -76,11 +76,10 @@ from sphverify.solution import Cost, Solution
 from sphverify.sph.hydro import Particles, Physics, SelfGravity, Viscosity, energies
 from sphverify.sph.hydro.gravity import check_softening
 from sphverify.sph.hydro.initial import stretched_ball
-# the laws and thermal paths (library); _relax_star is called by its name here, so a
-# benchmark may wrap it on this module; _thermal_solve is importable from here for them too
+# the laws, thermal paths and relaxation (library, on arrays and typed settings)
 from sphverify.sph.hydro.star import (RUNAWAY, THERMAL_PATHS, THERMAL_TOLERANCE, WARM_START,
-                                      StarLaws, StarNotRelaxed, _ImplicitThermal, _relax_star,
-                                      _thermal_solve, photosphere_factor)
+                                      RelaxSettings, StarLaws, StarNotRelaxed, _ImplicitThermal,
+                                      photosphere_factor, relax_star)
 from sphverify.verify.profile import PROFILE_BIN, PROFILE_THRESHOLD, profile_figures
 
 __all__ = ["STAR_TABLE", "STAR_OPTIONS", "check_star_options", "solve_star", "StarLaws", "StarNotRelaxed",
@@ -103,7 +102,8 @@ def _solves(o) -> bool:
 _POSITIVE = {"low": 0.0, "low_open": True}
 _FRACTION = {"low": 0.0, "high": 1.0, "low_open": True, "high_open": True}
 
-#: the SPH options of the star, each declared once
+#: the SPH options of the star, each declared once (the relaxation's defaults are those of
+#: the library's :class:`~sphverify.sph.hydro.star.RelaxSettings`)
 STAR_TABLE = OptionTable((
     Option("masses", "equal", "particle masses: equal (the paper) | variable (mass ~ rho to "
            "mass_floor)", choices=("equal", "variable")),
@@ -118,23 +118,23 @@ STAR_TABLE = OptionTable((
            applies=lambda o: o["thermal"] != "split",
            when="'thermal' is not 'split' (its march carries no thermal term, and a common "
                 "factor leaves the frozen solves' equilibrium unchanged)"),
-    Option("kinetic_fraction", 1e-4, "stop: K / |Omega| below this", **_FRACTION),
-    Option("virial_tolerance", 0.01, "stop: |2K + 3 int P dV + Omega| / |Omega| below this",
+    Option("kinetic_fraction", RelaxSettings.kinetic_fraction, "stop: K / |Omega| below this", **_FRACTION),
+    Option("virial_tolerance", RelaxSettings.virial_tolerance, "stop: |2K + 3 int P dV + Omega| / |Omega| below this",
            **_FRACTION),
-    Option("balance_tolerance", 0.01, "stop: |L_surface / int eps dm - 1| below this",
+    Option("balance_tolerance", RelaxSettings.balance_tolerance, "stop: |L_surface / int eps dm - 1| below this",
            **_FRACTION),
-    Option("thermal", "solve", "thermal path: " + "; ".join(
+    Option("thermal", RelaxSettings.thermal, "thermal path: " + "; ".join(
         f"{name}: {text}" for name, text in THERMAL_PATHS.items()),
         choices=tuple(THERMAL_PATHS)),
-    Option("thermal_every", 25, "steps between thermal solves (and criteria tests)", low=1,
+    Option("thermal_every", RelaxSettings.thermal_every, "steps between thermal solves (and criteria tests)", low=1,
            applies=_solves, when="'thermal' is not 'explicit' (which tests every step)"),
-    Option("warm_start", False, "a thermal solve's pseudo-time starts near the last one's "
+    Option("warm_start", RelaxSettings.warm_start, "a thermal solve's pseudo-time starts near the last one's "
            "final step instead of ten explicit diffusion limits", applies=_solves,
            when="'thermal' is not 'explicit' (which never solves)"),
-    Option("max_alternations", 400, "thermal solves at most, before StarNotRelaxed", low=1,
+    Option("max_alternations", RelaxSettings.max_alternations, "thermal solves at most, before StarNotRelaxed", low=1,
            applies=_solves, when="'thermal' is not 'explicit' (which never solves)"),
-    Option("t_max", 40.0, "budget: time, in dynamical times", **_POSITIVE),
-    Option("max_steps", 20_000, "budget: steps", low=1),
+    Option("t_max", RelaxSettings.t_max, "budget: time, in dynamical times", **_POSITIVE),
+    Option("max_steps", RelaxSettings.max_steps, "budget: steps", low=1),
     Option("q_floor", 0.1, "surface function floor (interior noise of a glass)", low=0.0,
            high=1.0, high_open=True),
     Option("surface_flux", "local", "surface loss: local (Brookshaw's q sigma T^4/h on the "
@@ -149,7 +149,7 @@ STAR_TABLE = OptionTable((
     Option("eta", 1.2, "h = eta (m/rho)^(1/3): 1.2 is ~58 neighbours in the support",
            **_POSITIVE),
     Option("seed", 0, "glass seed", low=0),
-    Option("progress", False, "tqdm bar on the relaxation", shapes_result=False),
+    Option("progress", RelaxSettings.progress, "tqdm bar on the relaxation", shapes_result=False),
 ))
 #: the star's option defaults (of :data:`STAR_TABLE`)
 STAR_OPTIONS = STAR_TABLE.defaults()
@@ -247,7 +247,8 @@ def solve_star(scene: Scene, n: int, o) -> Solution:
     particles = Particles.create(x, m, c_v * np.maximum(T0, 1e-6 * float(T0.max())),
                                  eta=o["eta"])
     t_dyn = float(np.sqrt(R**3 / (p["G"] * p["M"])))
-    run, solves = _relax_star(particles, physics, laws, c_v, o, t_dyn, implicit)
+    settings = RelaxSettings(**{f.name: o[f.name] for f in fields(RelaxSettings)})
+    run, solves = relax_star(particles, physics, laws, c_v, settings, t_dyn, implicit)
     fin = run.particles
     rates = run.rates
     e = energies(fin, rates, physics)

@@ -8,19 +8,20 @@ describes the run); this module holds what it calls, and knows no Scene or Solut
   :math:`\\kappa = \\kappa_0\\rho^aT^b`, generation :math:`\\varepsilon_0\\rho^\\lambda T^\\nu`
   and the free-surface loss :math:`q\\sigma T^4/h` on the detected surface (optionally scaled by
   :func:`photosphere_factor`), for the march and, frozen, for the thermal solves;
-- the thermal paths (:data:`THERMAL_PATHS`): :func:`_relax_star`, the damped relaxation that
+- the thermal paths (:data:`THERMAL_PATHS`): :func:`relax_star`, the damped relaxation that
   pauses every ``thermal_every`` steps for :func:`_thermal_solve` (the thermal equilibrium of
   the frozen particles, :mod:`sphverify.sph.hydro.thermal`), and :class:`_ImplicitThermal`,
   the backward-Euler step per KDK step of ``thermal = implicit``;
 - :class:`StarNotRelaxed`, the run's failure (budget, failed solve, thermal runaway past
   :data:`RUNAWAY` times the central temperature).
 
-:func:`_relax_star` and :func:`_thermal_solve` keep their names: the benchmarks wrap
-``_relax_star`` on the adapter (which calls its imported name) and ``_thermal_solve`` here
-(which :func:`_relax_star` calls).
+:func:`_thermal_solve` keeps its name: the benchmarks wrap ``_thermal_solve`` here
+(which :func:`relax_star` calls).
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -31,7 +32,8 @@ from sphverify.sph.hydro.thermal import (FrozenThermal, ThermalLaws, ThermalNotC
                                          thermal_equilibrium)
 from sphverify.sph.surface import SurfaceTerm, detect_surface
 
-__all__ = ["StarLaws", "StarNotRelaxed", "photosphere_factor", "THERMAL_PATHS", "RUNAWAY",
+__all__ = ["StarLaws", "StarNotRelaxed", "RelaxSettings", "relax_star", "photosphere_factor",
+           "THERMAL_PATHS", "RUNAWAY",
            "THERMAL_TOLERANCE", "WARM_START"]
 
 
@@ -297,7 +299,34 @@ def _thermal_solve(particles, rates, laws, physics, c_v, warm=None):
             if eq.steps else float(dt0)}
 
 
-def _relax_star(particles, physics, laws, c_v, o, t_dyn, implicit=None):
+@dataclass(frozen=True)
+class RelaxSettings:
+    """How the star relaxes and when it stops: the thermal path (:data:`THERMAL_PATHS`), the
+    stopping criteria (K/|Omega|, the virial residual, the thermal balance
+    :math:`|L_\mathrm{surface}/\int\varepsilon\,dm - 1|`), the pauses (every
+    ``thermal_every`` steps; a thermal solve warm-started from the last one's final step with
+    ``warm_start``; at most ``max_alternations`` solves) and the budget (``t_max`` in
+    dynamical times, ``max_steps``). These defaults are the star's option defaults."""
+
+    thermal: str = "solve"
+    kinetic_fraction: float = 1e-4
+    virial_tolerance: float = 0.01
+    balance_tolerance: float = 0.01
+    thermal_every: int = 25
+    warm_start: bool = False
+    max_alternations: int = 400
+    t_max: float = 40.0
+    max_steps: int = 20_000
+    progress: bool = False
+
+    def __post_init__(self):
+        if self.thermal not in THERMAL_PATHS:
+            raise ValueError(f"thermal path must be one of {tuple(THERMAL_PATHS)}, got "
+                             f"{self.thermal!r}")
+
+
+def relax_star(particles, physics, laws, c_v, settings: RelaxSettings, t_dyn,
+               implicit=None):
     """Damped relaxation to the hydro criteria and the thermal balance. With ``thermal`` =
     ``solve``, ``split`` or ``implicit``, every ``thermal_every`` steps the march pauses; if
     the criteria do not hold at that state (the one the march reached: its T evolved since
@@ -307,14 +336,15 @@ def _relax_star(particles, physics, laws, c_v, o, t_dyn, implicit=None):
     the structure as it settles and the balance is tested on a state the dynamics produced,
     never on a state just solved for; ``explicit`` never pauses. Returns the relaxation and
     the thermal solves' records."""
-    tol = o["balance_tolerance"]
+    o = settings
+    tol = o.balance_tolerance
     n = len(particles.m)
     solves = []
 
     def thermal(q, rates):
-        if len(solves) >= o["max_alternations"]:
+        if len(solves) >= o.max_alternations:
             raise _TooManySolves()
-        warm = solves[-1]["dt_last"] if solves and o["warm_start"] else None
+        warm = solves[-1]["dt_last"] if solves and o.warm_start else None
         solves.append(_thermal_solve(q, rates, laws, physics, c_v, warm=warm))
         return True
 
@@ -323,18 +353,18 @@ def _relax_star(particles, physics, laws, c_v, o, t_dyn, implicit=None):
         history["thermal_solves"] = solves
         return StarNotRelaxed(f"sph-star, {n} particles: {message}", history)
 
-    alternate = o["thermal"] in ("solve", "split", "implicit")
-    split = o["thermal"] == "split"
+    alternate = o.thermal in ("solve", "split", "implicit")
+    split = o.thermal == "split"
     measure = laws.measured_balance if split else laws.balance
     if implicit is not None:
         measure = implicit.balance
     try:
-        run = relax(particles, physics, kinetic_fraction=o["kinetic_fraction"],
-                    virial_tolerance=o["virial_tolerance"], t_max=o["t_max"] * t_dyn,
-                    max_steps=int(o["max_steps"]), progress=o["progress"],
+        run = relax(particles, physics, kinetic_fraction=o.kinetic_fraction,
+                    virial_tolerance=o.virial_tolerance, t_max=o.t_max * t_dyn,
+                    max_steps=int(o.max_steps), progress=o.progress,
                     balance=lambda q, rates: measure(q, rates, c_v),
                     balance_tolerance=tol, hook=thermal if alternate else None,
-                    every=int(o["thermal_every"]), balance_at_pauses=split,
+                    every=int(o.thermal_every), balance_at_pauses=split,
                     before_step=None if implicit is None else implicit.step)
     except ThermalNotConverged as err:
         history = {k: np.asarray(v).tolist() for k, v in err.history.items()}
