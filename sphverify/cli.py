@@ -364,6 +364,8 @@ def main(argv: list[str] | None = None) -> int:
         return 141  # 128 + SIGPIPE, the shell's status of a writer whose reader left
     except (ValueError, FloatingPointError, OSError, WorkerLost) as err:
         return _fail(str(err))
+    except MemoryError as err:  # a resolution too large for this machine (numpy says how much)
+        return _fail(f"out of memory: {err or 'an allocation failed'}; choose a smaller --n")
     except KeyboardInterrupt:
         print("sphverify: interrupted", file=sys.stderr)
         return 130

@@ -303,7 +303,8 @@ def _nulls(value, path, note, found):
         found.append((path, note))
 
 
-#: fields that are null by meaning, not by a non-finite number
+#: fields that are null by meaning, not by a non-finite number (and a method's free-form
+#: ``meta``, such as a time-error estimate a fixed-step run has not got)
 _ABSENT = {"luminosity", "t", "energy_error", "reference.file", "reference.wall_s"}
 
 
@@ -323,7 +324,7 @@ def outcome_problem(argv, status, out: str, err: str) -> str | None:
         found = []
         _nulls(data, "", {}, found)
         for path, note in found:
-            if path not in note and path not in _ABSENT:
+            if path not in note and path not in _ABSENT and not path.startswith("meta."):
                 return f"exit 0 with null at {path!r} not named in the nonfinite note {note}"
         if "sphverify: error:" in err:
             return f"exit 0 with an error line on stderr: {err.strip()[-300:]!r}"
@@ -383,5 +384,23 @@ def test_cli_outcomes_slow(case):
 def test_cli_outcomes_as_processes(argv):
     done = subprocess.run([sys.executable, "-m", "sphverify.cli", *argv], capture_output=True,
                           text=True, timeout=HANG_SECONDS)
+    problem = outcome_problem(argv, done.returncode, done.stdout, done.stderr)
+    assert problem is None, f"sphverify {' '.join(argv)}: {problem}"
+
+
+def _limit_memory():
+    import resource
+
+    limit = 3 * 2**30  # the address space of a process with the numerical libraries loaded
+    resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="RLIMIT_AS as Linux counts it")
+@pytest.mark.parametrize("method", ["exact", "skfem", "sph"])
+def test_cli_resolution_beyond_memory_is_one_line(method):
+    # a resolution no machine holds, in a process limited to 3 GiB: one line, exit 2
+    argv = ["run", "slab-robin", "--method", method, "--n", str(10**9), "--json"]
+    done = subprocess.run([sys.executable, "-m", "sphverify.cli", *argv], capture_output=True,
+                          text=True, timeout=HANG_SECONDS, preexec_fn=_limit_memory)
     problem = outcome_problem(argv, done.returncode, done.stdout, done.stderr)
     assert problem is None, f"sphverify {' '.join(argv)}: {problem}"
