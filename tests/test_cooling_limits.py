@@ -8,7 +8,7 @@ import pytest
 from scipy import sparse
 
 from sphverify.methods import resolve_options, solve
-from sphverify.methods.sph import _body
+from sphverify.methods.sph import cooling_body
 from sphverify.scene import make_scene
 
 EXTREME = {"T0": 10.0, "T_ext": 0.1, "sigma": 100.0}
@@ -23,7 +23,7 @@ def test_sharp_limit_is_set_by_the_surface_stiffness():
     # sum, so the limit lies between 2/(|lambda_C| + s_max) and 2/max(...); at sigma = 100,
     # T = 10 the surface term 4 q sigma T^3/(rho c_v h) is 1e4 times the conduction's rate
     scene = make_scene("sphere-radiative", EXTREME)
-    body = _body(scene, 6, resolve_options(scene, "sph", {}))
+    body = cooling_body(scene, 6, resolve_options(scene, "sph", {}))
     T = np.full(body.n, 10.0)
     s = body.cooling_dT(T) / (body.rho * body.c_v)
     C = body.jacobian(T) + sparse.diags(s)

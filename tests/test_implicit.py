@@ -132,11 +132,11 @@ def test_jacobian_matches_finite_differences_with_kramers_conductivity(law, flux
 
 def _slab_march(tol, steps):
     from sphverify.methods import resolve_options
-    from sphverify.methods.sph import _body
+    from sphverify.methods.sph import cooling_body
 
     scene = make_scene("slab-radiative")
     options = resolve_options(scene, "sph", {"flux_at": "surface", "integrator": "tr-bdf2"})
-    body = _body(scene, 100, options)
+    body = cooling_body(scene, 100, options)
     T0 = np.full(body.n, float(scene.params["T0"]))
     return march_cooling(body, T0, scene.t_end, scene.t_end / steps, "tr-bdf2", tol=tol)
 

@@ -131,3 +131,24 @@ def test_every_package_is_installed():
                  ["packages"])
     tree = {".".join(p.parent.relative_to(ROOT).parts) for p in PACKAGE.rglob("__init__.py")}
     assert tree | {"sphverify.references"} == listed
+
+
+def _private_imports(path: Path) -> list[str]:
+    """Names starting with one underscore that ``path`` imports from another sphverify
+    module (``from sphverify.x import _name``)."""
+    tree = ast.parse(path.read_text(), filename=str(path))
+    here = ".".join(("sphverify",) + path.relative_to(PACKAGE).with_suffix("").parts)
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("sphverify") \
+                and node.module != here:
+            found += [f"{node.module}.{a.name}" for a in node.names
+                      if a.name.startswith("_") and not a.name.startswith("__")]
+    return found
+
+
+@pytest.mark.parametrize("path", _modules(*PIPELINE, *LIBRARIES),
+                         ids=lambda p: str(p.relative_to(PACKAGE)))
+def test_no_module_imports_another_modules_private_names(path):
+    # a name another module needs is part of its interface: public, or the code moves
+    assert not _private_imports(path), _private_imports(path)

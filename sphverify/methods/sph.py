@@ -34,7 +34,8 @@ from sphverify.methods.star import STAR_TABLE, check_star_options, solve_star
 from sphverify.sph.surface import (SURFACE_FORMS, SurfaceTerm, detect_surface, lattice_flux,
                                    number_density_volume, renormalisation_eigenvalue)
 
-__all__ = ["TABLES", "OPTIONS", "sph_table", "sph_options", "check_options", "solve_sph"]
+__all__ = ["TABLES", "OPTIONS", "sph_table", "sph_options", "check_options", "cooling_body",
+           "solve_sph"]
 
 def _explicit(o) -> bool:
     return o["integrator"] in INTEGRATORS and not INTEGRATORS[o["integrator"]].implicit
@@ -283,7 +284,11 @@ def _surface_options(scene: Scene, o) -> dict:
     return options
 
 
-def _body(scene: Scene, n: int, o) -> RadiatingBody:
+def cooling_body(scene: Scene, n: int, o) -> RadiatingBody:
+    """The radiating body of a cooling scene (slab or sphere) at resolution ``n`` with the
+    SPH options ``o`` (as :func:`~sphverify.methods.resolve_options` gives them: those the
+    set-up does not read take their defaults)."""
+    o = {**sph_options(scene), **o}
     p = scene.params
     law = physics.conductivity_law(p.get("conductivity", "constant"), p)
     common = dict(h_factor=o["h_factor"], rho=p["rho"], c_v=p["c_v"], kernel=o["kernel"],
@@ -316,7 +321,7 @@ def _explicit_step(body: RadiatingBody, T_max: float, o, stages) -> float:
 def _cooling(scene: Scene, n: int, o) -> Solution:
     p = scene.params
     start = time.perf_counter()
-    body = _body(scene, n, o)
+    body = cooling_body(scene, n, o)
     T0 = np.full(body.n, float(p["T0"]))
     stages = o["stages"] if o["integrator"] == "rkl2" else None
     if INTEGRATORS[o["integrator"]].implicit:

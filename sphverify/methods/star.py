@@ -78,7 +78,7 @@ from sphverify.sph.hydro.gravity import check_softening
 from sphverify.sph.hydro.initial import stretched_ball
 # the laws, thermal paths and relaxation (library, on arrays and typed settings)
 from sphverify.sph.hydro.star import (RUNAWAY, THERMAL_PATHS, THERMAL_TOLERANCE, WARM_START,
-                                      RelaxSettings, StarLaws, StarNotRelaxed, _ImplicitThermal,
+                                      RelaxSettings, StarLaws, StarNotRelaxed, ImplicitThermal,
                                       photosphere_factor, relax_star)
 from sphverify.verify.profile import PROFILE_BIN, PROFILE_THRESHOLD, profile_figures
 
@@ -241,7 +241,7 @@ def solve_star(scene: Scene, n: int, o) -> Solution:
         physics = replace(physics, conductivity=None, generation=None, cooling=None)
     implicit = None
     if o["thermal"] == "implicit":
-        implicit = _ImplicitThermal(laws, c_v, o["kernel"], f)
+        implicit = ImplicitThermal(laws, c_v, o["kernel"], f)
         physics = replace(physics, conductivity=None, generation=None,
                           cooling=implicit.geometry)
     particles = Particles.create(x, m, c_v * np.maximum(T0, 1e-6 * float(T0.max())),

@@ -246,13 +246,13 @@ def implicit_rows(ns, max_steps=1024) -> list[dict]:
     Jacobian at T0) against TR-BDF2 with 2, 4, 8, ... fixed steps until its time error (the
     relative L2 distance to Heun at 1/20 of Gershgorin's step) is no larger than Heun's."""
     from sphverify.methods import resolve_options
-    from sphverify.methods.sph import _body
+    from sphverify.methods.sph import cooling_body
 
     scene = make_scene("slab-radiative")
     rows = []
     for n in ns:
         ref = solve(scene, "sph", n, {"integrator": "modified-euler", "cfl": 0.05}).fields["T"]
-        body = _body(scene, n, resolve_options(scene, "sph", {}))
+        body = cooling_body(scene, n, resolve_options(scene, "sph", {}))
         T_max = max(scene.params["T0"], scene.params["T_ext"])
         cfl = 0.999 * body.sharp_step(T_max) / body.stable_step(T_max, 1.0)
 

@@ -28,7 +28,7 @@ import numba
 import numpy as np
 from scipy import integrate, special
 
-__all__ = ["Kernel", "KERNELS", "get_kernel", "kernel_names"]
+__all__ = ["Kernel", "KERNELS", "get_kernel", "kernel_names", "sphere_surface"]
 
 # integer ids for the jitted code (no Python objects in jitted code)
 CUBIC, WENDLAND_C2, WENDLAND_C4, GAUSSIAN = 0, 1, 2, 3
@@ -120,7 +120,7 @@ def shape_scalar(q, kid, dim):
     return s**6 * (35.0 / 12.0 * q * q + 3.0 * q + 1.0)
 
 
-def _sphere_surface(dim: int) -> float:
+def sphere_surface(dim: int) -> float:
     """Surface area of the unit sphere in ``dim`` dimensions (2 points in 1D)."""
     return 2.0 * np.pi ** (dim / 2) / special.gamma(dim / 2)
 
@@ -131,7 +131,7 @@ def _normalisation(kid: int, dim: int, support: float) -> float:
     breaks = [1.0] if kid == CUBIC else None
     mass, _ = integrate.quad(lambda q: float(_shape_numpy(q, kid, dim)) * q ** (dim - 1),
                              0.0, support, points=breaks, epsabs=0.0, epsrel=1e-13, limit=200)
-    return 1.0 / (_sphere_surface(dim) * mass)
+    return 1.0 / (sphere_surface(dim) * mass)
 
 
 @dataclass(frozen=True)

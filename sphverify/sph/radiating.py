@@ -41,7 +41,7 @@ from sphverify.sph.operator import conduction_operator
 from sphverify.sph.surface import SurfaceTerm
 
 __all__ = ["RadiatingBody", "FLUX_AT", "slab_body", "ball_body", "march_cooling",
-           "energy_scale"]
+           "energy_scale", "jacobian_entries"]
 
 
 class RadiatingBody:
@@ -226,7 +226,7 @@ class RadiatingBody:
         k = np.ascontiguousarray(self.conductivity(T), dtype=float)
         dk = (np.zeros(self.n) if self.conductivity_dT is None
               else np.ascontiguousarray(self.conductivity_dT(T), dtype=float))
-        off, diag = _jacobian_entries(i, j, g, np.ascontiguousarray(T, dtype=float), k, dk,
+        off, diag = jacobian_entries(i, j, g, np.ascontiguousarray(T, dtype=float), k, dk,
                                       self.mean == "harmonic", self.n)
         matrix = sparse.csr_matrix((off / self.c_v, j, indptr), shape=(self.n, self.n))
         return matrix, diag / self.c_v
@@ -272,7 +272,7 @@ class RadiatingBody:
 
 
 @numba.njit(cache=True)
-def _jacobian_entries(i, j, g, T, k, dk, harmonic, n):
+def jacobian_entries(i, j, g, T, k, dk, harmonic, n):
     """Pair entries and diagonal of :math:`\\partial \\dot u_i/\\partial T_j` for
     :math:`\\dot u_i = \\sum_j g_{ij}\\kappa(k_i, k_j)(T_j - T_i)` with :math:`k = k(T)`:
     :math:`J_{ij} = g_{ij}[\\kappa + \\partial_{k_j}\\kappa\\, k'_j (T_j - T_i)]`,

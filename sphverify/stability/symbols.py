@@ -44,7 +44,7 @@ from functools import lru_cache
 import numpy as np
 from scipy import integrate, optimize, special
 
-from sphverify.sph.kernels import _sphere_surface, get_kernel
+from sphverify.sph.kernels import sphere_surface, get_kernel
 
 __all__ = ["continuum_symbol", "lattice_symbol", "lattice_points", "max_rate", "SYMBOL_OPERATORS"]
 
@@ -72,7 +72,7 @@ def continuum_symbol(s, *, kernel="cubic", dim=1, h_factor=1.5, operator="brooks
     """:math:`\\lambda(k)` of the continuum analysis at :math:`s = |k| h`, in units of
     :math:`\\kappa/\\Delta^2` (``h_factor`` = :math:`h/\\Delta`)."""
     kern = get_kernel(kernel)
-    sigma, area = kern.sigma(dim), _sphere_surface(dim)
+    sigma, area = kern.sigma(dim), sphere_surface(dim)
 
     def fprime(q):
         return float(kern.shape_derivative(q, dim))
@@ -141,7 +141,7 @@ def max_rate(*, kernel="cubic", dim=1, h_factor=1.5, operator="brookshaw", symbo
                             symbol="continuum", grid=grid or 300, k_max=60.0 / h_factor)
         if operator == "brookshaw":
             kern = get_kernel(kernel)
-            far = -2.0 / h_factor**2 * _sphere_surface(dim) * kern.sigma(dim) * _quad(
+            far = -2.0 / h_factor**2 * sphere_surface(dim) * kern.sigma(dim) * _quad(
                 lambda q: -float(kern.shape_derivative(q, dim)) * q ** (dim - 2) if q > 0
                 else 0.0, kern.support)
             if -far >= rate:

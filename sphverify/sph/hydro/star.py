@@ -10,7 +10,7 @@ describes the run); this module holds what it calls, and knows no Scene or Solut
   :func:`photosphere_factor`), for the march and, frozen, for the thermal solves;
 - the thermal paths (:data:`THERMAL_PATHS`): :func:`relax_star`, the damped relaxation that
   pauses every ``thermal_every`` steps for :func:`_thermal_solve` (the thermal equilibrium of
-  the frozen particles, :mod:`sphverify.sph.hydro.thermal`), and :class:`_ImplicitThermal`,
+  the frozen particles, :mod:`sphverify.sph.hydro.thermal`), and :class:`ImplicitThermal`,
   the backward-Euler step per KDK step of ``thermal = implicit``;
 - :class:`StarNotRelaxed`, the run's failure (budget, failed solve, thermal runaway past
   :data:`RUNAWAY` times the central temperature).
@@ -32,7 +32,8 @@ from sphverify.sph.hydro.thermal import (FrozenThermal, ThermalLaws, ThermalNotC
                                          thermal_equilibrium)
 from sphverify.sph.surface import SurfaceTerm, detect_surface
 
-__all__ = ["StarLaws", "StarNotRelaxed", "RelaxSettings", "relax_star", "photosphere_factor",
+__all__ = ["StarLaws", "StarNotRelaxed", "RelaxSettings", "relax_star", "ImplicitThermal",
+           "photosphere_factor",
            "THERMAL_PATHS", "RUNAWAY",
            "THERMAL_TOLERANCE", "WARM_START"]
 
@@ -211,7 +212,7 @@ class StarLaws:
         return self.balance(particles, rates, c_v)
 
 
-class _ImplicitThermal:
+class ImplicitThermal:
     """The thermal terms of ``thermal = implicit``: one backward-Euler step per KDK step.
 
     The march's physics carries no thermal term but a ``cooling`` callable, :meth:`geometry`,

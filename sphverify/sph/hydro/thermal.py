@@ -15,7 +15,7 @@ unit volume (the free-surface term, its surface frozen with the particles).
 :func:`thermal_equilibrium` solves :math:`F(T) = 0` by pseudo-transient continuation:
 backward-Euler steps :math:`T^{n+1} - \\Delta t\\,F(T^{n+1})/c_v = T^n`, each by Newton's
 method on the sparse Jacobian (:class:`sphverify.sph.implicit.Newton`, the pair entries of
-:func:`sphverify.sph.radiating._jacobian_entries` with :math:`k'(T)`, and the diagonal
+:func:`sphverify.sph.radiating.jacobian_entries` with :math:`k'(T)`, and the diagonal
 :math:`\\varepsilon' - \\Lambda'/\\rho`), with :math:`\\Delta t` growing by
 :data:`GROWTH` after every converged step and cut by :data:`CUT` after a failed one (a step
 whose Newton iteration diverges, or leaves T non-positive, is retried from its start). A small
@@ -68,7 +68,7 @@ from sphverify.sph.hydro.search import candidates, cell_grid, symmetric_pairs
 from sphverify.sph.implicit import ImplicitSolveError, Newton, SplitJacobian
 from sphverify.sph.kernels import get_kernel
 from sphverify.sph.neighbours import NeighbourList, neighbours_from_pairs
-from sphverify.sph.radiating import _jacobian_entries
+from sphverify.sph.radiating import jacobian_entries
 from sphverify.sph.validate import as_positions, as_smoothing_length
 
 __all__ = ["ThermalLaws", "ThermalEquilibrium", "ThermalNotConverged", "FrozenThermal",
@@ -188,7 +188,7 @@ class FrozenThermal:
             raise ImplicitSolveError("thermal solve: a Newton iterate has T <= 0")
         k = np.ascontiguousarray(self.laws.conductivity(T, self.rho), dtype=float)
         dk = np.ascontiguousarray(self.laws.conductivity_dT(T, self.rho), dtype=float)
-        off, diag = _jacobian_entries(self.i, self.j, self.c, T, k, dk, False, self.n)
+        off, diag = jacobian_entries(self.i, self.j, self.c, T, k, dk, False, self.n)
         matrix = sparse.csr_matrix((off / self.c_v, self.j, self.indptr),
                                    shape=(self.n, self.n))
         local = (self.laws.generation_dT(self.rho, T)
