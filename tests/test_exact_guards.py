@@ -104,7 +104,7 @@ def test_the_budget_edge():
 
 
 def test_many_points_are_summed_in_blocks(monkeypatch):
-    # Fo = 1e-3 takes 57 terms; blocks of 1000 modes (17 points each) give the values of one
+    # Fo = 1e-3 takes 58 terms; blocks of 1000 modes (17 points each) give the values of one
     # product over all the points, to the products' summation order
     x = np.linspace(0.0, 1.0, 2001)
     whole = slab_robin(x, 1e-3, 1.0, 1.0, 1.0, 1.0, 2.0, 1.0, 0.1)
