@@ -72,7 +72,7 @@ def steps(bench, sizes, repeat):
 
 def star(bench, n, options):
     from sphverify.methods import solve
-    from sphverify.scene import make_scene
+    from sphverify.catalogue import make_scene
     from sphverify.sph.hydro.model import PHASE_SECONDS
 
     warm_star(200, options)  # warm-up: compilation of the march's kernels

@@ -37,7 +37,7 @@ import numpy as np
 from harness import Benchmark, best   # benchmarks/harness.py (the script's directory)
 
 from sphverify.methods import solve
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 from sphverify.stability import (eigen_limit, measured_limit, operator_matrix, particle_set,
                                  spectrum, spectrum_limit)
 from sphverify.verify import errors_against, fit_order

@@ -27,7 +27,7 @@ from pathlib import Path
 from harness import Benchmark, warm_star   # benchmarks/harness.py (the script's directory)
 
 from sphverify.methods import solve
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 from sphverify.sweep import record_of
 
 

@@ -12,7 +12,7 @@ from harness import Benchmark, best   # benchmarks/harness.py (the script's dire
 
 from sphverify.methods import solve
 from sphverify.pinned import load_pinned
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 from sphverify.verify import errors_against, fit_order
 
 

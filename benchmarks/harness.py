@@ -286,7 +286,7 @@ def _with_relaxation(stand_in, n, options):
     (None if stopped)."""
     from sphverify.methods import solve
     from sphverify.methods import star as star_method
-    from sphverify.scene import make_scene
+    from sphverify.catalogue import make_scene
 
     original = star_method.relax_star
     star_method.relax_star = lambda *args: stand_in(original, *args)

@@ -54,7 +54,7 @@ def _overrides(pairs: list[str], flag: str = "--set") -> dict[str, str]:
 
 def _scene(name: str, pairs: list[str]):
     """A registered scene by name, or one read from a TOML file (``*.toml``), with overrides."""
-    from sphverify.scene import load_scene, make_scene
+    from sphverify.catalogue import load_scene, make_scene
 
     overrides = _overrides(pairs)
     if name.endswith(".toml"):
@@ -72,7 +72,7 @@ def _scene_and_options(args):
     grid time setting given with ``--set`` (``--set n_steps=400``), which goes to the method;
     any other ``--set`` key is a scene parameter (physics)."""
     from sphverify.methods import get_method
-    from sphverify.scene import load_scene, make_scene
+    from sphverify.catalogue import load_scene, make_scene
 
     pairs = _overrides(args.set)
     base = load_scene(args.scene) if args.scene.endswith(".toml") else make_scene(args.scene)
@@ -129,7 +129,8 @@ def _executor(args):
 
 
 def _cmd_cases(args) -> int:
-    from sphverify.scene import SCENES, make_scene, scene_names
+    from sphverify.scene import SCENES
+    from sphverify.catalogue import make_scene, scene_names
 
     from sphverify.methods.plugins import plugin_methods
 
@@ -210,7 +211,7 @@ _SCHEDULER = ("run on the Dask scheduler at ADDRESS (tcp://host:port), or 'local
 
 def _cmd_options(args) -> int:
     from sphverify.methods import get_method, option_table
-    from sphverify.scene import load_scene, make_scene
+    from sphverify.catalogue import load_scene, make_scene
 
     scene = load_scene(args.scene) if args.scene.endswith(".toml") else make_scene(args.scene)
     methods = [args.method] if args.method else list(scene.methods)

@@ -32,7 +32,8 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from sphverify.scene import Scene, make_scene
+from sphverify.scene import Scene
+from sphverify.catalogue import make_scene
 from sphverify.solution import Cost, Solution
 
 __all__ = ["pinned_path", "load_pinned", "make_pinned", "PINNED_RESOLUTION"]

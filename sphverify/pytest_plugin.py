@@ -57,7 +57,7 @@ def pytest_generate_tests(metafunc):
         raise pytest.UsageError(f"{metafunc.definition.nodeid}: the fixture sphverify_case "
                                 "needs @pytest.mark.sphverify_method(NAME)")
     from sphverify.methods import get_method
-    from sphverify.scene import make_scene, scene_names
+    from sphverify.catalogue import make_scene, scene_names
 
     method = marker.args[0]
     get_method(method)  # an unknown name fails here, naming the known ones

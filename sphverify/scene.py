@@ -3,13 +3,14 @@
 A scene says what is solved: the geometry, the material laws, the boundary, the initial state,
 the end time, which physics terms are switched on and what the answer is checked against. It
 says nothing about how a method solves it: a method's options (an SPH kernel, h/spacing,
-integrator) travel beside the scene (:func:`sphverify.methods.solve`). Scenes are registered by name with their default
-parameters; :func:`make_scene` resolves user overrides (typed, validated) into a frozen
-:class:`Scene`.
+integrator) travel beside the scene (:func:`sphverify.methods.solve`). Scenes are registered
+by name with their default parameters (:mod:`sphverify.cases`);
+:func:`sphverify.catalogue.make_scene` resolves user overrides (typed, validated) into a frozen
+:class:`Scene`. This module imports no other part of the package.
 
 Examples
 --------
->>> from sphverify.scene import make_scene
+>>> from sphverify.catalogue import make_scene
 >>> scene = make_scene("sphere-robin", {"H": 4.0})
 >>> scene.params["H"], scene.kind, scene.has("robin-boundary")
 (4.0, 'sphere', True)
@@ -20,7 +21,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from dataclasses import field as _field
-from pathlib import Path
 from types import MappingProxyType
 from typing import Any, Callable, Mapping
 
@@ -37,9 +37,6 @@ __all__ = [
     "SceneSpec",
     "SCENES",
     "register_scene",
-    "make_scene",
-    "load_scene",
-    "scene_names",
     "choice",
     "coerce",
     "positive",
@@ -178,18 +175,6 @@ def register_scene(name: str, defaults: Mapping[str, Any], description: str = ""
     return decorate
 
 
-def _load_registered() -> None:
-    # The scene modules register themselves on import; importing them here keeps the registry
-    # complete whichever entry point (CLI, tests, library) is used first. The import is
-    # deferred because the case modules import this one.
-    import sphverify.cases  # noqa: F401
-
-
-def scene_names() -> list[str]:
-    _load_registered()
-    return sorted(SCENES)
-
-
 def coerce(owner: str, key: str, value: Any, default: Any) -> Any:
     """Convert ``value`` to the type of ``default``; strings (from the CLI or TOML) are parsed.
 
@@ -228,62 +213,6 @@ def coerce(owner: str, key: str, value: Any, default: Any) -> Any:
     if kind is float and not math.isfinite(value) and not math.isinf(default):
         raise ValueError(f"{owner}: parameter {key!r} must be finite, got {value!r}")
     return value
-
-
-def make_scene(name: str, overrides: Mapping[str, Any] | None = None) -> Scene:
-    """Resolve the registered scene ``name`` with ``overrides`` into a :class:`Scene`.
-
-    Unknown names and keys, ill-typed values and values outside their physical range raise
-    ``ValueError`` naming the bad value.
-    """
-    _load_registered()
-    if name not in SCENES:
-        raise ValueError(f"unknown scene {name!r}; known scenes: {', '.join(sorted(SCENES))}")
-    spec = SCENES[name]
-    params = dict(spec.defaults)
-    for key, value in (overrides or {}).items():
-        if key not in spec.defaults:
-            raise ValueError(
-                f"scene {name!r} has no parameter {key!r}; "
-                f"its parameters are: {', '.join(sorted(spec.defaults))}"
-            )
-        params[key] = coerce(f"scene {name!r}", key, value, spec.defaults[key])
-    # methods of installed packages that name this scene join its methods (imported here: the
-    # registry of methods imports this module)
-    from sphverify.methods.plugins import extend_scene
-
-    return extend_scene(spec.build(MappingProxyType(params)))
-
-
-def load_scene(path: str | Path) -> Scene:
-    """Load a scene from a TOML file.
-
-    The file names a registered scene and overrides its parameters::
-
-        scene = "sphere-robin"
-        [params]
-        H = 4.0
-        t_end = 0.05
-    """
-    with open(path, "rb") as f:
-        data = tomllib.load(f)
-    if "scene" not in data:
-        raise ValueError(f"{path}: missing the key 'scene' naming a registered scene")
-    unknown = set(data) - {"scene", "params"}
-    if unknown:
-        raise ValueError(f"{path}: unknown top-level keys {sorted(unknown)}")
-    if not isinstance(data["scene"], str):
-        raise ValueError(f"{path}: the key 'scene' must be one scene name (a string, "
-                         f"scene = \"slab-robin\"), got {data['scene']!r}")
-    params = data.get("params", {})
-    if not isinstance(params, dict):
-        raise ValueError(f"{path}: the key 'params' must be a table of parameters "
-                         f"([params] with key = value lines), got {params!r}")
-    for key, value in params.items():
-        if not isinstance(value, (str, int, float, bool)):
-            raise ValueError(f"{path}: parameter {key!r} in [params] must be a number, string "
-                             f"or boolean, got {value!r}")
-    return make_scene(data["scene"], params)
 
 
 # -- validation helpers used by scene builders ---------------------------------------------

@@ -22,7 +22,8 @@ from sphverify.cluster import worker_lost
 from sphverify.methods import resolve_options, solve
 from sphverify.pinned import load_pinned
 from sphverify.pools import process_pool, worker_start
-from sphverify.scene import Scene, make_scene
+from sphverify.scene import Scene
+from sphverify.catalogue import make_scene
 from sphverify.solution import Solution
 from sphverify.store import ResultStore, run_key, to_json
 from sphverify.verify import errors_against, fit_order

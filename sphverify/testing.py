@@ -20,7 +20,8 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from sphverify.methods import resolve_options, solve
-from sphverify.scene import Scene, make_scene
+from sphverify.scene import Scene
+from sphverify.catalogue import make_scene
 from sphverify.sweep import record_of, reference_for
 from sphverify.verify import check_band, fit_order
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from sphverify.methods import resolve_options, solve
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 from sphverify.sph.kernels import get_kernel
 from sphverify.verify import errors_against, fit_order
 

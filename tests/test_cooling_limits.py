@@ -9,7 +9,7 @@ from scipy import sparse
 
 from sphverify.methods import resolve_options, solve
 from sphverify.methods.sph import cooling_body
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 
 EXTREME = {"T0": 10.0, "T_ext": 0.1, "sigma": 100.0}
 #: a short run at the extreme: the surface's radiative time 4/s ~ 4e-7 is resolved by ~200

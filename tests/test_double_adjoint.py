@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from sphverify.methods import solve
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 from sphverify.sph import conduction_rate
 from sphverify.stability import (eigen_limit, operator_matrix, particle_set, spectrum,
                                  spectrum_limit)

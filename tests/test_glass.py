@@ -6,7 +6,7 @@ import pytest
 from scipy import integrate
 
 from sphverify.methods import solve
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 from sphverify.sph.density import summation_density
 from sphverify.sph.glass import GlassNotRelaxed, glass_ball, relaxed_tile
 from sphverify.sph.surface import SurfaceTerm

@@ -7,7 +7,7 @@ import pytest
 
 from sphverify.cases.diffusion import biot_number
 from sphverify.methods import resolve_options
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 from sphverify.verify import errors_against, richardson
 from tests.test_grid_helpers import run
 

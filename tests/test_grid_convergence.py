@@ -8,7 +8,7 @@ slow cases check the scenes' own defaults against the exact solution, as the rep
 import numpy as np
 import pytest
 
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 from tests.test_grid_helpers import as_function, observed_order, relative_l2, run
 
 

@@ -3,7 +3,7 @@
 from scipy.interpolate import CubicSpline
 
 from sphverify.methods import solve
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 from sphverify.verify import errors_against, fit_order
 
 

@@ -10,7 +10,7 @@ from scipy import sparse
 from sphverify.grid.problem import round_off_clipped
 from sphverify.grid.skfem_solver import damped_newton
 from sphverify.grid.timestepping import StageFailure
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 from tests.test_grid_helpers import observed_order, relative_l2, run
 
 SLOW = pytest.mark.slow

@@ -9,7 +9,7 @@ import pytest
 from scipy import sparse
 
 from sphverify.methods import solve
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 from sphverify.sph.bodies import ball_lattice
 from sphverify.sph.glass import glass_ball
 from sphverify.sph.implicit import ImplicitSolveError, Newton, backward_euler_step

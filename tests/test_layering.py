@@ -20,7 +20,8 @@ from sphverify.scene import tomllib  # tomllib, or tomli on Python 3.10
 
 PACKAGE = Path(sphverify.__file__).parent
 ROOT = PACKAGE.parent
-PIPELINE = ("scene", "solution", "methods", "cases", "report", "sweep", "store", "cli",
+PIPELINE = ("scene", "catalogue", "solution", "methods", "cases", "report", "sweep", "store",
+            "cli",
             "verify")
 LIBRARIES = ("sph", "grid", "exact", "stellar", "physics", "march", "stability")
 REFERENCES = ("grid", "exact", "stellar")
@@ -99,7 +100,7 @@ def _run(code: str) -> list[str]:
 
 
 def test_a_reference_scene_builds_and_solves_without_numba():
-    loaded = _run("from sphverify.scene import make_scene\n"
+    loaded = _run("from sphverify.catalogue import make_scene\n"
                   "from sphverify.methods import solve\n"
                   "sol = solve(make_scene('sphere-robin'), 'fipy', 8)\n"
                   "assert sol.T.shape == (8,)\n"
@@ -111,7 +112,7 @@ def test_a_reference_scene_builds_and_solves_without_numba():
 def test_without_numba_an_sph_run_fails_loudly():
     result = subprocess.run(
         [sys.executable, "-c", "import sys; sys.modules['numba'] = None\n"
-         "from sphverify.scene import make_scene\nfrom sphverify.methods import solve\n"
+         "from sphverify.catalogue import make_scene\nfrom sphverify.methods import solve\n"
          "solve(make_scene('bar-steady'), 'sph', 25)"], capture_output=True, text=True)
     assert result.returncode != 0 and "numba" in result.stderr
 
@@ -152,3 +153,37 @@ def _private_imports(path: Path) -> list[str]:
 def test_no_module_imports_another_modules_private_names(path):
     # a name another module needs is part of its interface: public, or the code moves
     assert not _private_imports(path), _private_imports(path)
+
+
+def _part_graph() -> dict[str, set[str]]:
+    """The package's parts (``scene``, ``cases``, ``methods``, ...: top-level modules and
+    packages) and the parts each imports, deferred imports included."""
+    graph: dict[str, set[str]] = {}
+    for path in PACKAGE.rglob("*.py"):
+        part = path.relative_to(PACKAGE).parts[0].removesuffix(".py")
+        graph.setdefault(part, set()).update(
+            _top(name) for name in _imports(path) if _top(name) != part)
+    return graph
+
+
+def test_the_import_graph_of_the_parts_has_no_cycle():
+    # nothing runs back up: a scene is data (scene imports no other part), the cases
+    # register scenes, the catalogue composes them with the methods of installed packages
+    graph = _part_graph()
+    assert graph.get("scene", set()) == set(), graph.get("scene")
+    done, path = set(), []
+
+    def visit(part):
+        if part in path:
+            raise AssertionError("import cycle: " + " -> ".join(path[path.index(part):]
+                                                                 + [part]))
+        if part in done:
+            return
+        path.append(part)
+        for other in sorted(graph.get(part, ())):
+            visit(other)
+        path.pop()
+        done.add(part)
+
+    for part in sorted(graph):
+        visit(part)

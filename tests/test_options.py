@@ -9,7 +9,7 @@ import pytest
 from sphverify.cli import main
 from sphverify.methods import option_table, resolve_options
 from sphverify.methods.options import Option, OptionTable
-from sphverify.scene import make_scene, scene_names
+from sphverify.catalogue import make_scene, scene_names
 
 PAIRS = [(name, method) for name in scene_names() for method in make_scene(name).methods
          if option_table(make_scene(name), method) is not None]

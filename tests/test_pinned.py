@@ -6,7 +6,7 @@ import json
 import pytest
 
 from sphverify.pinned import load_pinned, pinned_path
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 from sphverify.sweep import reference_for
 from sphverify.verify import errors_against
 from tests.test_grid_helpers import observed_order, run

@@ -10,7 +10,7 @@ import pytest
 
 from sphverify.cli import main
 from sphverify.methods import METHODS, Method, method_names, resolve_options, solve
-from sphverify.scene import load_scene, make_scene, scene_names
+from sphverify.catalogue import load_scene, make_scene, scene_names
 from sphverify.store import ResultStore
 from sphverify.sweep import sweep
 

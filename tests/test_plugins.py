@@ -13,7 +13,7 @@ import pytest
 from sphverify.cli import main
 from sphverify.methods import get_method, method_names, solve
 from sphverify.methods.plugins import MethodPluginWarning, reload_plugins
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 from sphverify.testing import assert_in_band
 from tests.entry_points import EXAMPLE, Installed, forget
 

@@ -16,7 +16,7 @@ pytest.importorskip(
 
 from sphverify.methods import get_method, method_names, solve  # noqa: E402
 from sphverify.methods.plugins import reload_plugins  # noqa: E402
-from sphverify.scene import make_scene  # noqa: E402
+from sphverify.catalogue import make_scene  # noqa: E402
 from sphverify.testing import assert_converges, assert_in_band  # noqa: E402
 from tests.entry_points import ROOT, Installed, forget  # noqa: E402
 

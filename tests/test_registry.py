@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from sphverify.methods import get_method, method_names, option_table, resolve_options, solve
-from sphverify.scene import make_scene, scene_names
+from sphverify.catalogue import make_scene, scene_names
 from sphverify.store import ResultStore, run_key
 from sphverify.sweep import record_of, reference_for
 

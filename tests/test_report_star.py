@@ -13,7 +13,7 @@ from sphverify.methods.star import StarNotRelaxed
 from sphverify.report import star
 from sphverify.report.star import start_star_study
 from sphverify.report.render import to_html
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 from sphverify.solution import Cost, Solution
 from sphverify.store import ResultStore
 from sphverify.sweep import _solve_job

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from sphverify.methods import resolve_options, solve
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 from sphverify.sph.integrate import explicit_step, march, real_stability_interval, rkl2_step
 from sphverify.stability import (eigen_limit, measured_limit, operator_matrix, particle_set,
                                  stability_limits)

@@ -9,7 +9,7 @@ import pytest
 from sphverify.cli import main
 from sphverify.methods import solve
 from sphverify.methods.star import StarNotRelaxed
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 
 
 @pytest.mark.parametrize("M", [0.0, -1.0])

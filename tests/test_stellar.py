@@ -11,7 +11,7 @@ import pytest
 from scipy.integrate import quad
 
 from sphverify.methods import resolve_options, solve
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 from sphverify.stellar import (
     StructureError,
     lane_emden,

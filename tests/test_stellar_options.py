@@ -9,7 +9,7 @@ import pytest
 from scipy.integrate import quad
 
 from sphverify.methods import resolve_options, solve
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 from sphverify.stellar import eddington_beta, lane_emden, radiative_star, structure_residuals
 from sphverify.stellar.structure import adiabatic_gradient
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from sphverify.methods import solve
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 from sphverify.sph.bodies import ball_lattice
 from sphverify.sph.kernels import kernel_names
 from sphverify.sph.surface import (DEFAULT_H_FACTOR, SURFACE_FORMS, SurfaceTerm,

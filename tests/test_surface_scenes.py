@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from sphverify.methods import solve
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 from sphverify.verify import check_band, errors_against
 
 #: fine enough that the references' own errors (below 1e-4) are far below the SPH errors

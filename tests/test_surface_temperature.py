@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from sphverify.methods import solve
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 from sphverify.sph.bodies import ball_lattice
 from sphverify.sph.radiating import ball_body
 from sphverify.verify import errors_against, fit_order

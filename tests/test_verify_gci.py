@@ -39,7 +39,7 @@ def test_richardson_agrees_with_pygcs(exact, c, p, ratio):
 def test_richardson_agrees_with_pygcs_on_a_grid_sweep():
     # the centre temperature of sphere-robin by scikit-fem P1 at 16, 32, 64 elements
     from sphverify.methods import solve
-    from sphverify.scene import make_scene
+    from sphverify.catalogue import make_scene
 
     scene = make_scene("sphere-robin")
     centre = [float(solve(scene, "skfem", n).fields["T"][0]) for n in (64, 32, 16)]

@@ -27,7 +27,7 @@ from benchmarks.harness import patched, star_run_line
 
 import sphverify.sph.hydro.star as st   # where relax_star calls _thermal_solve
 from sphverify.methods import solve
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 
 
 def main(argv):

@@ -22,7 +22,7 @@ import sys
 
 import numpy as np
 
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 from sphverify.sph.hydro import adapt_smoothing, direct_gravity, stretched_ball
 from sphverify.sph.hydro.forces import hydro_forces
 

@@ -37,7 +37,7 @@ from benchmarks.harness import patched
 
 import sphverify.methods.star as star_module
 from sphverify.methods import solve
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 from sphverify.sph.kernels import get_kernel
 
 BIN = 0.05

@@ -18,7 +18,7 @@ import numpy as np
 import sphverify.methods.star as st
 import sphverify.sph.hydro.star as hydro_star
 from benchmarks.harness import relaxed_star
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 
 
 def main(argv):

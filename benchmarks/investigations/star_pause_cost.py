@@ -31,7 +31,7 @@ from scipy.spatial import cKDTree
 
 import sphverify.methods.star as st
 from sphverify.methods import solve
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 from sphverify.sph.hydro.model import evaluate
 from sphverify.sph.hydro.thermal import FrozenThermal, frozen_neighbours
 from sphverify.sph.neighbours import find_neighbours

@@ -46,7 +46,7 @@ import sphverify.methods.star as st
 from sphverify.methods import solve
 from sphverify.methods.star import STAR_OPTIONS
 from sphverify.report.star import figures_of_merit
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 from sphverify.sweep import record_of
 
 

@@ -41,7 +41,7 @@ import time
 import numpy as np
 from benchmarks.harness import patched, relaxed_star as relax_star
 
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 from sphverify.sph.hydro.initial import stretched_ball
 from sphverify.sph.hydro.smoothing import adapt_smoothing
 from sphverify.sph.surface import SurfaceTerm, ball_luminosity_factor, detect_surface

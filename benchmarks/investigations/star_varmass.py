@@ -40,7 +40,7 @@ from benchmarks.harness import binned_h
 
 from sphverify.methods import solve
 from sphverify.methods.star import StarNotRelaxed
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 
 BIN = 0.05
 OPTIONS = {"masses": "variable", "thermal": "explicit", "thermal_speedup": 1e-6,

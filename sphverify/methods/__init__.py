@@ -17,7 +17,7 @@ fails loudly. Methods of other installed packages come in through the entry-poin
 
 Examples
 --------
->>> from sphverify.scene import make_scene
+>>> from sphverify.catalogue import make_scene
 >>> from sphverify.methods import solve
 >>> sol = solve(make_scene("slab-robin"), "exact", 8)
 >>> sol.method, sol.resolution, sol.x.shape

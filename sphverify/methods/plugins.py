@@ -56,7 +56,7 @@ def _package(ep) -> str:
 
 def _problem(ep, method) -> str:
     """Why the loaded object cannot be registered under the entry point's name, or ``""``."""
-    from sphverify.scene import scene_names
+    from sphverify.cases import scene_names
 
     if not isinstance(method, Method):
         return f"{ep.value} is a {type(method).__name__}, not a sphverify.methods.Method"

@@ -267,7 +267,7 @@ def cases_with_methods(cases: list[ReportCase], methods) -> list[ReportCase]:
     """The cases solved by any of ``methods`` (built-in or third-party), each restricted to
     them; a name that is no method raises ``ValueError`` naming it."""
     from sphverify.methods import get_method
-    from sphverify.scene import make_scene
+    from sphverify.catalogue import make_scene
 
     for name in methods:
         get_method(name)

@@ -18,7 +18,7 @@ from sphverify.methods import resolve_options
 from sphverify.report.cases import ReportCase
 from sphverify.report.figures import convergence_figure, cost_figure, profile_figure
 from sphverify.report.render import table
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 from sphverify.sweep import SharedReference, Sweep, start_sweep, submit
 from sphverify.verify import check_band, observed_orders
 from sphverify.verify.star import check_requirements

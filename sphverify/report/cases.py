@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from sphverify.scene import scene_names
+from sphverify.catalogue import scene_names
 
 __all__ = ["ReportCase", "BAR_CASES", "report_cases", "GROUPS", "group_of"]
 

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from sphverify.report.figures import convergence_figure, cost_figure
 from sphverify.report.render import table
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 from sphverify.sweep import SharedReference, start_sweep
 from sphverify.verify import fit_order
 

@@ -28,7 +28,7 @@ from scipy import integrate
 
 from sphverify.methods import solve
 from sphverify.report.render import table
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 from sphverify.sph.density import summation_density
 from sphverify.sph.kernels import get_kernel, kernel_names
 from sphverify.stability import (eigen_limit, gershgorin_limit, max_rate, measured_limit,

@@ -55,7 +55,7 @@ from sphverify.methods.star import StarNotRelaxed
 from sphverify.report.figures import (convergence_figure, cost_figure, history_figure,
                                       profile_figure)
 from sphverify.report.render import table
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 from sphverify.sweep import start_sweep
 from sphverify.verify import fit_order
 from sphverify.verify.profile import (PROFILE_BIN, PROFILE_THRESHOLD, best_band,

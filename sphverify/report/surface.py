@@ -21,7 +21,7 @@ import numpy as np
 from sphverify.methods import solve
 from sphverify.report.figures import plt
 from sphverify.report.render import table
-from sphverify.scene import make_scene
+from sphverify.catalogue import make_scene
 from sphverify.sph.bodies import ball_lattice
 from sphverify.sph.kernels import kernel_names
 from sphverify.store import stored
