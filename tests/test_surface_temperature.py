@@ -42,8 +42,10 @@ def test_surface_temperature_solves_the_boundary_condition(law, rng):
 @pytest.mark.parametrize("name", ["slab-radiative", "sphere-robin", "sphere-kramers"])
 def test_energy_budget_closes(name, integrator):
     scene = make_scene(name, {"t_end": 0.02})
-    sol = solve(scene, "sph", 20 if scene.kind == "slab" else 5,
-                {"flux_at": "surface", "integrator": integrator, "steps": 8})
+    options = {"flux_at": "surface", "integrator": integrator}
+    if integrator == "tr-bdf2":  # the implicit step count; an explicit march takes its own
+        options["steps"] = 8
+    sol = solve(scene, "sph", 20 if scene.kind == "slab" else 5, options)
     # the rate and the luminosity use the same cooling, so the budget closes as before:
     # round-off and Newton's tolerance, measured below 1e-14
     assert sol.energy_error < 1e-12
