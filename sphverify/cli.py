@@ -33,6 +33,10 @@ __all__ = ["main"]
 
 
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", argparse.ArgumentDefaultsHelpFormatter)
+        super().__init__(*args, **kwargs)
+
     def error(self, message):  # one line, no usage dump, as for every other bad input
         raise SystemExit(_fail(message))
 
@@ -179,12 +183,14 @@ def _cmd_sweep(args) -> int:
     if args.json:
         _print_json(result.as_json())
         return 0
-    print(f"{'n':>6} {'L1':>10} {'L2':>10} {'Linf':>10} {'wall s':>8}")
+    print(f"{'n':>6} {'L1':>10} {'L2':>10} {'Linf':>10} {'wall s':>8}  run")
     for run in result.runs:
         l1, l2, linf = (_number(run, "errors", k, ">10.3e") for k in ("l1", "l2", "linf"))
-        print(f"{run['n']:>6} {l1} {l2} {linf} {run['wall_s']:>8.3f}")
-    print("observed order (least squares): " + "  ".join(
-        f"{norm} {result.order(norm):.2f}" for norm in ("l1", "l2", "linf")))
+        print(f"{run['n']:>6} {l1} {l2} {linf} {run['wall_s']:>8.3f}  "
+              f"{'stored' if run.get('reused') else 'computed'}")
+    fits = {norm: result.order_fit(norm) for norm in ("l1", "l2", "linf")}
+    print("observed order (least squares, ± standard error): " + "  ".join(
+        f"{norm} {order:.2f} ± {stderr:.2f}" for norm, (order, stderr) in fits.items()))
     return 0
 
 
@@ -275,12 +281,13 @@ def _parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     cases = sub.add_parser("cases", help="list the registered scenes")
-    cases.add_argument("--json", action="store_true")
+    cases.add_argument("--json", action="store_true", help="print one JSON array")
     cases.set_defaults(func=_cmd_cases)
 
     def common(p, many: bool):
         p.add_argument("scene", help="a registered scene name, or a TOML file naming one")
-        p.add_argument("--method", default="sph")
+        p.add_argument("--method", default="sph",
+                       help="the method (sphverify cases lists each scene's)")
         if many:
             p.add_argument("--n", type=int, nargs="+", required=True, help="resolutions")
         else:
@@ -297,18 +304,18 @@ def _parser() -> argparse.ArgumentParser:
 
     sweep = sub.add_parser("sweep", help="run one scene over resolutions")
     common(sweep, many=True)
-    sweep.add_argument("--workers", type=_workers, default=2)
-    sweep.add_argument("--store", default=str(DEFAULT_STORE))
+    sweep.add_argument("--workers", type=_workers, default=2, help="processes of the pool")
+    sweep.add_argument("--store", default=str(DEFAULT_STORE), help="the results store (SQLite)")
     sweep.add_argument("--no-store", action="store_true", help="do not read or write the store")
     sweep.add_argument("--scheduler", metavar="ADDRESS", help=_SCHEDULER)
     sweep.set_defaults(func=_cmd_sweep)
 
     report = sub.add_parser("report", help="write the verification report")
     report.add_argument("--quick", action="store_true", help="small resolutions only")
-    report.add_argument("--out", default="reports")
-    report.add_argument("--workers", type=_workers, default=2)
-    report.add_argument("--store", default=str(DEFAULT_STORE))
-    report.add_argument("--no-store", action="store_true")
+    report.add_argument("--out", default="reports", help="folder of README.md and index.html")
+    report.add_argument("--workers", type=_workers, default=2, help="processes of the pool")
+    report.add_argument("--store", default=str(DEFAULT_STORE), help="the results store (SQLite)")
+    report.add_argument("--no-store", action="store_true", help="do not read or write the store")
     report.add_argument("--methods", nargs="+", metavar="METHOD",
                         help="only the cases these methods solve, by these methods")
     report.add_argument("--scheduler", metavar="ADDRESS", help=_SCHEDULER)

@@ -241,10 +241,24 @@ class Sweep:
         except ValueError:
             return math.nan
 
+    def order_fit(self, norm: str) -> tuple[float, float]:
+        """The least-squares order of ``norm``'s errors in the resolution and its standard
+        error (NaN for both through a non-finite error or with one run)."""
+        errors = self.errors(norm)
+        if not all(math.isfinite(e) for e in errors):
+            return math.nan, math.nan
+        try:
+            fit = fit_order(self.resolutions, errors)
+        except ValueError:
+            return math.nan, math.nan
+        return fit.order, fit.stderr
+
     def as_json(self) -> dict[str, Any]:
+        fits = {norm: self.order_fit(norm) for norm in ("l1", "l2", "linf")}
         return {"scene": self.scene, "method": self.method, "options": dict(self.options),
                 "runs": list(self.runs),
-                "order": {norm: self.order(norm) for norm in ("l1", "l2", "linf")}}
+                "order": {norm: fit[0] for norm, fit in fits.items()},
+                "order_stderr": {norm: fit[1] for norm, fit in fits.items()}}
 
 
 class PendingSweep:

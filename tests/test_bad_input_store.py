@@ -138,7 +138,8 @@ def test_a_stored_nan_survives_a_rerun(tmp_path, capsys, monkeypatch):
         # no order through a NaN error (nor through the exact method's zero errors in L1
         # and Linf): null, named in the sweep's note
         assert result["order"] == {"l1": None, "l2": None, "linf": None}
-        assert result["nonfinite"] == {"order.l1": "nan", "order.l2": "nan", "order.linf": "nan"}
+        assert result["nonfinite"] == {f"{key}.{norm}": "nan" for key in ("order", "order_stderr")
+                                       for norm in ("l1", "l2", "linf")}
     with sqlite3.connect(path) as db:
         for (text,) in db.execute("SELECT record FROM run_records"):
             strict(text)
