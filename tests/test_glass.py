@@ -46,8 +46,7 @@ def test_glass_tile_that_cannot_relax_raises_with_its_history():
         relaxed_tile(8, tolerance=0.0)
 
 
-#: the lowest floor takes ~35 s (the thinnest layer needs the finest tile): --runslow
-@pytest.mark.parametrize("floor", [pytest.param(0.05, marks=pytest.mark.slow), 0.1, 0.3])
+@pytest.mark.parametrize("floor", [0.05, 0.1, 0.3])
 def test_floor_keeps_a_flat_layer_exact(floor):
     # int max(q(z) - q_f, 0) dz times the factor is 1 (h = 1): checked here by a trapezoid
     # rule on a fine grid of the half-space profile, independent of the module's quadrature
