@@ -17,7 +17,7 @@ _CLI = dict(derandomize=True, database=None, deadline=timedelta(seconds=60),
             suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
             print_blob=True)
 settings.register_profile("cli-quick", max_examples=25, **_CLI)
-settings.register_profile("cli-slow", max_examples=500, **_CLI)
+settings.register_profile("cli-slow", max_examples=2000, **_CLI)
 
 
 def pytest_addoption(parser):

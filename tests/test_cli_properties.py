@@ -21,7 +21,7 @@ against a pinned reference (:data:`PINNED`) is run at its default parameters onl
 parameters compute a fine reference on the fly, which is not cheap.
 
 The default suite runs the ``cli-quick`` hypothesis profile (tests/conftest.py); ``--runslow``
-adds the ``cli-slow`` one (500 examples). Both are derandomized, so a failure reproduces.
+adds the ``cli-slow`` one (2000 examples, a few minutes). Both are derandomized, so a failure reproduces.
 """
 
 from __future__ import annotations
@@ -43,7 +43,8 @@ from hypothesis import strategies as st
 
 from sphverify.cli import main
 from sphverify.methods import get_method, option_table
-from sphverify.scene import SCENES, make_scene, scene_names
+from sphverify.scene import SCENES
+from sphverify.catalogue import make_scene, scene_names
 
 #: seconds after which an example is stopped and counted a hang (hypothesis' deadline is 60 s)
 HANG_SECONDS = 90.0
@@ -195,6 +196,10 @@ def command_lines(draw):
             options.append(draw(st.sampled_from(["no_such=1", "kernel", "=x"])))
             invalid.append("option")
 
+    if known and not valid_method:
+        sets = [pair for pair in sets if "=" not in pair or pair.startswith("=")]
+        # a parameter can add a method (lane-emden at n = 0 has a closed form, so "exact"):
+        # the method's refusal is certain only at the scene's own parameters
     top = CHEAP.get((scene, method), 20)
     n = str(draw(st.integers(2, top))) if draw(st.integers(0, 7)) else \
         draw(st.sampled_from(["1", "0", "-3", "abc", "2.5", ""]))
