@@ -1,8 +1,9 @@
 """The catalogue of scenes: every registered scene by name, resolved with its overrides.
 
 :mod:`sphverify.scene` says what a scene is (:class:`~sphverify.scene.Scene`) and how one is
-registered; the case modules (:mod:`sphverify.cases`) register the built-in scenes; the
-methods of installed packages that name a scene join its methods here
+registered; the case modules (:mod:`sphverify.cases`) register the built-in scenes and what
+each method is expected to achieve on them (:mod:`sphverify.expected`); the methods of
+installed packages that name a scene join its methods and expectations here
 (:func:`sphverify.methods.plugins.extend_scene`). This module sits above all three, so that
 none of them imports back up.
 
@@ -21,10 +22,17 @@ from types import MappingProxyType
 from typing import Any, Mapping
 
 from sphverify.cases import scene_names
-from sphverify.methods.plugins import extend_scene
+from sphverify.expected import Expectation, expectation_of
+from sphverify.methods.plugins import extend_expectation, extend_scene
 from sphverify.scene import SCENES, Scene, coerce, tomllib
 
-__all__ = ["make_scene", "load_scene", "scene_names"]
+__all__ = ["make_scene", "load_scene", "scene_names", "expectation"]
+
+
+def expectation(scene: Scene) -> Expectation:
+    """What every method of ``scene`` is expected to achieve on it: the built-in methods'
+    bands and sweeps (:mod:`sphverify.expected`) with those installed packages declare."""
+    return extend_expectation(scene, expectation_of(scene))
 
 
 def make_scene(name: str, overrides: Mapping[str, Any] | None = None) -> Scene:

@@ -32,7 +32,6 @@ except ModuleNotFoundError:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
 __all__ = [
-    "Band",
     "Scene",
     "SceneSpec",
     "SCENES",
@@ -42,27 +41,6 @@ __all__ = [
     "positive",
     "non_negative",
 ]
-
-
-@dataclass(frozen=True)
-class Band:
-    """Pass criterion of one method on one scene.
-
-    A run set passes when the fitted observed order (of norm ``norm``) and the local order
-    of its finest pair of resolutions (the asymptotic range) both lie within ``order +- tol``
-    and the error at the finest resolution is below ``max_error``
-    (:func:`sphverify.verify.check_band`). ``order=None`` means only the error bound is
-    checked (a method not expected to converge at a fixed rate, e.g. on disordered
-    particles), at every resolution from ``from_resolution`` on (the finest alone when
-    None); ``max_error=inf`` means only the order.
-    """
-
-    order: float | None
-    tol: float = 0.2
-    max_error: float = math.inf
-    norm: str = "l2"
-    reason: str = ""
-    from_resolution: int | None = None
 
 
 @dataclass(frozen=True)
@@ -78,14 +56,8 @@ class Scene:
     t_end : end time; ``math.inf`` marks a steady problem.
     exact : ``exact(x, t) -> T`` or None when the scene has no closed form.
     methods : names of the methods that can solve this scene.
-    bands : pass criteria per method: a :class:`Band`, or ``options -> Band`` where the
-        criterion depends on the method's options (particle placement, say).
-    resolutions, quick_resolutions : the sweep the report runs (full and ``--quick``).
     reference : method whose finest run stands in for ``exact`` when it is None.
     field : the field that errors are measured on (``"T"`` for diffusion scenes).
-    method_resolutions : ``method -> (full, quick)`` sweeps for methods whose resolution
-        means something else (SPH particles per radius against grid cells, say), or
-        ``options -> (full, quick)`` where they depend on the method's options.
     quick_params : overrides the quick report applies (fewer time steps, say); a quick
         run's verdict is then indicative only.
     extent : length of the domain ``[0, extent]`` the ``exact`` method samples, when the
@@ -104,14 +76,9 @@ class Scene:
     t_end: float
     exact: Callable[[np.ndarray, float], np.ndarray] | None
     methods: tuple[str, ...]
-    bands: Mapping[str, Band | Callable[[Mapping[str, Any]], Band]] = \
-        _field(default_factory=dict)
-    resolutions: tuple[int, ...] = ()
-    quick_resolutions: tuple[int, ...] = ()
     reference: str | None = None
     field: str = "T"
     description: str = ""
-    method_resolutions: Mapping[str, Any] = _field(default_factory=dict)
     quick_params: Mapping[str, Any] = _field(default_factory=dict)
     extent: float | None = None
     reference_resolution: int | None = None
@@ -122,11 +89,6 @@ class Scene:
                                                   and self.inner_radius > 0):
             raise ValueError(f"scene {self.name!r}: inner_radius must be positive and finite, "
                              f"got {self.inner_radius!r}")
-        for method, band in self.bands.items():
-            if (isinstance(band, Band) and band.norm.endswith("_inner")
-                    and self.inner_radius is None):
-                raise ValueError(f"scene {self.name!r}: the band of {method!r} is on "
-                                 f"{band.norm!r}, which needs an inner_radius")
 
     @property
     def steady(self) -> bool:
@@ -135,20 +97,6 @@ class Scene:
     def has(self, term: str) -> bool:
         """Whether physics term ``term`` is switched on."""
         return term in self.terms
-
-    def band(self, method: str, options: Mapping[str, Any] | None = None) -> Band | None:
-        """The pass criterion of ``method`` run with (resolved) ``options``; None if none."""
-        band = self.bands.get(method)
-        return band(options or {}) if callable(band) else band
-
-    def sweep_resolutions(self, method: str, quick: bool = False,
-                          options: Mapping[str, Any] | None = None) -> tuple[int, ...]:
-        """The resolutions a sweep of ``method`` runs (the quick ones with ``quick``)."""
-        if method in self.method_resolutions:
-            plan = self.method_resolutions[method]
-            full, short = plan(options or {}) if callable(plan) else plan
-            return short if quick else full
-        return self.quick_resolutions if quick else self.resolutions
 
 
 @dataclass(frozen=True)

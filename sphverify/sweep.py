@@ -23,7 +23,7 @@ from sphverify.methods import resolve_options, solve
 from sphverify.pinned import load_pinned
 from sphverify.pools import process_pool, worker_start
 from sphverify.scene import Scene
-from sphverify.catalogue import make_scene
+from sphverify.catalogue import expectation, make_scene
 from sphverify.solution import Solution
 from sphverify.store import ResultStore, run_key, to_json
 from sphverify.verify import errors_against, fit_order
@@ -38,7 +38,7 @@ def reference_resolution(scene: Scene, quick: bool = False) -> int:
     times the finest of the reference method's sweep (the same for every method compared)."""
     if scene.reference is None:
         raise ValueError(f"scene {scene.name!r} has neither an exact solution nor a reference")
-    return scene.reference_resolution or 4 * max(scene.sweep_resolutions(scene.reference, quick))
+    return scene.reference_resolution or 4 * max(expectation(scene).sweep_resolutions(scene.reference, quick))
 
 
 def reference_for(scene: Scene, quick: bool = False, announce=None) -> Solution | None:

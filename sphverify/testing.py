@@ -21,7 +21,7 @@ import numpy as np
 
 from sphverify.methods import resolve_options, solve
 from sphverify.scene import Scene
-from sphverify.catalogue import make_scene
+from sphverify.catalogue import expectation, make_scene
 from sphverify.sweep import record_of, reference_for
 from sphverify.verify import check_band, fit_order
 
@@ -138,10 +138,10 @@ def assert_in_band(scene: Scene | str, method: str, options=None, *, quick: bool
     with ``quick``). Returns the fitted order."""
     scene = _scene(scene, overrides)
     resolved = resolve_options(scene, method, options)
-    band = scene.band(method, resolved)
+    band = expectation(scene).band(method, resolved)
     if band is None:
         raise ValueError(f"scene {scene.name!r} states no band for method {method!r}")
-    ns, errors = measure(scene, method, scene.sweep_resolutions(method, quick, resolved),
+    ns, errors = measure(scene, method, expectation(scene).sweep_resolutions(method, quick, resolved),
                          options, norm=band.norm)
     verdict = check_band(band, ns, errors)
     if not verdict.passed:

@@ -8,7 +8,7 @@ slow cases check the scenes' own defaults against the exact solution, as the rep
 import numpy as np
 import pytest
 
-from sphverify.catalogue import make_scene
+from sphverify.catalogue import expectation, make_scene
 from tests.test_grid_helpers import as_function, observed_order, relative_l2, run
 
 
@@ -28,7 +28,7 @@ def test_spatial_order_same_time_steps(scene_name, method):
     # the same Crank-Nicolson steps for all: the time error is common to both and cancels
     steps = dict(n_steps=FAST_STEPS, time_scheme="crank-nicolson",
                  time_grading=1.0)
-    band = make_scene(scene_name).bands[method]
+    band = expectation(make_scene(scene_name)).bands[method]
     reference = as_function(run(scene_name, "skfem-p2", REFERENCE_RESOLUTION, **steps))
     errors = [relative_l2(run(scene_name, method, n, **steps), reference) for n in COARSE]
     order = observed_order(COARSE, errors)
@@ -45,8 +45,8 @@ ZELDOVICH_SLOW = [("zeldovich-planar", "fipy"), ("zeldovich-spherical", "fipy"),
 
 def _zeldovich_order(scene_name, method):
     scene = make_scene(scene_name)
-    band = scene.bands[method]
-    resolutions = scene.quick_resolutions
+    band = expectation(scene).bands[method]
+    resolutions = expectation(scene).quick_resolutions
     errors = [relative_l2(run(scene_name, method, n), lambda x: scene.exact(x, scene.t_end))
               for n in resolutions]
     order = observed_order(resolutions, errors)
@@ -75,7 +75,7 @@ EXACT_SLOW = [(scene, method) for scene in ("slab-robin", "sphere-robin")
 def test_spatial_order_against_exact_with_scene_defaults(scene_name, method):
     """The report's sweep: defaults (time error negligible) against the eigen-series."""
     scene = make_scene(scene_name)
-    band = scene.bands[method]
+    band = expectation(scene).bands[method]
     errors = [relative_l2(run(scene_name, method, n), lambda x: scene.exact(x, scene.t_end))
               for n in scene.resolutions]
     order = observed_order(scene.resolutions, errors)

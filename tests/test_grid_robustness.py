@@ -10,7 +10,7 @@ from scipy import sparse
 from sphverify.grid.problem import round_off_clipped
 from sphverify.grid.skfem_solver import damped_newton
 from sphverify.grid.timestepping import StageFailure
-from sphverify.catalogue import make_scene
+from sphverify.catalogue import expectation, make_scene
 from tests.test_grid_helpers import observed_order, relative_l2, run
 
 SLOW = pytest.mark.slow
@@ -81,7 +81,7 @@ def test_zeldovich_converges_from_50_to_800_elements(method):
     error is below the one on half the elements, and the fitted order is the front's
     1/n + 1/2 = 0.9 within the scene's band (measured 0.83 for P1, 0.84 for P2: the time
     error of the fixed 100 or 400 steps, 2.8e-4 and 6.5e-5 at 800, starts to show)."""
-    band = make_scene("zeldovich-planar").bands[method]
+    band = expectation(make_scene("zeldovich-planar")).bands[method]
     errors = []
     for n in ZELDOVICH_RESOLUTIONS:
         solution, error = _zeldovich_error(method, n)

@@ -6,7 +6,7 @@ import json
 import pytest
 
 from sphverify.pinned import load_pinned, pinned_path
-from sphverify.catalogue import make_scene
+from sphverify.catalogue import expectation, make_scene
 from sphverify.sweep import reference_for
 from sphverify.verify import errors_against
 from tests.test_grid_helpers import observed_order, run
@@ -49,7 +49,7 @@ def test_kramers_sphere_order_in_band(method, resolutions):
     over 32..128, P2 2.77 over 16..64 (2.93 over 32..128); from 8 cells the P1 and P2 fits
     fall to 1.75 and 2.5 (the layer is unresolved there). FiPy from 8 cells: 1.87 with the
     Kirchhoff half cell (1.57 with the boundary cell's conductivity, which this fails)."""
-    band = make_scene("sphere-kramers").bands[method]
+    band = expectation(make_scene("sphere-kramers")).bands[method]
     # FiPy's cost is per sweep, whatever the cells: 16 steps for all three (time error 3e-6,
     # 4 % of the finest spatial error, which lowers the slope by about 0.02)
     steps = {"n_steps": 16} if method == "fipy" else {}

@@ -13,7 +13,7 @@ import pytest
 from sphverify.cli import main
 from sphverify.methods import get_method, method_names, solve
 from sphverify.methods.plugins import MethodPluginWarning, reload_plugins
-from sphverify.catalogue import make_scene
+from sphverify.catalogue import expectation, make_scene
 from sphverify.testing import assert_in_band
 from tests.entry_points import EXAMPLE, Installed, forget
 
@@ -46,7 +46,7 @@ def test_the_example_joins_the_scenes_it_names(heatsph):
 @pytest.mark.parametrize("scene", ["bar-steady", "slab-robin", "sphere-robin"])
 def test_the_example_is_verified_by_its_band(heatsph, scene):
     # the band and the resolutions are the ones the package declares for the scene
-    assert make_scene(scene).band("heatsph").order == 2.0
+    assert expectation(make_scene(scene)).band("heatsph").order == 2.0
     assert_in_band(scene, "heatsph")
 
 
@@ -187,7 +187,7 @@ def test_entry_points_that_are_no_method_or_name_no_scene_are_left_out(bad):
 
 _SHAPES = '''
 from sphverify.methods import Method
-from sphverify.scene import Band
+from sphverify.expected import Band
 
 SLAB = ("slab-robin",)
 BARE_STRING = Method("bare-string", print, scenes="slab-robin")
@@ -216,7 +216,7 @@ def shapes(installed, tmp_path):
     ("bare-string", "Method.scenes must be a tuple or list of scene names, got the string "
                     "'slab-robin'"),
     ("not-names", "Method.scenes must be a tuple or list of scene names, got ('slab-robin', 3)"),
-    ("not-a-band", "Method.bands['slab-robin'] must be a sphverify.scene.Band or a callable of "
+    ("not-a-band", "Method.bands['slab-robin'] must be a sphverify.expected.Band or a callable of "
                    "the options, got 2.0"),
     ("not-a-pair", "Method.resolutions['slab-robin'] must be a pair (full, quick) of non-empty "
                    "tuples of integers >= 2, got ((10, 20),)"),
@@ -239,7 +239,7 @@ def test_a_malformed_method_contract_warns_and_is_left_out(shapes, method, probl
 
 def test_a_method_is_hashable_and_its_tables_read_only():
     from sphverify.methods import Method
-    from sphverify.scene import Band
+    from sphverify.expected import Band
 
     bands = {"slab-robin": Band(2.0)}
     method = Method("frozen", print, scenes=["slab-robin"], bands=bands,

@@ -16,7 +16,7 @@ pytest.importorskip(
 
 from sphverify.methods import get_method, method_names, solve  # noqa: E402
 from sphverify.methods.plugins import reload_plugins  # noqa: E402
-from sphverify.catalogue import make_scene  # noqa: E402
+from sphverify.catalogue import expectation, make_scene  # noqa: E402
 from sphverify.testing import assert_converges, assert_in_band  # noqa: E402
 from tests.entry_points import ROOT, Installed, forget  # noqa: E402
 
@@ -50,7 +50,7 @@ def test_the_example_is_found_through_its_entry_point(pysph_method):
 def test_the_example_is_verified_by_its_band(pysph_method, scene):
     # second order (the mirrors' linear extrapolation), the band and the sweep the package
     # declares; the finest errors measured are 1.6-1.9 times below the bands' bounds
-    assert make_scene(scene).band("pysph").order == 2.0
+    assert expectation(make_scene(scene)).band("pysph").order == 2.0
     assert_in_band(scene, "pysph")
 
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from sphverify.methods import get_method, method_names, option_table, resolve_options, solve
-from sphverify.catalogue import make_scene, scene_names
+from sphverify.catalogue import expectation, make_scene, scene_names
 from sphverify.store import ResultStore, run_key
 from sphverify.sweep import record_of, reference_for
 
@@ -52,7 +52,7 @@ def test_every_scene_and_method_runs_and_is_measured(name, method, tmp_path):
     scene = _quick(name)
     given = SMOKE_OPTIONS.get((name, method), {})
     options = resolve_options(scene, method, given)
-    n = scene.sweep_resolutions(method, quick=True, options=options)[0]
+    n = expectation(scene).sweep_resolutions(method, quick=True, options=options)[0]
     solution = solve(scene, method, n, given)
     assert solution.method == method and solution.resolution == n
     # the record holds exactly the declared options its set-up reads, with the values given
@@ -81,7 +81,7 @@ def test_every_scene_names_a_band_and_a_reference(name):
     assert set(scene.methods) <= set(method_names())
     assert scene.exact is not None or scene.reference in scene.methods
     for method in scene.methods:
-        band = scene.band(method, resolve_options(scene, method))
+        band = expectation(scene).band(method, resolve_options(scene, method))
         if method != "exact":
             assert band is not None, f"{name}: {method} has no band"
         if band is not None:

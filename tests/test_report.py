@@ -86,15 +86,15 @@ def test_report_pool_survives_numba_threads_and_shares_equal_jobs():
 
 
 def test_verdicts_say_what_they_mean():
-    from sphverify.report.case_section import expectation, verdict_label
-    from sphverify.scene import Band
+    from sphverify.report.case_section import band_in_words, verdict_label
+    from sphverify.expected import Band
 
     assert (verdict_label(True), verdict_label(False)) == ("PASS", "FAIL")
     # a negative result predicted to fail its band: failing confirms it, passing refutes it
     assert verdict_label(False, "the double summation") == "predicted failure, confirmed"
     assert verdict_label(True, "the double summation") == "predicted failure, refuted"
-    assert expectation(Band(2.0, 0.2, 1e-3)) == "order 2 ± 0.2, error ≤ 1.0e-03"
-    assert expectation(Band(None, 0.0, 0.05)) == "error ≤ 5.0e-02"
+    assert band_in_words(Band(2.0, 0.2, 1e-3)) == "order 2 ± 0.2, error ≤ 1.0e-03"
+    assert band_in_words(Band(None, 0.0, 0.05)) == "error ≤ 5.0e-02"
     # a floor at the finest pair is its own verdict, not PASS
     from sphverify.verify import check_band
     stalled = check_band(Band(2.0, 0.3, 1e-2), [10, 20, 40, 80, 160],

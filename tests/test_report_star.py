@@ -13,7 +13,7 @@ from sphverify.methods.star import StarNotRelaxed
 from sphverify.report import star
 from sphverify.report.star import start_star_study
 from sphverify.report.render import to_html
-from sphverify.catalogue import make_scene
+from sphverify.catalogue import expectation, make_scene
 from sphverify.solution import Cost, Solution
 from sphverify.store import ResultStore
 from sphverify.sweep import _solve_job
@@ -353,7 +353,7 @@ def test_the_scenes_band_judges_t_inside_half_the_radius():
     from sphverify.verify import check_band
 
     scene = make_scene("sph-star")
-    band = scene.band("sph")
+    band = expectation(scene).band("sph")
     assert band.norm == "l2_inner" and scene.inner_radius == pytest.approx(0.5 * R)
     for inside, passes in ((0.03, True), (0.06, False)):
         sol = _stub(1000, lambda r, a=inside: _step([(0.5, a), (np.inf, 0.3)], r),
@@ -383,5 +383,7 @@ def test_a_scene_refuses_a_bad_inner_radius(radius):
 def test_a_band_on_an_inner_norm_needs_an_inner_radius():
     from dataclasses import replace
 
+    from sphverify.expected import expectation_of
+
     with pytest.raises(ValueError, match="'l2_inner', which needs an inner_radius"):
-        replace(make_scene("sph-star"), inner_radius=None)
+        expectation_of(replace(make_scene("sph-star"), inner_radius=None))

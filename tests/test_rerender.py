@@ -83,7 +83,8 @@ def test_report_built_twice_from_one_store_recomputes_nothing(tmp_path, monkeypa
     section's values are stored from the future's completion, without one in process."""
     solves = []
     monkeypatch.setattr(sweep_module, "solve", _counting_solve(solves))
-    monkeypatch.setattr(sweep_module.Scene, "sweep_resolutions",
+    from sphverify.expected import Expectation
+    monkeypatch.setattr(Expectation, "sweep_resolutions",
                         lambda self, method, quick=False, options=None: [20, 40])
     monkeypatch.setattr(build, "SECTIONS", (("Toy", _toy_section),))
     monkeypatch.setattr(figures, "_save", _blank_png)  # the figures' layout is not tested here

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from sphverify.methods import solve
-from sphverify.catalogue import make_scene
+from sphverify.catalogue import expectation, make_scene
 from sphverify.verify import check_band, errors_against
 
 #: fine enough that the references' own errors (below 1e-4) are far below the SPH errors
@@ -42,8 +42,8 @@ def test_sph_against_reference_converges(name):
     # sphere-convergence.md: 6..12 per radius, local orders 1.20, 0.72, 0.10 on sphere-robin):
     # their verdict is first order reached, then stalled, never a wrong order.
     scene = make_scene(name)
-    band = scene.band("sph")
-    resolutions = scene.sweep_resolutions("sph", quick=True)
+    band = expectation(scene).band("sph")
+    resolutions = expectation(scene).sweep_resolutions("sph", quick=True)
     reference = None
     if scene.exact is None:
         reference = solve(scene, scene.reference, REFERENCE_RESOLUTION)

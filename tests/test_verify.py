@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from sphverify.scene import Band
+from sphverify.expected import Band
 from sphverify.verify import (check_band, energy_budget_error, fit_order, observed_orders,
                               relative_errors, richardson)
 

@@ -5,7 +5,8 @@ from __future__ import annotations
 import math
 
 from sphverify.exact.bar import bar_steady
-from sphverify.scene import Band, Scene, positive, register_scene
+from sphverify.expected import Band, Expectation, register_expectation
+from sphverify.scene import Scene, positive, register_scene
 
 _LATTICE = Band(order=2.0, tol=0.2, max_error=1e-3, norm="l2",
                 reason="second-order consistent on a lattice; the mirror kink in T'' "
@@ -36,8 +37,12 @@ def bar_steady_scene(params) -> Scene:
         name="bar-steady", kind="bar", params=params,
         terms=("conduction", "source", "dirichlet-mirror"), t_end=math.inf,
         exact=lambda x, t: bar_steady(x, S), methods=("sph", "exact"),
-        bands={"sph": _sph_band},
-        resolutions=(25, 50, 100, 200, 400), quick_resolutions=(25, 50, 100),
-        method_resolutions={"sph": _sph_resolutions},
         description="Brookshaw's bar: T'' = -S on [0, 1], T(0) = T(1) = 0, exact S x(1-x)/2",
     )
+
+
+@register_expectation("bar-steady")
+def bar_steady_expected(scene: Scene) -> Expectation:
+    return Expectation(bands={"sph": _sph_band}, resolutions=(25, 50, 100, 200, 400),
+                       quick_resolutions=(25, 50, 100),
+                       method_resolutions={"sph": _sph_resolutions})

@@ -24,7 +24,8 @@ import numpy as np
 from sphverify.exact.eigen import slab_robin, sphere_robin
 from sphverify.exact.lumped import lumped_temperature
 from sphverify.exact.zeldovich import front_radius, zeldovich_temperature
-from sphverify.scene import Band, Scene, choice, non_negative, positive, register_scene
+from sphverify.expected import Band, Expectation, register_expectation
+from sphverify.scene import Scene, choice, non_negative, positive, register_scene
 
 GRID_METHODS = ("fipy", "fipy-naive", "skfem", "skfem-p2")
 
@@ -122,6 +123,17 @@ class CoolingCase:
             exact = partial(self.exact, **{self.size_key: params[self.size_key]},
                             k=params["k"], rho=params["rho"], c_v=params["c_v"],
                             H=params["H"], T0=params["T0"], T_ext=params["T_ext"])
+        return Scene(
+            name=self.name, kind=self.kind, params=params, terms=("conduction", self.boundary),
+            t_end=params["t_end"], exact=None if exact is None else (lambda x, t: exact(x, t)),
+            methods=GRID_METHODS + (("exact",) if exact is not None else ()) + ("sph",),
+            quick_params=QUICK_PARAMS, reference="exact" if exact is not None else "skfem-p2",
+            description=self.description(params),
+        )
+
+    def expected(self, scene: Scene) -> Expectation:
+        """The grid methods' design orders, SPH's first order (the surface layer's O(h)),
+        or the lattice floor with the law at the surface temperature (option flux_at)."""
         brookshaw = (Band(1.0, 0.2, self.sph_cap, "l2", _SPH_SLAB_REASON) if self.kind == "slab"
                      else Band(1.0, 0.2, self.sph_cap, "l2", _SPH_SPHERE_REASON))
         at_surface = _SLAB_AT_SURFACE if self.kind == "slab" else _SPHERE_AT_SURFACE
@@ -129,17 +141,11 @@ class CoolingCase:
         def sph(options):
             return at_surface if options.get("flux_at") == "surface" else brookshaw
 
-        return Scene(
-            name=self.name, kind=self.kind, params=params, terms=("conduction", self.boundary),
-            t_end=params["t_end"], exact=None if exact is None else (lambda x, t: exact(x, t)),
-            methods=GRID_METHODS + (("exact",) if exact is not None else ()) + ("sph",),
+        return Expectation(
             bands={**_bands(_NAIVE, self.finest), "sph": sph},
             resolutions=self.resolutions, quick_resolutions=self.quick_resolutions,
             method_resolutions={"sph": SPH_SLAB_RESOLUTIONS if self.kind == "slab"
-                                else SPH_SPHERE_RESOLUTIONS},
-            quick_params=QUICK_PARAMS, reference="exact" if exact is not None else "skfem-p2",
-            description=self.description(params),
-        )
+                                else SPH_SPHERE_RESOLUTIONS})
 
 
 _ROBIN = {**_COMMON, "k": 1.0, "H": 2.0}
@@ -173,6 +179,7 @@ COOLING_CASES = (
 for _case in COOLING_CASES:
     register_scene(_case.name, _case.defaults,
                    description=_case.description(_case.defaults))(_case.build)
+    register_expectation(_case.name)(_case.expected)
 
 
 # -- Zel'dovich heat waves --------------------------------------------------------------------
@@ -196,18 +203,25 @@ def _zeldovich(params, name: str, d: int, size_key: str) -> Scene:
     if front >= params[size_key]:
         raise ValueError(f"the heat front reaches r_f={front:.3g} by t_end, beyond the domain "
                          f"{size_key}={params[size_key]!r}: enlarge it or end earlier")
-    band = {m: Band(0.9, 0.25, 3e-2, "l2", _FRONT) for m in GRID_METHODS}
-    band["exact"] = Band(None, 0.0, 1e-12, "l2", "the closed form itself")
     return Scene(
         name=name, kind="planar" if d == 1 else "spherical", params=params,
         terms=("conduction",), t_end=params["t_end"],
         exact=lambda x, t: zeldovich_temperature(x, t, **law),
-        methods=GRID_METHODS + ("exact",), bands=band,
-        resolutions=(25, 50, 100, 200), quick_resolutions=(25, 50), reference="exact",
+        methods=GRID_METHODS + ("exact",), reference="exact",
         quick_params=QUICK_PARAMS,
         description=f"Zel'dovich heat wave, k = k0 T^{params['n']:g}, d = {d}, "
                     f"started from the exact profile at t0 = {params['t0']:g}",
     )
+
+
+def _zeldovich_expected(scene: Scene) -> Expectation:
+    band = {m: Band(0.9, 0.25, 3e-2, "l2", _FRONT) for m in GRID_METHODS}
+    band["exact"] = Band(None, 0.0, 1e-12, "l2", "the closed form itself")
+    return Expectation(bands=band, resolutions=(25, 50, 100, 200), quick_resolutions=(25, 50))
+
+
+register_expectation("zeldovich-planar")(_zeldovich_expected)
+register_expectation("zeldovich-spherical")(_zeldovich_expected)
 
 
 @register_scene("zeldovich-planar", defaults={
@@ -237,19 +251,24 @@ def lumped_cooling_scene(params) -> Scene:
         raise ValueError(f"lumped cooling needs T0 >= T_ext, got T0={law['T0']!r}, "
                          f"T_ext={law['T_ext']!r}")
     biot = biot_number(params)
-    reason = (f"the lumped law neglects the internal gradient: the grid solution differs "
-              f"from it by O(Bi), Bi = {biot:.3g}, not by a discretisation error")
-    band = {m: Band(None, 0.0, biot, "l2", reason) for m in GRID_METHODS}
-    band["exact"] = Band(None, 0.0, 1e-12, "l2", "the closed form itself")
     return Scene(
         name="lumped-cooling", kind="sphere", params=params,
         terms=("conduction", "radiative-boundary"), t_end=params["t_end"],
         exact=lambda x, t: np.full(np.shape(x), lumped_temperature(t, **law)),
-        methods=GRID_METHODS + ("exact",), bands=band,
-        resolutions=(4, 8, 16), quick_resolutions=(4, 8), reference="exact",
+        methods=GRID_METHODS + ("exact",), reference="exact",
         quick_params=QUICK_PARAMS,
         description=f"lumped radiative cooling of a sphere at Bi = {biot:.3g}",
     )
+
+
+@register_expectation("lumped-cooling")
+def lumped_cooling_expected(scene: Scene) -> Expectation:
+    biot = biot_number(scene.params)
+    reason = (f"the lumped law neglects the internal gradient: the grid solution differs "
+              f"from it by O(Bi), Bi = {biot:.3g}, not by a discretisation error")
+    band = {m: Band(None, 0.0, biot, "l2", reason) for m in GRID_METHODS}
+    band["exact"] = Band(None, 0.0, 1e-12, "l2", "the closed form itself")
+    return Expectation(bands=band, resolutions=(4, 8, 16), quick_resolutions=(4, 8))
 
 
 def biot_number(params) -> float:

@@ -14,7 +14,8 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from sphverify.scene import Band, Scene, register_scene
+from sphverify.expected import Band, Expectation, register_expectation
+from sphverify.scene import Scene, register_scene
 from sphverify.stellar import DEFAULT_STAR, radiative_star, validate_star
 
 __all__ = ["StarReference", "STAR_LAWS"]
@@ -81,18 +82,23 @@ def build_sph_star(params: Mapping[str, Any]) -> Scene:
         terms=("hydro", "gravity", "radiative-diffusion", "energy-generation",
                "radiative-boundary", "damping"),
         t_end=math.inf, exact=StarReference(params), methods=("sph",),
-        # the band judges the paper's claim, the inner half of the radius, in a norm: the
-        # relative L2 error of T over the particles inside R/2. Measured on the report's
-        # hydrostatic path (eta 1.0, softening 1): 3.6e-2, 3.2e-2, 3.2e-2, 1.8e-2 at 515, 909,
-        # 1450, 3053 particles, the former glass cuts (the report's own are in its star section);
-        # the balanced star (thermal = solve) misses it (6-8 %: docs/notes/star-balance.md)
+        inner_radius=0.5 * float(params["R"]), reference=None, field="T",
+        description=f"SPH radiating star, nu = {params['nu']:g}",
+    )
+
+
+@register_expectation("sph-star")
+def sph_star_expected(scene: Scene) -> Expectation:
+    # the band judges the paper's claim, the inner half of the radius, in a norm: the
+    # relative L2 error of T over the particles inside R/2. Measured on the report's
+    # hydrostatic path (eta 1.0, softening 1): 3.6e-2, 3.2e-2, 3.2e-2, 1.8e-2 at 515, 909,
+    # 1450, 3053 particles, the former glass cuts (the report's own are in its star section);
+    # the balanced star (thermal = solve) misses it (6-8 %: docs/notes/star-balance.md). One
+    # star in the case section; the sweep over particle number is the star section's
+    # (sphverify/report/star.py)
+    return Expectation(
         bands={"sph": Band(order=None, max_error=0.05, norm="l2_inner",
                            reason="T inside R/2, the region the paper says equal masses "
                                   "model (within 5 %); the envelope is unresolved, so no "
                                   "order is claimed")},
-        inner_radius=0.5 * float(params["R"]),
-        # one star in the case section; the sweep over particle number is the star
-        # section's (sphverify/report/star.py)
-        resolutions=(1000,), quick_resolutions=(1000,), reference=None, field="T",
-        description=f"SPH radiating star, nu = {params['nu']:g}",
-    )
+        resolutions=(1000,), quick_resolutions=(1000,))

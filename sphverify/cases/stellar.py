@@ -5,7 +5,8 @@ from __future__ import annotations
 import math
 from typing import Any, Mapping
 
-from sphverify.scene import Band, Scene, choice, positive, register_scene
+from sphverify.expected import Band, Expectation, register_expectation
+from sphverify.scene import Scene, choice, positive, register_scene
 from sphverify.stellar import DEFAULT_STAR, SURFACES, validate_star
 from sphverify.stellar.lane_emden import CLOSED_FORM_INDICES, closed_form
 
@@ -26,9 +27,6 @@ def build_lane_emden(params: Mapping[str, Any]) -> Scene:
     positive(params, "xi_max")
     exact = None
     methods: tuple[str, ...] = ("ode",)
-    bands = {"ode": Band(order=None, max_error=1e-10, norm="linf",
-                         reason="resolution is the tolerance exponent; at rtol = 1e-13 the "
-                                "global error of DOP853 is a few times 1e-13")}
     extent = None
     if n in CLOSED_FORM_INDICES:
         theta, _ = closed_form(n)
@@ -36,16 +34,24 @@ def build_lane_emden(params: Mapping[str, Any]) -> Scene:
         extent = {0.0: math.sqrt(6.0), 1.0: math.pi}.get(float(n), params["xi_max"])
         exact = lambda x, t, theta=theta: theta(x)  # noqa: E731 - steady: t is unused
         methods = ("ode", "exact")
-        bands["exact"] = Band(order=None, max_error=1e-14, norm="linf",
-                              reason="the closed form sampled against itself")
     return Scene(
         name="lane-emden", kind="lane-emden", params=params, terms=("gravity", "polytrope"),
-        t_end=math.inf, exact=exact, methods=methods, bands=bands,
-        resolutions=LE_RESOLUTIONS, quick_resolutions=LE_QUICK,
+        t_end=math.inf, exact=exact, methods=methods,
         reference=None if exact is not None else "ode", field="theta", extent=extent,
         reference_resolution=LE_REFERENCE,
         description=f"Lane-Emden polytrope n = {n:g}",
     )
+
+
+@register_expectation("lane-emden")
+def lane_emden_expected(scene: Scene) -> Expectation:
+    bands = {"ode": Band(order=None, max_error=1e-10, norm="linf",
+                         reason="resolution is the tolerance exponent; at rtol = 1e-13 the "
+                                "global error of DOP853 is a few times 1e-13")}
+    if "exact" in scene.methods:
+        bands["exact"] = Band(order=None, max_error=1e-14, norm="linf",
+                              reason="the closed form sampled against itself")
+    return Expectation(bands=bands, resolutions=LE_RESOLUTIONS, quick_resolutions=LE_QUICK)
 
 
 def _star_resolutions(options):
@@ -65,14 +71,19 @@ def build_radiative_star(params: Mapping[str, Any]) -> Scene:
     return Scene(
         name="radiative-star", kind="radiative-star", params=params,
         terms=("gravity", "radiative-diffusion", "energy-generation"), t_end=math.inf,
-        exact=None, methods=("ode",),
-        bands={"ode": Band(order=None, max_error=1e-6, norm="l2",
-                           reason="resolution is the tolerance exponent; the two routes "
-                                  "agree to 1e-10, so 1e-6 leaves room for the coarse "
-                                  "tolerances")},
-        method_resolutions={"ode": _star_resolutions}, reference="ode", field="T",
+        exact=None, methods=("ode",), reference="ode", field="T",
         # the reference, shooting at rtol 1e-13: a step beyond either route's finest, and for
         # the collocation route an independent solution
         reference_resolution=13,
         description=f"radiative star, nu = {params['nu']:g}, {params['surface']} surface",
     )
+
+
+@register_expectation("radiative-star")
+def radiative_star_expected(scene: Scene) -> Expectation:
+    return Expectation(
+        bands={"ode": Band(order=None, max_error=1e-6, norm="l2",
+                           reason="resolution is the tolerance exponent; the two routes "
+                                  "agree to 1e-10, so 1e-6 leaves room for the coarse "
+                                  "tolerances")},
+        method_resolutions={"ode": _star_resolutions})

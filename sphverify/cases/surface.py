@@ -22,7 +22,8 @@ import math
 
 import numpy as np
 
-from sphverify.scene import Band, Scene, positive, register_scene
+from sphverify.expected import Band, Expectation, register_expectation
+from sphverify.scene import Scene, positive, register_scene
 
 
 def _one(x, t):
@@ -37,15 +38,20 @@ def surface_flux_slab_scene(params) -> Scene:
     return Scene(
         name="surface-flux-slab", kind="surface-slab", params=params, terms=("surface",),
         t_end=math.inf, exact=_one, methods=("sph",), field="flux_ratio",
+        description=f"flat lattice surface, {params['dim']}D: flux / sigma T^4",
+    )
+
+
+@register_expectation("surface-flux-slab")
+def surface_flux_slab_expected(scene: Scene) -> Expectation:
+    return Expectation(
         bands={"sph": Band(None, 0.0, 0.02, "l2",
                            "the continuum calibration is exact; what is left is the lattice "
                            "quadrature error of the sums, fixed by h/spacing (it does not shrink "
                            "with depth): within 2% at and above the kernel's default h/spacing")},
         # h/spacing 1.2 to 2.5: every kernel's default (gaussian 1.2, cubic and Wendland C2
         # 1.5, Wendland C4 1.8) and beyond
-        resolutions=(12, 15, 18, 20, 25), quick_resolutions=(15, 20),
-        description=f"flat lattice surface, {params['dim']}D: flux / sigma T^4",
-    )
+        resolutions=(12, 15, 18, 20, 25), quick_resolutions=(15, 20))
 
 
 _CURVED = Band(None, 0.0, 0.03, "l2",
@@ -67,9 +73,14 @@ def surface_luminosity_ball_scene(params) -> Scene:
     return Scene(
         name="surface-luminosity-ball", kind="surface-ball", params=params, terms=("surface",),
         t_end=math.inf, exact=_one, methods=("sph",), field="luminosity_ratio",
-        bands={"sph": _ball_band}, resolutions=(6, 8, 10, 12, 16), quick_resolutions=(6, 8, 10),
         description="uniform ball: L / 4 pi R^2 sigma T^4",
     )
+
+
+@register_expectation("surface-luminosity-ball")
+def surface_luminosity_ball_expected(scene: Scene) -> Expectation:
+    return Expectation(bands={"sph": _ball_band}, resolutions=(6, 8, 10, 12, 16),
+                       quick_resolutions=(6, 8, 10))
 
 
 @register_scene("surface-contact", defaults={"ratio": 10.0})
@@ -80,10 +91,15 @@ def surface_contact_scene(params) -> Scene:
     return Scene(
         name="surface-contact", kind="surface-contact", params=params, terms=("surface",),
         t_end=math.inf, exact=_one, methods=("sph",), field="clean_fraction",
-        bands={"sph": Band(None, 0.0, 0.0, "l2",
-                           "the eigenvalue detector with number-density volumes sees a full "
-                           "neighbourhood at a mass contact: no false positives at all")},
-        resolutions=(12, 16, 20), quick_resolutions=(12, 16),
         description="10:1 mass contact in a periodic lattice: the fraction of particles "
                     "not detected as surface (1 - false positives / N)",
     )
+
+
+@register_expectation("surface-contact")
+def surface_contact_expected(scene: Scene) -> Expectation:
+    return Expectation(
+        bands={"sph": Band(None, 0.0, 0.0, "l2",
+                           "the eigenvalue detector with number-density volumes sees a full "
+                           "neighbourhood at a mass contact: no false positives at all")},
+        resolutions=(12, 16, 20), quick_resolutions=(12, 16))

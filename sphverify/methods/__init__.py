@@ -32,7 +32,8 @@ from types import MappingProxyType
 from typing import Any, Callable, Mapping
 
 from sphverify.methods.options import Option, OptionTable
-from sphverify.scene import Band, Scene, coerce
+from sphverify.expected import Band
+from sphverify.scene import Scene, coerce
 from sphverify.solution import Solution, malformed
 
 __all__ = ["Method", "METHODS", "Option", "OptionTable", "register_method", "method_names",
@@ -78,7 +79,7 @@ class Method:
         derived ones (``"auto"`` choices); raises ``ValueError`` naming the bad value.
     scenes : the registered scenes a third-party method applies to (a built-in method is
         listed by the scenes themselves, in ``Scene.methods``).
-    bands : scene name -> its pass criterion (:class:`~sphverify.scene.Band`) for this
+    bands : scene name -> its pass criterion (:class:`~sphverify.expected.Band`) for this
         method, for the scenes in ``scenes`` that have one.
     resolutions : scene name -> ``(full, quick)`` sweep resolutions of this method, for the
         scenes in ``scenes``; others use the scene's own sweep.

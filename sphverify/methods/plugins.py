@@ -92,13 +92,13 @@ def _is_resolutions(value) -> bool:
 
 def _shape_problem(method) -> str:
     """Why ``bands`` or ``resolutions`` do not have the contract's shape, or ``""``."""
-    from sphverify.scene import Band
+    from sphverify.expected import Band
 
     if not isinstance(method.bands, Mapping):
         return f"Method.bands must map scene names to Bands, got {method.bands!r}"
     for scene, band in method.bands.items():
         if not (isinstance(band, Band) or callable(band)):
-            return (f"Method.bands[{scene!r}] must be a sphverify.scene.Band or a callable "
+            return (f"Method.bands[{scene!r}] must be a sphverify.expected.Band or a callable "
                     f"of the options, got {band!r}")
     if not isinstance(method.resolutions, Mapping):
         return (f"Method.resolutions must map scene names to (full, quick) pairs, got "
@@ -151,20 +151,28 @@ def reload_plugins() -> Mapping[str, Method]:
 
 
 def extend_scene(scene):
-    """``scene`` with the third-party methods that name it added to its methods, bands and
-    sweep resolutions."""
+    """``scene`` with the third-party methods that name it added to its methods."""
     extra = [m for m in plugin_methods().values() if scene.name in m.scenes]
     if not extra:
         return scene
     return replace(
         scene,
-        methods=scene.methods + tuple(m.name for m in extra if m.name not in scene.methods),
-        bands={**scene.bands, **{m.name: m.bands[scene.name] for m in extra
-                                 if scene.name in m.bands}},
-        method_resolutions={**scene.method_resolutions,
+        methods=scene.methods + tuple(m.name for m in extra if m.name not in scene.methods))
+
+
+def extend_expectation(scene, expected):
+    """``expected`` (a :class:`~sphverify.expected.Expectation` of ``scene``) with the bands
+    and sweep resolutions that the third-party methods naming ``scene`` declare for it."""
+    extra = [m for m in plugin_methods().values() if scene.name in m.scenes]
+    if not extra:
+        return expected
+    return replace(
+        expected,
+        bands={**expected.bands, **{m.name: m.bands[scene.name] for m in extra
+                                    if scene.name in m.bands}},
+        method_resolutions={**expected.method_resolutions,
                             **{m.name: m.resolutions[scene.name] for m in extra
-                               if scene.name in m.resolutions}},
-    )
+                               if scene.name in m.resolutions}})
 
 
 def _package_files(module_name: str) -> list[Path]:

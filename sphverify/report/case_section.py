@@ -18,7 +18,7 @@ from sphverify.methods import resolve_options
 from sphverify.report.cases import ReportCase
 from sphverify.report.figures import convergence_figure, cost_figure, profile_figure
 from sphverify.report.render import table
-from sphverify.catalogue import make_scene
+from sphverify.catalogue import expectation, make_scene
 from sphverify.sweep import SharedReference, Sweep, start_sweep, submit
 from sphverify.verify import check_band, observed_orders
 from sphverify.verify.star import check_requirements
@@ -83,7 +83,7 @@ def verdict_label(result, predicted_failure: str = "") -> str:
     return (PASS if passed else FAIL) if isinstance(result, bool) else result.label
 
 
-def expectation(band) -> str:
+def band_in_words(band) -> str:
     """The band in words: the expected order and the error bound."""
     parts = [] if band.order is None else [f"order {band.order:g} ± {band.tol:g}"]
     if math.isfinite(band.max_error):
@@ -105,7 +105,7 @@ def start_case(case: ReportCase, quick: bool, store, executor) -> StartedCase:
     pending = []
     for m in methods:
         options = resolve_options(scene, m, case.options if m == "sph" else None)
-        pending.append(start_sweep(case.scene, m, scene.sweep_resolutions(m, quick, options),
+        pending.append(start_sweep(case.scene, m, expectation(scene).sweep_resolutions(m, quick, options),
                                    overrides, options, store=store, executor=executor,
                                    reference=reference))
     return StartedCase(case, scene, overrides, preview, pending)
@@ -132,7 +132,7 @@ def finish_case(started: StartedCase, fig_dir: Path, figures=None) -> CaseResult
                   "indicative and the full report judges.*", ""]
     summary = []
     for sw in sweeps:
-        band = scene.band(sw.method, sw.options)
+        band = expectation(scene).band(sw.method, sw.options)
         errors_l2 = sw.errors(band.norm if band else "l2")
         try:
             local = [math.nan] + observed_orders(sw.resolutions, sw.errors("l2")).tolist()
@@ -170,7 +170,7 @@ def finish_case(started: StartedCase, fig_dir: Path, figures=None) -> CaseResult
                 why = "; ".join(missed) if verdict.why == "within band" else \
                     "; ".join([verdict.why] + missed)
                 verdict = dataclasses.replace(verdict, passed=False, verdict=FAIL, why=why)
-            expected = expectation(band)
+            expected = band_in_words(band)
             status = verdict_label(verdict, case.predicted_failure)
             if preview:
                 status += " (preview)"

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from sphverify.report.figures import convergence_figure, cost_figure
 from sphverify.report.render import table
-from sphverify.catalogue import make_scene
+from sphverify.catalogue import expectation, make_scene
 from sphverify.sweep import SharedReference, start_sweep
 from sphverify.verify import fit_order
 
@@ -83,10 +83,10 @@ def start_sphere_study(quick: bool, store, executor) -> list[_Started]:
                                                 reference=reference)
         checks = QUICK[-1:] if quick else TIME_CHECK
         sweeps["sph explicit (Heun)"] = start_sweep(
-            name, "sph", scene.sweep_resolutions("sph", quick), overrides, store=store,
+            name, "sph", expectation(scene).sweep_resolutions("sph", quick), overrides, store=store,
             executor=executor, reference=reference)
         for method in GRID:
-            sweeps[method] = start_sweep(name, method, scene.sweep_resolutions(method, quick),
+            sweeps[method] = start_sweep(name, method, expectation(scene).sweep_resolutions(method, quick),
                                          overrides, store=store, executor=executor,
                                          reference=reference)
         doubled = start_sweep(name, "sph", checks, overrides,

@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from sphverify.scene import Band
+from sphverify.expected import Band
 from sphverify.verify.convergence import fit_order
 
 __all__ = ["BandResult", "check_band", "PASS", "STALLED", "FAIL"]

@@ -18,7 +18,7 @@ import numpy as np
 from heatsph.bodies import ball, ball_mirror, line, wall_mirror
 from heatsph.solver import Mirror, conduction_matrix, march_bdf2, steady
 from sphverify.methods import Method
-from sphverify.scene import Band
+from sphverify.expected import Band
 from sphverify.solution import Cost, Solution
 
 SCENES = ("bar-steady", "slab-robin", "sphere-robin")

@@ -18,7 +18,7 @@ import numpy as np
 from pysph_heat.bodies import ball, ball_mirror, line, wall_mirror
 from pysph_heat.solver import KERNELS, Conduction, Mirror, march, steady
 from sphverify.methods import Method
-from sphverify.scene import Band
+from sphverify.expected import Band
 from sphverify.solution import Cost, Solution
 
 SCENES = ("bar-steady", "slab-robin", "sphere-robin")
