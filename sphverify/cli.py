@@ -22,6 +22,7 @@ import argparse
 import json
 import os
 import sys
+import warnings
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -356,10 +357,28 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _one_line_warning(message, category, filename, lineno, file=None, line=None):
+    # a warning of the libraries (an overflow in numpy, say) as one line, not two
+    where = Path(filename).name
+    print(f"sphverify: warning: {category.__name__}: {message} ({where}:{lineno})",
+          file=sys.stderr)
+
+
+@contextmanager
+def _warnings_in_one_line():
+    shown = warnings.showwarning
+    warnings.showwarning = _one_line_warning
+    try:
+        yield
+    finally:
+        warnings.showwarning = shown
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
-        with sigterm_exits():  # a sweep or report stopped by SIGTERM stops its workers too
+        # a sweep or report stopped by SIGTERM stops its workers too
+        with sigterm_exits(), _warnings_in_one_line():
             status = args.func(args)
         sys.stdout.flush()  # a closed pipe shows here, not at the interpreter's exit
         return status
@@ -372,6 +391,12 @@ def main(argv: list[str] | None = None) -> int:
         return 141  # 128 + SIGPIPE, the shell's status of a writer whose reader left
     except (ValueError, FloatingPointError, OSError, WorkerLost) as err:
         return _fail(str(err))
+    except ArithmeticError as err:  # a float out of range (overflow, a step that underflowed)
+        given = " ".join(f"--set {p}" for p in getattr(args, "set", []) or []) + " " + \
+            " ".join(f"--option {p}" for p in getattr(args, "option", []) or [])
+        return _fail(f"a number left the float range ({type(err).__name__}: {err})"
+                     + (f" with {given.strip()}: choose values nearer the defaults"
+                        if given.strip() else ""))
     except MemoryError as err:  # a resolution too large for this machine (numpy says how much)
         return _fail(f"out of memory: {err or 'an allocation failed'}; choose a smaller --n")
     except KeyboardInterrupt:

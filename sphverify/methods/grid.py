@@ -117,10 +117,14 @@ def grid_table(scene: Scene, steps_key: str = "n_steps") -> OptionTable:
     t = time_options(scene)
     return OptionTable((
         Option("time_scheme", t["time_scheme"], "time scheme", choices=TIME_SCHEMES),
+        # the first graded step, t_end N^-g, stays above the round-off of t_end (g log10 N
+        # below 16) for every step count up to the budget's: g <= 4 with N <= 5000
         Option("time_grading", t["time_grading"], "steps graded as t_i = t_end (i/N)^g",
-               low=1.0),
+               low=1.0, high=4.0),
+        # a run's cost grows with its steps; 1e5 is far beyond where each scheme's time error
+        # falls under the finest grid's spatial error (docs/notes/grid-orders.md)
         Option("n_steps", t[steps_key], "time steps to t_end (0: chosen from the resolution, "
-               "auto_steps)", low=0),
+               "auto_steps)", low=0, high=100_000),
         Option("nonlinear_tol", 1e-10, "Newton's tolerance on each step's update", low=0.0,
                low_open=True),
         Option("max_iter", 50, "Newton iterations per time step at most", low=1),
