@@ -304,7 +304,7 @@ def _thermal_solve(particles, rates, laws, physics, c_v, warm=None):
 class RelaxSettings:
     """How the star relaxes and when it stops: the thermal path (:data:`THERMAL_PATHS`), the
     stopping criteria (K/|Omega|, the virial residual, the thermal balance
-    :math:`|L_\mathrm{surface}/\int\varepsilon\,dm - 1|`), the pauses (every
+    :math:`|L_\\mathrm{surface}/\\int\\varepsilon\\,dm - 1|`), the pauses (every
     ``thermal_every`` steps; a thermal solve warm-started from the last one's final step with
     ``warm_start``; at most ``max_alternations`` solves) and the budget (``t_max`` in
     dynamical times, ``max_steps``). These defaults are the star's option defaults."""
