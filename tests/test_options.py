@@ -111,3 +111,13 @@ def test_the_options_command_lists_every_declared_option(capsys, scene_name, met
     assert main(["options", scene_name, "--method", method]) == 0
     text = capsys.readouterr().out
     assert all(name in text for name in table.names())
+
+
+def test_the_example_scene_file_runs_as_the_readme_says(capsys):
+    # examples/scenes/hot-sphere.toml: sphere-robin with H = 4, t_end = 0.05
+    from pathlib import Path
+    example = Path(__file__).resolve().parent.parent / "examples" / "scenes" / "hot-sphere.toml"
+    assert main(["run", str(example), "--method", "exact", "--n", "16", "--json"]) == 0
+    record = json.loads(capsys.readouterr().out)
+    assert record["scene"] == "sphere-robin"
+    assert (record["params"]["H"], record["params"]["t_end"]) == (4.0, 0.05)
