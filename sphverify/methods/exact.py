@@ -7,6 +7,7 @@ import time
 import numpy as np
 
 from sphverify.methods import register_method
+from sphverify.methods.options import OptionTable
 from sphverify.scene import Scene
 from sphverify.solution import Cost, Solution
 
@@ -33,7 +34,7 @@ def sample_points(scene: Scene, n: int) -> tuple[np.ndarray, np.ndarray]:
     return 0.5 * (edges[1:] + edges[:-1]), np.diff(edges)
 
 
-@register_method("exact")
+@register_method("exact", table=lambda scene: OptionTable(()))
 def solve_exact(scene: Scene, resolution: int, options) -> Solution:
     """The scene's closed form sampled at ``resolution`` cell-centred points."""
     if scene.exact is None:

@@ -15,6 +15,7 @@ import time
 import numpy as np
 
 from sphverify.methods import register_method
+from sphverify.methods.options import Option, OptionTable
 from sphverify.scene import Scene
 from sphverify.solution import Cost, Solution
 from sphverify.stellar import radiative_star
@@ -68,23 +69,24 @@ def _radiative_star(scene: Scene, resolution: int, options):
 _KINDS = {"lane-emden": _lane_emden, "radiative-star": _radiative_star}
 
 
-def _options(scene: Scene):
-    # the radiative star's two routes: shooting from both ends, or scipy's collocation
-    return {"route": "shooting"} if scene.kind == "radiative-star" else {}
+#: the radiative star's two routes: shooting from both ends, or scipy's collocation
+_ROUTE = Option("route", "shooting", "the eigenvalue problem's route: shooting from both ends "
+                "| bvp (scipy's collocation, the zero surface only)",
+                choices=("shooting", "bvp"))
+
+
+def _table(scene: Scene) -> OptionTable:
+    return OptionTable((_ROUTE,) if scene.kind == "radiative-star" else ())
 
 
 def _check(scene: Scene, options: dict) -> dict:
-    if "route" in options:
-        if options["route"] not in ("shooting", "bvp"):
-            raise ValueError(f"ode option 'route' must be 'shooting' or 'bvp', "
-                             f"got {options['route']!r}")
-        if scene.params["surface"] == "photosphere" and options["route"] != "shooting":
-            raise ValueError("surface 'photosphere' needs route 'shooting' (the collocation "
-                             f"route offers the zero surface only), got {options['route']!r}")
+    if options.get("route") == "bvp" and scene.params["surface"] == "photosphere":
+        raise ValueError("surface 'photosphere' needs route 'shooting' (the collocation "
+                         "route offers the zero surface only), got 'bvp'")
     return options
 
 
-@register_method("ode", defaults=_options, check=_check)
+@register_method("ode", table=_table, check=_check)
 def solve_ode(scene: Scene, resolution: int, options) -> Solution:
     """Solve a ``lane-emden`` or ``radiative-star`` scene with integrator tolerance
     :math:`10^{-\\mathrm{resolution}}`.
