@@ -51,7 +51,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sphverify.methods.star import StarNotRelaxed
+from sphverify.methods.star import STAR_OPTIONS, StarNotRelaxed
 from sphverify.report.figures import (convergence_figure, cost_figure, history_figure,
                                       profile_figure)
 from sphverify.report.render import table
@@ -103,6 +103,11 @@ def star_runs(quick: bool) -> list[tuple[str, int]]:
 
 
 # ---------------------------------------------------------------- figures of merit
+
+
+def star_option(options, name: str):
+    """A star option of the section's runs: its value in ``options``, else its default."""
+    return options.get(name, STAR_OPTIONS[name])
 
 
 def _profiles(record) -> dict[str, np.ndarray]:
@@ -381,9 +386,10 @@ def render_star_section(data: StarData, fig_dir: Path) -> str:
              "balances in about two minutes, with T within 5 % to 0.50 R_ode and rho to "
              "0.45 R_ode, one bin short of the hydrostatic star's (docs/star-section.md).",
              "",
-             f"Smoothing length h = {float(data.options.get('eta', 1.2))} (m/rho)^(1/3) and "
-             f"gravity softened over {float(data.options.get('softening', 1.0))} h (SPH "
-             "options `eta` and `softening`; the library's defaults are 1.2 and 1; the "
+             f"Smoothing length h = {float(star_option(data.options, 'eta'))} (m/rho)^(1/3) and "
+             f"gravity softened over {float(star_option(data.options, 'softening'))} h (SPH "
+             f"options `eta` and `softening`; their defaults are {STAR_OPTIONS['eta']} and "
+             f"{STAR_OPTIONS['softening']}; the "
              "variable-mass star keeps eta 1.0 and the softening h, with which it was "
              "measured to settle). With the library's h the relaxed centre is low in rho and "
              "T by a smoothing-length error of the condensed core, which expands nearly "
