@@ -118,6 +118,9 @@ class CoolingCase:
         if "kappa0" in params:
             positive(params, "kappa0")
             choice(params, "conductivity", ("kramers",))
+            # k = 16 sigma T^3 / (3 kappa rho) with kappa ~ T^-3.5 vanishes as T^6.5: a body
+            # at T = 0 conducts nothing, and its heating from outside is a degenerate front
+            positive(params, "T0")
         exact = None
         if self.exact is not None:
             exact = partial(self.exact, **{self.size_key: params[self.size_key]},
