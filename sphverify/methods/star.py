@@ -20,7 +20,8 @@ names are importable from here too. The run:
    :math:`\\Lambda = q\\sigma T^4/h` (q from the first-moment surface vector, cut at
    ``q_floor``, rebuilt every evaluation on the moving particles; with ``surface_flux =
    photosphere`` scaled so that the detected layer radiates :math:`\\sigma T^4 4\\pi r_s^2` at
-   a uniform T, :func:`photosphere_factor`), with ``thermal = solve``
+   a uniform T, :func:`photosphere_factor`; with ``surface_flux = grey`` that loss times
+   :math:`4/(3(\\tau_i + c))`, the grey layer of docs/notes/star-grey-layer.md), with ``thermal = solve``
    or ``explicit`` all explicit in one KDK leapfrog whose step takes the Courant, force and
    diffusion limits (item 4 for the other paths). The three
    thermal terms are multiplied by ``thermal_speedup`` f: hydrostatic and thermal equilibrium
@@ -139,7 +140,15 @@ STAR_TABLE = OptionTable((
            high=1.0, high_open=True),
     Option("surface_flux", "local", "surface loss: local (Brookshaw's q sigma T^4/h on the "
            "detected particles) | photosphere (that loss scaled so that at a uniform T the "
-           "detected layer radiates sigma T^4 4 pi r_s^2)", choices=("local", "photosphere")),
+           "detected layer radiates sigma T^4 4 pi r_s^2) | grey (the photosphere's loss "
+           "times 4/(3 (tau + grey_offset)), tau = (4+a-b)/(4(1+a)) kappa P/g the optical depth "
+           "above each particle from its own opacity: the layer at T^4 = 3/4 T_eff^4 (tau + "
+           "grey_offset), docs/notes/star-grey-layer.md)",
+           choices=("local", "photosphere", "grey")),
+    Option("grey_offset", 0.0, "grey surface layer: c in T^4 = 3/4 T_eff^4 (tau + c); 0 the "
+           "reference ODE's zero surface, 2/3 Eddington's grey photosphere", low=0.0,
+           applies=lambda o: o["surface_flux"] == "grey",
+           when="'surface_flux' is 'grey'"),
     Option("gravity", "auto", f"self-gravity: auto (direct up to {DIRECT_MAX} particles, "
            "else tree) | direct | tree", choices=("auto", "direct", "tree")),
     Option("softening", 1.0, "gravity's softening length over h, in (0, 1] (docs/hydro.md: "
@@ -222,7 +231,8 @@ def solve_star(scene: Scene, n: int, o) -> Solution:
     c_v = p["gas_constant"] / ((5.0 / 3.0 - 1.0) * p["mu"])
     T0 = ref(np.linalg.norm(x, axis=1))
     laws = StarLaws(p, ref.eps0, kernel=o["kernel"], q_floor=o["q_floor"],
-                    photosphere=o["surface_flux"] == "photosphere")
+                    photosphere=o["surface_flux"] == "photosphere",
+                    grey=o["grey_offset"] if o["surface_flux"] == "grey" else None)
     laws.T_limit = RUNAWAY * float(ref.profile([0.0])["T"][0])
     hot = laws.check_temperature
     f = float(o["thermal_speedup"])

@@ -7,7 +7,8 @@ describes the run); this module holds what it calls, and knows no Scene or Solut
 - :class:`StarLaws`: Kramers conductivity :math:`k = 16\\sigma T^3/(3\\kappa\\rho)`,
   :math:`\\kappa = \\kappa_0\\rho^aT^b`, generation :math:`\\varepsilon_0\\rho^\\lambda T^\\nu`
   and the free-surface loss :math:`q\\sigma T^4/h` on the detected surface (optionally scaled by
-  :func:`photosphere_factor`), for the march and, frozen, for the thermal solves;
+  :func:`photosphere_factor`, and optionally by the grey layer's :math:`4/(3(\\tau+c))`,
+  :func:`grey_depth`), for the march and, frozen, for the thermal solves;
 - the thermal paths (:data:`THERMAL_PATHS`): :func:`relax_star`, the damped relaxation that
   pauses every ``thermal_every`` steps for :func:`_thermal_solve` (the thermal equilibrium of
   the frozen particles, :mod:`sphverify.sph.hydro.thermal`), and :class:`ImplicitThermal`,
@@ -33,7 +34,7 @@ from sphverify.sph.hydro.thermal import (FrozenThermal, ThermalLaws, ThermalNotC
 from sphverify.sph.surface import SurfaceTerm, detect_surface
 
 __all__ = ["StarLaws", "StarNotRelaxed", "RelaxSettings", "relax_star", "ImplicitThermal",
-           "photosphere_factor",
+           "photosphere_factor", "grey_depth", "grey_depth_factor",
            "THERMAL_PATHS", "RUNAWAY",
            "THERMAL_TOLERANCE", "WARM_START"]
 
@@ -82,6 +83,33 @@ def photosphere_factor(x, m, power) -> float:
     return 4.0 * np.pi * float(power @ r2) / total**2
 
 
+def grey_depth_factor(a: float, b: float) -> float:
+    """:math:`(4 + a - b)/(4(1 + a))`: in a grey radiative atmosphere with the zero surface
+    (:math:`T^4 = \\tfrac34 T_\\mathrm{eff}^4\\tau`), hydrostatic (:math:`dP/d\\tau = g/\\kappa`)
+    under an ideal gas with :math:`\\kappa = \\kappa_0\\rho^aT^b`, the optical depth is this
+    factor times :math:`\\kappa P/g` (docs/notes/star-grey-layer.md; 1 for a constant
+    opacity, 17/16 for Kramers' a = 1, b = -3.5)."""
+    return (4.0 + a - b) / (4.0 * (1.0 + a))
+
+
+def grey_depth(x, m, rho, T, params) -> np.ndarray:
+    """The optical depth of the unresolved atmosphere above each particle,
+    :math:`\\tau_i = c_{ab}\\,\\kappa_i P_i/g_i` (:func:`grey_depth_factor`), from its own
+    opacity :math:`\\kappa_0\\rho_i^aT_i^b`, pressure :math:`\\rho_i\\mathcal R T_i/\\mu` and
+    gravity :math:`g_i = G m(<r_i)/r_i^2` about the centre of mass (the mass inside r_i:
+    the particles nearer the centre and half the particle's own)."""
+    x, m = np.asarray(x, float), np.asarray(m, float)
+    centre = m @ x / float(m.sum())
+    r = np.linalg.norm(x - centre, axis=1)
+    order = np.argsort(r, kind="stable")
+    inside = np.empty(len(m))
+    inside[order] = np.cumsum(m[order]) - 0.5 * m[order]
+    g = params["G"] * inside / np.maximum(r, 1e-300) ** 2
+    kappa = params["kappa0"] * rho ** params["a"] * T ** params["b"]
+    pressure = rho * params["gas_constant"] * T / params["mu"]
+    return grey_depth_factor(params["a"], params["b"]) * kappa * pressure / g
+
+
 class StarLaws:
     """Kramers conductivity, power-law generation and the free-surface loss of one star.
 
@@ -89,12 +117,23 @@ class StarLaws:
     ``photosphere``: the detected layer's loss times :func:`photosphere_factor`, computed at
     every evaluation (and once per frozen solve), so the layer radiates like a photosphere
     through it instead of by Brookshaw's local calibration (which a layer of a few
-    condensed-star particles does not meet: docs/notes/star-balance.md)."""
+    condensed-star particles does not meet: docs/notes/star-balance.md).
+    ``grey``: None, or the offset c of a grey surface layer: the photosphere's loss times
+    :math:`4/(3(\\tau_i + c))`, :math:`\\tau_i` the optical depth of the atmosphere above
+    the particle (:func:`grey_depth`), so that a layer carrying the flux
+    :math:`\\sigma T_\\mathrm{eff}^4` sits at :math:`T^4 = \\tfrac34T_\\mathrm{eff}^4(\\tau + c)`:
+    c = 0 the zero surface of the reference ODE, c = 2/3 Eddington's grey photosphere
+    (docs/notes/star-grey-layer.md). It implies ``photosphere``."""
 
     T_limit = float("inf")
 
     def __init__(self, params, eps0: float, *, kernel="cubic", q_floor=0.1,
-                 photosphere=False):
+                 photosphere=False, grey=None):
+        self.params = dict(params)
+        self.grey = None if grey is None else float(grey)
+        if self.grey is not None and not (np.isfinite(self.grey) and self.grey >= 0):
+            raise ValueError(f"grey layer offset must be finite and >= 0, got {grey!r}")
+        photosphere = photosphere or self.grey is not None
         self.sigma, self.kappa0 = params["sigma"], params["kappa0"]
         self.a, self.b = params["a"], params["b"]
         self.eps0, self.lam, self.nu = eps0, params["lam"], params["nu"]
@@ -156,6 +195,8 @@ class StarLaws:
         loss = np.where(surface, term.rate(T), 0.0)
         if self.photosphere:
             loss = loss * self._factor(x, m, term, surface)
+        if self.grey is not None:
+            loss = loss * self._grey_weight(grey_depth(x, m, rho, T, self.params))
         self.luminosity = float(np.dot(term.volume, loss))
         self.surface_particles = int(np.count_nonzero(surface & (term.q > 0)))
         self.surface_mask = surface & (term.q > 0)
@@ -178,6 +219,28 @@ class StarLaws:
             term.q[:] *= self._factor(x, m, term, surface)
         self.surface_mask = surface & (term.q > 0)
         self.frozen_surface = (term, surface)
+        if self.grey is None:
+            def cooling(T):
+                return np.where(surface, term.rate(T), 0.0)
+
+            def cooling_dT(T):
+                return np.where(surface, term.rate_dT(T), 0.0)
+        else:
+            # tau = tau_1 T^(1 + b) at the frozen rho and g: the weight 4/(3(tau + c)) and
+            # d/dT [T^4 w] = T^3 w (4 - (1 + b) tau/(tau + c))
+            tau1 = grey_depth(x, m, rho, np.ones(len(m)), self.params)
+            c, b = self.grey, self.b
+
+            def cooling(T):
+                tau = tau1 * T ** (1.0 + b)
+                return np.where(surface, term.rate(T) * 4.0 / (3.0 * (tau + c)), 0.0)
+
+            def cooling_dT(T):
+                tau = tau1 * T ** (1.0 + b)
+                w = 4.0 / (3.0 * (tau + c))
+                return np.where(surface, term.rate_dT(T) * w
+                                * (1.0 - 0.25 * (1.0 + b) * tau / (tau + c)), 0.0)
+        self.frozen_cooling = cooling
         if speedup != 1.0:
             f = float(speedup)
             return ThermalLaws(
@@ -185,13 +248,14 @@ class StarLaws:
                 conductivity_dT=lambda T, rho: f * self.conductivity_dT(T, rho),
                 generation=lambda rho, T: f * self.generation(rho, T),
                 generation_dT=lambda rho, T: f * self.generation_dT(rho, T),
-                cooling=lambda T: f * np.where(surface, term.rate(T), 0.0),
-                cooling_dT=lambda T: f * np.where(surface, term.rate_dT(T), 0.0))
+                cooling=lambda T: f * cooling(T), cooling_dT=lambda T: f * cooling_dT(T))
         return ThermalLaws(conductivity=self.conductivity,
                            conductivity_dT=self.conductivity_dT,
                            generation=self.generation, generation_dT=self.generation_dT,
-                           cooling=lambda T: np.where(surface, term.rate(T), 0.0),
-                           cooling_dT=lambda T: np.where(surface, term.rate_dT(T), 0.0))
+                           cooling=cooling, cooling_dT=cooling_dT)
+
+    def _grey_weight(self, tau):
+        return 4.0 / (3.0 * (tau + self.grey))
 
     @staticmethod
     def _factor(x, m, term, surface) -> float:
@@ -254,7 +318,7 @@ class ImplicitThermal:
     def balance(self, particles, rates, c_v):
         term, surface = self.laws.frozen_surface
         T = self.laws.check_temperature(particles.u / c_v)
-        self.laws.luminosity = float(np.dot(term.volume, np.where(surface, term.rate(T), 0.0)))
+        self.laws.luminosity = float(np.dot(term.volume, self.laws.frozen_cooling(T)))
         self.laws.surface_particles = int(np.count_nonzero(self.laws.surface_mask))
         return self.laws.balance(particles, rates, c_v)
 
