@@ -8,12 +8,11 @@ by name with their default parameters (:mod:`sphverify.cases`);
 :func:`sphverify.catalogue.make_scene` resolves user overrides (typed, validated) into a frozen
 :class:`Scene`. This module imports no other part of the package.
 
-Examples
---------
->>> from sphverify.catalogue import make_scene
->>> scene = make_scene("sphere-robin", {"H": 4.0})
->>> scene.params["H"], scene.kind, scene.has("robin-boundary")
-(4.0, 'sphere', True)
+What each method is expected to achieve on a scene is not part of it
+(:mod:`sphverify.expected`).
+
+>>> Scene("demo", "slab", {"L": 1.0}, ("conduction",), 0.1, None, ("exact",)).has("conduction")
+True
 """
 
 from __future__ import annotations
