@@ -19,8 +19,14 @@ Runs the balanced star (``thermal = split``, ``surface_flux = photosphere``,
 - ``pin-outside:X``: after each solve every particle beyond X R_ODE is held at T_ODE(r_i)
   and the inside solved again (the core's own operator and generation, under the ODE's
   envelope);
+- ``T-of-m``: instead of each solve, T is set to the ODE's T at the particle's enclosed
+  mass, T_ODE(r_ODE(m(<r_i))) (a thermal state in the mass coordinate: the SPH hydrostatic
+  star at the ODE's T(m), its rho against the ODE's the hydro's own error);
 - ``k-scale:F``: the conductivity times F (the sensitivity of the balanced star to its
   transport).
+
+``--start PATH.npz`` starts from the particles saved there (by ``star_frozen_ode --relaxed
+PATH.npz``: the hydrostatic star) instead of the stretched glass: a staged relaxation.
 
 Prints the run's stop line, binned medians of T and rho (signed, %), int eps dm / L_ODE and
 L / L_ODE.
@@ -47,6 +53,12 @@ def main(argv):
     if len(argv) < 2:
         print(__doc__)
         return
+    if "--start" in argv:
+        k = argv.index("--start")
+        saved = np.load(argv[k + 1])
+        del argv[k:k + 2]
+        import sphverify.methods.star as adapter
+        adapter.stretched_ball = lambda *a, **kw: (saved["x"].copy(), saved["m"].copy())
     n, candidate = int(argv[0]), argv[1]
     opts = {"thermal": "split", "surface_flux": "photosphere", "warm_start": True,
             "eta": 0.95, "softening": 0.5}
@@ -81,6 +93,18 @@ def main(argv):
                 return original(particles, rates, laws, physics, c_v, warm)
             finally:
                 del laws.conductivity, laws.conductivity_dT
+        if candidate == "T-of-m":   # no solve: its record only names the pause
+            rec = {"balance_before": float("nan"), "balance_after": float("nan"),
+                   "dt_last": 1.0}
+            r = radii(particles)
+            order = np.argsort(r)
+            m_in = np.empty(len(r))
+            m_in[order] = np.cumsum(particles.m[order]) - 0.5 * particles.m[order]
+            grid = np.linspace(0.0, R * (1 - 1e-6), 4001)
+            prof = ref.profile(grid)
+            T = np.interp(m_in, prof["m"], prof["T"])
+            particles.u = c_v * np.maximum(T, 1e-6 * float(prof["T"][0]))
+            return rec
         if candidate == "none":
             return original(particles, rates, laws, physics, c_v, warm)
         if candidate == "k-ode-rho":
