@@ -77,8 +77,8 @@ def test_spatial_order_against_exact_with_scene_defaults(scene_name, method):
     scene = make_scene(scene_name)
     band = expectation(scene).bands[method]
     errors = [relative_l2(run(scene_name, method, n), lambda x: scene.exact(x, scene.t_end))
-              for n in scene.resolutions]
-    order = observed_order(scene.resolutions, errors)
+              for n in expectation(scene).resolutions]
+    order = observed_order(expectation(scene).resolutions, errors)
     assert abs(order - band.order) <= band.tol, (order, errors)
     assert errors[-1] < band.max_error
 
