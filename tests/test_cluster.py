@@ -183,8 +183,12 @@ def dying_cluster(tmp_path_factory):
     (where / "src").mkdir()
     (where / "src" / "dying.py").write_text(textwrap.dedent(_DYING))
     write_distribution(where / "site", "dying", {"dying": "dying:METHOD"})
+    # worker-saturation 1.0: a single-threaded worker holds one run at a time (at the default
+    # 1.1 it holds two, and a run queued on the worker that n = 9 kills is counted with it:
+    # two such deaths made KilledWorker name n = 4 instead of n = 9)
     env = _environment(where / "site", where / "src", DYING_DIR=str(where),
-                       DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES="1")
+                       DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES="1",
+                       DASK_DISTRIBUTED__SCHEDULER__WORKER_SATURATION="1.0")
     with _start_cluster(where, env, group=True) as address:
         yield address, env, where / "started.log"
 
