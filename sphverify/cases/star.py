@@ -70,20 +70,26 @@ class StarReference:
         return self.profile(np.abs(np.asarray(x, dtype=float)))["T"]
 
 
-@register_scene("sph-star", defaults=dict(DEFAULT_STAR),
+@register_scene("sph-star", defaults=dict(DEFAULT_STAR, radiating=True),
                 description="SPH radiating star relaxed with hydro, gravity and radiative "
                             "diffusion, against the radiative-star ODE")
 def build_sph_star(params: Mapping[str, Any]) -> Scene:
     """The radiative star of ``radiative-star``'s parameters (zero surface) as a relaxed SPH
-    particle set; resolution is the particle count."""
+    particle set; resolution is the particle count. ``radiating = false`` drops the thermal
+    terms (diffusion, generation and the surface loss, which a radiating equilibrium needs
+    together): the hydrostatic figure at fixed entropy, started at the
+    ODE's temperature (the first stage of the radiating star's relaxation)."""
     validate_star(params)
+    radiating = bool(params["radiating"])
     return Scene(
         name="sph-star", kind="sph-star", params=params,
-        terms=("hydro", "gravity", "radiative-diffusion", "energy-generation",
-               "radiative-boundary", "damping"),
+        terms=("hydro", "gravity", "damping")
+        + (("radiative-diffusion", "energy-generation", "radiative-boundary") if radiating
+           else ()),
         t_end=math.inf, exact=StarReference(params), methods=("sph",),
         inner_radius=0.5 * float(params["R"]), reference=None, field="T",
-        description=f"SPH radiating star, nu = {params['nu']:g}",
+        description=(f"SPH radiating star, nu = {params['nu']:g}" if radiating else
+                     "SPH hydrostatic star at fixed entropy (no thermal terms)"),
     )
 
 

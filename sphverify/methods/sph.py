@@ -30,7 +30,7 @@ from sphverify.sph.neighbours import find_neighbours
 from sphverify.sph.particles import place_on_interval
 from sphverify.sph.radiating import (FLUX_AT, RadiatingBody, ball_body, march_cooling,
                                      slab_body)
-from sphverify.methods.star import STAR_TABLE, check_star_options, solve_star
+from sphverify.methods.star import STAR_TABLE, check_star_options, solve_star, star_table
 from sphverify.sph.surface import (SURFACE_FORMS, SurfaceTerm, detect_surface, lattice_flux,
                                    number_density_volume, renormalisation_eigenvalue)
 
@@ -164,6 +164,8 @@ OPTIONS = {kind: table.defaults() for kind, table in TABLES.items()}
 def sph_table(scene: Scene) -> OptionTable:
     if scene.kind not in TABLES:
         raise ValueError(f"no SPH set-up for scenes of kind {scene.kind!r} ({scene.name})")
+    if scene.kind == "sph-star":
+        return star_table(scene)   # the thermal options only where the scene radiates
     return TABLES[scene.kind]
 
 

@@ -55,6 +55,12 @@ names are importable from here too. The run:
    or when a thermal solve fails, or at once on a thermal runaway (a particle hotter than
    :data:`RUNAWAY` times the ODE's central T, before :math:`T^\\nu` overflows).
 
+The scene's terms are what is computed: hydro, gravity and damping always; conduction,
+generation and the surface loss (:data:`THERMAL_TERMS`) only when the scene names them
+(``radiating = true``, the default). Without them the run is the hydrostatic figure at fixed
+entropy (u = c_v T_ODE at the start, then adiabatic and viscous work alone), stopped on the
+hydro criteria; its options are :data:`HYDROSTATIC_TABLE` (no thermal option).
+
 ``meta`` names the path (``thermal`` and ``thermal_path``, :data:`THERMAL_PATHS`) and adds
 to the relaxation's figures the profile errors of :func:`profile_errors`
 (``within_5pct``, ``depart_radius``, ``l2_inner``, ``profile_median``), ``thermal_solves``
@@ -83,7 +89,8 @@ from sphverify.sph.hydro.star import (RUNAWAY, THERMAL_PATHS, THERMAL_TOLERANCE,
                                       photosphere_factor, relax_star)
 from sphverify.verify.profile import PROFILE_BIN, PROFILE_THRESHOLD, profile_figures
 
-__all__ = ["STAR_TABLE", "STAR_OPTIONS", "check_star_options", "solve_star", "StarLaws", "StarNotRelaxed",
+__all__ = ["STAR_TABLE", "STAR_OPTIONS", "HYDROSTATIC_TABLE", "THERMAL_TERMS", "radiating",
+           "star_table", "check_star_options", "solve_star", "StarLaws", "StarNotRelaxed",
            "profile_errors", "PROFILE_BIN", "PROFILE_THRESHOLD", "photosphere_factor",
            "THERMAL_PATHS", "RUNAWAY", "THERMAL_TOLERANCE", "WARM_START"]
 
@@ -163,6 +170,34 @@ STAR_TABLE = OptionTable((
 #: the star's option defaults (of :data:`STAR_TABLE`)
 STAR_OPTIONS = STAR_TABLE.defaults()
 
+#: the scene's terms that carry heat (diffusion, generation and the surface loss): the star
+#: computes each only where its scene names it, and they come together
+THERMAL_TERMS = ("radiative-diffusion", "energy-generation", "radiative-boundary")
+#: the options that shape the thermal terms, read only when the scene names them
+THERMAL_OPTIONS = ("thermal_speedup", "balance_tolerance", "thermal", "thermal_every",
+                   "warm_start", "max_alternations", "q_floor", "surface_flux", "grey_offset")
+#: the options of a star without thermal terms (the hydrostatic figure at fixed entropy)
+HYDROSTATIC_TABLE = OptionTable(tuple(option for option in STAR_TABLE
+                                      if option.name not in THERMAL_OPTIONS))
+
+
+def radiating(scene: Scene) -> bool:
+    """Whether the star's scene names its thermal terms (all three; some alone have no
+    equilibrium to relax to, and are refused by name)."""
+    named = [term for term in THERMAL_TERMS if scene.has(term)]
+    if named and len(named) < len(THERMAL_TERMS):
+        missing = [term for term in THERMAL_TERMS if term not in named]
+        raise ValueError(f"sph-star: the thermal terms {THERMAL_TERMS} come together (a "
+                         f"radiating equilibrium needs all three); the scene names {named} "
+                         f"without {missing}")
+    return bool(named)
+
+
+def star_table(scene: Scene) -> OptionTable:
+    """The star's options on ``scene``: :data:`STAR_TABLE`, or :data:`HYDROSTATIC_TABLE` when
+    the scene names no thermal term."""
+    return STAR_TABLE if radiating(scene) else HYDROSTATIC_TABLE
+
 
 def check_star_options(options: dict) -> dict:
     """The star's checks across options (each option's own are its declaration's)."""
@@ -230,34 +265,34 @@ def solve_star(scene: Scene, n: int, o) -> Solution:
                           samples=800)
     c_v = p["gas_constant"] / ((5.0 / 3.0 - 1.0) * p["mu"])
     T0 = ref(np.linalg.norm(x, axis=1))
-    laws = StarLaws(p, ref.eps0, kernel=o["kernel"], q_floor=o["q_floor"],
-                    photosphere=o["surface_flux"] == "photosphere",
-                    grey=o["grey_offset"] if o["surface_flux"] == "grey" else None)
-    laws.T_limit = RUNAWAY * float(ref.profile([0.0])["T"][0])
-    hot = laws.check_temperature
-    f = float(o["thermal_speedup"])
     method = o["gravity"]
     if method == "auto":
         method = "direct" if len(x) <= DIRECT_MAX else "tree"
+    # the terms the scene names: hydro, gravity and damping always, the thermal ones together
     physics = Physics(gamma=5.0 / 3.0, c_v=c_v, viscosity=Viscosity(),
                       gravity=SelfGravity(G=p["G"], method=method, softening=o["softening"]),
-                      damping=o["t_damp"],
-                      conductivity=lambda T, rho: f * laws.conductivity(hot(T), rho),
-                      generation=lambda rho, T: f * laws.generation(rho, hot(T)),
-                      cooling=lambda *state: f * laws.cooling(*state), kernel=o["kernel"],
-                      eta=o["eta"])
-    if o["thermal"] == "split":
-        # the time-scale split: the march carries the adiabatic and viscous work only
-        physics = replace(physics, conductivity=None, generation=None, cooling=None)
-    implicit = None
-    if o["thermal"] == "implicit":
-        implicit = ImplicitThermal(laws, c_v, o["kernel"], f)
-        physics = replace(physics, conductivity=None, generation=None,
-                          cooling=implicit.geometry)
+                      damping=o["t_damp"], kernel=o["kernel"], eta=o["eta"])
+    laws = implicit = None
+    if radiating(scene):
+        laws = StarLaws(p, ref.eps0, kernel=o["kernel"], q_floor=o["q_floor"],
+                        photosphere=o["surface_flux"] == "photosphere",
+                        grey=o["grey_offset"] if o["surface_flux"] == "grey" else None)
+        laws.T_limit = RUNAWAY * float(ref.profile([0.0])["T"][0])
+        hot = laws.check_temperature
+        f = float(o["thermal_speedup"])
+        if o["thermal"] == "implicit":
+            implicit = ImplicitThermal(laws, c_v, o["kernel"], f)
+            physics = replace(physics, cooling=implicit.geometry)
+        elif o["thermal"] != "split":
+            # split: the march carries the adiabatic and viscous work only
+            physics = replace(
+                physics, conductivity=lambda T, rho: f * laws.conductivity(hot(T), rho),
+                generation=lambda rho, T: f * laws.generation(rho, hot(T)),
+                cooling=lambda *state: f * laws.cooling(*state))
     particles = Particles.create(x, m, c_v * np.maximum(T0, 1e-6 * float(T0.max())),
                                  eta=o["eta"])
     t_dyn = float(np.sqrt(R**3 / (p["G"] * p["M"])))
-    settings = RelaxSettings(**{f.name: o[f.name] for f in fields(RelaxSettings)})
+    settings = RelaxSettings(**{f.name: o[f.name] for f in fields(RelaxSettings) if f.name in o})
     run, solves = relax_star(particles, physics, laws, c_v, settings, t_dyn, implicit)
     fin = run.particles
     rates = run.rates
@@ -266,16 +301,17 @@ def solve_star(scene: Scene, n: int, o) -> Solution:
     r = np.linalg.norm(fin.x - centre, axis=1)
     order = np.argsort(r)
     T = fin.u / c_v
-    generated = float(np.sum(fin.m * laws.generation(rates.rho, T)))
-    meta = {"radius": float(np.max(r)),
-            "radius_ode": R, "luminosity": laws.luminosity, "luminosity_ode": ref.luminosity,
-            "generation": generated, "eps0": ref.eps0, "K": e["K"], "Omega": e["Omega"],
+    meta = {"radius": float(np.max(r)), "radius_ode": R, "luminosity_ode": ref.luminosity,
+            "eps0": ref.eps0, "K": e["K"], "Omega": e["Omega"],
             "U": e["U"], "virial": e["virial"], "steps": run.steps, "time": run.time,
-            "particles": int(len(r)), "surface_particles": laws.surface_particles,
-            "gravity": method,
+            "particles": int(len(r)), "gravity": method,
             "history": {key: np.asarray(value).tolist() for key, value in run.history.items()},
-            "thermal_solves": solves, "thermal": o["thermal"],
-            "thermal_path": THERMAL_PATHS[o["thermal"]]}
+            "terms": list(scene.terms)}
+    if laws is not None:
+        meta.update({"luminosity": laws.luminosity,
+                     "generation": float(np.sum(fin.m * laws.generation(rates.rho, T))),
+                     "surface_particles": laws.surface_particles, "thermal_solves": solves,
+                     "thermal": o["thermal"], "thermal_path": THERMAL_PATHS[o["thermal"]]})
     if implicit is not None:
         meta["implicit_newton_iterations"] = implicit.iterations
         meta["implicit_steps"] = implicit.steps
@@ -288,14 +324,15 @@ def solve_star(scene: Scene, n: int, o) -> Solution:
     meta["profile_median"] = errors["median"]
     # detector false positives: marked surface deeper than two smoothing lengths below the
     # outermost particle
-    mask = laws.surface_mask if laws.surface_mask is not None else np.zeros(len(r), bool)
+    mask = laws.surface_mask if laws is not None and laws.surface_mask is not None \
+        else np.zeros(len(r), bool)
     meta["interior_surface_particles"] = int(np.count_nonzero(mask & (r < meta["radius"]
                                                                       - 2.0 * fin.h)))
     # the radiating layer's median T over the effective temperature of a sphere through it
     # (sigma T_eff^4 = L / 4 pi r^2, r its median radius): near 1 when the layer radiates
     # like a photosphere at its own T (docs/notes/star-balance.md, the hot envelope)
     meta["radiating_T_over_T_eff"] = None
-    if mask.any() and laws.luminosity > 0:
+    if mask.any() and laws is not None and laws.luminosity > 0:
         r_rad = float(np.median(r[mask]))
         T_eff = (laws.luminosity / (4.0 * np.pi * r_rad**2 * laws.sigma)) ** 0.25
         meta["radiating_T_over_T_eff"] = float(np.median(T[mask]) / T_eff)

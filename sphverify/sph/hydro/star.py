@@ -399,8 +399,9 @@ def relax_star(particles, physics, laws, c_v, settings: RelaxSettings, t_dyn,
     backward-Euler thermal steps, :data:`THERMAL_PATHS`), u is reset to c_v times the thermal
     equilibrium of the frozen particles (:mod:`sphverify.sph.hydro.thermal`), so T follows
     the structure as it settles and the balance is tested on a state the dynamics produced,
-    never on a state just solved for; ``explicit`` never pauses. Returns the relaxation and
-    the thermal solves' records."""
+    never on a state just solved for; ``explicit`` never pauses. ``laws`` None (a star without
+    thermal terms): the hydro criteria alone, no pause (``settings.thermal`` is not read).
+    Returns the relaxation and the thermal solves' records."""
     o = settings
     tol = o.balance_tolerance
     n = len(particles.m)
@@ -418,16 +419,17 @@ def relax_star(particles, physics, laws, c_v, settings: RelaxSettings, t_dyn,
         history["thermal_solves"] = solves
         return StarNotRelaxed(f"sph-star, {n} particles: {message}", history)
 
-    alternate = o.thermal in ("solve", "split", "implicit")
-    split = o.thermal == "split"
-    measure = laws.measured_balance if split else laws.balance
+    # without laws (no thermal term) the stop is the hydro criteria alone
+    alternate = laws is not None and o.thermal in ("solve", "split", "implicit")
+    split = alternate and o.thermal == "split"
+    measure = None if laws is None else laws.measured_balance if split else laws.balance
     if implicit is not None:
         measure = implicit.balance
     try:
         run = relax(particles, physics, kinetic_fraction=o.kinetic_fraction,
                     virial_tolerance=o.virial_tolerance, t_max=o.t_max * t_dyn,
                     max_steps=int(o.max_steps), progress=o.progress,
-                    balance=lambda q, rates: measure(q, rates, c_v),
+                    balance=None if measure is None else lambda q, rates: measure(q, rates, c_v),
                     balance_tolerance=tol, hook=thermal if alternate else None,
                     every=int(o.thermal_every), balance_at_pauses=split,
                     before_step=None if implicit is None else implicit.step)

@@ -1,0 +1,61 @@
+"""The star computes only the terms its scene names (sphverify/methods/star.py).
+
+``radiating = false`` drops the three thermal terms from sph-star: the relaxation is then the
+hydrostatic figure at fixed entropy, with no conduction, generation or surface loss evaluated
+and no thermal option accepted.
+"""
+
+from dataclasses import replace
+
+import pytest
+
+import sphverify.methods.star as star
+from sphverify.catalogue import make_scene
+from sphverify.methods import resolve_options, solve
+
+
+def test_a_star_without_thermal_terms_computes_none(monkeypatch):
+    scene = make_scene("sph-star", {"radiating": False})
+    assert not any(scene.has(term) for term in star.THERMAL_TERMS)
+
+    def no_laws(*args, **kwargs):
+        raise AssertionError("the thermal laws were built for a scene without thermal terms")
+
+    seen = {}
+
+    def spy(particles, physics, laws, *args, **kwargs):
+        seen.update(physics=physics, laws=laws)
+        return relax(particles, physics, laws, *args, **kwargs)
+
+    relax = star.relax_star
+    monkeypatch.setattr(star, "StarLaws", no_laws)
+    monkeypatch.setattr(star, "relax_star", spy)
+    solution = solve(scene, "sph", 300)
+    physics = seen["physics"]
+    assert seen["laws"] is None
+    assert physics.conductivity is None and physics.generation is None \
+        and physics.cooling is None
+    assert physics.gravity is not None and physics.damping is not None
+    meta = solution.meta
+    assert "luminosity" not in meta and "thermal_solves" not in meta
+    assert meta["terms"] == ["hydro", "gravity", "damping"]
+    # no balance was measured: the history holds the hydro criteria only
+    assert all(value == 0.0 for value in meta["history"]["balance"])
+
+
+def test_the_thermal_options_apply_only_where_the_scene_radiates():
+    hydrostatic = make_scene("sph-star", {"radiating": False})
+    for option in star.THERMAL_OPTIONS:
+        assert option not in resolve_options(hydrostatic, "sph")
+    with pytest.raises(ValueError, match="no option 'thermal'"):
+        resolve_options(hydrostatic, "sph", {"thermal": "split"})
+    radiating = resolve_options(make_scene("sph-star"), "sph")
+    assert set(star.THERMAL_OPTIONS) - {"grey_offset"} <= set(radiating)
+
+
+def test_some_thermal_terms_alone_are_refused_by_name():
+    # generation without the surface loss (or the reverse) has no equilibrium to relax to
+    scene = make_scene("sph-star")
+    partial = replace(scene, terms=tuple(t for t in scene.terms if t != "radiative-boundary"))
+    with pytest.raises(ValueError, match="radiative-boundary"):
+        resolve_options(partial, "sph")
