@@ -16,7 +16,9 @@ state set up at rest has K = 0 whatever its forces. A run that reaches ``max_ste
 With a ``hook`` (``hook(particles, rates) -> bool``, e.g. a thermal equilibrium solve on the
 frozen particles that resets u), the run pauses every ``every`` steps: the stopping criteria
 are tested there only, on the state the march reached (before the hook touches it), and if
-they fail the hook is called and the rates re-evaluated when it reports a change. With
+the balance fails there the hook is called and the rates re-evaluated when it reports a
+change (a pause where only K or the virial residual fails marches on: the hook restores the
+balance, and a solve there would kick the structure the damping is settling). With
 ``balance_at_pauses`` the ``balance`` callable is called at the pauses only (the history holds
 NaN, not measured, at the other steps): for a balance that costs an evaluation of its own,
 e.g. a luminosity the march does not compute.
@@ -103,7 +105,10 @@ def relax(particles: Particles, physics: Physics, *, kinetic_fraction: float = 1
                                   {k: np.asarray(v) for k, v in history.items()})
             if t >= t_max or step == max_steps:
                 break
-            if hook is not None and pause and hook(particles, rates):
+            # the hook restores the balance: not called at a pause where the balance holds
+            # (only the mechanical criteria failed there; a solve would kick the structure)
+            if hook is not None and pause and not abs(off) < balance_tolerance \
+                    and hook(particles, rates):
                 rates = evaluate(particles, physics)
             dt = min(time_step_limits(rates, physics).values())
             history["dt"].append(dt)
