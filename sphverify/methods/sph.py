@@ -25,7 +25,7 @@ from sphverify.sph.bodies import ball_lattice, mass_contact, true_surface
 from sphverify.sph.glass import glass_ball
 from sphverify.sph.density import summation_density
 from sphverify.sph.integrate import INTEGRATORS, RKL2_STAGES, real_stability_interval
-from sphverify.sph.kernels import kernel_names
+from sphverify.sph.kernels import DEFAULT_KERNEL, H_FACTOR, kernel_names
 from sphverify.sph.neighbours import find_neighbours
 from sphverify.sph.particles import place_on_interval
 from sphverify.sph.radiating import (FLUX_AT, RadiatingBody, ball_body, march_cooling,
@@ -46,11 +46,11 @@ def _implicit(o) -> bool:
 
 
 def _kernel() -> Option:
-    return Option("kernel", "cubic", "smoothing kernel", choices=tuple(kernel_names()))
+    return Option("kernel", DEFAULT_KERNEL, "smoothing kernel", choices=tuple(kernel_names()))
 
 
 def _h_factor() -> Option:
-    return Option("h_factor", 1.5, "h / particle spacing (the cubic's flux-table default)",
+    return Option("h_factor", H_FACTOR, "h / particle spacing (the cubic's flux-table default)",
                   low=0.0, low_open=True)
 
 

@@ -87,6 +87,7 @@ from sphverify.sph.hydro.initial import stretched_ball
 from sphverify.sph.hydro.star import (RUNAWAY, THERMAL_PATHS, THERMAL_TOLERANCE, WARM_START,
                                       RelaxSettings, StarLaws, StarNotRelaxed, ImplicitThermal,
                                       photosphere_factor, relax_star)
+from sphverify.sph.kernels import DEFAULT_KERNEL
 from sphverify.verify.profile import PROFILE_BIN, PROFILE_THRESHOLD, profile_figures
 
 __all__ = ["STAR_TABLE", "STAR_OPTIONS", "HYDROSTATIC_TABLE", "THERMAL_TERMS", "radiating",
@@ -161,7 +162,7 @@ STAR_TABLE = OptionTable((
     Option("softening", 1.0, "gravity's softening length over h, in (0, 1] (docs/hydro.md: "
            "the softening's share of the centre's deficit)", low=0.0, high=1.0,
            low_open=True),
-    Option("kernel", "cubic", "smoothing kernel", choices=("cubic",)),
+    Option("kernel", DEFAULT_KERNEL, "smoothing kernel", choices=("cubic",)),
     Option("eta", 1.2, "h = eta (m/rho)^(1/3): 1.2 is ~58 neighbours in the support",
            **_POSITIVE),
     Option("seed", 0, "glass seed", low=0),

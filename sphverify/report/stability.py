@@ -30,7 +30,7 @@ from sphverify.methods import solve
 from sphverify.report.render import table
 from sphverify.catalogue import make_scene
 from sphverify.sph.density import summation_density
-from sphverify.sph.kernels import get_kernel, kernel_names
+from sphverify.sph.kernels import H_FACTOR, get_kernel, kernel_names
 from sphverify.stability import (eigen_limit, gershgorin_limit, max_rate, measured_limit,
                                  operator_matrix, particle_set, spectrum, spectrum_limit,
                                  symbol_limit)
@@ -41,7 +41,6 @@ from sphverify.verify import errors_against
 
 __all__ = ["stability_section"]
 
-H_FACTOR = 1.5
 STEPS = 300  # per marched run of a measured limit: a bias of at most ln(sqrt N)/(2 STEPS)
 #: (placement, dimension, particles per axis)
 PLACEMENTS = (("lattice", 1, 64), ("jitter", 1, 64), ("frac", 1, 64), ("lattice", 2, 16),

@@ -21,7 +21,7 @@ from sphverify.sph.boundary import MirrorSet, Wall, mirror
 from sphverify.sph.conduction import ConductionOperator
 from sphverify.sph.density import summation_density
 from sphverify.sph.integrate import check_explicit_budget, evaluations_per_step, march
-from sphverify.sph.kernels import get_kernel
+from sphverify.sph.kernels import DEFAULT_KERNEL, H_FACTOR, get_kernel
 from sphverify.sph.neighbours import find_neighbours
 from sphverify.sph.sources import smoothed_source
 
@@ -119,8 +119,9 @@ def spectrum(rate_linear, n: int) -> np.ndarray:
     return np.linalg.eigvals(M)
 
 
-def solve_bar(x: np.ndarray, *, S: float = 1.0, h_factor: float = 1.5, kernel: str = "cubic",
-              mean: str = "arithmetic", operator: str = "brookshaw", source: str = "smoothed",
+def solve_bar(x: np.ndarray, *, S: float = 1.0, h_factor: float = H_FACTOR,
+              kernel: str = DEFAULT_KERNEL, mean: str = "arithmetic", operator: str = "brookshaw",
+              source: str = "smoothed",
               integrator: str = "steady", cfl: float = 0.5, t_end: float = 1.5,
               allow_unstable: bool = False) -> BarRun:
     """Solve the bar on particles at ``x`` (n,) in [0, 1], of equal mass 1/n.

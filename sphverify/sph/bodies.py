@@ -8,7 +8,7 @@ import itertools
 
 import numpy as np
 
-from sphverify.sph.kernels import get_kernel
+from sphverify.sph.kernels import DEFAULT_KERNEL, get_kernel
 
 __all__ = ["ball_lattice", "mass_contact", "true_surface"]
 
@@ -23,7 +23,7 @@ def ball_lattice(n: int, R: float = 1.0) -> tuple[np.ndarray, float]:
     return x[np.linalg.norm(x, axis=1) < R], d
 
 
-def mass_contact(n: int, ratio: float, h_factor: float, kernel: str = "cubic"):
+def mass_contact(n: int, ratio: float, h_factor: float, kernel: str = DEFAULT_KERNEL):
     """A unit periodic box of :math:`n^3` lattice sites, masses ``ratio`` : 1 across the plane
     :math:`x = 1/2` (and, by periodicity, :math:`x = 0`): variable-mass particles of a 10:1
     density contact. Returns (x with periodic images, masses, number of real, h, spacing)."""

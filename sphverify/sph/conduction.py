@@ -65,7 +65,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from sphverify.sph.kernels import shape_derivative_scalar
+from sphverify.sph.kernels import DEFAULT_KERNEL, shape_derivative_scalar
 from sphverify.sph.neighbours import NeighbourList, neighbours_for
 from sphverify.sph.validate import as_particle_field
 
@@ -269,7 +269,7 @@ class ConductionOperator:
     backend : ``"numba"`` or ``"numpy"``. parallel : use the parallel jitted loop.
     """
 
-    def __init__(self, x, m, h, *, kernel="cubic", operator="brookshaw", mean="arithmetic",
+    def __init__(self, x, m, h, *, kernel=DEFAULT_KERNEL, operator="brookshaw", mean="arithmetic",
                  neighbours: NeighbourList | None = None, backend="numba", parallel=False):
         x, h, self.kernel, neighbours = neighbours_for(x, h, kernel, neighbours)
         n, self.dim = x.shape
@@ -355,7 +355,7 @@ class ConductionOperator:
         return self._order[i], self._order[j], c
 
 
-def conduction_rate(x, m, rho, h, T, k, *, kernel="cubic", mean="arithmetic",
+def conduction_rate(x, m, rho, h, T, k, *, kernel=DEFAULT_KERNEL, mean="arithmetic",
                     neighbours: NeighbourList | None = None, operator="brookshaw",
                     backend="numba", parallel=False) -> np.ndarray:
     """Conduction heating rate :math:`du/dt = \\nabla\\cdot(k\\nabla T)/\\rho` per particle.

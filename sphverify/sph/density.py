@@ -5,7 +5,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from sphverify.sph.kernels import shape_scalar
+from sphverify.sph.kernels import DEFAULT_KERNEL, shape_scalar
 from sphverify.sph.neighbours import NeighbourList, neighbours_for, squared_distance
 from sphverify.sph.validate import as_particle_field
 
@@ -36,7 +36,7 @@ def _density_numpy(x, m, h, indptr, indices, kernel, dim):
     return kernel.sigma(dim) * (self_term + np.bincount(rows, weights=pair, minlength=len(x)))
 
 
-def summation_density(x, m, h, *, kernel: str = "cubic",
+def summation_density(x, m, h, *, kernel: str = DEFAULT_KERNEL,
                       neighbours: NeighbourList | None = None, backend: str = "numba"):
     """SPH summation density of particles ``x`` with masses ``m`` and smoothing lengths ``h``.
 

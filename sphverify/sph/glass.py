@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from sphverify.sph.kernels import get_kernel
+from sphverify.sph.kernels import DEFAULT_KERNEL, H_FACTOR, get_kernel
 
 __all__ = ["GlassTile", "GlassNotRelaxed", "relaxed_tile", "glass_ball"]
 
@@ -90,7 +90,7 @@ def _density_and_shift(x, h, kernel, volume):
 
 
 @functools.lru_cache(maxsize=16)
-def relaxed_tile(cells: int = 16, *, kernel: str = "cubic", h_factor: float = 1.5,
+def relaxed_tile(cells: int = 16, *, kernel: str = DEFAULT_KERNEL, h_factor: float = H_FACTOR,
                  seed: int = 0, tolerance: float = 2.5e-3,
                  max_iterations: int = 1000) -> GlassTile:
     """``cells**3`` seeded random particles in the periodic unit box, relaxed until the rms of
@@ -128,7 +128,7 @@ def relaxed_tile(cells: int = 16, *, kernel: str = "cubic", h_factor: float = 1.
         f"iterations: {', '.join(f'{s:.2e}' for s in history[::100])})")
 
 
-def glass_ball(n: int, R: float = 1.0, *, kernel: str = "cubic", h_factor: float = 1.5,
+def glass_ball(n: int, R: float = 1.0, *, kernel: str = DEFAULT_KERNEL, h_factor: float = H_FACTOR,
                seed: int = 0, cells: int = 16,
                tolerance: float = 2.5e-3) -> tuple[np.ndarray, float]:
     """A ball of radius R cut from stacked copies of a relaxed glass tile at spacing R/n:

@@ -28,7 +28,13 @@ import numba
 import numpy as np
 from scipy import integrate, special
 
-__all__ = ["Kernel", "KERNELS", "get_kernel", "kernel_names", "sphere_surface"]
+__all__ = ["DEFAULT_KERNEL", "H_FACTOR", "Kernel", "KERNELS", "get_kernel", "kernel_names",
+           "sphere_surface"]
+
+#: the kernel of every function and of the SPH method unless told otherwise: the M4 cubic B-spline
+DEFAULT_KERNEL = "cubic"
+#: default h / particle spacing, for every kernel: the cubic's best flat-lattice flux ratio
+H_FACTOR = 1.5
 
 # integer ids for the jitted code (no Python objects in jitted code)
 CUBIC, WENDLAND_C2, WENDLAND_C4, GAUSSIAN = 0, 1, 2, 3

@@ -14,7 +14,7 @@ import numba
 import numpy as np
 from scipy.spatial import cKDTree
 
-from sphverify.sph.kernels import get_kernel
+from sphverify.sph.kernels import DEFAULT_KERNEL, get_kernel
 from sphverify.sph.validate import as_positions, as_smoothing_length
 
 __all__ = ["NeighbourList", "find_neighbours", "neighbours_for", "spatial_order", "pairs_to_csr",
@@ -138,7 +138,7 @@ def pairs_to_csr(n: int, first: np.ndarray, second: np.ndarray, *, jit: bool = T
     return _pairs_to_csr_numpy(n, first, second)
 
 
-def find_neighbours(x, h, *, kernel: str = "cubic") -> NeighbourList:
+def find_neighbours(x, h, *, kernel: str = DEFAULT_KERNEL) -> NeighbourList:
     """Build the neighbour list of particles ``x`` (shape (N, d)) with smoothing lengths ``h``.
 
     Two particles are neighbours when :math:`|x_i - x_j| < q_s \\bar h_{ij}`, with
@@ -205,7 +205,7 @@ def _within_mean_support(hs, indptr, indices, r2, support):
 
 
 def neighbours_from_pairs(x, h, order, indptr, indices, r2=None, *,
-                          kernel: str = "cubic") -> NeighbourList:
+                          kernel: str = DEFAULT_KERNEL) -> NeighbourList:
     """The list of :func:`find_neighbours` filtered out of a wider symmetric pair list.
 
     ``indptr``, ``indices`` are CSR rows over the particles ``x[order]`` holding (at least)
@@ -250,7 +250,7 @@ def neighbours_from_pairs(x, h, order, indptr, indices, r2=None, *,
                          dim=x.shape[1], h=h)
 
 
-def neighbours_for(x, h, kernel: str = "cubic", neighbours: NeighbourList | None = None):
+def neighbours_for(x, h, kernel: str = DEFAULT_KERNEL, neighbours: NeighbourList | None = None):
     """The front ends' common start: validated positions and smoothing lengths, the kernel,
     and a neighbour list for them, either the caller's (checked: built for these x and h,
     with a support at least the kernel's) or a new one.

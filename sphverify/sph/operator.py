@@ -44,7 +44,7 @@ import scipy.sparse
 
 from sphverify.sph import operator_numpy as twin
 from sphverify.sph.conduction import MEANS
-from sphverify.sph.kernels import shape_derivative_scalar
+from sphverify.sph.kernels import DEFAULT_KERNEL, shape_derivative_scalar
 from sphverify.sph.neighbours import NeighbourList, neighbours_for
 from sphverify.sph.validate import as_particle_field
 
@@ -278,7 +278,7 @@ class BrookshawOperator:
         ``"numba"`` or ``"numpy"`` (the twin, same numbers).
     """
 
-    def __init__(self, x, m, rho, h, *, kernel="cubic", mean="arithmetic",
+    def __init__(self, x, m, rho, h, *, kernel=DEFAULT_KERNEL, mean="arithmetic",
                  neighbours: NeighbourList | None = None, backend="numba"):
         if mean not in MEANS:
             raise ValueError(f"unknown mean {mean!r}; known means: {MEANS}")
@@ -501,7 +501,7 @@ class BrookshawOperator:
         return scipy.sparse.csr_matrix((data, (i, j)), shape=(self.n, self.n))
 
 
-def conduction_operator(x, m, rho, h, *, kernel="cubic", mean="arithmetic",
+def conduction_operator(x, m, rho, h, *, kernel=DEFAULT_KERNEL, mean="arithmetic",
                         neighbours: NeighbourList | None = None,
                         backend="numba") -> BrookshawOperator:
     """Brookshaw's conduction operator for fixed particles, its pair weights computed once.

@@ -8,7 +8,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from sphverify.sph.kernels import get_kernel
+from sphverify.sph.kernels import DEFAULT_KERNEL, H_FACTOR, get_kernel
 from sphverify.stability.limits import amplification, eigen_limit, gershgorin_limit, measured_limit
 from sphverify.stability.particles import OPERATORS, SELF_ADJOINT, operator_matrix, particle_set
 from sphverify.stability.regions import explicit_integrators, real_interval, stability_polynomial
@@ -52,7 +52,7 @@ def _symbol_operator(operator: str) -> str:
 
 
 @lru_cache(maxsize=256)
-def symbol_limit(*, kernel="cubic", dim=1, h_factor=1.5, integrator="modified-euler",
+def symbol_limit(*, kernel=DEFAULT_KERNEL, dim=1, h_factor=H_FACTOR, integrator="modified-euler",
                  operator="brookshaw", symbol="lattice", stages=None) -> float:
     """:math:`\\beta/\\max|\\lambda|` from a symbol (real, non-positive: both symbols are);
     cached, being a pure function of its arguments."""
@@ -76,9 +76,10 @@ def _check(kernel, dim, h_factor, integrator, operator, stages):
     stability_polynomial(integrator, stages)  # names a bad number of stages
 
 
-def stability_limits(*, kernel="cubic", dim=1, h_factor=1.5, integrator="modified-euler",
-                     placement="lattice", n=64, operator="brookshaw", jitter=0.3, seed=0,
-                     steps=1000, measure=True, dt=None, stages=None) -> StabilityLimits:
+def stability_limits(*, kernel=DEFAULT_KERNEL, dim=1, h_factor=H_FACTOR,
+                     integrator="modified-euler", placement="lattice", n=64, operator="brookshaw",
+                     jitter=0.3, seed=0, steps=1000, measure=True, dt=None,
+                     stages=None) -> StabilityLimits:
     """All five limits of one case.
 
     Parameters

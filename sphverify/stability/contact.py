@@ -19,14 +19,14 @@ from sphverify.sph.bar import reduced_operator
 from sphverify.sph.boundary import Wall, mirror
 from sphverify.sph.conduction import ConductionOperator
 from sphverify.sph.density import summation_density
-from sphverify.sph.kernels import get_kernel
+from sphverify.sph.kernels import DEFAULT_KERNEL, H_FACTOR, get_kernel
 from sphverify.sph.particles import uniform_line
 
 __all__ = ["contact_error"]
 
 
-def contact_error(n: int, contrast: float, *, mean: str = "arithmetic", kernel: str = "cubic",
-                  h_factor: float = 1.5) -> float:
+def contact_error(n: int, contrast: float, *, mean: str = "arithmetic",
+                  kernel: str = DEFAULT_KERNEL, h_factor: float = H_FACTOR) -> float:
     """Max |T - T_exact| of the steady two-slab bar on ``n`` uniform particles."""
     if not (contrast > 0 and np.isfinite(contrast)):
         raise ValueError(f"conductivity contrast must be positive and finite, got {contrast!r}")

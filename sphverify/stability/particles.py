@@ -21,7 +21,7 @@ import scipy.sparse
 
 from sphverify.sph.density import summation_density
 from sphverify.sph.glass import relaxed_tile
-from sphverify.sph.kernels import get_kernel
+from sphverify.sph.kernels import DEFAULT_KERNEL, H_FACTOR, get_kernel
 from sphverify.sph.neighbours import find_neighbours
 from sphverify.sph.operator import conduction_operator
 from sphverify.sph.particles import GOLDEN_CONJUGATE, lattice
@@ -111,8 +111,8 @@ def _fold(n_all, source):
                                    shape=(n_all, len(np.unique(source))))
 
 
-def operator_matrix(pset: ParticleSet, *, kernel="cubic", h_factor=1.5, operator="brookshaw",
-                    density="summation"):
+def operator_matrix(pset: ParticleSet, *, kernel=DEFAULT_KERNEL, h_factor=H_FACTOR,
+                    operator="brookshaw", density="summation"):
     """The assembled operator A (:math:`\\dot T = A T`, N x N sparse) and the masses.
 
     ``density``: ``"summation"`` (SPH's summation density) or ``"uniform"`` (:math:`\\rho = 1`,

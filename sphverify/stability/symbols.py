@@ -44,7 +44,7 @@ from functools import lru_cache
 import numpy as np
 from scipy import integrate, optimize, special
 
-from sphverify.sph.kernels import sphere_surface, get_kernel
+from sphverify.sph.kernels import DEFAULT_KERNEL, H_FACTOR, sphere_surface, get_kernel
 
 __all__ = ["continuum_symbol", "lattice_symbol", "lattice_points", "max_rate", "SYMBOL_OPERATORS"]
 
@@ -68,7 +68,7 @@ def _quad(func, support):
     return value
 
 
-def continuum_symbol(s, *, kernel="cubic", dim=1, h_factor=1.5, operator="brookshaw"):
+def continuum_symbol(s, *, kernel=DEFAULT_KERNEL, dim=1, h_factor=H_FACTOR, operator="brookshaw"):
     """:math:`\\lambda(k)` of the continuum analysis at :math:`s = |k| h`, in units of
     :math:`\\kappa/\\Delta^2` (``h_factor`` = :math:`h/\\Delta`)."""
     kern = get_kernel(kernel)
@@ -93,7 +93,7 @@ def _check_operator(operator):
 
 
 @lru_cache(maxsize=64)
-def lattice_points(kernel="cubic", dim=1, h_factor=1.5):
+def lattice_points(kernel=DEFAULT_KERNEL, dim=1, h_factor=H_FACTOR):
     """Points :math:`\\mathbf n \\ne 0` of the unit cubic lattice inside the kernel's support
     (radius :math:`q_s h/\\Delta`), with :math:`G` and :math:`\\nabla W` there (unit volume)."""
     kern = get_kernel(kernel)
@@ -111,7 +111,7 @@ def lattice_points(kernel="cubic", dim=1, h_factor=1.5):
     return n, -dwdr / r, (dwdr / r)[:, None] * n
 
 
-def lattice_symbol(k, *, kernel="cubic", dim=1, h_factor=1.5, operator="brookshaw"):
+def lattice_symbol(k, *, kernel=DEFAULT_KERNEL, dim=1, h_factor=H_FACTOR, operator="brookshaw"):
     """:math:`\\lambda(\\mathbf k)` of the lattice sum at wave vectors ``k`` (shape (..., d), in
     units of :math:`1/\\Delta`), in units of :math:`\\kappa/\\Delta^2`."""
     _check_operator(operator)
@@ -123,8 +123,8 @@ def lattice_symbol(k, *, kernel="cubic", dim=1, h_factor=1.5, operator="brooksha
     return -np.sum(g * g, axis=-1)
 
 
-def max_rate(*, kernel="cubic", dim=1, h_factor=1.5, operator="brookshaw", symbol="lattice",
-             grid=None, zone=True):
+def max_rate(*, kernel=DEFAULT_KERNEL, dim=1, h_factor=H_FACTOR, operator="brookshaw",
+             symbol="lattice", grid=None, zone=True):
     """:math:`\\max|\\lambda|` over the first Brillouin zone and the wave vector where it is.
 
     The lattice symbol is searched on a grid over :math:`0 \\le k_1 \\le \\dots \\le k_d \\le

@@ -46,7 +46,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from sphverify.sph.kernels import get_kernel, shape_derivative_scalar
+from sphverify.sph.kernels import DEFAULT_KERNEL, get_kernel, shape_derivative_scalar
 from sphverify.sph.neighbours import squared_distance
 
 __all__ = ["hydro_forces", "pair_forces"]
@@ -123,7 +123,7 @@ def _forces(x, v, m, h, rho, omega, P, c, zeta, indptr, indices, alpha, beta, ki
 
 
 def hydro_forces(x, v, m, h, rho, omega, P, c, indptr, indices, *, alpha=1.0, beta=2.0,
-                 kernel="cubic", zeta=None):
+                 kernel=DEFAULT_KERNEL, zeta=None):
     r"""Acceleration, :math:`du/dt` and the largest :math:`|\mu_{ij}|` per particle.
 
     All arrays are per particle, in one order, with the CSR pairs of
@@ -198,7 +198,7 @@ def _pair_forces(x, v, m, h, rho, omega, P, c, zeta, indptr, indices, alpha, bet
     return acc, dudt, mu_max
 
 
-def pair_forces(x, v, m, P, c, solution, *, alpha=1.0, beta=2.0, kernel="cubic", zeta=None):
+def pair_forces(x, v, m, P, c, solution, *, alpha=1.0, beta=2.0, kernel=DEFAULT_KERNEL, zeta=None):
     r""":func:`hydro_forces` over the force pairs of ``solution`` (a
     :class:`~sphverify.sph.hydro.smoothing.SmoothingSolution`: h, rho, :math:`\Omega` and its
     pairs listed once each over the space-ordered particles), in the caller's order.

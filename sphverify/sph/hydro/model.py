@@ -39,7 +39,8 @@ from sphverify.sph.conduction import conduction_rate
 from sphverify.sph.hydro.forces import pair_forces
 from sphverify.sph.hydro.gravity import (GRAVITY_METHODS, check_softening, gravity,
                                          pair_softening_correction)
-from sphverify.sph.hydro.smoothing import adapt_smoothing
+from sphverify.sph.hydro.smoothing import DEFAULT_ETA, adapt_smoothing
+from sphverify.sph.kernels import DEFAULT_KERNEL
 from sphverify.sph.validate import as_particle_field, as_positions
 
 __all__ = ["Viscosity", "SelfGravity", "Physics", "Particles", "Rates", "evaluate", "energies",
@@ -108,8 +109,8 @@ class Physics:
     conductivity: Callable | None = None
     generation: Callable | None = None
     cooling: Callable | None = None
-    eta: float = 1.2
-    kernel: str = "cubic"
+    eta: float = DEFAULT_ETA
+    kernel: str = DEFAULT_KERNEL
 
     def __post_init__(self):
         if not self.gamma > 1:
@@ -131,7 +132,7 @@ class Particles:
     h: np.ndarray
 
     @classmethod
-    def create(cls, x, m, u, v=None, h=None, eta=1.2) -> "Particles":
+    def create(cls, x, m, u, v=None, h=None, eta=DEFAULT_ETA) -> "Particles":
         """Checked particles; ``h`` defaults to :math:`\\eta` times the mean spacing."""
         x = as_positions(x)
         n = len(x)

@@ -50,18 +50,22 @@ import numba
 import numpy as np
 
 from sphverify.sph.hydro.search import cell_grid, gather, symmetric_pairs, to_caller_order
-from sphverify.sph.kernels import CUBIC, get_kernel, shape_derivative_scalar, shape_scalar
+from sphverify.sph.kernels import (CUBIC, DEFAULT_KERNEL, get_kernel, shape_derivative_scalar,
+                                   shape_scalar)
 from sphverify.sph.neighbours import NeighbourList, neighbours_from_pairs
 from sphverify.sph.validate import as_particle_field, as_positions
 
-__all__ = ["SmoothingSolution", "adapt_smoothing", "SmoothingNotConverged"]
+__all__ = ["DEFAULT_ETA", "SmoothingSolution", "adapt_smoothing", "SmoothingNotConverged"]
+
+#: default eta of h = eta (m/rho)^(1/d): about 58 neighbours within the cubic's 2h in 3D
+DEFAULT_ETA = 1.2
 
 #: relative tolerance on h of the Newton iteration
 H_TOLERANCE = 1e-8
 #: candidate neighbours are searched within this factor times the support of the current h
 REACH = 1.1
 #: the pair buffers start at this many a particle (grown when a search needs more): h adapts
-#: to about 58 neighbours within q_s h (eta = 1.2, 3D), each unordered pair is kept once (31
+#: to about 58 neighbours within q_s h (DEFAULT_ETA, 3D), each unordered pair is kept once (31
 #: a particle measured on a jittered lattice), and the kept pairs are returned as views of
 #: the buffers, so the margin is memory held
 GATHER_PER_PARTICLE = 40
@@ -263,7 +267,7 @@ def _search_and_solve(xs, ms, h, start, lo, side, shape, eta, kid, dim, sigma, s
     return n
 
 
-def adapt_smoothing(x, m, h_guess, *, eta: float = 1.2, kernel: str = "cubic",
+def adapt_smoothing(x, m, h_guess, *, eta: float = DEFAULT_ETA, kernel: str = DEFAULT_KERNEL,
                     max_rebuilds: int = 20, max_iterations: int = 50) -> SmoothingSolution:
     """Solve :math:`\\rho_i = \\sum_j m_j W(r_{ij}, h_i)`, :math:`h_i = \\eta (m_i/\\rho_i)^{1/d}`.
 

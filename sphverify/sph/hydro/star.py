@@ -31,6 +31,7 @@ from sphverify.sph.hydro.relax import RelaxationNotConverged, relax
 from sphverify.sph.hydro.thermal import (FrozenThermal, ThermalLaws, ThermalNotConverged,
                                          backward_euler, frozen_neighbours,
                                          thermal_equilibrium)
+from sphverify.sph.kernels import DEFAULT_KERNEL
 from sphverify.sph.surface import SurfaceTerm, detect_surface
 
 __all__ = ["StarLaws", "StarNotRelaxed", "RelaxSettings", "relax_star", "ImplicitThermal",
@@ -127,7 +128,7 @@ class StarLaws:
 
     T_limit = float("inf")
 
-    def __init__(self, params, eps0: float, *, kernel="cubic", q_floor=0.1,
+    def __init__(self, params, eps0: float, *, kernel=DEFAULT_KERNEL, q_floor=0.1,
                  photosphere=False, grey=None):
         self.params = dict(params)
         self.grey = None if grey is None else float(grey)

@@ -66,7 +66,7 @@ from sphverify.sph.conduction import ConductionOperator
 from sphverify.sph.hydro.relax import RelaxationNotConverged
 from sphverify.sph.hydro.search import candidates, cell_grid, symmetric_pairs
 from sphverify.sph.implicit import ImplicitSolveError, Newton, SplitJacobian
-from sphverify.sph.kernels import get_kernel
+from sphverify.sph.kernels import DEFAULT_KERNEL, get_kernel
 from sphverify.sph.neighbours import NeighbourList, neighbours_from_pairs
 from sphverify.sph.radiating import jacobian_entries
 from sphverify.sph.validate import as_positions, as_smoothing_length
@@ -80,7 +80,7 @@ GROWTH = 4.0
 CUT = 0.25
 
 
-def frozen_neighbours(x, h, *, kernel: str = "cubic") -> NeighbourList:
+def frozen_neighbours(x, h, *, kernel: str = DEFAULT_KERNEL) -> NeighbourList:
     """The :class:`~sphverify.sph.neighbours.NeighbourList` of particles ``x`` with smoothing
     lengths ``h``: every pair with :math:`|x_i - x_j| < q_s (h_i + h_j)/2` (the pair set of
     :func:`~sphverify.sph.neighbours.find_neighbours`), found by the compiled cell-grid
@@ -148,7 +148,7 @@ class ThermalEquilibrium:
 class FrozenThermal:
     """:math:`F(T)/c_v` and its sparse Jacobian on fixed particles (module doc)."""
 
-    def __init__(self, x, m, rho, h, c_v: float, laws: ThermalLaws, *, kernel="cubic",
+    def __init__(self, x, m, rho, h, c_v: float, laws: ThermalLaws, *, kernel=DEFAULT_KERNEL,
                  neighbours=None):
         if neighbours is None:
             neighbours = frozen_neighbours(x, h, kernel=kernel)
@@ -207,7 +207,7 @@ class FrozenThermal:
 
 
 def thermal_equilibrium(x, m, rho, h, T0, c_v: float, laws: ThermalLaws, *, dt0: float,
-                        kernel: str = "cubic", tol: float = 1e-8, max_steps: int = 200,
+                        kernel: str = DEFAULT_KERNEL, tol: float = 1e-8, max_steps: int = 200,
                         dt_max: float = 1e12, neighbours=None) -> ThermalEquilibrium:
     """Steady T of the frozen particles (module doc), from ``T0``, first pseudo-step ``dt0``;
     on ``neighbours`` (a list for (x, h)) when given, else on :func:`frozen_neighbours`.

@@ -35,7 +35,7 @@ from functools import lru_cache
 import numpy as np
 from scipy import integrate, optimize
 
-from sphverify.sph.kernels import CUBIC, get_kernel
+from sphverify.sph.kernels import CUBIC, DEFAULT_KERNEL, get_kernel
 from sphverify.sph.surface.vectors import form_id, surface_vector
 
 __all__ = [
@@ -46,7 +46,7 @@ __all__ = [
 
 #: h / particle spacing at which each kernel's flat-lattice flux error is smallest among the
 #: tabulated ratios (the report's flux table shows the error against h/spacing); the SPH
-#: method's own default is 1.5 for every kernel
+#: method's own default is :data:`~sphverify.sph.kernels.H_FACTOR` for every kernel
 DEFAULT_H_FACTOR = {"cubic": 1.5, "wendland-c2": 1.5, "wendland-c4": 1.8, "gaussian": 1.2}
 
 
@@ -187,7 +187,7 @@ def ball_luminosity_factor(kernel: str, form: str, eps: float, floor: float = 0.
     return _ball_factor(get_kernel(kernel).name, form, round(eps, 14), float(floor))
 
 
-def flat_lattice_column(dim: int, h_factor: float, kernel: str = "cubic", depth: int = 0):
+def flat_lattice_column(dim: int, h_factor: float, kernel: str = DEFAULT_KERNEL, depth: int = 0):
     r"""A flat free surface on a unit cubic lattice: a column of ``depth`` layers below the
     surface at :math:`x_0 = 0` (layers at :math:`x_0 = -(l + 1/2)`), with periodic images
     across the sides and mirror images below, so that only the top surface is free.
@@ -260,7 +260,7 @@ def floor_factor(kernel: str, dim: int, form: str, floor: float) -> float:
     return _floor_factor(get_kernel(kernel).name, int(dim), form, float(floor))
 
 
-def surface_function(n: np.ndarray, *, kernel: str = "cubic", form: str = "first-moment",
+def surface_function(n: np.ndarray, *, kernel: str = DEFAULT_KERNEL, form: str = "first-moment",
                      floor: float = 0.0) -> np.ndarray:
     """:math:`q_i = C |\\mathbf n_i|` with the calibration constant of the kernel and form.
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from sphverify.sph.kernels import DEFAULT_KERNEL
 from sphverify.sph.neighbours import NeighbourList, neighbours_for
 from sphverify.sph.surface.calibration import half_space_profile
 from sphverify.sph.surface.renormalisation import (number_density_volume,
@@ -35,7 +36,7 @@ def detection_threshold(kernel: str, dim: int, form: str, depth: float) -> float
     return half_space_profile(kernel, dim, form, depth)
 
 
-def detect_surface(x, h, *, volume=None, method: str = "eigenvalue", kernel: str = "cubic",
+def detect_surface(x, h, *, volume=None, method: str = "eigenvalue", kernel: str = DEFAULT_KERNEL,
                    spacing: float | np.ndarray | None = None,
                    neighbours: NeighbourList | None = None) -> np.ndarray:
     """Boolean mask of free-surface particles.

@@ -18,7 +18,7 @@ import numba
 import numpy as np
 
 from sphverify.sph.density import summation_density
-from sphverify.sph.kernels import shape_derivative_scalar
+from sphverify.sph.kernels import DEFAULT_KERNEL, shape_derivative_scalar
 from sphverify.sph.neighbours import NeighbourList
 from sphverify.sph.surface._pairs import check_backend, pair_distance, pairs, prepare, unsort
 
@@ -53,7 +53,7 @@ def _renormalisation_numpy(x, volume, h, nl, kernel, dim):
     return out
 
 
-def number_density_volume(x, h, *, kernel: str = "cubic",
+def number_density_volume(x, h, *, kernel: str = DEFAULT_KERNEL,
                           neighbours: NeighbourList | None = None) -> np.ndarray:
     """Volumes from the particle number density, :math:`V_i = 1/\\sum_j W_{ij}` (self included).
 
@@ -63,7 +63,7 @@ def number_density_volume(x, h, *, kernel: str = "cubic",
     return 1.0 / summation_density(x, 1.0, h, kernel=kernel, neighbours=neighbours)
 
 
-def renormalisation_matrix(x, volume, h, *, kernel: str = "cubic",
+def renormalisation_matrix(x, volume, h, *, kernel: str = DEFAULT_KERNEL,
                            neighbours: NeighbourList | None = None,
                            backend: str = "numba") -> np.ndarray:
     """:math:`B_i = \\sum_j V_j (\\mathbf r_j - \\mathbf r_i)\\otimes\\nabla_i W_{ij}`.

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sphverify import physics
+from sphverify.sph.kernels import DEFAULT_KERNEL
 from sphverify.sph.surface.calibration import (ball_luminosity_factor, calibration_constant,
                                                lattice_flux, surface_function)
 from sphverify.sph.surface.cooling import (SURFACE_LAWS, paper_cooling, radiative_cooling,
@@ -43,7 +44,7 @@ class SurfaceTerm:
     T_ext: float
 
     @classmethod
-    def build(cls, x, volume, h, *, n_real: int | None = None, kernel="cubic",
+    def build(cls, x, volume, h, *, n_real: int | None = None, kernel=DEFAULT_KERNEL,
               form="first-moment", law="radiative", coefficient=1.0, T_ext=0.0,
               curvature_radius: float | None = None, lattice_h_factor: float | None = None,
               q_floor: float = 0.0, neighbours=None,

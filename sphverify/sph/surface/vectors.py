@@ -23,7 +23,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from sphverify.sph.kernels import shape_derivative_scalar, shape_scalar
+from sphverify.sph.kernels import DEFAULT_KERNEL, shape_derivative_scalar, shape_scalar
 from sphverify.sph.neighbours import NeighbourList
 from sphverify.sph.surface._pairs import check_backend, pair_distance, pairs, prepare, unsort
 
@@ -95,7 +95,7 @@ def _surface_numpy(x, volume, h, nl, kernel, dim, form):
 
 # -- front ends ------------------------------------------------------------------------------
 
-def surface_vector(x, volume, h, *, form: str = "first-moment", kernel: str = "cubic",
+def surface_vector(x, volume, h, *, form: str = "first-moment", kernel: str = DEFAULT_KERNEL,
                    neighbours: NeighbourList | None = None, backend: str = "numba",
                    parallel: bool = False) -> np.ndarray:
     """Brookshaw's surface vector :math:`\\mathbf n_i` (eq. 23 or 24) of every particle.
