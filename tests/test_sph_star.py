@@ -102,7 +102,7 @@ def test_cli_not_relaxed_is_one_line_and_exit_2(capsys, tmp_path, monkeypatch):
 
 
 @pytest.mark.parametrize("choice, setting, key, value", [
-    ("thermal", "explicit", "warm_start", "true"), ("thermal", "explicit", "thermal_every", "10"),
+    ("thermal", "explicit", "warm_start", "false"), ("thermal", "explicit", "thermal_every", "10"),
     ("thermal", "explicit", "max_alternations", "5"), ("thermal", "split", "thermal_speedup", "2"),
     ("masses", "equal", "mass_floor", "0.1"), ("masses", "equal", "mass_knee", "0.5")])
 def test_cli_refuses_an_option_its_thermal_path_ignores(capsys, tmp_path, monkeypatch, choice,
@@ -123,7 +123,7 @@ def test_cli_refuses_an_option_its_thermal_path_ignores(capsys, tmp_path, monkey
 @pytest.mark.parametrize("options", [
     {"thermal": "solve", "warm_start": True, "thermal_speedup": 2.0},
     {"thermal": "implicit", "thermal_speedup": 2.0}, {"thermal": "split", "warm_start": True},
-    {"thermal": "explicit", "thermal_speedup": 2.0, "warm_start": False}])
+    {"thermal": "explicit", "thermal_speedup": 2.0}])
 def test_options_a_path_reads_are_accepted(options):
     # the same options where they act (solves to warm-start; thermal terms to speed up), or
     # at their defaults, pass the check; one at its default where the path does not read it

@@ -91,7 +91,7 @@ def test_a_negative_grey_offset_is_refused_and_the_offset_needs_the_grey_layer()
     with pytest.raises(ValueError, match="grey layer offset"):
         StarLaws(scene.params, scene.exact.eps0, grey=-0.1)
     with pytest.raises(ValueError, match="grey_offset"):
-        solve(scene, "sph", 500, {"grey_offset": 0.5})
+        solve(scene, "sph", 500, {"surface_flux": "photosphere", "grey_offset": 0.5})
 
 
 @pytest.mark.slow

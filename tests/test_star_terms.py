@@ -30,7 +30,8 @@ def test_a_star_without_thermal_terms_computes_none(monkeypatch):
     relax = star.relax_star
     monkeypatch.setattr(star, "StarLaws", no_laws)
     monkeypatch.setattr(star, "relax_star", spy)
-    solution = solve(scene, "sph", 300)
+    # the former K/|Omega| criterion: 300 particles settle to 2.6e-6 by t = 40, not 1e-6
+    solution = solve(scene, "sph", 300, {"kinetic_fraction": 1e-4})
     physics = seen["physics"]
     assert seen["laws"] is None
     assert physics.conductivity is None and physics.generation is None \
@@ -50,7 +51,8 @@ def test_the_thermal_options_apply_only_where_the_scene_radiates():
     with pytest.raises(ValueError, match="no option 'thermal'"):
         resolve_options(hydrostatic, "sph", {"thermal": "split"})
     radiating = resolve_options(make_scene("sph-star"), "sph")
-    assert set(star.THERMAL_OPTIONS) - {"grey_offset"} <= set(radiating)
+    # the default split path: no thermal_speedup (its march carries no thermal term)
+    assert set(star.THERMAL_OPTIONS) - {"thermal_speedup"} <= set(radiating)
 
 
 def test_some_thermal_terms_alone_are_refused_by_name():

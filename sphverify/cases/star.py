@@ -96,11 +96,12 @@ def build_sph_star(params: Mapping[str, Any]) -> Scene:
 @register_expectation("sph-star")
 def sph_star_expected(scene: Scene) -> Expectation:
     # the band judges the paper's claim, the inner half of the radius, in a norm: the
-    # relative L2 error of T over the particles inside R/2. Measured on the report's
-    # hydrostatic path (eta 1.0, softening 1): 3.6e-2, 3.2e-2, 3.2e-2, 1.8e-2 at 515, 909,
-    # 1450, 3053 particles, the former glass cuts (the report's own are in its star section);
-    # the balanced star (thermal = solve) misses it (6-8 %: docs/notes/star-balance.md). One
-    # star in the case section; the sweep over particle number is the star section's
+    # relative L2 error of T over the particles inside R/2 (within 5 %, the paper's
+    # "within 5 %" profile band as a norm). The scene's default is the balanced star (grey
+    # layer, split path: docs/notes/star-balance.md); at 1000 particles it measures 5.4 %
+    # (T) and 4.3 % (rho), L_sph/L_ode 0.82: a miss, reported as one. The hydrostatic path
+    # the paper's figures show (thermal = explicit, balance not required) measured 3.6e-2 ...
+    # 1.8e-2 at 515 ... 3053 particles; it is the star section's sweep
     # (sphverify/report/star.py)
     return Expectation(
         bands={"sph": Band(order=None, max_error=0.05, norm="l2_inner",

@@ -27,7 +27,7 @@ names are importable from here too. The run:
    thermal terms are multiplied by ``thermal_speedup`` f: hydrostatic and thermal equilibrium
    (each term's balance) are unchanged, the Kelvin-Helmholtz time (~80 dynamical times for
    the default star) is divided by f;
-4. with ``thermal = split`` (a time-scale split), the march carries the
+4. with ``thermal = split`` (the default, a time-scale split), the march carries the
    adiabatic and viscous work only (no thermal term, so no diffusion limit on the step:
    the Kelvin-Helmholtz time is ~80 dynamical times, and thermal equilibrium on the
    instantaneous structure is the physics of the relaxed state); every ``thermal_every``
@@ -37,7 +37,7 @@ names are importable from here too. The run:
    on the sparse Jacobian, started from the last solution as the march left it and, with
    ``warm_start``, from the last solve's final pseudo-step), at which
    :math:`L = \\int\\varepsilon\\,dm` to the solve's tolerance (1e-8); the damped hydro then
-   resumes with :math:`u = c_v T`. ``thermal = solve`` (the default) pauses and solves the
+   resumes with :math:`u = c_v T`. ``thermal = solve`` pauses and solves the
    same way but carries the three thermal terms explicitly between the pauses (its step
    falls to the diffusion limit once the solves heat the envelope; ``split`` reaches the
    balance in fewer, Courant-limited steps but over ~4 times the physical time, with outer
@@ -146,12 +146,13 @@ STAR_TABLE = OptionTable((
     Option("max_steps", RelaxSettings.max_steps, "budget: steps", low=1),
     Option("q_floor", 0.1, "surface function floor (interior noise of a glass)", low=0.0,
            high=1.0, high_open=True),
-    Option("surface_flux", "local", "surface loss: local (Brookshaw's q sigma T^4/h on the "
+    Option("surface_flux", "grey", "surface loss: local (Brookshaw's q sigma T^4/h on the "
            "detected particles) | photosphere (that loss scaled so that at a uniform T the "
            "detected layer radiates sigma T^4 4 pi r_s^2) | grey (the photosphere's loss "
            "times 4/(3 (tau + grey_offset)), tau = (4+a-b)/(4(1+a)) kappa P/g the optical depth "
            "above each particle from its own opacity: the layer at T^4 = 3/4 T_eff^4 (tau + "
-           "grey_offset), docs/notes/star-grey-layer.md)",
+           "grey_offset), docs/notes/star-grey-layer.md; the default: with local the balanced "
+           "envelope lifts off, with photosphere it radiates 17 % too little)",
            choices=("local", "photosphere", "grey")),
     Option("grey_offset", 0.0, "grey surface layer: c in T^4 = 3/4 T_eff^4 (tau + c); 0 the "
            "reference ODE's zero surface, 2/3 Eddington's grey photosphere", low=0.0,
@@ -159,12 +160,14 @@ STAR_TABLE = OptionTable((
            when="'surface_flux' is 'grey'"),
     Option("gravity", "auto", f"self-gravity: auto (direct up to {DIRECT_MAX} particles, "
            "else tree) | direct | tree", choices=("auto", "direct", "tree")),
-    Option("softening", 1.0, "gravity's softening length over h, in (0, 1] (docs/hydro.md: "
-           "the softening's share of the centre's deficit)", low=0.0, high=1.0,
+    Option("softening", 0.5, "gravity's softening length over h, in (0, 1] (docs/hydro.md: "
+           "the softening's share of the centre's deficit; 0.5 for equal masses)", low=0.0,
+           high=1.0,
            low_open=True),
     Option("kernel", DEFAULT_KERNEL, "smoothing kernel", choices=("cubic",)),
-    Option("eta", 1.2, "h = eta (m/rho)^(1/3): 1.2 is ~58 neighbours in the support",
-           **_POSITIVE),
+    Option("eta", 0.95, "h = eta (m/rho)^(1/3): 0.95 (~29 neighbours in the support) "
+           "shrinks the relaxed centre's deficit and the envelope's h^2 smoothing bias "
+           "(docs/star-section.md); the library's hydro default is 1.2 (~58)", **_POSITIVE),
     Option("seed", 0, "glass seed", low=0),
     Option("progress", RelaxSettings.progress, "tqdm bar on the relaxation", shapes_result=False),
 ))

@@ -81,7 +81,10 @@ MASSES = ("equal", "variable")
 #: hydrostatic criteria only (module doc): the thermal balance is tabulated, not required;
 #: eta = 0.95 (the envelope's h^2 smoothing bias and the centre's deficit, both measured
 #: against eta at 3544 particles) and the softening 0.5 h (docs/star-section.md)
-OPTIONS = {"thermal": "explicit", "balance_tolerance": 0.99, "eta": 0.95, "softening": 0.5}
+#: the hydro criteria are the former defaults (K/|Omega| < 1e-4, virial < 1 %), stated here
+#: since the scene's default became the balanced star (stricter: 1e-6, 1e-3)
+OPTIONS = {"thermal": "explicit", "balance_tolerance": 0.99, "eta": 0.95, "softening": 0.5,
+           "kinetic_fraction": 1e-4, "virial_tolerance": 0.01, "surface_flux": "local"}
 #: per mass law, on top of :data:`OPTIONS`: variable masses keep eta 1.0 and the softening h,
 #: as measured (with 0.5 h the 909-particle variable star did not settle: K/|Omega| 1.4e-4
 #: after 20000 steps)
@@ -376,15 +379,18 @@ def render_star_section(data: StarData, fig_dir: Path) -> str:
              f"{crit['balance_tolerance']:g}, with the thermal terms explicit in the hydro "
              "step (SPH options `thermal = explicit`, `balance_tolerance`): the hydrostatic "
              "criteria alone stop the run, at the ODE's temperature (the balance column). "
-             "The thermally balanced star (the scene's default `thermal = solve`, or "
-             "`split`, whose steps are free of the conduction's diffusion limit) reaches the "
+             "The thermally balanced star (`thermal = solve`, or `split`, whose steps are "
+             "free of the conduction's diffusion limit) reaches the "
              "balance within 1 %, but with Brookshaw's local surface term its envelope runs "
              "hot and lifts off: applied on the outermost (detected) particles, the term "
              "radiates less per unit area than a photosphere at their temperature, so each "
              "thermal solve heats that layer above T_eff (docs/hydro.md). With that loss "
              "scaled to a photosphere's (`surface_flux = photosphere`) the 3544-particle star "
              "balances in about two minutes, with T within 5 % to 0.50 R_ode and rho to "
-             "0.45 R_ode, one bin short of the hydrostatic star's (docs/star-section.md).",
+             "0.45 R_ode, one bin short of the hydrostatic star's (docs/star-section.md). "
+             "The scene's default is the balanced star with the grey surface layer "
+             "(`surface_flux = grey`, `split`): it radiates what it generates, but 10 % less "
+             "than the ODE star at 3544 particles (the `sph-star` case).",
              "",
              f"Smoothing length h = {float(star_option(data.options, 'eta'))} (m/rho)^(1/3) and "
              f"gravity softened over {float(star_option(data.options, 'softening'))} h (SPH "

@@ -374,12 +374,16 @@ class RelaxSettings:
     ``warm_start``; at most ``max_alternations`` solves) and the budget (``t_max`` in
     dynamical times, ``max_steps``). These defaults are the star's option defaults."""
 
-    thermal: str = "solve"
-    kinetic_fraction: float = 1e-4
-    virial_tolerance: float = 0.01
+    # the radiating equilibrium the paper's star is: the time-scale split (its march is
+    # Courant-limited; the frozen solves carry the thermal time), warm-started, stopped at
+    # K/|Omega| < 1e-6 (Phantom's relax-o-matic stops at 1e-7), a virial residual below 1e-3
+    # and L_surface within 1 % of int eps dm
+    thermal: str = "split"
+    kinetic_fraction: float = 1e-6
+    virial_tolerance: float = 1e-3
     balance_tolerance: float = 0.01
     thermal_every: int = 25
-    warm_start: bool = False
+    warm_start: bool = True
     max_alternations: int = 400
     t_max: float = 40.0
     max_steps: int = 20_000
