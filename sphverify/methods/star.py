@@ -80,7 +80,8 @@ import numpy as np
 from sphverify.methods.options import Option, OptionTable
 from sphverify.scene import Scene
 from sphverify.solution import Cost, Solution
-from sphverify.sph.hydro import Particles, Physics, SelfGravity, Viscosity, energies
+from sphverify.sph.hydro import (Particles, Physics, SelfGravity, Viscosity, energies,
+                                 free_evolution)
 from sphverify.sph.hydro.gravity import check_softening
 from sphverify.sph.hydro.initial import stretched_ball
 # the laws, thermal paths and relaxation (library, on arrays and typed settings)
@@ -169,6 +170,9 @@ STAR_TABLE = OptionTable((
            "shrinks the relaxed centre's deficit and the envelope's h^2 smoothing bias "
            "(docs/star-section.md); the library's hydro default is 1.2 (~58)", **_POSITIVE),
     Option("seed", 0, "glass seed", low=0),
+    Option("free_time", 0.0, "after the stop, this many dynamical times of free (undamped) "
+           "evolution under the march's terms, on a copy: meta free_evolution holds the "
+           "drift of R_90 and of the central density (0: none)", low=0.0),
     Option("progress", RelaxSettings.progress, "tqdm bar on the relaxation", shapes_result=False),
 ))
 #: the star's option defaults (of :data:`STAR_TABLE`)
@@ -301,6 +305,9 @@ def solve_star(scene: Scene, n: int, o) -> Solution:
     fin = run.particles
     rates = run.rates
     e = energies(fin, rates, physics)
+    free = None
+    if o["free_time"] > 0:   # the march's terms without the damping, on a copy
+        free = free_evolution(fin, physics, o["free_time"] * t_dyn)
     centre = np.sum(fin.m[:, None] * fin.x, axis=0) / fin.m.sum()
     r = np.linalg.norm(fin.x - centre, axis=1)
     order = np.argsort(r)
@@ -310,7 +317,7 @@ def solve_star(scene: Scene, n: int, o) -> Solution:
             "U": e["U"], "virial": e["virial"], "steps": run.steps, "time": run.time,
             "particles": int(len(r)), "gravity": method,
             "history": {key: np.asarray(value).tolist() for key, value in run.history.items()},
-            "terms": list(scene.terms)}
+            "terms": list(scene.terms), "free_evolution": free}
     if laws is not None:
         meta.update({"luminosity": laws.luminosity,
                      "generation": float(np.sum(fin.m * laws.generation(rates.rho, T))),

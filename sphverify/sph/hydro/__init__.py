@@ -11,12 +11,12 @@ from sphverify.sph.hydro.initial import stretched_ball
 from sphverify.sph.hydro.integrate import kdk_step, time_step_limits
 from sphverify.sph.hydro.model import (Particles, Physics, Rates, SelfGravity, Viscosity,
                                        energies, evaluate)
-from sphverify.sph.hydro.relax import Relaxation, RelaxationNotConverged, relax
+from sphverify.sph.hydro.relax import Relaxation, RelaxationNotConverged, free_evolution, relax
 from sphverify.sph.hydro.smoothing import SmoothingSolution, adapt_smoothing
 
 __all__ = [
     "adapt_smoothing", "SmoothingSolution", "gravity", "direct_gravity", "tree_gravity",
     "Physics", "Particles", "Rates", "SelfGravity", "Viscosity", "evaluate", "energies",
-    "kdk_step", "time_step_limits", "relax", "Relaxation", "RelaxationNotConverged",
+    "kdk_step", "time_step_limits", "relax", "free_evolution", "Relaxation", "RelaxationNotConverged",
     "stretched_ball",
 ]

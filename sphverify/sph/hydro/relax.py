@@ -34,6 +34,7 @@ unsplit equations).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from dataclasses import replace as dataclass_replace
 
 import numpy as np
 from tqdm import tqdm
@@ -41,7 +42,7 @@ from tqdm import tqdm
 from sphverify.sph.hydro.integrate import kdk_step, time_step_limits
 from sphverify.sph.hydro.model import Particles, Physics, energies, evaluate
 
-__all__ = ["relax", "Relaxation", "RelaxationNotConverged"]
+__all__ = ["relax", "free_evolution", "Relaxation", "RelaxationNotConverged"]
 
 
 @dataclass(frozen=True)
@@ -131,3 +132,52 @@ def relax(particles: Particles, physics: Physics, *, kinetic_fraction: float = 1
         f"{hist['K'][-1] / abs(hist['Omega'][-1]):.2e} (criterion {kinetic_fraction:.1e}), "
         f"virial residual {hist['virial'][-1]:.2e} (tolerance {virial_tolerance:.1e}), balance "
         f"{last} (tolerance {balance_tolerance:.1e})", hist)
+
+
+def _mass_radius(x, m, fraction: float) -> float:
+    """The radius about the centre of mass that holds ``fraction`` of the mass."""
+    centre = np.sum(m[:, None] * x, axis=0) / m.sum()
+    r = np.linalg.norm(x - centre, axis=1)
+    order = np.argsort(r)
+    inside = np.cumsum(m[order]) / m.sum()
+    return float(r[order][np.searchsorted(inside, fraction)])
+
+
+def _structure(particles: Particles, rho) -> tuple[float, float]:
+    """R_90 (the 90 %-mass radius) and the central density: the median SPH density of the
+    particles inside the 10 %-mass radius."""
+    r10 = _mass_radius(particles.x, particles.m, 0.1)
+    centre = np.sum(particles.m[:, None] * particles.x, axis=0) / particles.m.sum()
+    core = np.linalg.norm(particles.x - centre, axis=1) <= r10
+    return _mass_radius(particles.x, particles.m, 0.9), float(np.median(rho[core]))
+
+
+def free_evolution(particles: Particles, physics: Physics, duration: float, *,
+                   max_steps: int = 200_000) -> dict:
+    """March a copy of ``particles`` for ``duration`` under ``physics`` without its damping:
+    a relaxed equilibrium must stay put. Returns R_90 (the 90 %-mass radius about the centre
+    of mass) and the central density (the median SPH density inside the 10 %-mass radius)
+    at the start and the end, their largest relative drift over the march, and the steps."""
+    if not duration > 0:
+        raise ValueError(f"free evolution needs a positive duration, got {duration!r}")
+    free = dataclass_replace(physics, damping=None)
+    p = Particles(particles.x.copy(), particles.v.copy(), particles.m.copy(),
+                  particles.u.copy(), particles.h.copy())
+    rates = evaluate(p, free)
+    R0, rho0 = _structure(p, rates.rho)
+    drift_R = drift_rho = 0.0
+    t, steps = 0.0, 0
+    while t < duration:
+        if steps == max_steps:
+            raise RelaxationNotConverged(f"free evolution: {max_steps} steps before t = "
+                                         f"{duration:.4g} (reached {t:.4g})", {})
+        dt = min(min(time_step_limits(rates, free).values()), duration - t)
+        rates = kdk_step(p, rates, free, dt)
+        t += dt
+        steps += 1
+        R, rho = _structure(p, rates.rho)
+        drift_R = max(drift_R, abs(R / R0 - 1.0))
+        drift_rho = max(drift_rho, abs(rho / rho0 - 1.0))
+    return {"duration": float(duration), "steps": steps, "R90_start": R0, "R90_end": R,
+            "rho_c_start": rho0, "rho_c_end": rho, "R90_drift_max": drift_R,
+            "rho_c_drift_max": drift_rho}
