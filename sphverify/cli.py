@@ -161,7 +161,14 @@ def _cmd_cases(args) -> int:
 def _cmd_run(args) -> int:
     from sphverify.sweep import run_case
 
+    from sphverify.methods import option_table
+
     scene, options = _scene_and_options(args)
+    table = option_table(scene, args.method)
+    if table is not None and "progress" in table and "progress" not in options:
+        # a bar on a terminal for the runs that have one (the star's relaxation), never in
+        # a pipe or a log
+        options = {**options, "progress": sys.stderr.isatty()}
     record = jsonable(run_case(scene, args.method, args.n, options, announce=_announce))
     if args.json:
         _print_json(record)
