@@ -65,8 +65,13 @@ def _stub(n, delta_T, delta_rho, masses="equal", history_steps=5):
                     cost=Cost(wall_s=0.01 * N, steps=history_steps, dof=N), meta=meta)
 
 
+def _path(options):
+    """The section's path a run's options name (sphverify.report.star.PATH_OPTIONS)."""
+    return "hydrostatic" if options.get("thermal") == "explicit" else "balanced"
+
+
 class _StubExecutor:
-    """Runs the report's star jobs as stub stars: each requested (masses, n) gets
+    """Runs the report's star jobs as stub stars: each requested (path, masses, n) gets
     ``make(n, masses)``; those in ``fail`` raise StarNotRelaxed as a star over budget does."""
 
     def __init__(self, make, fail=()):
@@ -76,8 +81,9 @@ class _StubExecutor:
         future = Future()
         assert fn is _solve_job, fn
         name, overrides, method, n, options = args[0]
-        self.jobs.append((options["masses"], n))
-        if (options["masses"], n) in self.fail:
+        job = (_path(options), options["masses"], n)
+        self.jobs.append(job)
+        if job in self.fail:
             future.set_exception(StarNotRelaxed("sph-star: relaxation did not converge by "
                                                 "t = 40", {"t": [0.0, 1.0]}))
         else:
@@ -116,12 +122,15 @@ def _data(make, quick=False, fail=(), store=None):
     return star.collect_star_study(started), executor
 
 
-def test_the_runs_are_the_sweep_and_the_variable_star_costliest_first():
+def test_the_runs_are_the_balanced_stars_the_sweep_and_the_variable_star_costliest_first():
     runs = star.star_runs(quick=False)
-    assert set(runs) == {("equal", n) for n in star.RESOLUTIONS} | {("variable", star.VARIABLE)}
-    assert [n for _, n in runs] == sorted((n for _, n in runs), reverse=True)
-    assert set(star.star_runs(quick=True)) == {("equal", star.QUICK[0]),
-                                               ("variable", star.QUICK[0])}
+    assert set(runs) == ({("balanced", "equal", n) for n in star.BALANCED}
+                         | {("hydrostatic", "equal", n) for n in star.RESOLUTIONS}
+                         | {("hydrostatic", "variable", star.VARIABLE)})
+    assert [n for *_, n in runs] == sorted((n for *_, n in runs), reverse=True)
+    assert set(star.star_runs(quick=True)) == {("balanced", "equal", star.QUICK[0]),
+                                               ("hydrostatic", "equal", star.QUICK[0]),
+                                               ("hydrostatic", "variable", star.QUICK[0])}
 
 
 def test_each_sweep_point_is_a_different_star():
@@ -136,7 +145,8 @@ def test_each_sweep_point_is_a_different_star():
 
 def test_fractions_and_bands_are_what_the_perturbation_implies():
     data, _ = _data(_piecewise)
-    run = next(r for r in data.runs if r["masses"] == "equal" and r["n"] == star.HEADLINE)
+    run = next(r for r in data.runs if r["masses"] == "equal" and r["n"] == star.HEADLINE
+               and r["path"] == "hydrostatic")
     # T: 2 % inside 0.3 R, 10 % beyond: within 5 % from the centre to 0.3, departing there
     # with the bin median 10 % (the perturbation is exact, bins align with its steps)
     assert run["T"]["within"] == pytest.approx(0.30)
@@ -166,7 +176,8 @@ def test_an_empty_bin_inside_the_star_is_passed_over():
 
 def test_inner_half_l2_is_the_volume_integral():
     data, _ = _data(_piecewise)
-    run = next(r for r in data.runs if r["masses"] == "equal" and r["n"] == star.HEADLINE)
+    run = next(r for r in data.runs if r["masses"] == "equal" and r["n"] == star.HEADLINE
+               and r["path"] == "hydrostatic")
     # the stub's m/rho is the shell volume, so the particle sum is the midpoint rule of
     # int r^2 T^2 delta^2 dr over r < R/2; quadrature of the same integral agrees to the
     # midpoint rule's error on ~640 particles (well under 0.5 %)
@@ -190,17 +201,18 @@ def test_order_is_the_one_the_stub_converges_with():
 
 
 def test_section_renders_with_an_error_row_and_embeds_its_figures(tmp_path):
-    data, _ = _data(_piecewise, fail={("equal", min(star.RESOLUTIONS))})
+    data, _ = _data(_piecewise, fail={("hydrostatic", "equal", min(star.RESOLUTIONS))})
     fig = tmp_path / "fig"
     text = star.render_star_section(data, fig)
     assert text.startswith(f"## {star.TITLE}\n")
     assert "**ERROR** `StarNotRelaxed: sph-star: relaxation did not converge" in text
     assert "The paper's claim" in text and "Observed order" in text
-    # the figure pair per mass law, the two histories, convergence and cost
+    # the figure pair and the history per path and mass law (balanced equal, hydrostatic
+    # equal and variable), convergence and cost
     pngs = sorted(p.name for p in fig.glob("*.png"))
-    assert len(pngs) == 8, pngs
+    assert len(pngs) == 11, pngs
     html = to_html(text, tmp_path, "t")
-    assert html.count("data:image/png;base64,") == 8 and 'src="fig/' not in html
+    assert html.count("data:image/png;base64,") == 11 and 'src="fig/' not in html
     # the table: a row per run, the failed one included
     rows = [line for line in text.splitlines() if line.startswith("| ") and "(" in line
             and "particles" not in line]
@@ -225,21 +237,25 @@ def test_claim_verdict_follows_the_fractions():
     data, _ = _data(_piecewise)
     # T within 0.30, rho 0.0: both short of "about one half"
     assert (f"the claim (at least {star.CLAIM_FRACTION:.2f} R_ode from the centre) does not hold"
-            in star._claim(data))
+            in star._claim(data, "hydrostatic"))
     data, _ = _data(_close)
-    assert "holds for T and rho" in star._claim(data)
+    assert "holds for T and rho" in star._claim(data, "balanced")
 
 
 def test_a_headline_star_that_did_not_relax_gets_no_verdict():
-    data, _ = _data(_piecewise, fail={("equal", star.HEADLINE)})
-    assert "did not relax (its row below): no verdict" in star._claim(data)
-    assert "equal" not in data.profiles and "variable" in data.profiles
+    data, _ = _data(_piecewise, fail={("balanced", "equal", star.HEADLINE)})
+    assert "did not relax (its row below): no verdict" in star._claim(data, "balanced")
+    assert "did not relax" not in star._claim(data, "hydrostatic")
+    assert set(data.profiles) == {"hydrostatic/equal", "hydrostatic/variable"}
 
 
 def test_quick_section_has_no_order_and_says_so():
     data, executor = _data(_piecewise, quick=True)
-    assert sorted(executor.jobs) == [("equal", star.QUICK[0]), ("variable", star.QUICK[0])]
-    assert data.order == {} and set(data.profiles) == {"equal", "variable"}
+    assert sorted(executor.jobs) == [("balanced", "equal", star.QUICK[0]),
+                                     ("hydrostatic", "equal", star.QUICK[0]),
+                                     ("hydrostatic", "variable", star.QUICK[0])]
+    assert data.order == {} and set(data.profiles) == {"balanced/equal", "hydrostatic/equal",
+                                                       "hydrostatic/variable"}
     assert "no order is fitted" in star._order_text(data)
 
 
@@ -247,7 +263,7 @@ def test_stored_runs_are_reused(tmp_path):
     store = ResultStore(tmp_path / "s.sqlite")
     _, first = _data(_piecewise, quick=True, store=store)
     data, again = _data(_piecewise, quick=True, store=store)
-    assert len(first.jobs) == 2 and again.jobs == []
+    assert len(first.jobs) == 3 and again.jobs == []
     assert all(run["reused"] for run in data.runs)
 
 
@@ -278,19 +294,25 @@ def test_a_star_that_does_not_relax_crosses_the_pool_as_itself():
 
 @pytest.mark.slow
 def test_quick_section_builds_for_real(tmp_path):
-    """Both mass laws at the quick resolution, relaxed in-process (a few minutes): the section
+    """Both paths and mass laws at the quick resolution, relaxed in-process (a few minutes): the section
     renders with its figures, no run raised, and the figures of merit are physical."""
     started = star.start_star_study(True, None, None)
     data = star.collect_star_study(started)
     assert not [r for r in data.runs if "error" in r], data.runs
     text = star.render_star_section(data, tmp_path / "fig")
-    assert len(list((tmp_path / "fig").glob("*.png"))) == 6  # rho, T and history per law
+    # rho, T and history per path and law
+    assert len(list((tmp_path / "fig").glob("*.png"))) == 9
     assert "**ERROR**" not in text
     for run in data.runs:
         # the relaxed star is smaller than the ODE star (its envelope is unresolved)
         assert 0.3 < run["radius_ratio"] < 1.2
-    runs = {run["masses"]: run for run in data.runs}
-    equal, variable = runs["equal"], runs["variable"]
+    runs = {(run["path"], run["masses"]): run for run in data.runs}
+    equal, variable = runs["hydrostatic", "equal"], runs["hydrostatic", "variable"]
+    # the balanced star radiates what it generates (its stop), and more of the ODE's
+    # luminosity than the hydrostatic path's Brookshaw surface term
+    balanced = runs["balanced", "equal"]
+    assert abs(balanced["balance"]) < 0.01
+    assert balanced["luminosity_ratio"] > equal["luminosity_ratio"]
     # the paper's claim (Brookshaw 1994, equal masses): T and rho within about 5 % over about
     # one half of the radius. A relative error within 5 % at every particle inside R/2 bounds
     # the volume-weighted relative L2 there by 5 %. (Measured at 500 particles: T 3.2 %,
@@ -317,8 +339,8 @@ class _Recording:
 
 
 def test_the_sweep_case_and_the_section_share_their_run():
-    """The report's sph-star case runs with the section's stopping criteria, so the report's
-    executor (which runs equal jobs once) relaxes the star at the case's resolution once."""
+    """The report's sph-star case runs the section's balanced star, so the report's executor
+    (which runs equal jobs once) relaxes the star at the case's resolution once."""
     from sphverify.report.build import _Shared
     from sphverify.report.case_section import start_case
     from sphverify.report.cases import report_cases
@@ -329,8 +351,9 @@ def test_the_sweep_case_and_the_section_share_their_run():
     start_case(case, False, None, shared)
     start_star_study(False, None, shared)
     shared.close()
-    asked = [args[0][3] for fn, args in recording.jobs if args[0][4]["masses"] == "equal"]
-    assert sorted(asked) == sorted(star.RESOLUTIONS)  # the case's n = 1000 among them, once
+    asked = [args[0][3] for fn, args in recording.jobs
+             if args[0][4]["masses"] == "equal" and _path(args[0][4]) == "balanced"]
+    assert sorted(asked) == sorted(star.BALANCED)  # the case's n = 1000 among them, once
     assert len(recording.jobs) == len(star.star_runs(quick=False))
 
 

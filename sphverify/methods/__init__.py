@@ -13,7 +13,7 @@ h/spacing, integrator, ...) are the method's, not the scene's: the scene states 
 Adapter modules are imported on first use of one of their methods, so that solving a grid
 reference never imports numba; the table below is explicit, and a module missing from it
 fails loudly. Methods of other installed packages come in through the entry-point group
-``sphverify.methods`` (:mod:`sphverify.methods.plugins`; the contract is in the README).
+``sphverify.methods`` (:mod:`sphverify.methods.plugins`; the contract is in docs/own-method.md).
 
 Examples
 --------

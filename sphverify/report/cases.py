@@ -84,20 +84,20 @@ BAR_CASES = (
 
 
 def _star_case() -> ReportCase:
-    """``sph-star`` with the stopping criteria of the star's own section
-    (:data:`sphverify.report.star.OPTIONS`), so that the case and the section share one run at
-    the case's resolution instead of relaxing the same star twice."""
-    from sphverify.report.star import OPTIONS
+    """``sph-star``: the balanced star (the scene's defaults) with the options of the star
+    section's balanced run (:func:`sphverify.report.star.run_options`), so that the case and
+    the section share one run at the case's resolution instead of relaxing it twice."""
+    from sphverify.report.star import run_options
     from sphverify.verify.star import STAR_EQUILIBRIUM
 
-    return ReportCase("sph-star", "sph-star", "sph-star", options=dict(OPTIONS),
+    return ReportCase("sph-star", "sph-star", "sph-star",
+                      options=run_options("balanced", "equal"),
                       requirements=STAR_EQUILIBRIUM,
-                      note="Stopped by the star section's criteria (the hydrostatic ones, "
-                           "thermal balance not required), so both share this run; the "
-                           "section \"The radiating star\" has its sweep and figures. The "
-                           "verdict judges the profile band, the thermal balance and the "
-                           "luminosity together: the paper's star is a radiating equilibrium "
-                           "figure.")
+                      note="The balanced star (the scene's default), shared with the section "
+                           "\"The radiating star\", which has the hydrostatic path's sweep "
+                           "and the figures. The verdict judges the profile band, the thermal "
+                           "balance and the luminosity together: the paper's star is a "
+                           "radiating equilibrium figure.")
 
 
 def report_cases() -> list[ReportCase]:

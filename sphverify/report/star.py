@@ -61,7 +61,8 @@ from sphverify.verify import fit_order
 from sphverify.verify.profile import (PROFILE_BIN, PROFILE_THRESHOLD, best_band,
                                       bin_medians, inner_l2, within_fraction)
 
-__all__ = ["RESOLUTIONS", "HEADLINE", "VARIABLE", "QUICK", "OPTIONS", "MASS_OPTIONS", "MASSES", "WITHIN", "BIN",
+__all__ = ["RESOLUTIONS", "HEADLINE", "BALANCED", "PATHS", "PATH_OPTIONS", "run_options",
+           "VARIABLE", "QUICK", "OPTIONS", "MASS_OPTIONS", "MASSES", "WITHIN", "BIN",
            "CLAIM_FRACTION", "SCENE", "TITLE", "star_runs", "bin_medians", "within_fraction",
            "best_band", "inner_l2", "figures_of_merit", "start_star_study",
            "collect_star_study", "render_star_section", "finish_star_study", "StarData"]
@@ -73,6 +74,9 @@ TITLE = "The radiating star"
 RESOLUTIONS = (500, 1000, 1400, 3544)
 #: the resolution of the equal-mass profile figures and of the paper's claim
 HEADLINE = 3544
+#: the balanced star (the scene's default: a radiating equilibrium) at these particle counts;
+#: 1000 is the sph-star case's run
+BALANCED = (1000, 3544)
 #: the resolution of the variable-mass star (at 3544 it is beyond the report's budget)
 VARIABLE = 1000
 #: ``--quick``: the smallest only, both mass laws
@@ -89,6 +93,16 @@ OPTIONS = {"thermal": "explicit", "balance_tolerance": 0.99, "eta": 0.95, "softe
 #: as measured (with 0.5 h the 909-particle variable star did not settle: K/|Omega| 1.4e-4
 #: after 20000 steps)
 MASS_OPTIONS = {"equal": {}, "variable": {"eta": 1.0, "softening": 1.0}}
+#: the two paths of the section: the balanced star (the scene's defaults) and the hydrostatic
+#: path at the ODE's temperature (:data:`OPTIONS`), the first stage of the balanced one
+PATHS = ("balanced", "hydrostatic")
+PATH_OPTIONS = {"balanced": {}, "hydrostatic": OPTIONS}
+
+
+def run_options(path: str, masses: str) -> dict:
+    """The star options of one of the section's runs (the case's run is ``balanced``,
+    ``equal``: the same options, so both share one relaxation)."""
+    return {**PATH_OPTIONS[path], **MASS_OPTIONS[masses], "masses": masses}
 #: the relative error a bin may have to count as matching the ODE, and the bin width / R_ode
 #: the figures of merit's bin width and threshold (sphverify.verify.profile)
 WITHIN, BIN = PROFILE_THRESHOLD, PROFILE_BIN
@@ -96,13 +110,17 @@ WITHIN, BIN = PROFILE_THRESHOLD, PROFILE_BIN
 CLAIM_FRACTION = 0.5
 
 
-def star_runs(quick: bool) -> list[tuple[str, int]]:
-    """(masses, requested particles) of every run, the costliest first (they start first in
-    the pool): the equal-mass sweep and the variable-mass star at :data:`VARIABLE`."""
+def star_runs(quick: bool) -> list[tuple[str, str, int]]:
+    """(path, masses, requested particles) of every run, the costliest first (they start
+    first in the pool): the balanced stars at :data:`BALANCED`, the hydrostatic path's
+    equal-mass sweep and its variable-mass star at :data:`VARIABLE`."""
     resolutions = QUICK if quick else RESOLUTIONS
     variable = QUICK[0] if quick else VARIABLE
-    runs = [("equal", n) for n in resolutions] + [("variable", variable)]
-    return sorted(set(runs), key=lambda run: (-run[1], run[0]))
+    balanced = QUICK if quick else BALANCED
+    runs = ([("balanced", "equal", n) for n in balanced]
+            + [("hydrostatic", "equal", n) for n in resolutions]
+            + [("hydrostatic", "variable", variable)])
+    return sorted(set(runs), key=lambda run: (-run[2], run[0], run[1]))
 
 
 # ---------------------------------------------------------------- figures of merit
@@ -157,10 +175,10 @@ class _Started:
 def start_star_study(quick: bool, store, executor) -> _Started:
     """Submit every run of the section to ``executor`` (stored runs are reused)."""
     pending = {}
-    for masses, n in star_runs(quick):
-        options = {**OPTIONS, **MASS_OPTIONS[masses], "masses": masses}
-        pending[(masses, n)] = start_sweep(SCENE, "sph", [n], options=options, store=store,
-                                           executor=executor)
+    for path, masses, n in star_runs(quick):
+        pending[(path, masses, n)] = start_sweep(SCENE, "sph", [n],
+                                                 options=run_options(path, masses),
+                                                 store=store, executor=executor)
     return _Started(quick, pending)
 
 
@@ -175,8 +193,8 @@ class StarData:
     headline: int
     runs: list = field(default_factory=list)       # dicts: figures_of_merit or error rows
     order: dict = field(default_factory=dict)      # field -> {"N": (p, se), "spacing": ...}
-    profiles: dict = field(default_factory=dict)   # masses -> {"r", "T", "rho", "particles"}
-    histories: dict = field(default_factory=dict)  # masses -> {"t", "kinetic", "virial", ...}
+    profiles: dict = field(default_factory=dict)   # "path/masses" -> {"r", "T", "rho", ...}
+    histories: dict = field(default_factory=dict)  # "path/masses" -> {"t", "kinetic", ...}
     ode: dict = field(default_factory=dict)        # {"r", "T", "rho"} on a fine grid
     criteria: dict = field(default_factory=dict)
 
@@ -190,8 +208,8 @@ def _history(record) -> dict:
 
 def _orders(runs) -> dict:
     """Order fits of the inner-half L2 errors over the equal-mass runs that relaxed."""
-    relaxed = sorted((r for r in runs if r["masses"] == "equal" and "error" not in r),
-                     key=lambda r: r["particles"])
+    relaxed = sorted((r for r in runs if r["masses"] == "equal" and "error" not in r
+                      and r["path"] == "hydrostatic"), key=lambda r: r["particles"])
     # a particle count run twice (another requested n of the same count) counts once
     sweep = list({r["particles"]: r for r in reversed(relaxed)}.values())[::-1]
     out = {}
@@ -217,26 +235,27 @@ def collect_star_study(started: _Started) -> StarData:
     headline = QUICK[0] if started.quick else HEADLINE
     variable = QUICK[0] if started.quick else VARIABLE
     data = StarData(quick=started.quick, options=dict(OPTIONS), headline=headline)
-    resolved = resolve_options(scene, "sph", OPTIONS)
-    data.criteria = {key: resolved[key] for key in ("kinetic_fraction", "virial_tolerance",
-                                                    "balance_tolerance")}
-    for (masses, n), pending in sorted(started.pending.items(),
-                                       key=lambda item: (item[0][0], item[0][1])):
+    for path in PATHS:
+        resolved = resolve_options(scene, "sph", PATH_OPTIONS[path])
+        data.criteria[path] = {key: resolved[key] for key in
+                               ("kinetic_fraction", "virial_tolerance", "balance_tolerance")}
+    for (path, masses, n), pending in sorted(started.pending.items()):
         try:
             record = pending.result().runs[0]
         except StarNotRelaxed as err:
             history = getattr(err, "history", None) or {}
-            data.runs.append({"masses": masses, "n": n, "error": f"StarNotRelaxed: {err}",
+            data.runs.append({"path": path, "masses": masses, "n": n,
+                              "error": f"StarNotRelaxed: {err}",
                               "steps": len(history.get("t", [])) - 1 if history else None})
             continue
-        merit = figures_of_merit(record, reference)
+        merit = {"path": path, **figures_of_merit(record, reference)}
         data.runs.append(merit)
         if n == (headline if masses == "equal" else variable):
             p = _profiles(record)
-            data.profiles[masses] = {"r": p["r"].tolist(), "T": p["T"].tolist(),
-                                     "rho": p["rho"].tolist(),
-                                     "particles": merit["particles"]}
-            data.histories[masses] = _history(record)
+            data.profiles[f"{path}/{masses}"] = {"r": p["r"].tolist(), "T": p["T"].tolist(),
+                                                 "rho": p["rho"].tolist(),
+                                                 "particles": merit["particles"]}
+            data.histories[f"{path}/{masses}"] = _history(record)
     data.order = _orders(data.runs)
     r = np.linspace(0.0, reference.radius, 400)
     ode = reference.profile(r)
@@ -258,7 +277,7 @@ def _band(band) -> str:
     return "none" if band is None else f"{band[0]:.2f}-{band[1]:.2f}"
 
 
-_HEADER = ["particles", "masses", "T within 5 %", "T departs at r", "T 5 % band",
+_HEADER = ["path", "particles", "masses", "T within 5 %", "T departs at r", "T 5 % band",
            "rho within 5 %", "rho departs at r", "rho 5 % band", "L2 T, r < R/2",
            "L2 rho, r < R/2", "R_sph/R_ode", "L_sph/L_ode", "balance at stop", "steps",
            "wall s"]
@@ -266,9 +285,9 @@ _HEADER = ["particles", "masses", "T within 5 %", "T departs at r", "T 5 % band"
 
 def _row(run) -> list:
     if "error" in run:
-        return [f"- ({run['n']})", run["masses"], f"**ERROR** `{run['error']}`"] + \
-            ["-"] * (len(_HEADER) - 3)
-    cells = [str(run["particles"]) if run["particles"] == run["n"]
+        return [run["path"], f"- ({run['n']})", run["masses"],
+                f"**ERROR** `{run['error']}`"] + ["-"] * (len(_HEADER) - 4)
+    cells = [run["path"], str(run["particles"]) if run["particles"] == run["n"]
              else f"{run['particles']} ({run['n']} asked)", run["masses"]]
     for name in ("T", "rho"):
         f = run[name]
@@ -281,19 +300,22 @@ def _row(run) -> list:
     return cells
 
 
-def _claim(data: StarData) -> str:
-    equal = next((r for r in data.runs if r["masses"] == "equal" and r["n"] == data.headline),
-                 None)
+def _claim(data: StarData, path: str) -> str:
+    equal = next((r for r in data.runs if r["masses"] == "equal" and r["n"] == data.headline
+                  and r["path"] == path), None)
     if equal is None or "error" in equal:
         why = "was not run" if equal is None else "did not relax (its row below)"
-        return f"The equal-mass star at the headline resolution {why}: no verdict."
+        return f"The {path} equal-mass star at the headline resolution {why}: no verdict."
     held = [name for name in ("T", "rho") if equal[name]["within"] >= CLAIM_FRACTION]
     verdict = ("holds for " + " and ".join(held)) if held else "does not hold"
-    return (f"Here, equal masses at {equal['particles']} particles: T within 5 % from the "
+    radiates = (f" It radiates L_sph/L_ode = {equal['luminosity_ratio']:.3f} of the ODE star's "
+                f"luminosity, its balance at the stop {equal['balance']:+.3f}.")
+    return (f"The {path} star, equal masses at {equal['particles']} particles: T within 5 % "
+            f"from the "
             f"centre out to {equal['T']['within']:.2f} R_ode, rho out to "
             f"{equal['rho']['within']:.2f} R_ode (5 % bands {_band(equal['T']['band'])} and "
             f"{_band(equal['rho']['band'])}); the claim (at least {CLAIM_FRACTION:.2f} R_ode "
-            f"from the centre) {verdict}.")
+            f"from the centre) {verdict}." + radiates)
 
 
 def _order_text(data: StarData) -> str:
@@ -321,42 +343,46 @@ def _figures(data: StarData, fig_dir: Path) -> list[str]:
     stem = "star"
     lines = []
     ode = data.ode
-    for masses in MASSES:
-        if masses not in data.profiles:
+    keys = [(path, masses) for path in PATHS for masses in MASSES]
+    for path, masses in keys:
+        if f"{path}/{masses}" not in data.profiles:
             continue
-        p = data.profiles[masses]
+        p = data.profiles[f"{path}/{masses}"]
         pair = []
         for name, label in (("rho", "rho"), ("T", "T")):
-            png = f"{stem}-{masses}-{name}.png"
-            profile_figure(fig_dir / png, f"{label}(r), {masses} masses, {p['particles']} "
-                           "particles", [(f"SPH particles ({masses} masses)", p["r"], p[name])],
+            png = f"{stem}-{path}-{masses}-{name}.png"
+            profile_figure(fig_dir / png, f"{label}(r), {path} star, {masses} masses, "
+                           f"{p['particles']} particles",
+                           [(f"SPH particles ({masses} masses)", p["r"], p[name])],
                            reference=("ODE star", ode["r"], ode[name]), field=label,
                            xlabel="r")
-            pair.append(f"![{masses} masses, {name}](fig/{png})")
+            pair.append(f"![{path} star, {masses} masses, {name}](fig/{png})")
         lines += [" ".join(pair), ""]
-    for masses in MASSES:
-        if masses not in data.histories:
+    for path, masses in keys:
+        if f"{path}/{masses}" not in data.histories:
             continue
-        h = data.histories[masses]
-        png = f"{stem}-{masses}-history.png"
-        history_figure(fig_dir / png, f"relaxation, {masses} masses",
+        h = data.histories[f"{path}/{masses}"]
+        crit = data.criteria[path]
+        png = f"{stem}-{path}-{masses}-history.png"
+        history_figure(fig_dir / png, f"relaxation, {path} star, {masses} masses",
                        [("K/|Omega|", h["t"], h["kinetic"]),
                         ("|virial residual|", h["t"], h["virial"]),
                         ("|L/int eps dm - 1|", h["t"], h["balance"])],
-                       tolerances=[("K/|Omega| stop", data.criteria["kinetic_fraction"]),
-                                   ("virial stop", data.criteria["virial_tolerance"]),
-                                   ("balance stop", data.criteria["balance_tolerance"])])
-        lines.append(f"![relaxation history, {masses} masses](fig/{png})")
+                       tolerances=[("K/|Omega| stop", crit["kinetic_fraction"]),
+                                   ("virial stop", crit["virial_tolerance"]),
+                                   ("balance stop", crit["balance_tolerance"])])
+        lines.append(f"![relaxation history, {path} star, {masses} masses](fig/{png})")
     lines.append("")
     if data.order:
         conv, cost = f"{stem}-convergence.png", f"{stem}-cost.png"
-        convergence_figure(fig_dir / conv, "SPH star: inner-half L2 error (equal masses)",
+        convergence_figure(fig_dir / conv, "SPH star, hydrostatic path: inner-half L2 error "
+                           "(equal masses)",
                            [(name, np.cbrt(fit["particles"]), fit["errors"])
                             for name, fit in data.order.items()], slopes=(1, 2),
                            xlabel="N^(1/3) (inverse mean spacing)")
         walls = {r["particles"]: r["wall_s"] for r in data.runs
-                 if r["masses"] == "equal" and "error" not in r}
-        cost_figure(fig_dir / cost, "SPH star: error against wall time",
+                 if r["masses"] == "equal" and "error" not in r and r["path"] == "hydrostatic"}
+        cost_figure(fig_dir / cost, "SPH star, hydrostatic path: error against wall time",
                     [(name, [walls[n] for n in fit["particles"]], fit["errors"])
                      for name, fit in data.order.items()])
         lines += [f"![convergence](fig/{conv}) ![cost](fig/{cost})", ""]
@@ -374,23 +400,27 @@ def render_star_section(data: StarData, fig_dir: Path) -> str:
              "surface term) against its ODE profile, as in Brookshaw (1994), figures 4 and 5: "
              "every particle's rho and T (points) against the ODE star (line).",
              "",
-             f"Stopping criteria: K/|Omega| < {crit['kinetic_fraction']:g}, virial residual < "
-             f"{crit['virial_tolerance']:g} and thermal balance |L/int eps dm - 1| < "
-             f"{crit['balance_tolerance']:g}, with the thermal terms explicit in the hydro "
-             "step (SPH options `thermal = explicit`, `balance_tolerance`): the hydrostatic "
-             "criteria alone stop the run, at the ODE's temperature (the balance column). "
-             "The thermally balanced star (`thermal = solve`, or `split`, whose steps are "
-             "free of the conduction's diffusion limit) reaches the "
-             "balance within 1 %, but with Brookshaw's local surface term its envelope runs "
-             "hot and lifts off: applied on the outermost (detected) particles, the term "
-             "radiates less per unit area than a photosphere at their temperature, so each "
-             "thermal solve heats that layer above T_eff (docs/hydro.md). With that loss "
-             "scaled to a photosphere's (`surface_flux = photosphere`) the 3544-particle star "
-             "balances in about two minutes, with T within 5 % to 0.50 R_ode and rho to "
-             "0.45 R_ode, one bin short of the hydrostatic star's (docs/star-section.md). "
-             "The scene's default is the balanced star with the grey surface layer "
-             "(`surface_flux = grey`, `split`): it radiates what it generates, but 10 % less "
-             "than the ODE star at 3544 particles (the `sph-star` case).",
+             "Two paths, each row of the table one relaxation. **The balanced star** (path "
+             "`balanced`, the scene's default, which the `sph-star` case judges): damped "
+             "hydrodynamics at fixed entropy between pauses, and at each pause where the "
+             "balance fails T set to the thermal equilibrium of the frozen particles "
+             "(`thermal = split`, warm-started), with the grey surface layer (`surface_flux = "
+             "grey`: the outer particles radiate as the zero-surface grey atmosphere would at "
+             "their optical depth, docs/notes/star-grey-layer.md); stopped at K/|Omega| < "
+             f"{data.criteria['balanced']['kinetic_fraction']:g}, virial residual < "
+             f"{data.criteria['balanced']['virial_tolerance']:g} and thermal balance "
+             f"|L/int eps dm - 1| < {data.criteria['balanced']['balance_tolerance']:g}: a "
+             "radiating equilibrium figure, as the paper's. **The hydrostatic path** (path "
+             "`hydrostatic`, the first stage, the paper's figures' comparison at the ODE's "
+             "temperature): the thermal terms explicit in the hydro step (`thermal = "
+             "explicit`, Brookshaw's local surface term), stopped at K/|Omega| < "
+             f"{crit['hydrostatic']['kinetic_fraction']:g} and virial residual < "
+             f"{crit['hydrostatic']['virial_tolerance']:g}, the balance tabulated, not "
+             f"required (< {crit['hydrostatic']['balance_tolerance']:g}): its surface term "
+             "radiates a fraction of what the star generates (the L_sph/L_ode column), and "
+             "the fraction falls with N. With Brookshaw's local term the balanced envelope "
+             "runs hot and lifts off (docs/hydro.md); with the photosphere scaling it "
+             "balances 17 % dim (docs/notes/star-balance.md).",
              "",
              f"Smoothing length h = {float(star_option(data.options, 'eta'))} (m/rho)^(1/3) and "
              f"gravity softened over {float(star_option(data.options, 'softening'))} h (SPH "
@@ -414,16 +444,19 @@ def render_star_section(data: StarData, fig_dir: Path) -> str:
              "",
              "**The paper's claim** (Brookshaw 1994, constant masses): the SPH star follows "
              "the ODE star to within about 5 % over about one half of the radius. "
-             + _claim(data),
+             + _claim(data, "balanced") + " " + _claim(data, "hydrostatic"),
              "",
              table(_HEADER, [_row(run) for run in data.runs]),
              "",
+             "The order below is the hydrostatic path's (two balanced stars give no fit).",
              _order_text(data),
              ""]
     if data.quick:
-        lines += [f"Quick preview: {QUICK[0]} particles asked, both mass laws; the full "
-                  f"report sweeps {', '.join(map(str, RESOLUTIONS))} (equal masses) and "
-                  f"shows equal masses at {HEADLINE} and variable masses at {VARIABLE}.", ""]
+        lines += [f"Quick preview: {QUICK[0]} particles asked, both paths and both mass "
+                  f"laws; the full report runs the balanced star at "
+                  f"{', '.join(map(str, BALANCED))} and the hydrostatic path's sweep at "
+                  f"{', '.join(map(str, RESOLUTIONS))} (equal masses), and shows equal masses "
+                  f"at {HEADLINE} and variable masses at {VARIABLE}.", ""]
     lines += _figures(data, fig_dir)
     return "\n".join(lines)
 
