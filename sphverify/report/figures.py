@@ -16,6 +16,27 @@ __all__ = ["profile_figure", "convergence_figure", "cost_figure", "history_figur
 _MARKERS = "osD^v<>p*h"
 
 
+def _positive(x, values):
+    """The points of a log-log series with a positive, finite error (a zero error, exact to
+    round-off, has no place on a log axis) and how many were left out."""
+    x, values = np.asarray(x, dtype=float), np.asarray(values, dtype=float)
+    keep = np.isfinite(values) & (values > 0) & np.isfinite(x) & (x > 0)
+    return x[keep], values[keep], int(np.count_nonzero(~keep))
+
+
+def _legend(ax, left_out: int = 0) -> None:
+    """The legend beside the axes (never over a curve); points left off a log axis said."""
+    if left_out:
+        ax.text(0.02, 0.02, f"{left_out} point(s) with zero or non-finite error not drawn",
+                transform=ax.transAxes, fontsize=7, va="bottom")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0),
+                  borderaxespad=0.0)
+    else:
+        ax.text(0.5, 0.5, "no positive error to draw", transform=ax.transAxes,
+                ha="center", va="center", fontsize=9)
+
+
 def _save(fig, path: Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
@@ -26,32 +47,39 @@ def _save(fig, path: Path) -> Path:
 
 def profile_figure(path: Path, title: str, curves, reference=None, field="T",
                    xlabel="x or r") -> Path:
-    """``curves``: list of (label, x, values); ``reference``: (label, x, values) drawn as a line."""
-    fig, ax = plt.subplots(figsize=(5.2, 3.6))
+    """``curves``: list of (label, x, values), each its own marker and colour, hollow so
+    that coincident methods stay visible; ``reference``: (label, x, values) drawn as a line."""
+    fig, ax = plt.subplots(figsize=(6.6, 3.6))
     if reference is not None:
         label, x, y = reference
         order = np.argsort(x)
         ax.plot(np.asarray(x)[order], np.asarray(y)[order], "k-", lw=1.5, label=label)
-    for (label, x, y), marker in zip(curves, _MARKERS):
-        ax.plot(x, y, marker, ms=3, ls="none", label=label)
+    for index, ((label, x, y), marker) in enumerate(zip(curves, _MARKERS)):
+        ax.plot(x, y, marker, ms=3 + 1.5 * (len(curves) - 1 - index), ls="none",
+                mfc="none", mew=0.8, label=label)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(field)
     ax.set_title(title, fontsize=9)
-    ax.legend(fontsize=7)
+    _legend(ax)
     return _save(fig, path)
 
 
 def convergence_figure(path: Path, title: str, series, slopes=(1, 2, 3), norm="l2",
                        xlabel="resolution N") -> Path:
     """``series``: list of (label, resolutions, errors); dashed reference slopes N^-p."""
-    fig, ax = plt.subplots(figsize=(5.2, 3.6))
-    anchor = None
+    fig, ax = plt.subplots(figsize=(6.6, 3.6))
+    anchor, left_out, drawn = None, 0, []
     for (label, n, e), marker in zip(series, _MARKERS):
+        n, e, dropped = _positive(n, e)
+        left_out += dropped
+        if not len(n):
+            continue
         ax.loglog(n, e, marker + "-", ms=4, label=label)
-        if anchor is None and len(n):
+        drawn.append(n)
+        if anchor is None:
             anchor = (n[0], e[0])
     if anchor is not None:
-        n_all = np.array(sorted({v for _, n, _ in series for v in n}), dtype=float)
+        n_all = np.array(sorted({v for n in drawn for v in n}), dtype=float)
         for p in slopes:
             ax.loglog(n_all, anchor[1] * (n_all / anchor[0]) ** (-p), "k:", lw=0.8)
             ax.annotate(f"p={p}", (n_all[-1], anchor[1] * (n_all[-1] / anchor[0]) ** (-p)),
@@ -59,19 +87,25 @@ def convergence_figure(path: Path, title: str, series, slopes=(1, 2, 3), norm="l
     ax.set_xlabel(xlabel)
     ax.set_ylabel(f"relative {norm.upper()} error")
     ax.set_title(title, fontsize=9)
-    ax.legend(fontsize=7)
+    _legend(ax, left_out)
     return _save(fig, path)
 
 
 def cost_figure(path: Path, title: str, series, norm="l2") -> Path:
     """``series``: list of (label, wall_seconds, errors)."""
-    fig, ax = plt.subplots(figsize=(5.2, 3.6))
+    fig, ax = plt.subplots(figsize=(6.6, 3.6))
+    left_out = 0
     for (label, t, e), marker in zip(series, _MARKERS):
-        ax.loglog(np.maximum(t, 1e-4), e, marker + "-", ms=4, label=label)
+        t, e, dropped = _positive(np.maximum(t, 1e-4), e)
+        left_out += dropped
+        if len(t):
+            # ordered by error, so that timer noise at the millisecond end does not zig-zag
+            order = np.argsort(-e)
+            ax.loglog(t[order], e[order], marker + "-", ms=4, label=label)
     ax.set_xlabel("wall time per run [s]")
     ax.set_ylabel(f"relative {norm.upper()} error")
     ax.set_title(title, fontsize=9)
-    ax.legend(fontsize=7)
+    _legend(ax, left_out)
     return _save(fig, path)
 
 
@@ -89,5 +123,5 @@ def history_figure(path: Path, title: str, series, tolerances=()) -> Path:
     ax.set_ylim(bottom=floor)
     ax.set_xlabel("t")
     ax.set_title(title, fontsize=9)
-    ax.legend(fontsize=7)
+    _legend(ax)
     return _save(fig, path)
