@@ -27,7 +27,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
-import math
 import os
 import platform
 import subprocess
@@ -36,6 +35,8 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+from sphverify.store import jsonable
 
 __all__ = ["Benchmark", "best", "timings", "load_average", "machine", "git_commit",
            "percent_row", "star_run_line", "binned_h", "star_start", "relaxed_star",
@@ -98,26 +99,6 @@ def versions() -> dict:
     from sphverify.store import software_versions
 
     return dict(software_versions())
-
-
-def _plain(value):
-    """``value`` as JSON can hold it (NaN and infinities as strings)."""
-    if isinstance(value, dict):
-        return {str(k): _plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _plain(value.tolist())
-    if isinstance(value, (np.bool_, bool)):
-        return bool(value)
-    if isinstance(value, (np.integer, int)):
-        return int(value)
-    if isinstance(value, (np.floating, float)):
-        v = float(value)
-        return v if math.isfinite(v) else repr(v)
-    if value is None or isinstance(value, str):
-        return value
-    return str(value)
 
 
 def _cell(value, fmt: str | None) -> str:
@@ -204,7 +185,8 @@ class Benchmark:
         import numba
 
         args = {k: v for k, v in vars(self.args or argparse.Namespace()).items()}
-        return _plain({
+        # strict JSON as the results store writes it: a non-finite figure is null, and named
+        return jsonable({
             "benchmark": self.name, "argv": sys.argv[1:], "arguments": args,
             "started": started, "wall_s": time.perf_counter() - wall0,
             "machine": machine(), "load_average": {"start": load0, "end": load_average()},
