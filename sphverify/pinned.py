@@ -36,7 +36,7 @@ from sphverify.scene import Scene
 from sphverify.catalogue import make_scene
 from sphverify.solution import Cost, Solution
 
-__all__ = ["pinned_path", "load_pinned", "make_pinned", "PINNED_RESOLUTION"]
+__all__ = ["pinned_path", "load_pinned", "pinned_summary", "make_pinned", "PINNED_RESOLUTION"]
 
 #: resolution of the pinned runs: twice the reference the report would otherwise compute
 PINNED_RESOLUTION = 512
@@ -52,6 +52,25 @@ def pinned_path(name: str) -> Path:
         return local
     from importlib.resources import files
     return Path(str(files("sphverify.references") / filename))
+
+
+def pinned_summary(name: str) -> dict | None:
+    """What the pinned reference file of scene ``name`` records about itself, without its
+    profile and luminosity: ``file`` (its path relative to the repository, or the installed
+    package data's path), ``method``, ``resolution``, ``dof``, ``t``, ``options``, the steps
+    taken (``n_steps``, ``time_scheme``, ``time_grading``), ``params``, ``code`` and
+    ``estimated_error``; None when there is no such file."""
+    path = pinned_path(name)
+    if not path.exists():
+        return None
+    data = json.loads(path.read_text())
+    root = Path(__file__).resolve().parents[1]
+    try:
+        shown = path.resolve().relative_to(root).as_posix()
+    except ValueError:  # installed: the package data's own path
+        shown = str(path)
+    return {"file": shown, **{key: value for key, value in data.items()
+                              if key not in ("profile", "luminosity")}}
 
 
 def _same(a: Mapping[str, Any], b: Mapping[str, Any]) -> bool:

@@ -93,6 +93,17 @@ class Scene:
     def steady(self) -> bool:
         return math.isinf(self.t_end)
 
+    @property
+    def domain(self) -> tuple[float, bool]:
+        """The domain ``[0, extent]`` and whether it is radial (a ball of that radius): the
+        scene's own ``extent`` (planar), ``R`` for the radial kinds (``sphere``,
+        ``spherical``), else ``L`` (1 when the scene has none)."""
+        if self.extent is not None:
+            return self.extent, False
+        if self.kind in ("sphere", "spherical"):
+            return self.params["R"], True
+        return self.params.get("L", 1.0), False
+
     def has(self, term: str) -> bool:
         """Whether physics term ``term`` is switched on."""
         return term in self.terms

@@ -1,7 +1,8 @@
 """Run a scene over resolutions: local process pool (or in-process), results store, progress.
 
 Every run becomes a plain record (JSON-able dict): scene, method, n, params (the scene's),
-options (the method's), errors, cost, profile, luminosity, energy budget, meta. Records are
+options (the method's), errors, cost, profile, functionals (the field's volume-weighted mean,
+for the GCI studies), luminosity, energy budget, meta. Records are
 what the CLI prints and the report reads; a sweep's records also say whether they were
 ``reused`` from the store or computed now. Each run is stored as soon as it is measured, so a
 sweep killed at any moment loses no finished run (``tests/test_resume.py``).
@@ -16,6 +17,7 @@ from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExe
 from dataclasses import dataclass
 from typing import Any, Mapping
 
+import numpy as np
 from tqdm import tqdm
 
 from sphverify.cluster import worker_lost
@@ -27,6 +29,7 @@ from sphverify.catalogue import expectation, make_scene
 from sphverify.solution import Solution
 from sphverify.store import ResultStore, run_key, to_json
 from sphverify.verify import errors_against, fit_order
+from sphverify.verify.gci import volume_mean
 
 __all__ = ["record_of", "run_case", "sweep", "start_sweep", "PendingSweep", "Sweep",
            "reference_for", "reference_job", "reference_resolution", "submit",
@@ -77,6 +80,14 @@ def reference_source(reference: Solution | None) -> dict:
     return {"source": "computed", **entry, "wall_s": reference.cost.wall_s}
 
 
+def _functionals(solution: Solution, field: str) -> dict:
+    """The functionals of the GCI studies (:mod:`sphverify.verify.gci`): the measured field's
+    volume-weighted mean on the run's own points (None for a field that is not one value a
+    point)."""
+    values = np.asarray(solution.fields[field], dtype=float)
+    return {"volume_mean": volume_mean(values, solution.weights) if values.ndim == 1 else None}
+
+
 def record_of(solution: Solution, scene: Scene, reference: Solution | None = None) -> dict:
     """The stored, printed form of a run."""
     errors = errors_against(solution, exact=scene.exact, reference=reference, field=scene.field,
@@ -98,6 +109,7 @@ def record_of(solution: Solution, scene: Scene, reference: Solution | None = Non
         "t": solution.t if math.isfinite(solution.t) else None,
         "profile": {"x": solution.x.tolist(), scene.field: solution.fields[scene.field].tolist()},
         "energy_error": solution.energy_error,
+        "functionals": _functionals(solution, scene.field),
         "luminosity": luminosity,
         "meta": dict(solution.meta),
         "reference": reference_source(reference if scene.exact is None else None),

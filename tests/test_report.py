@@ -51,6 +51,10 @@ def test_quick_report_builds_every_section(tmp_path):
         assert heading in text, heading
     assert "**ERROR**" not in text and "Cases that raised" not in text
     assert 'src="fig/' not in (tmp_path / "index.html").read_text()
+    # the grid cases' GCI tables, their data beside the figures, the pinned references named
+    assert "Grid convergence index" in text and "(fig/slab-robin-gci.csv)" in text
+    assert (tmp_path / "fig" / "slab-robin-gci.csv").is_file()
+    assert "the pinned file `references/pinned-slab-radiative.json`" in text
 
 
 def _job(value):

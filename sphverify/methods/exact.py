@@ -18,20 +18,14 @@ def sample_points(scene: Scene, n: int) -> tuple[np.ndarray, np.ndarray]:
     A scene's own ``extent`` gives ``[0, extent]`` with unit weights per length; planar kinds
     (``bar``, ``slab``, ``planar``) span ``[0, L]`` with ``L`` from the scene (1 when it has
     none); radial kinds (``sphere``, ``spherical``) span ``[0, R]`` with shell
-    volumes :math:`4\\pi r^2 \\Delta r` as weights.
+    volumes :math:`4\\pi r^2 \\Delta r` as weights (:attr:`Scene.domain`).
     """
-    if scene.extent is not None:
-        extent = scene.extent
-        edges = np.linspace(0.0, extent, n + 1)
-        return 0.5 * (edges[1:] + edges[:-1]), np.diff(edges)
-    if scene.kind in ("sphere", "spherical"):
-        extent = scene.params["R"]
-        edges = np.linspace(0.0, extent, n + 1)
-        r = 0.5 * (edges[1:] + edges[:-1])
-        return r, 4.0 * np.pi / 3.0 * (edges[1:] ** 3 - edges[:-1] ** 3)
-    extent = scene.params.get("L", 1.0)
+    extent, radial = scene.domain
     edges = np.linspace(0.0, extent, n + 1)
-    return 0.5 * (edges[1:] + edges[:-1]), np.diff(edges)
+    centres = 0.5 * (edges[1:] + edges[:-1])
+    if radial:
+        return centres, 4.0 * np.pi / 3.0 * (edges[1:] ** 3 - edges[:-1] ** 3)
+    return centres, np.diff(edges)
 
 
 @register_method("exact", table=lambda scene: OptionTable(()))

@@ -258,7 +258,10 @@ def _header(quick: bool, elapsed: float) -> str:
         "method at a finer resolution (four times the finest unless the scene says). Orders "
         "are fitted by least squares on "
         "log(error) against log(N); a case passes when the order lies in its scene's band and "
-        "the finest error is below its bound.",
+        "the finest error is below its bound. Each grid case also has a grid convergence index "
+        "table (Roache) of the volume-weighted mean temperature, its data beside the figures "
+        "in fig/, and a case measured against a pinned reference names the file, its settings "
+        "and its estimated error.",
         "",
     ])
 
@@ -303,7 +306,7 @@ def write_report(out: Path, *, quick: bool = False, store: ResultStore | None = 
     out = Path(out)
     fig_dir = out / "fig"
     fig_dir.mkdir(parents=True, exist_ok=True)
-    for old in fig_dir.glob("*.png"):
+    for old in [*fig_dir.glob("*.png"), *fig_dir.glob("*-gci.csv")]:
         old.unlink()
     results: dict[str, CaseResult] = {}
     broken: list[str] = []

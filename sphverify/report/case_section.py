@@ -17,6 +17,7 @@ import numpy as np
 from sphverify.methods import resolve_options
 from sphverify.report.cases import ReportCase
 from sphverify.report.figures import convergence_figure, cost_figure, profile_figure
+from sphverify.report.gci import gci_lines, reference_lines
 from sphverify.report.render import table
 from sphverify.catalogue import expectation, make_scene
 from sphverify.sweep import SharedReference, Sweep, start_sweep, submit
@@ -130,6 +131,7 @@ def finish_case(started: StartedCase, fig_dir: Path, figures=None) -> CaseResult
         lines += ["*Quick preview: the small resolutions only, so an error bound meant for the "
                   "finest resolution of the full sweep may not be met; the verdicts below are "
                   "indicative and the full report judges.*", ""]
+    lines += reference_lines(scene, sweeps)
     summary = []
     for sw in sweeps:
         band = expectation(scene).band(sw.method, sw.options)
@@ -190,6 +192,7 @@ def finish_case(started: StartedCase, fig_dir: Path, figures=None) -> CaseResult
                             _fmt(sw.errors("l2")[-1]), f"{sw.order('l2'):.2f}", "none",
                             OBSERVED])
     stem = case.key
+    lines += gci_lines(scene, sweeps, fig_dir, stem)
     finest = [sw.runs[-1] for sw in sweeps]
     curves = [(f"{sw.method} N={run['n']}", run["profile"]["x"], run["profile"][field_name])
               for sw, run in zip(sweeps, finest)]
