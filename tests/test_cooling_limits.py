@@ -65,7 +65,7 @@ def test_a_cfl_above_one_below_the_sharp_limit_is_allowed():
 def test_backward_euler_stays_bounded_and_positive_far_beyond_the_limit(steps):
     # one step is 200 explicit limits: L-stable and, for this monotone system, positive
     scene = make_scene("slab-radiative", SHORT)
-    T = solve(scene, "sph", 32, {"integrator": "backward-euler", "steps": steps}).fields["T"]
+    T = solve(scene, "sph", 32, {"integrator": "backward-euler", "n_steps": steps}).fields["T"]
     assert 0.1 < T.min() and T.max() <= 10.0 + 1e-9
 
 
@@ -76,15 +76,15 @@ def test_tr_bdf2_stays_positive_beyond_its_trapezoidal_positivity_limit():
     # it: those steps are retaken in halves (sphverify.sph.implicit.admissible_step) and the
     # temperature stays within the maximum principle's [T_ext, T0]; 64 steps (3.3) need none
     scene = make_scene("slab-radiative", SHORT)
-    run = solve(scene, "sph", 32, {"integrator": "tr-bdf2", "steps": 16})
+    run = solve(scene, "sph", 32, {"integrator": "tr-bdf2", "n_steps": 16})
     assert 0.1 < run.fields["T"].min() and run.fields["T"].max() <= 10.0 + 1e-9
     assert run.meta["rejected"] >= 1
-    fine = solve(scene, "sph", 32, {"integrator": "tr-bdf2", "steps": 64})
+    fine = solve(scene, "sph", 32, {"integrator": "tr-bdf2", "n_steps": 64})
     assert fine.meta["rejected"] == 0
     T = fine.fields["T"]
     assert 0.1 < T.min() and T.max() <= 10.0 + 1e-9
     # and the 16 steps are as accurate as the 64: against 1024 steps (no step retaken),
     # measured 3.9e-4 and 3.4e-4 (relative L2); 1e-3 allows for the platform
-    reference = solve(scene, "sph", 32, {"integrator": "tr-bdf2", "steps": 1024}).fields["T"]
+    reference = solve(scene, "sph", 32, {"integrator": "tr-bdf2", "n_steps": 1024}).fields["T"]
     gap = np.linalg.norm(run.fields["T"] - reference) / np.linalg.norm(reference)
     assert gap < 1e-3, gap

@@ -97,7 +97,7 @@ def test_sphere_on_glass_converges_with_the_floor():
     # (order 0.69); without the floor the error grew with n (5.4e-3 .. 2.3e-2)
     scene = make_scene("sphere-robin")
     options = {"placement": "glass", "flux_at": "surface", "integrator": "tr-bdf2",
-               "steps": 16}
+               "n_steps": 16}
     ns = [8, 12, 16, 24]
     errors = [run_case(scene, "sph", n, options)["errors"]["l2"] for n in ns]
     order = fit_order(ns, errors).order

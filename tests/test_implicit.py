@@ -26,9 +26,9 @@ def test_order_in_time(integrator, order):
     # slab-radiative (T^4 surface: Newton at every stage), 50 particles; the reference is the
     # same scheme at 1024 steps, whose own time error is 64^p times below the coarsest run's
     scene = make_scene("slab-radiative")
-    reference = solve(scene, "sph", 50, {"integrator": integrator, "steps": 1024})
+    reference = solve(scene, "sph", 50, {"integrator": integrator, "n_steps": 1024})
     steps = [4, 8, 16]
-    errors = [_difference(solve(scene, "sph", 50, {"integrator": integrator, "steps": s}),
+    errors = [_difference(solve(scene, "sph", 50, {"integrator": integrator, "n_steps": s}),
                           reference) for s in steps]
     # the start is not smooth (a uniform T0 against a cooling surface), so the coarsest
     # step is not yet asymptotic: 0.15 of slack on the fitted order
@@ -39,7 +39,7 @@ def test_order_in_time(integrator, order):
 def test_tr_bdf2_agrees_with_the_explicit_march(name):
     scene = make_scene(name)
     explicit = solve(scene, "sph", 6, {"cfl": 0.05})
-    implicit = solve(scene, "sph", 6, {"integrator": "tr-bdf2", "steps": 128})
+    implicit = solve(scene, "sph", 6, {"integrator": "tr-bdf2", "n_steps": 128})
     # two time errors: TR-BDF2's at 128 steps (6.4e-7 against 512 steps on sphere-radiative)
     # and Heun's at 1/8 of the default step (178 steps); their difference measures 8.5e-7
     # (Heun at the default cfl 0.4, 23 steps, is 5e-5 off: its own time error, still far
@@ -52,7 +52,7 @@ def test_tr_bdf2_agrees_with_the_explicit_march(name):
 def test_energy_budget_closes(name, integrator):
     scene = make_scene(name, {"t_end": 0.02})
     sol = solve(scene, "sph", 20 if scene.kind == "slab" else 5,
-                {"integrator": integrator, "steps": 8})
+                {"integrator": integrator, "n_steps": 8})
     # conduction conserves energy exactly and the radiated energy is integrated with the
     # scheme's own stages; what is left is Newton's tolerance (1e-10 on the update) times the
     # few steps, measured below 1e-14

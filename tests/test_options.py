@@ -38,7 +38,7 @@ def test_the_defaults_resolve_and_apply(scene_name, method):
 
 @pytest.mark.parametrize("scene_name, options, refused", [
     ("sphere-robin", {"integrator": "backward-euler", "cfl": 0.2}, "cfl"),
-    ("sphere-robin", {"integrator": "modified-euler", "steps": 10}, "steps"),
+    ("sphere-robin", {"integrator": "modified-euler", "n_steps": 10}, "n_steps"),
     ("slab-robin", {"integrator": "euler", "stages": 4}, "stages"),
     ("sphere-robin", {"placement": "lattice", "seed": 3}, "seed"),
     ("bar-steady", {"integrator": "steady", "t_march": 2.0}, "t_march"),

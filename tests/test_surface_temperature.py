@@ -44,7 +44,7 @@ def test_energy_budget_closes(name, integrator):
     scene = make_scene(name, {"t_end": 0.02})
     options = {"flux_at": "surface", "integrator": integrator}
     if integrator == "tr-bdf2":  # the implicit step count; an explicit march takes its own
-        options["steps"] = 8
+        options["n_steps"] = 8
     sol = solve(scene, "sph", 20 if scene.kind == "slab" else 5, options)
     # the rate and the luminosity use the same cooling, so the budget closes as before:
     # round-off and Newton's tolerance, measured below 1e-14
@@ -59,7 +59,7 @@ def test_sphere_converges_with_the_flux_at_the_surface_temperature(name):
     resolutions = (6, 8, 12, 16)
     errors = {flux_at: [errors_against(solve(scene, "sph", n, {"flux_at": flux_at,
                                                                "integrator": "tr-bdf2",
-                                                               "steps": 16}),
+                                                               "n_steps": 16}),
                                        exact=scene.exact, reference=reference)["l2"]
                         for n in resolutions]
               for flux_at in ("particle", "surface")}

@@ -103,7 +103,7 @@ _BODY = (
            when="'integrator' = 'rkl2'"),
     Option("allow_unstable", False, "march with a cfl above the sharp limit, on purpose",
            applies=_explicit, when="'integrator' is explicit"),
-    Option("steps", 64, "implicit time steps to t_end (the first step's size with time_tol)",
+    Option("n_steps", 64, "implicit time steps to t_end (the first step's size with time_tol)",
            low=1, applies=_implicit, when="'integrator' is implicit"),
     Option("time_tol", 0.0, "tr-bdf2 steps by error estimate, local error <= time_tol "
            "max|T| per step (0: fixed steps)", low=0.0, high=1.0, high_open=True,
@@ -327,7 +327,7 @@ def _cooling(scene: Scene, n: int, o) -> Solution:
     T0 = np.full(body.n, float(p["T0"]))
     stages = o["stages"] if o["integrator"] == "rkl2" else None
     if INTEGRATORS[o["integrator"]].implicit:
-        dt = scene.t_end / o["steps"]
+        dt = scene.t_end / o["n_steps"]
     else:
         dt = _explicit_step(body, max(p["T0"], p["T_ext"]), o, stages)
     run = march_cooling(body, T0, scene.t_end, dt, o["integrator"], tol=o["time_tol"],

@@ -41,7 +41,7 @@ class Variant:
 
 _ALL = (6, 8, 12, 16, 24, 32, 40)
 #: TR-BDF2 with 16 steps to t_end: its time error (measured below) is far below the spatial one
-IMPLICIT = {"integrator": "tr-bdf2", "steps": 16}
+IMPLICIT = {"integrator": "tr-bdf2", "n_steps": 16}
 VARIANTS = (
     Variant("sph implicit, flux at T_s", {"flux_at": "surface"},
             dict.fromkeys(SPHERE_SCENES, _ALL)),
@@ -91,7 +91,7 @@ def start_sphere_study(quick: bool, store, executor) -> list[_Started]:
                                          reference=reference)
         doubled = start_sweep(name, "sph", checks, overrides,
                               options={**IMPLICIT, **VARIANTS[0].options,
-                                       "steps": 2 * IMPLICIT["steps"]},
+                                       "n_steps": 2 * IMPLICIT["n_steps"]},
                               store=store, executor=executor, reference=reference)
         started.append(_Started(name, sweeps, doubled))
     return started

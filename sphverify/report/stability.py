@@ -263,7 +263,7 @@ def implicit_rows(ns, max_steps=1024) -> list[dict]:
         row = {"n": n, "cfl": cfl, "explicit_steps": heun.cost.steps,
                "explicit_wall_s": heun.cost.wall_s, "explicit_error": target, "implicit": []}
         while True:
-            run = solve(scene, "sph", n, {"integrator": "tr-bdf2", "steps": steps})
+            run = solve(scene, "sph", n, {"integrator": "tr-bdf2", "n_steps": steps})
             row["implicit"].append({"steps": steps, "wall_s": run.cost.wall_s,
                                     "error": time_error(run)})
             if row["implicit"][-1]["error"] <= target or steps >= max_steps:
