@@ -21,7 +21,7 @@ import numpy as np
 from tqdm import tqdm
 
 from sphverify.cluster import worker_lost
-from sphverify.methods import resolve_options, solve
+from sphverify.methods import get_method, resolve_options, solve
 from sphverify.pinned import load_pinned
 from sphverify.pools import process_pool, worker_start
 from sphverify.scene import Scene
@@ -151,10 +151,35 @@ def _crossing(err: BaseException) -> None:
         copyreg.pickle(type(err), _reduce_error)
 
 
+#: the set-ups (method, scene kind, options) whose first-call cost this process has paid
+_WARM: set[str] = set()
+
+
+def timed_solve(scene: Scene, method: str, n: int, options: Mapping[str, Any] | None = None):
+    """:func:`~sphverify.methods.solve`, its wall time free of the process's first-call cost
+    (numba's compilation or cache loads, first imports): the first time this process meets a
+    set-up (method, scene kind and options) it solves the scene once, untimed, at the
+    smallest resolution of the scene's quick sweep, then times the run. A bar at 25 particles
+    took 1.11 s as the first run of a process, 7 ms after one. The SPH star is not warmed:
+    its first-call share is small beside a relaxation, which would double its cost. Nor is a
+    method of another package: running its code once more than asked is not ours to do."""
+    key = to_json({"method": method, "kind": scene.kind, "options": dict(options or {})})
+    own = get_method(method).package is None
+    if key not in _WARM and scene.kind != "sph-star" and own:
+        _WARM.add(key)
+        small = min(expectation(scene).sweep_resolutions(method, quick=True, options=options)
+                    or (n,))
+        try:
+            solve(scene, method, min(small, n), options)
+        except Exception:   # noqa: BLE001 - the timed run below raises what is wrong, itself
+            pass
+    return solve(scene, method, n, options)
+
+
 def _solve_job(args) -> Solution:
     name, overrides, method, n, options = args
     try:
-        return solve(make_scene(name, overrides), method, n, options)
+        return timed_solve(make_scene(name, overrides), method, n, options)
     except Exception as err:
         _crossing(err)
         raise
@@ -164,7 +189,7 @@ def run_case(scene: Scene, method: str, n: int, options: Mapping[str, Any] | Non
              announce=None) -> dict:
     """One run, measured against the exact solution or the scene's reference (``announce``:
     see :func:`reference_for`)."""
-    solution = solve(scene, method, n, options)  # first, so that bad options fail early
+    solution = timed_solve(scene, method, n, options)  # first: bad options fail early
     return record_of(solution, scene, reference_for(scene, announce=announce))
 
 

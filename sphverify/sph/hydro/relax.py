@@ -108,8 +108,8 @@ def relax(particles: Particles, physics: Physics, *, kinetic_fraction: float = 1
                 break
             # the hook restores the balance: not called at a pause where the balance holds
             # (only the mechanical criteria failed there; a solve would kick the structure)
-            if hook is not None and pause and not abs(off) < balance_tolerance \
-                    and hook(particles, rates):
+            held = balance is not None and abs(off) < balance_tolerance
+            if hook is not None and pause and not held and hook(particles, rates):
                 rates = evaluate(particles, physics)
             dt = min(time_step_limits(rates, physics).values())
             history["dt"].append(dt)
