@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
 import sys
 from pathlib import Path
 from typing import Any, Mapping
@@ -112,7 +111,7 @@ def make_pinned(name: str, resolution: int = PINNED_RESOLUTION, solutions=None) 
     """Solve scene ``name`` by its reference method at ``resolution``, ``resolution/2`` and
     ``resolution/4`` (or take ``solutions``, finest first) and return the pinned record."""
     from sphverify.methods import solve
-    from sphverify.store import code_fingerprint
+    from sphverify.store import code_fingerprint, git_commit
     from sphverify.verify import richardson
 
     scene = make_scene(name)
@@ -132,11 +131,7 @@ def make_pinned(name: str, resolution: int = PINNED_RESOLUTION, solutions=None) 
         # bounds the fine one's error
         gci = (max(luminosity) - min(luminosity)) / abs(luminosity[0])
         gci_order = None
-    try:
-        commit = subprocess.run(["git", "-C", str(Path(__file__).parent), "rev-parse",
-                                 "HEAD"], capture_output=True, text=True).stdout.strip()
-    except OSError:  # pragma: no cover - no git
-        commit = ""
+    commit = git_commit()
     t, L = fine.luminosity
     keep = np.r_[np.arange(0, len(t) - 1, _LUMINOSITY_STRIDE), len(t) - 1]
     return {

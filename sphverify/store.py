@@ -30,6 +30,7 @@ import json
 import math
 import platform
 import sqlite3
+import subprocess
 import time
 from contextlib import contextmanager
 from functools import lru_cache
@@ -38,7 +39,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-__all__ = ["ResultStore", "StoreError", "run_key", "run_inputs", "code_fingerprint",
+__all__ = ["ResultStore", "StoreError", "run_key", "run_inputs", "code_fingerprint", "git_commit",
            "software_versions", "reference_fingerprint", "method_fingerprint", "jsonable",
            "to_json", "value_json", "DEFAULT_STORE", "StoredValues", "stored", "using_values"]
 
@@ -67,6 +68,22 @@ CREATE TABLE IF NOT EXISTS stored_values (
     created REAL NOT NULL
 )
 """
+
+
+def git_commit() -> str:
+    """The git commit of the checkout holding the package, with ``+modified`` when its
+    tracked files differ from it; ``"unknown"`` outside a checkout (an installed copy)."""
+    where = ["git", "-C", str(Path(__file__).resolve().parent)]
+    try:
+        head = subprocess.run(where + ["rev-parse", "HEAD"], capture_output=True, text=True,
+                              timeout=10)
+        if head.returncode != 0 or not head.stdout.strip():
+            return "unknown"
+        dirty = subprocess.run(where + ["diff", "--quiet", "HEAD", "--"], capture_output=True,
+                               timeout=10).returncode != 0
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return head.stdout.strip() + ("+modified" if dirty else "")
 
 
 @lru_cache(maxsize=1)

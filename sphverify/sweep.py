@@ -153,6 +153,7 @@ def _crossing(err: BaseException) -> None:
 
 #: the set-ups (method, scene kind, options) whose first-call cost this process has paid
 _WARM: set[str] = set()
+_WARM_LOCK = threading.Lock()   # one warm-up per set-up when threads share the process
 
 
 def timed_solve(scene: Scene, method: str, n: int, options: Mapping[str, Any] | None = None):
@@ -165,8 +166,10 @@ def timed_solve(scene: Scene, method: str, n: int, options: Mapping[str, Any] | 
     method of another package: running its code once more than asked is not ours to do."""
     key = to_json({"method": method, "kind": scene.kind, "options": dict(options or {})})
     own = get_method(method).package is None
-    if key not in _WARM and scene.kind != "sph-star" and own:
+    with _WARM_LOCK:
+        warm = key not in _WARM and scene.kind != "sph-star" and own
         _WARM.add(key)
+    if warm:
         small = min(expectation(scene).sweep_resolutions(method, quick=True, options=options)
                     or (n,))
         try:

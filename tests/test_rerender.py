@@ -83,6 +83,7 @@ def test_report_built_twice_from_one_store_recomputes_nothing(tmp_path, monkeypa
     section's values are stored from the future's completion, without one in process."""
     solves = []
     monkeypatch.setattr(sweep_module, "solve", _counting_solve(solves))
+    monkeypatch.setattr(sweep_module, "_WARM", set())   # this process has warmed nothing
     from sphverify.expected import Expectation
     monkeypatch.setattr(Expectation, "sweep_resolutions",
                         lambda self, method, quick=False, options=None: [20, 40])
@@ -103,7 +104,8 @@ def test_report_built_twice_from_one_store_recomputes_nothing(tmp_path, monkeypa
                 executor.shutdown()
         texts.append((tmp_path / out / "README.md").read_text().split("\n", 3)[3])
         if out == "first":
-            assert solves == [20, 40] and CALLS["section"] == 1
+            # the untimed first-call run of the set-up at the smallest resolution, then both
+            assert sorted(solves) == [20, 20, 40] and CALLS["section"] == 1
             assert store.count() == 2 and store.count_values() == 1
     assert solves == [] and CALLS["section"] == 0
     assert texts[0] == texts[1]
