@@ -84,6 +84,7 @@ class Method:
     resolutions : scene name -> ``(full, quick)`` sweep resolutions of this method, for the
         scenes in ``scenes``; others use the scene's own sweep.
     package : the distribution that provides a third-party method (``None`` for built-ins).
+    resolution : what its resolution counts, in words (axis labels and tables).
     """
 
     name: str
@@ -97,6 +98,7 @@ class Method:
         field(default_factory=dict, hash=False)
     package: str | None = None
     table: Callable[[Scene], OptionTable] | None = None
+    resolution: str = "resolution N"
 
     def __post_init__(self):
         # frozen in spirit too: the tables are read-only copies, a list of scenes a tuple
@@ -123,18 +125,20 @@ METHODS: dict[str, Method] = {}
 
 def register_method(name: str, *, table: Callable[[Scene], OptionTable] | None = None,
                     defaults: Callable[[Scene], Options] = _no_options,
-                    check: Callable[[Scene, dict], dict] = _accept):
+                    check: Callable[[Scene, dict], dict] = _accept,
+                    resolution: str = "resolution N"):
     """Decorator registering ``solve(scene, resolution, options) -> Solution`` as ``name``,
-    with its options declared by ``table(scene)`` (or only their ``defaults(scene)``)."""
+    with its options declared by ``table(scene)`` (or only their ``defaults(scene)``);
+    ``resolution`` says what its resolution counts."""
 
     def decorate(solver):
         if name in METHODS:
             raise ValueError(f"method {name!r} is registered twice")
         if table is not None:
             METHODS[name] = Method(name, solver, lambda scene: table(scene).defaults(), check,
-                                   table=table)
+                                   table=table, resolution=resolution)
         else:
-            METHODS[name] = Method(name, solver, defaults, check)
+            METHODS[name] = Method(name, solver, defaults, check, resolution=resolution)
         return solver
 
     return decorate

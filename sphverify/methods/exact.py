@@ -28,7 +28,7 @@ def sample_points(scene: Scene, n: int) -> tuple[np.ndarray, np.ndarray]:
     return centres, np.diff(edges)
 
 
-@register_method("exact", table=lambda scene: OptionTable(()))
+@register_method("exact", table=lambda scene: OptionTable(()), resolution="points N")
 def solve_exact(scene: Scene, resolution: int, options) -> Solution:
     """The scene's closed form sampled at ``resolution`` cell-centred points."""
     if scene.exact is None:

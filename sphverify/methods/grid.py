@@ -221,26 +221,26 @@ def _skfem(scene: Scene, n: int, order: int, method: str, options) -> Solution:
     return _solution(scene, method, n, solve_skfem(problem, n, order), problem, start)
 
 
-@register_method("fipy", table=_p1_table)
+@register_method("fipy", table=_p1_table, resolution="cells N")
 def fipy_second_order(scene: Scene, resolution: int, options) -> Solution:
     """FiPy finite volumes with the boundary face value from the half-cell balance
     (second order)."""
     return _fipy(scene, resolution, "half-cell", "fipy", options)
 
 
-@register_method("fipy-naive", table=_p1_table)
+@register_method("fipy-naive", table=_p1_table, resolution="cells N")
 def fipy_naive(scene: Scene, resolution: int, options) -> Solution:
     """FiPy finite volumes with the boundary cell's value on the face (first order)."""
     return _fipy(scene, resolution, "cell", "fipy-naive", options)
 
 
-@register_method("skfem", table=_p1_table)
+@register_method("skfem", table=_p1_table, resolution="elements N")
 def skfem_p1(scene: Scene, resolution: int, options) -> Solution:
     """scikit-fem P1 Galerkin with Newton per step."""
     return _skfem(scene, resolution, 1, "skfem", options)
 
 
-@register_method("skfem-p2", table=_p2_table)
+@register_method("skfem-p2", table=_p2_table, resolution="elements N")
 def skfem_p2(scene: Scene, resolution: int, options) -> Solution:
     """scikit-fem P2 Galerkin with Newton per step."""
     return _skfem(scene, resolution, 2, "skfem-p2", options)

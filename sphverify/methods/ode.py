@@ -86,7 +86,8 @@ def _check(scene: Scene, options: dict) -> dict:
     return options
 
 
-@register_method("ode", table=_table, check=_check)
+@register_method("ode", table=_table, check=_check,
+                 resolution="tolerance exponent k (rtol = 10^-k)")
 def solve_ode(scene: Scene, resolution: int, options) -> Solution:
     """Solve a ``lane-emden`` or ``radiative-star`` scene with integrator tolerance
     :math:`10^{-\\mathrm{resolution}}`.

@@ -452,7 +452,8 @@ _SETUPS = {
 }
 
 
-@register_method("sph", table=sph_table, check=check_options)
+@register_method("sph", table=sph_table, check=check_options,
+                 resolution="particles N (across, per radius or in all)")
 def solve_sph(scene: Scene, resolution: int, options) -> Solution:
     """Solve ``scene`` with SPH at ``resolution`` (see module) with the SPH ``options``."""
     return _SETUPS[scene.kind](scene, resolution, options)

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from sphverify.methods import resolve_options
+from sphverify.methods import get_method, resolve_options
 from sphverify.report.cases import ReportCase
 from sphverify.report.figures import convergence_figure, cost_figure, profile_figure
 from sphverify.report.gci import gci_lines, reference_lines
@@ -200,10 +200,14 @@ def finish_case(started: StartedCase, fig_dir: Path, figures=None) -> CaseResult
     if scene.exact is not None:
         x, y = _dense_exact(scene, finest)
         reference = ("exact", x, y)
-    drawn = [submit(figures, profile_figure, fig_dir / f"{stem}-profile.png", case.title,
-                    curves, reference, field_name),
+    when = "steady state" if scene.steady else f"t = {scene.t_end:g}"
+    position = "r" if scene.domain[1] else "x"
+    counts = sorted({get_method(sw.method).resolution for sw in sweeps})
+    drawn = [submit(figures, profile_figure, fig_dir / f"{stem}-profile.png",
+                    f"{case.title}, {when}", curves, reference, field_name, position),
              submit(figures, convergence_figure, fig_dir / f"{stem}-convergence.png",
-                    case.title, [(sw.method, sw.resolutions, sw.errors("l2")) for sw in sweeps]),
+                    case.title, [(sw.method, sw.resolutions, sw.errors("l2")) for sw in sweeps],
+                    (1, 2, 3), "l2", "; ".join(counts)),
              submit(figures, cost_figure, fig_dir / f"{stem}-cost.png", case.title,
                     [(sw.method, [r["wall_s"] for r in sw.runs], sw.errors("l2"))
                      for sw in sweeps])]
