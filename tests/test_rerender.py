@@ -87,7 +87,7 @@ def test_report_built_twice_from_one_store_recomputes_nothing(tmp_path, monkeypa
     from sphverify.expected import Expectation
     monkeypatch.setattr(Expectation, "sweep_resolutions",
                         lambda self, method, quick=False, options=None: [20, 40])
-    monkeypatch.setattr(build, "SECTIONS", (("Toy", _toy_section),))
+    monkeypatch.setattr(build, "SECTIONS", (build.beside("Toy", _toy_section),))
     monkeypatch.setattr(figures, "_save", _blank_png)  # the figures' layout is not tested here
     store = ResultStore(tmp_path / "store.sqlite")
     texts = []
@@ -153,3 +153,31 @@ def test_a_failed_run_raises_from_the_collected_sweep_with_the_others_stored(tmp
         with pytest.raises(FloatingPointError, match="run 40 diverged"):
             pending.result()
     assert store.count() == 1
+
+
+def test_a_section_that_raises_is_shown_in_its_place_and_the_report_then_raises(tmp_path,
+                                                                                 monkeypatch):
+    """Every section beside the cases goes through one protocol (start, then finish): one
+    that fails at its start or at its finish is an error section under its own title, in its
+    place, and the report raises after writing."""
+    from sphverify.expected import Expectation
+
+    def broken_start(quick, store, executor, fig_dir):
+        raise FloatingPointError("planned runs diverged")
+
+    def broken_finish(handle, fig_dir, store):
+        raise KeyError("no such run")
+
+    monkeypatch.setattr(Expectation, "sweep_resolutions",
+                        lambda self, method, quick=False, options=None: [20, 40])
+    monkeypatch.setattr(figures, "_save", _blank_png)
+    monkeypatch.setattr(build, "SECTIONS", (
+        build.Section("Early", broken_start, lambda *args: ""),
+        build.beside("Toy", _toy_section),
+        build.Section("Late", lambda *args: None, broken_finish)))
+    with pytest.raises(RuntimeError, match="Early: FloatingPointError.*Late: KeyError"):
+        build.write_report(tmp_path, quick=True, workers=1, cases=TINY)
+    text = (tmp_path / "README.md").read_text()
+    early, toy, late = (text.index(f"## {title}\n") for title in ("Early", "Toy", "Late"))
+    assert early < toy < late
+    assert "planned runs diverged" in text and "no such run" in text

@@ -92,7 +92,7 @@ _BODY = (
     Option("mean", "arithmetic", "mean of k in the pair term",
            choices=("arithmetic", "harmonic")),
     _calibration(),
-    Option("flux_at", "particle", "where the surface law is evaluated: particle (Brookshaw) | "
+    Option("flux_at", FLUX_AT[0], "where the surface law is evaluated: particle (Brookshaw) | "
            "surface (at the extrapolated surface temperature)", choices=tuple(FLUX_AT)),
     _q_floor_option(),
     Option("integrator", "modified-euler", "time integrator", choices=tuple(INTEGRATORS)),

@@ -9,9 +9,11 @@ radiating SPH star (:mod:`sphverify.report.star`) and the SPH sphere's convergen
 (:mod:`sphverify.report.sphere`) submit their runs first, the star's (the longest) before the
 sphere's.
 
-A section beside the sweeps is an entry ``(title, section)`` of :data:`SECTIONS`, where
-``section(fig_dir, quick)`` writes its figures into ``fig_dir`` and returns its markdown (it
-runs in the pool). Its heavy computations are functions of plain arguments that return data,
+Every part of the report beside the cases is a :class:`Section` of :data:`SECTIONS`, in the
+cases' protocol: start (plan and submit the runs, stored ones reused), then finish (collect
+and render). The studies (:func:`study`) submit sweeps of their own; a one-job section
+(:func:`beside`) is ``section(fig_dir, quick)``, which writes its figures into ``fig_dir`` and
+returns its markdown (it runs in the pool). Its heavy computations are functions of plain arguments that return data,
 decorated with :func:`sphverify.store.stored`::
 
     from sphverify.store import stored
@@ -38,8 +40,9 @@ import threading
 import traceback
 from collections import Counter
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Callable
 
 from tqdm import tqdm
 
@@ -59,7 +62,7 @@ from sphverify.store import (ResultStore, StoredValues, git_commit, software_ver
                              using_values)
 from sphverify.sweep import submit
 
-__all__ = ["write_report", "cases_with_methods", "SECTIONS"]
+__all__ = ["write_report", "cases_with_methods", "SECTIONS", "Section", "beside", "study"]
 
 
 def _surface(fig_dir: Path, quick: bool) -> str:
@@ -70,9 +73,6 @@ def _stellar(fig_dir: Path, quick: bool) -> str:
     return stellar_section(fig_dir)
 
 
-#: the sections beside the sweeps: (title, section(fig_dir, quick) -> markdown)
-SECTIONS = (("Radiative free surface", _surface), ("Stellar references", _stellar),
-            ("Stability", stability_section))
 
 
 def _section_job(section, fig_dir: Path, quick: bool, values: StoredValues):
@@ -97,7 +97,48 @@ def _finish_section(future, store: ResultStore | None) -> str:
     markdown, values = future.result()
     if store is not None and not isinstance(future, Future):
         store.put_values(values.new)  # computed in this process, on demand
-    return markdown
+    # sections name their figures by bare file name in fig_dir; the report sits above
+    return re.sub(r"\]\(([^)/]+\.png)\)", r"](fig/\1)", markdown)
+
+
+@dataclass(frozen=True)
+class Section:
+    """A part of the report beside the cases, in the cases' protocol (plan and submit the
+    runs, then collect and render): ``start(quick, store, executor, fig_dir)`` submits its
+    runs (stored ones reused) and returns a handle, ``finish(handle, fig_dir, store)``
+    collects them and returns the section's markdown. Sections start in ``priority`` order
+    (the pool is first in, first out) and appear in the order of :data:`SECTIONS`."""
+
+    title: str
+    start: Callable
+    finish: Callable
+    priority: int = 0
+
+
+def beside(title: str, section: Callable[[Path, bool], str]) -> Section:
+    """A section computed as one job in the pool, ``section(fig_dir, quick) -> markdown``,
+    its stored functions' values read from and put into the store (module doc)."""
+    return Section(title, lambda quick, store, executor, fig_dir:
+                   _start_section(executor, store, section, fig_dir, quick),
+                   lambda future, fig_dir, store: _finish_section(future, store))
+
+
+def study(title: str, start: Callable, finish: Callable, priority: int) -> Section:
+    """A section whose runs are sweeps of their own, ``start(quick, store, executor)`` and
+    ``finish(started, fig_dir) -> markdown`` (the SPH sphere and the radiating star)."""
+    return Section(title, lambda quick, store, executor, fig_dir:
+                   start(quick, store, executor),
+                   lambda started, fig_dir, store: finish(started, fig_dir), priority)
+
+
+SPHERE_TITLE = "The SPH sphere"
+#: the sections beside the cases, in the report's order; the studies' largest runs go to the
+#: pool after the one-job sections and before the cases, the star's (the longest) first
+SECTIONS = (study(SPHERE_TITLE, start_sphere_study, finish_sphere_study, priority=2),
+            beside("Radiative free surface", _surface),
+            beside("Stellar references", _stellar),
+            study(STAR_TITLE, start_star_study, finish_star_study, priority=1),
+            beside("Stability", stability_section))
 
 
 #: thread counts of the BLAS libraries and numba in the report's worker processes: the
@@ -230,18 +271,8 @@ def _contents(body: list[str]) -> str:
     return "## Contents\n\n" + "\n".join(entries) + "\n\n"
 
 
-def _star_section(started, fig_dir: Path, broken: list[str]) -> str:
-    """The radiating star's section, or its error (a star that does not relax is a row of
-    its table, not an error)."""
-    try:
-        return finish_star_study(started, fig_dir)
-    except Exception as err:
-        broken.append(f"{STAR_TITLE}: {type(err).__name__}: {err}")
-        return _error_section(STAR_TITLE, err).replace("### ", "## ", 1)
-
-
-def _error_section(title: str, err: Exception) -> str:
-    return (f"### {title}\n\n**ERROR**: `{type(err).__name__}: {err}`\n\n```\n"
+def _error_section(title: str, err: Exception, level: str = "###") -> str:
+    return (f"{level} {title}\n\n**ERROR**: `{type(err).__name__}: {err}`\n\n```\n"
             f"{''.join(traceback.format_exception(err, limit=-4))}\n```\n")
 
 
@@ -320,12 +351,14 @@ def write_report(out: Path, *, quick: bool = False, store: ResultStore | None = 
     results: dict[str, CaseResult] = {}
     broken: list[str] = []
     sections: list[str] = []
-    sections_beside = SECTIONS
+    left_out = ({SPHERE_TITLE} if not sphere_study else set()) | \
+        ({STAR_TITLE} if not star_study else set())
+    beside_cases = [section for section in SECTIONS if section.title not in left_out]
     if methods:
         cases = cases_with_methods(cases or report_cases(), methods)
         if not cases:
             raise ValueError(f"no report case is solved by the methods {list(methods)}")
-        sections_beside, sphere_study, star_study = (), False, False
+        beside_cases = []
     own_pool = executor is None and workers > 1
     pool = _pool(workers) if own_pool else None
     if own_pool:
@@ -333,13 +366,14 @@ def write_report(out: Path, *, quick: bool = False, store: ResultStore | None = 
     shared = _Shared(executor, progress) if executor is not None else None
     executor = shared
     try:
-        # the stellar and surface sections run in the pool while the sweeps go on
-        pending = [(name, _start_section(executor, store, section, fig_dir, quick))
-                   for name, section in sections_beside]
-        # the studies' largest runs go to the pool first: they take longest (the star's
-        # largest, about 2000 particles, longer than the sphere's)
-        star = start_star_study(quick, store, executor) if star_study else None
-        study = start_sphere_study(quick, store, executor) if sphere_study else None
+        # the sections submit their runs before the cases, in priority order (SECTIONS)
+        handles: dict[str, object] = {}
+        for section in sorted(beside_cases, key=lambda section: section.priority):
+            try:
+                handles[section.title] = section.start(quick, store, executor, fig_dir)
+            except Exception as err:  # shown in the report, then raised at the end
+                broken.append(f"{section.title}: {type(err).__name__}: {err}")
+                handles[section.title] = err
         started = []
         for case in cases or report_cases():
             try:
@@ -357,25 +391,16 @@ def write_report(out: Path, *, quick: bool = False, store: ResultStore | None = 
             results[item.case.key] = result
             sections.append(result.markdown)
         extra = []
-        if study is not None:
+        for section in beside_cases:
+            handle = handles[section.title]
             try:
-                extra.append(finish_sphere_study(study, fig_dir))
+                if isinstance(handle, Exception):
+                    raise handle
+                extra.append(section.finish(handle, fig_dir, store))
             except Exception as err:
-                broken.append(f"SPH sphere study: {type(err).__name__}: {err}")
-                extra.append(_error_section("The SPH sphere", err))
-        for name, future in pending:
-            try:
-                section = _finish_section(future, store)
-            except Exception as err:
-                broken.append(f"{name}: {type(err).__name__}: {err}")
-                section = f"## {name}\n\n**ERROR**: `{type(err).__name__}: {err}`\n"
-            # sections name their figures by bare file name in fig_dir; the report sits above
-            extra.append(re.sub(r"\]\(([^)/]+\.png)\)", r"](fig/\1)", section))
-            if name == "Stellar references" and star is not None:
-                extra.append(_star_section(star, fig_dir, broken))
-                star = None
-        if star is not None:  # no stellar section beside it
-            extra.append(_star_section(star, fig_dir, broken))
+                if handle is not err:
+                    broken.append(f"{section.title}: {type(err).__name__}: {err}")
+                extra.append(_error_section(section.title, err, "##"))
         for result in results.values():
             try:
                 for figure in result.figures:

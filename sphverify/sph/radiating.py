@@ -295,6 +295,7 @@ def jacobian_entries(i, j, g, T, k, dk, harmonic, n):
     return off, diag
 
 
+#: where the surface law is evaluated; the first, Brookshaw's (at the particle), is the default
 FLUX_AT = ("particle", "surface")
 
 
@@ -306,7 +307,7 @@ def _depth(flux_at: str, depth: np.ndarray):
 
 def slab_body(n: int, L: float, *, h_factor: float, rho: float, c_v: float, kernel: str,
               mean: str, surface_options: dict, conductivity, conductivity_dT=None,
-              flux_at: str = "particle") -> RadiatingBody:
+              flux_at: str = FLUX_AT[0]) -> RadiatingBody:
     """A slab of ``n`` lattice particles across :math:`[0, L]`, insulated mirrors at 0 and the
     free surface at L; positions of the real particles are ``body.x``. ``flux_at``:
     ``"particle"`` (Brookshaw's term) or ``"surface"`` (the law at the surface temperature
@@ -326,7 +327,7 @@ def slab_body(n: int, L: float, *, h_factor: float, rho: float, c_v: float, kern
 def ball_body(x: np.ndarray, spacing: float, *, h_factor: float, rho: float, c_v: float,
               kernel: str, mean: str, surface_options: dict, conductivity,
               conductivity_dT=None, curvature: bool = True,
-              flux_at: str = "particle") -> RadiatingBody:
+              flux_at: str = FLUX_AT[0]) -> RadiatingBody:
     """A ball of particles ``x`` (N, 3) of volume ``spacing**3`` each; with ``curvature`` the
     surface term is corrected for the body's radius (the sphere of the particles' volume);
     ``flux_at`` as for :func:`slab_body`, the depth below that sphere."""
