@@ -151,9 +151,14 @@ def test_html_report_loads_every_figure_without_sideways_scrolling(tmp_path):
     page = tmp_path / "index.html"
     page.write_text(to_html("# Report\n\n" + wide + "\n\n![c](fig/c.png)\n", tmp_path, "t"))
     measured = check_html(page)
+    # the 18 columns fit the page's column: their cells wrap instead of hiding the last ones
     assert measured["ok"] and measured["images"] == 1 and measured["broken"] == 0, measured
+    assert measured["tables"] == 1 and measured["wide_tables"] == 0, measured
     bad = tmp_path / "bad.html"
     bad.write_text('<html><body><img src="missing.png"><div style="width:3000px">x</div>'
-                   "</body></html>")
+                   '<div style="width:300px; overflow-x:auto"><table><tr>'
+                   '<td style="white-space:nowrap">' + "a wide unbreakable cell " * 40 +
+                   "</td></tr></table></div></body></html>")
     measured = check_html(bad)
     assert measured["broken"] == 1 and measured["page_width"] > 1280 and not measured["ok"]
+    assert measured["wide_tables"] == 1, measured

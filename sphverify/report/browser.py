@@ -1,10 +1,11 @@
-"""Check the HTML report in a headless browser: every figure loads, and the page does not
-scroll sideways at a given window width.
+"""Check the HTML report in a headless browser: every figure loads, the page does not
+scroll sideways at a given window width, and no table is wider than its column.
 
     python -m sphverify.report.browser reports/index.html [--width 1280]
 
-prints one JSON object, ``{"width", "page_width", "images", "broken", "ok"}``, and exits 1 when
-the page is wider than the window or a figure did not load. It needs Chromium (``chromium`` or
+prints one JSON object, ``{"width", "page_width", "images", "broken", "tables",
+"wide_tables", "ok"}``, and exits 1 when the page is wider than the window, a figure did not
+load or a table is wider than its column (a hidden column). It needs Chromium (``chromium`` or
 ``chromium-browser`` on the PATH; Debian: ``apt-get install chromium``): the page is copied with
 a small script appended that measures it once loaded, and Chromium's ``--dump-dom`` returns
 the measurement.
@@ -33,7 +34,11 @@ window.addEventListener('load', () => {
     page_width: document.documentElement.scrollWidth,
     window_width: window.innerWidth,
     images: images.length,
-    broken: images.filter(i => !(i.complete && i.naturalWidth > 0)).length});
+    broken: images.filter(i => !(i.complete && i.naturalWidth > 0)).length,
+    tables: document.querySelectorAll('table').length,
+    wide_tables: [...document.querySelectorAll('table')].filter(
+      t => t.scrollWidth > t.parentElement.clientWidth + 1 ||
+           t.getBoundingClientRect().width > t.parentElement.clientWidth + 1).length});
   document.body.appendChild(out);
 });
 </script>
@@ -70,7 +75,8 @@ def check_html(path: Path, width: int = 1280, timeout: float = 120.0) -> dict:
                            f"{result.stderr.strip()[-300:]}")
     measured = json.loads(found.group(1))
     measured["width"] = width
-    measured["ok"] = measured["page_width"] <= width and measured["broken"] == 0
+    measured["ok"] = (measured["page_width"] <= width and measured["broken"] == 0
+                      and measured["wide_tables"] == 0)
     return measured
 
 

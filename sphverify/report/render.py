@@ -13,9 +13,10 @@ __all__ = ["table", "to_html", "slug"]
 _STYLE = """
 body { font-family: system-ui, sans-serif; max-width: 60rem; margin: 2rem auto; padding: 0 1rem;
        line-height: 1.45; color: #222; }
-table { border-collapse: collapse; margin: 0.8rem 0; font-size: 0.85rem;
-        display: block; max-width: 100%; overflow-x: auto; }  /* wide tables scroll alone */
-th, td { border: 1px solid #bbb; padding: 0.2rem 0.5rem; text-align: right; }
+/* a table fits its column: cells wrap (at spaces, else anywhere) rather than hide columns */
+table { border-collapse: collapse; margin: 0.8rem 0; font-size: 0.8rem; width: 100%; }
+th, td { border: 1px solid #bbb; padding: 0.2rem 0.4rem; text-align: right;
+         overflow-wrap: anywhere; }
 th { background: #eee; }
 img { max-width: 100%; }
 code { background: #f3f3f3; padding: 0 0.2rem; }
