@@ -187,7 +187,8 @@ def _cmd_sweep(args) -> int:
     scene, options = _scene_and_options(args)
     with _executor(args) as executor:
         result = sweep(scene.name, args.method, args.n, dict(scene.params), options, store=store,
-                       workers=args.workers, progress=not args.json, executor=executor)
+                       workers=args.workers, progress=not args.json, executor=executor,
+                       announce=_announce)
     if args.json:
         _print_json(result.as_json())
         return 0

@@ -311,7 +311,7 @@ class PendingSweep:
     :meth:`result` raises its exception."""
 
     def __init__(self, scene: Scene, overrides, method: str, options, resolutions, store,
-                 executor, reference=None, progress: bool = False):
+                 executor, reference=None, progress: bool = False, announce=None):
         self.scene, self.method, self.options, self.store = scene, method, options, store
         self.resolutions = resolutions
         self.records: dict[int, dict] = {}
@@ -327,6 +327,11 @@ class PendingSweep:
                 job = (scene.name, dict(overrides), method, n, dict(options))
                 self.pending[n] = (key, submit(executor, _solve_job, job))
         if self.pending and scene.exact is None and reference is None:
+            resolution = reference_resolution(scene)
+            if announce is not None and load_pinned(scene, min_resolution=resolution) is None:
+                announce(f"no pinned reference for {scene.name} at these parameters: computing "
+                         f"{scene.reference} at n={resolution} beside the sweep (a fine run: "
+                         "expect tens of seconds or more)")
             reference = submit(executor, reference_job, scene.name, dict(overrides))
         if self.pending and isinstance(reference, SharedReference):
             reference = reference.future()
@@ -396,10 +401,12 @@ class PendingSweep:
 def start_sweep(name: str, method: str, resolutions, overrides: Mapping[str, Any] | None = None,
                 options: Mapping[str, Any] | None = None, *, store: ResultStore | None = None,
                 executor: Executor | None = None, reference=None,
-                progress: bool = False) -> PendingSweep:
+                progress: bool = False, announce=None) -> PendingSweep:
     """Validate and submit a sweep's missing runs; collect them with ``.result()``.
 
-    ``reference`` (a future of the reference run) lets many sweeps of one scene share it.
+    ``reference`` (a future of the reference run) lets many sweeps of one scene share it;
+    ``announce`` (a callable taking one line) is told when the reference is computed on the
+    fly (no pinned file serves these parameters), as :func:`reference_for` tells it.
     """
     overrides = dict(overrides or {})
     scene = make_scene(name, overrides)
@@ -408,12 +415,13 @@ def start_sweep(name: str, method: str, resolutions, overrides: Mapping[str, Any
     if not resolutions or resolutions[0] < 2:
         raise ValueError(f"resolutions must be integers >= 2, got {resolutions}")
     return PendingSweep(scene, overrides, method, resolved, resolutions, store, executor,
-                        reference, progress)
+                        reference, progress, announce)
 
 
 def sweep(name: str, method: str, resolutions, overrides: Mapping[str, Any] | None = None,
           options: Mapping[str, Any] | None = None, *, store: ResultStore | None = None,
-          workers: int = 1, progress: bool = True, executor: Executor | None = None) -> Sweep:
+          workers: int = 1, progress: bool = True, executor: Executor | None = None,
+          announce=None) -> Sweep:
     """Run scene ``name`` (with ``overrides``) by ``method`` (with ``options``) at each
     resolution.
 
@@ -426,6 +434,6 @@ def sweep(name: str, method: str, resolutions, overrides: Mapping[str, Any] | No
         with process_pool(ProcessPoolExecutor(max_workers=workers,
                                               initializer=worker_start)) as pool:
             return start_sweep(name, method, resolutions, overrides, options, store=store,
-                               executor=pool, progress=progress).result()
+                               executor=pool, progress=progress, announce=announce).result()
     return start_sweep(name, method, resolutions, overrides, options, store=store,
-                       executor=executor, progress=progress).result()
+                       executor=executor, progress=progress, announce=announce).result()

@@ -228,6 +228,20 @@ def test_a_computed_reference_is_announced_and_recorded(capsys, monkeypatch):
     assert lines[1].endswith(f"{record['reference']['wall_s']:.1f} s")
 
 
+def test_a_sweep_announces_a_reference_computed_beside_it(capsys, monkeypatch, tmp_path):
+    monkeypatch.setattr(sphverify.sweep, "reference_resolution", lambda scene, quick=False: 16)
+    assert main(["sweep", "slab-radiative", "--method", "skfem", "--n", "8", "16", "--set",
+                 "t_end=0.05", "--store", str(tmp_path / "s.sqlite"), "--json"]) == 0
+    out, err = capsys.readouterr()
+    assert ("sphverify: no pinned reference for slab-radiative at these parameters: "
+            "computing skfem-p2 at n=16 beside the sweep") in err
+    assert all(run["reference"]["source"] == "computed" for run in strict(out)["runs"])
+    # the pinned file serves the scene's own parameters: nothing to announce
+    assert main(["sweep", "slab-radiative", "--method", "skfem", "--n", "8", "16", "--store",
+                 str(tmp_path / "s.sqlite"), "--json"]) == 0
+    assert "no pinned reference" not in capsys.readouterr().err
+
+
 def test_a_pinned_reference_is_recorded_and_not_announced(capsys):
     assert main(["run", "slab-radiative", "--method", "skfem", "--n", "8", "--json"]) == 0
     out, err = capsys.readouterr()
