@@ -15,6 +15,7 @@ from sphverify.sph.glass import glass_ball
 from sphverify.sph.implicit import ImplicitSolveError, Newton, backward_euler_step
 from sphverify.sph.radiating import ball_body, march_cooling
 from sphverify.verify import fit_order, relative_errors
+from sphverify.sph.surface import SurfaceSettings
 
 
 def _difference(run, reference):
@@ -63,7 +64,7 @@ def _ball(placement, law, n=6, T_ext=0.1):
     x, d = ball_lattice(n) if placement == "lattice" else glass_ball(n, seed=3)
     coefficient = 1.0 if law == "radiative" else 2.0
     return ball_body(x, d, h_factor=1.5, rho=1.0, c_v=1.0, kernel="cubic", mean="arithmetic",
-                     surface_options=dict(form="first-moment", law=law, coefficient=coefficient,
+                     surface=SurfaceSettings(law=law, coefficient=coefficient,
                                           T_ext=T_ext, lattice_h_factor=1.5),
                      conductivity=lambda T: np.ones_like(T))
 
@@ -114,7 +115,7 @@ def test_jacobian_matches_finite_differences_with_kramers_conductivity(law, flux
                                                    "kappa0": 16.0 / 3.0})
     x, d = ball_lattice(5) if placement == "lattice" else glass_ball(5)
     body = ball_body(x, d, h_factor=1.5, rho=1.0, c_v=1.0, kernel="cubic", mean="harmonic",
-                     surface_options=dict(form="first-moment", law=law, coefficient=1.0,
+                     surface=SurfaceSettings(law=law, coefficient=1.0,
                                           T_ext=0.5, lattice_h_factor=1.5),
                      conductivity=kramers.k, conductivity_dT=kramers.k_dT, flux_at=flux_at)
     if placement == "glass" and flux_at == "surface":

@@ -19,11 +19,12 @@ from sphverify.sph.integrate import EXPLICIT_BUDGET_S, check_explicit_budget, ex
 from sphverify.sph.kernels import get_kernel
 from sphverify.sph.particles import place_on_interval
 from sphverify.sph.radiating import ball_body, energy_scale, march_cooling, slab_body
+from sphverify.sph.surface import SurfaceSettings
 
 
 def _slab(n=16, H=2.0, T_ext=0.1):
     return slab_body(n, 1.0, h_factor=1.5, rho=1.0, c_v=1.0, kernel="cubic", mean="arithmetic",
-                     surface_options=dict(form="first-moment", law="robin", coefficient=H,
+                     surface=SurfaceSettings(law="robin", coefficient=H,
                                           T_ext=T_ext, lattice_h_factor=1.5),
                      conductivity=lambda T: np.ones_like(T))
 
@@ -31,7 +32,7 @@ def _slab(n=16, H=2.0, T_ext=0.1):
 def _ball(n=6, law="radiative", coefficient=100.0, T_ext=0.1):
     x, d = ball_lattice(n)
     return ball_body(x, d, h_factor=1.5, rho=1.0, c_v=1.0, kernel="cubic", mean="arithmetic",
-                     surface_options=dict(form="first-moment", law=law, coefficient=coefficient,
+                     surface=SurfaceSettings(law=law, coefficient=coefficient,
                                           T_ext=T_ext, lattice_h_factor=1.5),
                      conductivity=lambda T: np.ones_like(T))
 

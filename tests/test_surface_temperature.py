@@ -12,13 +12,14 @@ from sphverify.catalogue import make_scene
 from sphverify.sph.bodies import ball_lattice
 from sphverify.sph.radiating import ball_body
 from sphverify.verify import errors_against, fit_order
+from sphverify.sph.surface import SurfaceSettings
 
 
 def _ball(law, k=1.0):
     x, d = ball_lattice(6)
     coefficient = 1.0 if law == "radiative" else 2.0
     return ball_body(x, d, h_factor=1.5, rho=1.0, c_v=1.0, kernel="cubic", mean="arithmetic",
-                     surface_options=dict(form="first-moment", law=law, coefficient=coefficient,
+                     surface=SurfaceSettings(law=law, coefficient=coefficient,
                                           T_ext=0.1, lattice_h_factor=1.5),
                      conductivity=lambda T: np.full_like(T, k), flux_at="surface")
 

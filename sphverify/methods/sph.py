@@ -31,8 +31,9 @@ from sphverify.sph.particles import place_on_interval
 from sphverify.sph.radiating import (FLUX_AT, RadiatingBody, ball_body, march_cooling,
                                      slab_body)
 from sphverify.methods.star import STAR_TABLE, check_star_options, solve_star, star_table
-from sphverify.sph.surface import (SURFACE_FORMS, SurfaceTerm, detect_surface, lattice_flux,
-                                   number_density_volume, renormalisation_eigenvalue)
+from sphverify.sph.surface import (SURFACE_FORMS, SurfaceSettings, SurfaceTerm, detect_surface,
+                                   lattice_flux, number_density_volume,
+                                   renormalisation_eigenvalue)
 
 __all__ = ["TABLES", "OPTIONS", "sph_table", "sph_options", "check_options", "cooling_body",
            "solve_sph"]
@@ -268,7 +269,7 @@ def check_memory(particles: float, h_factor: float, dim: int) -> None:
                          f"each need about {need / 2**30:.3g} GiB; {have / 2**30:.3g} GiB "
                          f"are available")
 
-def _surface_options(scene: Scene, o) -> dict:
+def _surface_settings(scene: Scene, o) -> SurfaceSettings:
     p = scene.params
     if scene.has("robin-boundary"):
         law, coefficient = "robin", p["H"]
@@ -279,11 +280,10 @@ def _surface_options(scene: Scene, o) -> dict:
                          f"(robin-boundary or radiative-boundary) in its terms {scene.terms}")
     if o["law"] == "paper":
         law = "paper"
-    options = dict(form=o["form"], law=law, coefficient=coefficient, T_ext=p["T_ext"],
-                   q_floor=o["q_floor"])
-    if o["calibration"] == "lattice":
-        options["lattice_h_factor"] = o["h_factor"]
-    return options
+    return SurfaceSettings(form=o["form"], law=law, coefficient=coefficient,
+                           T_ext=p["T_ext"], q_floor=o["q_floor"],
+                           lattice_h_factor=o["h_factor"] if o["calibration"] == "lattice"
+                           else None)
 
 
 def cooling_body(scene: Scene, n: int, o) -> RadiatingBody:
@@ -294,7 +294,7 @@ def cooling_body(scene: Scene, n: int, o) -> RadiatingBody:
     p = scene.params
     law = physics.conductivity_law(p.get("conductivity", "constant"), p)
     common = dict(h_factor=o["h_factor"], rho=p["rho"], c_v=p["c_v"], kernel=o["kernel"],
-                  mean=o["mean"], surface_options=_surface_options(scene, o),
+                  mean=o["mean"], surface=_surface_settings(scene, o),
                   conductivity=law.k, conductivity_dT=None if law.constant else law.k_dT,
                   flux_at=o["flux_at"])
     if scene.kind == "slab":

@@ -23,6 +23,8 @@ stage weights to both; the pair term conserves :math:`\\sum m c_v T` exactly, so
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numba
 import numpy as np
 from scipy import sparse
@@ -38,7 +40,7 @@ from sphverify.sph.integrate import (INTEGRATORS, check_explicit_budget, evaluat
 from sphverify.sph.kernels import get_kernel
 from sphverify.sph.neighbours import find_neighbours
 from sphverify.sph.operator import conduction_operator
-from sphverify.sph.surface import SurfaceTerm
+from sphverify.sph.surface import SurfaceSettings, SurfaceTerm
 
 __all__ = ["RadiatingBody", "FLUX_AT", "slab_body", "ball_body", "march_cooling",
            "energy_scale", "jacobian_entries"]
@@ -59,7 +61,7 @@ class RadiatingBody:
     h : smoothing length.
     rho, c_v : density and heat capacity.
     kernel, mean : kernel name and mean of k in the pair term.
-    surface_options : keyword arguments of :meth:`SurfaceTerm.build` (form, law, ...).
+    surface : the surface term's :class:`~sphverify.sph.surface.SurfaceSettings`.
     conductivity : ``k(T)`` (array in, array out).
     ghost_source : ghost -> real index for insulated mirrors, or None.
     conductivity_dT : ``dk/dT`` (array in, array out), or None when k does not depend on T.
@@ -70,8 +72,9 @@ class RadiatingBody:
         Brookshaw's term, the law at the particle's own temperature.
     """
 
-    def __init__(self, x_all, n_real, volume_all, h, rho, c_v, kernel, mean, surface_options,
-                 conductivity, ghost_source=None, conductivity_dT=None, depth=None):
+    def __init__(self, x_all, n_real, volume_all, h, rho, c_v, kernel, mean,
+                 surface: SurfaceSettings, conductivity, ghost_source=None,
+                 conductivity_dT=None, depth=None):
         self.n = n_real
         self.h = h
         self.x = x_all[:n_real]
@@ -98,7 +101,7 @@ class RadiatingBody:
             k = float(k[0]) if np.all(k == k[0]) else k
             self._constant_heating = self.op.rate_function(k)
         self.surface = SurfaceTerm.build(x_all, volume_all, h, n_real=n_real, kernel=kernel,
-                                         neighbours=neighbours, **surface_options)
+                                         neighbours=neighbours, **surface.keywords())
         if depth is not None and self.surface.law == "paper":
             raise ValueError("the surface temperature is extrapolated with a boundary law "
                              "(radiative or robin), not with the paper's q k T/h^2 form")
@@ -306,7 +309,7 @@ def _depth(flux_at: str, depth: np.ndarray):
 
 
 def slab_body(n: int, L: float, *, h_factor: float, rho: float, c_v: float, kernel: str,
-              mean: str, surface_options: dict, conductivity, conductivity_dT=None,
+              mean: str, surface: SurfaceSettings, conductivity, conductivity_dT=None,
               flux_at: str = FLUX_AT[0]) -> RadiatingBody:
     """A slab of ``n`` lattice particles across :math:`[0, L]`, insulated mirrors at 0 and the
     free surface at L; positions of the real particles are ``body.x``. ``flux_at``:
@@ -318,14 +321,14 @@ def slab_body(n: int, L: float, *, h_factor: float, rho: float, c_v: float, kern
     mirrors = mirror(x, [Wall(0, 0.0, "insulated")], width=get_kernel(kernel).support * h)
     x_all = np.concatenate([x, mirrors.x])
     body = RadiatingBody(x_all, n, np.full(len(x_all), dx), h, rho, c_v, kernel, mean,
-                         surface_options, conductivity, ghost_source=mirrors.source,
+                         surface, conductivity, ghost_source=mirrors.source,
                          conductivity_dT=conductivity_dT,
                          depth=_depth(flux_at, L - x[:, 0]))
     return body
 
 
 def ball_body(x: np.ndarray, spacing: float, *, h_factor: float, rho: float, c_v: float,
-              kernel: str, mean: str, surface_options: dict, conductivity,
+              kernel: str, mean: str, surface: SurfaceSettings, conductivity,
               conductivity_dT=None, curvature: bool = True,
               flux_at: str = FLUX_AT[0]) -> RadiatingBody:
     """A ball of particles ``x`` (N, 3) of volume ``spacing**3`` each; with ``curvature`` the
@@ -333,12 +336,11 @@ def ball_body(x: np.ndarray, spacing: float, *, h_factor: float, rho: float, c_v
     ``flux_at`` as for :func:`slab_body`, the depth below that sphere."""
     volume = np.full(len(x), spacing**3)
     radius = (3.0 * volume.sum() / (4.0 * np.pi)) ** (1 / 3)
-    options = dict(surface_options)
     if curvature:
-        options["curvature_radius"] = radius
+        surface = replace(surface, curvature_radius=radius)
     depth = _depth(flux_at, radius - np.linalg.norm(x, axis=1))
     body = RadiatingBody(x, len(x), volume, h_factor * spacing, rho, c_v, kernel, mean,
-                         options, conductivity, conductivity_dT=conductivity_dT, depth=depth)
+                         surface, conductivity, conductivity_dT=conductivity_dT, depth=depth)
     return body
 
 

@@ -12,7 +12,7 @@ from sphverify.sph.surface.detect import DETECTION_EIGENVALUE, detect_surface, d
 from sphverify.sph.surface.renormalisation import (number_density_volume,
                                                    renormalisation_eigenvalue,
                                                    renormalisation_matrix)
-from sphverify.sph.surface.term import SurfaceTerm
+from sphverify.sph.surface.term import SurfaceSettings, SurfaceTerm
 from sphverify.sph.surface.vectors import SURFACE_FORMS, outward_normals, surface_vector
 
 __all__ = [
@@ -22,5 +22,5 @@ __all__ = [
     "flat_lattice_column", "lattice_flux", "second_moment", "calibration_constant",
     "surface_function", "radiative_cooling", "robin_cooling", "paper_cooling",
     "number_density_volume", "renormalisation_matrix", "renormalisation_eigenvalue",
-    "detect_surface", "detection_threshold", "SurfaceTerm",
+    "detect_surface", "detection_threshold", "SurfaceTerm", "SurfaceSettings",
 ]

@@ -9,7 +9,7 @@ flux :math:`F` is one of the cooling laws (black body, Robin, or the paper's eq.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
@@ -22,7 +22,30 @@ from sphverify.sph.surface.cooling import (SURFACE_LAWS, paper_cooling, radiativ
 from sphverify.sph.surface.vectors import surface_vector
 from sphverify.sph.validate import as_positions
 
-__all__ = ["SurfaceTerm"]
+__all__ = ["SurfaceTerm", "SurfaceSettings"]
+
+
+@dataclass(frozen=True)
+class SurfaceSettings:
+    """What the surface term is (:meth:`SurfaceTerm.build`, whose defaults these are): the
+    surface-vector ``form``, the cooling ``law`` with its ``coefficient`` (sigma or H) and
+    ambient ``T_ext``, and the corrections (``curvature_radius`` of a ball,
+    ``lattice_h_factor`` of a lattice, the interior noise floor ``q_floor``)."""
+
+    form: str = "first-moment"
+    law: str = "radiative"
+    coefficient: float = 1.0
+    T_ext: float = 0.0
+    curvature_radius: float | None = None
+    lattice_h_factor: float | None = None
+    q_floor: float = 0.0
+
+    def keywords(self) -> dict:
+        """The settings as :meth:`SurfaceTerm.build`'s keyword arguments."""
+        return asdict(self)
+
+
+_S = SurfaceSettings
 
 
 @dataclass(frozen=True, eq=False)
@@ -45,9 +68,10 @@ class SurfaceTerm:
 
     @classmethod
     def build(cls, x, volume, h, *, n_real: int | None = None, kernel=DEFAULT_KERNEL,
-              form="first-moment", law="radiative", coefficient=1.0, T_ext=0.0,
-              curvature_radius: float | None = None, lattice_h_factor: float | None = None,
-              q_floor: float = 0.0, neighbours=None,
+              form=_S.form, law=_S.law, coefficient=_S.coefficient, T_ext=_S.T_ext,
+              curvature_radius: float | None = _S.curvature_radius,
+              lattice_h_factor: float | None = _S.lattice_h_factor,
+              q_floor: float = _S.q_floor, neighbours=None,
               backend="numba") -> "SurfaceTerm":
         """Surface vectors of all particles in ``x`` (real then ghosts), q of the real ones.
 
