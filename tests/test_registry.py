@@ -29,10 +29,9 @@ def _quick(name):
     return make_scene(name, dict(make_scene(name).quick_params))
 
 
-#: the SPH star's default thermal-equilibrium solve takes minutes and balances an envelope
-#: that runs hot (docs/notes/star-balance.md; tests/test_sph_star.py covers it): here the
-#: hydrostatic relaxation at the ODE's temperature, as the report's star section runs it
-SMOKE_OPTIONS = {("sph-star", "sph"): {"thermal": "explicit", "balance_tolerance": 0.99}}
+#: options given to a pair's smoke run (none: every pair runs its defaults; the SPH star's is
+#: the balanced star, about 35 s at its quick 1000 particles)
+SMOKE_OPTIONS: dict = {}
 
 
 def _applying(scene, method, recorded):

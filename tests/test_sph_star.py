@@ -173,8 +173,8 @@ def test_runaway_guard_names_the_particle_and_refuses_nan():
             laws.check_temperature(np.array([1.0, bad, 3.0]))
 
 
-#: the slow run: 1000 particles, equal masses, the
-#: defaults: thermal solves every 25 steps, balance to 1% (460 s on 2 shared cores)
+#: the slow run: 1000 particles, equal masses, the defaults: the balanced star (split path,
+#: grey surface layer; 35 s on 2 shared cores)
 SLOW_RUN = ["run", "sph-star", "--method", "sph", "--n", "1000", "--json"]
 
 
@@ -216,7 +216,7 @@ def test_the_stored_star_is_the_balanced_one(record):
     generation = float(np.sum(m * scene.exact.eps0 * rho**lam * T**nu))
     assert meta["generation"] == pytest.approx(generation, rel=1e-10)
     assert abs(meta["luminosity"] / generation - 1.0) < 0.01
-    assert meta["thermal"] == "solve"      # the scene's default path, which solves
+    assert meta["thermal"] == "split"      # the scene's default path, which solves
 
 
 @pytest.mark.slow
@@ -244,15 +244,18 @@ def test_profile_figures_of_merit_are_in_meta(record):
     assert 0 <= meta["interior_surface_particles"] <= 0.25 * meta["surface_particles"]
 
 
-#: relative L2 error (volume-weighted) in the inner half of the thermally balanced star:
-#: measured T 0.077, rho 0.075 on the former 909-particle cut of this 1000-particle request
-#: (docs/star-section.md, "Resolutions"; docs/notes/star-balance.md), not re-measured on the
-#: 1000 particles the run now keeps; the bound leaves 25% over those values
-ERROR_BOUND = {"T": 0.096, "rho": 0.094}
+#: the paper's claim as a norm: within 5 % inside R/2 (Brookshaw 1994, equal masses) bounds
+#: the volume-weighted relative L2 there by 5 %. The balanced default star at 1000 particles
+#: measures T 5.39 %, rho 4.28 % (docs/notes/star-balance.md): T misses it, shown as the
+#: negative result it is (strict: a fix that meets it must say so here)
+ERROR_BOUND = {"T": 0.05, "rho": 0.05}
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("field", ["T", "rho"])
+@pytest.mark.parametrize("field", [
+    pytest.param("T", marks=pytest.mark.xfail(strict=True, reason="the balanced star's core "
+                                              "is cool (issue 23): T 5.4 % inside R/2")),
+    "rho"])
 def test_relaxed_star_inner_half_against_the_ode(record, field):
     ref = make_scene("sph-star").exact
     x = np.asarray(record["profile"]["x"])
@@ -270,8 +273,9 @@ def test_the_centre_deficit_shrinks_with_the_smoothing_length():
     # the relaxed centre is low in rho by a smoothing-length error of the condensed core
     # (docs/notes/star-centre.md): h ~ eta, so an error ~ h^2 falls by at least
     # (1.0/1.2)^2 = 0.69 from eta 1.2 to 1.0 (measured 12.9% -> 4.4% at 515 particles, 12.3%
-    # -> 5.8% at 909, on the report's hydrostatic path; ~12 s each)
-    options = {"thermal": "explicit", "balance_tolerance": 0.99}
+    # -> 5.8% at 909, on the report's hydrostatic path with the softening h; ~12 s each)
+    options = {"thermal": "explicit", "balance_tolerance": 0.99, "softening": 1.0,
+               "surface_flux": "local", "kinetic_fraction": 1e-4, "virial_tolerance": 0.01}
     centre = {}
     for eta in (1.2, 1.0):
         meta = solve(make_scene("sph-star"), "sph", 500, {**options, "eta": eta}).meta
@@ -302,7 +306,8 @@ def test_the_time_scale_split_stops_balanced_on_the_marched_state():
     # particles: 3300 steps, 131 solves, balance +0.008, about 50 s of CPU, docs/notes/star-balance.md; the
     # envelope is not stationary there: R_sph 1.76 R_ode, outer particles lifted off)
     meta = solve(make_scene("sph-star"), "sph", 500,
-                 {"thermal": "split", "eta": 1.0, "warm_start": True}).meta
+                 {"thermal": "split", "eta": 1.0, "warm_start": True, "surface_flux": "local",
+                  "softening": 1.0, "kinetic_fraction": 1e-4, "virial_tolerance": 0.01}).meta
     assert meta["thermal"] == "split" and meta["thermal_path"].startswith("time-scale split")
     assert abs(meta["luminosity"] / meta["generation"] - 1.0) < 0.01
     assert meta["K"] / abs(meta["Omega"]) < 1e-4 and abs(meta["virial"]) < 0.01
@@ -310,9 +315,11 @@ def test_the_time_scale_split_stops_balanced_on_the_marched_state():
     every = 25
     assert balance[-1] == pytest.approx(meta["luminosity"] / meta["generation"] - 1.0)
     assert np.isnan(balance[1:every]).all() and np.isfinite(balance[every::every]).all()
-    # every solve balanced its frozen star; the last one came before the stop's march
+    # every solve balanced its frozen star; the last one came before the stop's march, and a
+    # pause where the balance held solved nothing (sphverify/sph/hydro/relax.py)
     assert all(abs(s["balance_after"]) <= 1e-8 for s in meta["thermal_solves"])
-    assert meta["steps"] == every * (len(meta["thermal_solves"]) + 1)
+    assert meta["steps"] % every == 0
+    assert meta["steps"] >= every * (len(meta["thermal_solves"]) + 1)
 
 
 # -- the thermal equilibrium of frozen particles (sphverify.sph.hydro.thermal) ----------------
