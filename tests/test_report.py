@@ -51,6 +51,17 @@ def test_quick_report_builds_every_section(tmp_path):
         assert heading in text, heading
     assert "**ERROR**" not in text and "Cases that raised" not in text
     assert 'src="fig/' not in (tmp_path / "index.html").read_text()
+    # every heading is its own anchor: none repeats (the sphere study's and a case's did)
+    from collections import Counter
+
+    from sphverify.report.render import slug
+    headings, fenced = [], False
+    for line in text.splitlines():
+        fenced ^= line.startswith("```")
+        if not fenced and re.match(r"#{1,6} ", line):
+            headings.append(slug(line.lstrip("#")))
+    anchors = Counter(headings)
+    assert not [a for a, count in anchors.items() if count > 1], anchors.most_common(3)
     # the grid cases' GCI tables, their data beside the figures, the pinned references named
     assert "Grid convergence index" in text and "(fig/slab-robin-gci.csv)" in text
     assert (tmp_path / "fig" / "slab-robin-gci.csv").is_file()

@@ -137,7 +137,7 @@ def finish_sphere_study(started: list[_Started], fig_dir: Path) -> str:
     for item in started:
         sweeps = {label: pending.result() for label, pending in item.sweeps.items()}
         targets += _target_rows(item.scene, sweeps)
-        lines += [f"### {item.scene}", ""]
+        lines += [f"### {item.scene}: SPH sweeps", ""]
         time_errors = _time_errors(sweeps[VARIANTS[0].label], item.doubled.result())
         for variant in VARIANTS:
             label = variant.label

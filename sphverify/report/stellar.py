@@ -196,7 +196,7 @@ Table 4 (`references/lane_emden_constants.csv`).
 
 {tol_table}
 
-### Radiative star
+### The radiative star ODE
 
 Units: G = M = R = k_B/m_H = 1; time in sqrt(R^3/(G M)), pressure in G M^2/R^4, density in
 M/R^3, temperature in G M m_H/(k_B R), luminosity in G^(3/2) M^(5/2) R^(-5/2)
