@@ -151,7 +151,7 @@ def _crossing(err: BaseException) -> None:
         copyreg.pickle(type(err), _reduce_error)
 
 
-#: the set-ups (method, scene kind, options) whose first-call cost this process has paid
+#: the set-ups (method, scene, parameters, options) whose first-call cost this process paid
 _WARM: set[str] = set()
 _WARM_LOCK = threading.Lock()   # one warm-up per set-up when threads share the process
 
@@ -159,23 +159,24 @@ _WARM_LOCK = threading.Lock()   # one warm-up per set-up when threads share the 
 def timed_solve(scene: Scene, method: str, n: int, options: Mapping[str, Any] | None = None):
     """:func:`~sphverify.methods.solve`, its wall time free of the process's first-call cost
     (numba's compilation or cache loads, first imports): the first time this process meets a
-    set-up (method, scene kind and options) it solves the scene once, untimed, at the
+    set-up (method, scene, parameters and options) it solves the scene once, untimed, at the
     smallest resolution of the scene's quick sweep, then times the run. A bar at 25 particles
     took 1.11 s as the first run of a process, 7 ms after one. The SPH star is not warmed:
     its first-call share is small beside a relaxation, which would double its cost. Nor is a
     method of another package: running its code once more than asked is not ours to do."""
-    key = to_json({"method": method, "kind": scene.kind, "options": dict(options or {})})
+    key = to_json({"method": method, "scene": scene.name, "params": dict(scene.params),
+                   "options": dict(options or {})})
     own = get_method(method).package is None
+    # held through the warm-up: a thread with the same set-up waits for it, then times its run
     with _WARM_LOCK:
-        warm = key not in _WARM and scene.kind != "sph-star" and own
+        if key not in _WARM and scene.kind != "sph-star" and own:
+            try:
+                small = min(expectation(scene).sweep_resolutions(method, quick=True,
+                                                                 options=options) or (n,))
+                solve(scene, method, min(small, n), options)
+            except Exception:   # noqa: BLE001 - the timed run below raises what is wrong
+                pass
         _WARM.add(key)
-    if warm:
-        small = min(expectation(scene).sweep_resolutions(method, quick=True, options=options)
-                    or (n,))
-        try:
-            solve(scene, method, min(small, n), options)
-        except Exception:   # noqa: BLE001 - the timed run below raises what is wrong, itself
-            pass
     return solve(scene, method, n, options)
 
 

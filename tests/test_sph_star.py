@@ -530,15 +530,17 @@ def test_backward_euler_with_a_long_step_lands_on_the_equilibrium(frozen_star):
 def test_new_thermal_paths_end_in_budget_with_the_history(path):
     # the same budget error as the default path: a run cut short names it, never returns
     with pytest.raises(StarNotRelaxed, match="did not converge") as err:
-        solve(make_scene("sph-star"), "sph", 500, {"thermal": path, "max_steps": 30})
+        solve(make_scene("sph-star"), "sph", 500, {"thermal": path, "max_steps": 55})
     history = err.value.history
-    assert len(history["K"]) == 31 and np.all(np.isfinite(history["K"]))
-    assert len(history["thermal_solves"]) == 1        # the pause at step 25
+    assert len(history["K"]) == 56 and np.all(np.isfinite(history["K"]))
+    assert len(history["thermal_solves"]) >= 1        # the pause at step 25 solved
     balance = np.asarray(history["balance"], dtype=float)
-    if path == "split":       # measured at the pauses only: NaN (not measured) elsewhere
-        assert np.isfinite(balance[25]) and np.isnan(balance[1:25]).all()
+    # not measured before the first solve (a path that solves stops only after one)
+    assert np.isnan(balance[:26]).all()
+    if path == "split":       # then measured at the pauses only: NaN (not measured) elsewhere
+        assert np.isfinite(balance[50]) and np.isnan(balance[26:50]).all()
     else:
-        assert np.all(np.isfinite(balance))
+        assert np.all(np.isfinite(balance[26:]))
 
 
 def test_a_failing_implicit_thermal_step_is_named_and_keeps_the_march(monkeypatch):
@@ -564,7 +566,7 @@ def test_a_split_run_over_budget_names_its_last_measured_balance():
     # the balance is measured at the pauses only (NaN between): the message gives the last
     # pause's, never 'nan'
     with pytest.raises(StarNotRelaxed, match=r"balance -?\d\.\d\de[+-]\d\d") as err:
-        solve(make_scene("sph-star"), "sph", 500, {"thermal": "split", "max_steps": 30})
+        solve(make_scene("sph-star"), "sph", 500, {"thermal": "split", "max_steps": 55})
     assert "nan" not in str(err.value)
 
 

@@ -110,7 +110,7 @@ def test_the_grey_layer_keeps_the_balanced_star_from_lifting_off():
 @pytest.mark.slow
 def test_the_balanced_star_stays_put_in_free_evolution():
     # a radiating equilibrium is an equilibrium: 10 dynamical times without the damping
-    # (the march's terms: the split path's adiabatic and viscous work) move R_90 and the
+    # (hydrodynamics at fixed entropy, as the split path marches) move R_90 and the
     # central density by less than 1 % (issue 23's figure; measured at 1000 particles with
     # the default star: 0.37 % and 0.42 % at most over the march, 75 s)
     meta = solve(make_scene("sph-star"), "sph", 1000, {"free_time": 10.0}).meta

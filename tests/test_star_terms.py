@@ -40,8 +40,8 @@ def test_a_star_without_thermal_terms_computes_none(monkeypatch):
     meta = solution.meta
     assert "luminosity" not in meta and "thermal_solves" not in meta
     assert meta["terms"] == ["hydro", "gravity", "damping"]
-    # no balance was measured: the history holds the hydro criteria only
-    assert all(value == 0.0 for value in meta["history"]["balance"])
+    # no balance was measured (NaN, null in a record): the hydro criteria stopped it
+    assert all(value is None or value != value for value in meta["history"]["balance"])
 
 
 def test_the_thermal_options_apply_only_where_the_scene_radiates():
@@ -61,3 +61,22 @@ def test_some_thermal_terms_alone_are_refused_by_name():
     partial = replace(scene, terms=tuple(t for t in scene.terms if t != "radiative-boundary"))
     with pytest.raises(ValueError, match="radiative-boundary"):
         resolve_options(partial, "sph")
+
+
+def test_a_display_option_reaches_the_run_but_not_its_record(monkeypatch):
+    # progress shapes no result: it is left out of the record and the store key, and the run
+    # still sees the value given (a bar on the relaxation)
+    import sphverify.methods.sph as sph_adapter
+
+    class Seen(Exception):
+        pass
+
+    def spy(scene, n, options):
+        raise Seen(dict(options))
+
+    monkeypatch.setitem(sph_adapter._SETUPS, "sph-star", spy)
+    scene = make_scene("sph-star")
+    with pytest.raises(Seen) as seen:
+        solve(scene, "sph", 500, {"progress": True})
+    assert seen.value.args[0]["progress"] is True
+    assert "progress" not in resolve_options(scene, "sph", {"progress": True})

@@ -214,8 +214,13 @@ def solve(scene: Scene, method: str, resolution: int, options: Options | None = 
     resolved = resolve_options(scene, method, options)
     if isinstance(resolution, bool) or not isinstance(resolution, int) or resolution < 2:
         raise ValueError(f"resolution must be an integer >= 2, got {resolution!r}")
-    # the options a set-up does not read stay at their defaults, so the solver sees them all
-    given = {**spec.defaults(scene), **resolved}
+    # the options a set-up does not read stay at their defaults, so the solver sees them all;
+    # display-only options given (a progress bar) reach it too, but not the record or the key
+    table = option_table(scene, method)
+    shown = {} if table is None else {
+        key: value for key, value in table.resolve(f"method {method!r}", options).items()
+        if key in (options or {}) and not table[key].shapes_result}
+    given = {**spec.defaults(scene), **resolved, **shown}
     solution = spec.solve(scene, resolution, MappingProxyType(given))
     problem = malformed(solution, scene.name, method, resolution, scene.field)
     if problem:

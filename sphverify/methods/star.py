@@ -171,8 +171,8 @@ STAR_TABLE = OptionTable((
            "(docs/star-section.md); the library's hydro default is 1.2 (~58)", **_POSITIVE),
     Option("seed", 0, "glass seed", low=0),
     Option("free_time", 0.0, "after the stop, this many dynamical times of free (undamped) "
-           "evolution under the march's terms, on a copy: meta free_evolution holds the "
-           "drift of R_90 and of the central density (0: none)", low=0.0),
+           "hydrodynamics at fixed entropy, on a copy, timed apart: meta free_evolution "
+           "holds the drift of R_90 and of the central density (0: none)", low=0.0),
     Option("progress", RelaxSettings.progress, "tqdm bar on the relaxation", shapes_result=False),
 ))
 #: the star's option defaults (of :data:`STAR_TABLE`)
@@ -305,9 +305,6 @@ def solve_star(scene: Scene, n: int, o) -> Solution:
     fin = run.particles
     rates = run.rates
     e = energies(fin, rates, physics)
-    free = None
-    if o["free_time"] > 0:   # the march's terms without the damping, on a copy
-        free = free_evolution(fin, physics, o["free_time"] * t_dyn)
     centre = np.sum(fin.m[:, None] * fin.x, axis=0) / fin.m.sum()
     r = np.linalg.norm(fin.x - centre, axis=1)
     order = np.argsort(r)
@@ -317,7 +314,7 @@ def solve_star(scene: Scene, n: int, o) -> Solution:
             "U": e["U"], "virial": e["virial"], "steps": run.steps, "time": run.time,
             "particles": int(len(r)), "gravity": method,
             "history": {key: np.asarray(value).tolist() for key, value in run.history.items()},
-            "terms": list(scene.terms), "free_evolution": free}
+            "terms": list(scene.terms), "free_evolution": None}
     if laws is not None:
         meta.update({"luminosity": laws.luminosity,
                      "generation": float(np.sum(fin.m * laws.generation(rates.rho, T))),
@@ -347,10 +344,19 @@ def solve_star(scene: Scene, n: int, o) -> Solution:
         r_rad = float(np.median(r[mask]))
         T_eff = (laws.luminosity / (4.0 * np.pi * r_rad**2 * laws.sigma)) ** 0.25
         meta["radiating_T_over_T_eff"] = float(np.median(T[mask]) / T_eff)
+    relaxed_wall = time.perf_counter() - start
+    if o["free_time"] > 0:
+        # after every figure above is taken (the thermal laws keep their state): the hydro
+        # terms alone, undamped, on a copy, timed apart. Over 10 t_dyn against the ~80 t_dyn
+        # Kelvin-Helmholtz time the test is mechanical: a relaxed star stays put
+        clock = time.perf_counter()
+        hydro = replace(physics, conductivity=None, generation=None, cooling=None)
+        meta["free_evolution"] = {**free_evolution(fin, hydro, o["free_time"] * t_dyn),
+                                  "wall_s": time.perf_counter() - clock}
     return Solution(scene=scene.name, method="sph", resolution=n, params=dict(p),
                     x=r[order], fields={"T": T[order], "rho": rates.rho[order],
                                         "m": fin.m[order]},
                     weights=weights, t=run.time,
-                    cost=Cost(wall_s=time.perf_counter() - start, steps=run.steps,
+                    cost=Cost(wall_s=relaxed_wall, steps=run.steps,
                               dof=int(len(r))),
                     meta=meta)

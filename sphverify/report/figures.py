@@ -115,9 +115,16 @@ def history_figure(path: Path, title: str, series, tolerances=()) -> Path:
     of the series. The axis starts three decades below the smallest tolerance (a state set
     up at rest has K = 0, a residual crossing zero dips without bound)."""
     floor = 1e-3 * min((value for _, value in tolerances), default=1e-9)
-    fig, ax = plt.subplots(figsize=(5.2, 3.6))
+    fig, ax = plt.subplots(figsize=(6.6, 3.6))
     for label, t, values in series:
-        ax.semilogy(t, np.maximum(np.abs(values), floor), "-", lw=1.2, label=label)
+        # a figure measured at some steps only (NaN, or null from the store, between them)
+        # is drawn through the steps that measured it, marked
+        values = np.array([np.nan if v is None else v for v in values], dtype=float)
+        t = np.asarray(t, dtype=float)
+        keep = np.isfinite(values)
+        sparse = 0 < keep.sum() < len(keep)
+        ax.semilogy(t[keep], np.maximum(np.abs(values[keep]), floor), "-",
+                    marker="." if sparse else None, ms=3, lw=1.2, label=label)
     for (label, value), colour in zip(tolerances, ("C0", "C1", "C2", "C3")):
         ax.axhline(value, color=colour, ls=":", lw=0.8, label=label)
     ax.set_ylim(bottom=floor)

@@ -155,9 +155,13 @@ def figures_of_merit(record, reference) -> dict:
         out[name] = {"within": fraction, "depart_r": fraction * R, "depart_error": at,
                      "band": best_band(medians), "medians": medians.tolist(),
                      "l2_inner": inner_l2(p["r"], p[name], ode[name], weights, R)}
+    # a star without thermal terms radiates nothing: no luminosity, no balance
+    luminosity = meta.get("luminosity")
+    last = meta["history"]["balance"][-1]
     out.update(radius_ratio=meta["radius"] / meta["radius_ode"],
-               luminosity_ratio=meta["luminosity"] / meta["luminosity_ode"],
-               balance=float(meta["history"]["balance"][-1]), steps=int(record["steps"]),
+               luminosity_ratio=math.nan if luminosity is None
+               else luminosity / meta["luminosity_ode"],
+               balance=math.nan if last is None else float(last), steps=int(record["steps"]),
                time=float(meta["time"]), wall_s=float(record["wall_s"]),
                reused=bool(record.get("reused", False)))
     return out
@@ -202,8 +206,11 @@ class StarData:
 def _history(record) -> dict:
     h = record["meta"]["history"]
     omega = np.abs(np.asarray(h["Omega"], dtype=float))
+    # the split path measures the balance at its pauses only: NaN (null in the store)
+    # between them
+    balance = np.array([np.nan if b is None else b for b in h["balance"]], dtype=float)
     return {"t": list(h["t"]), "kinetic": (np.asarray(h["K"]) / omega).tolist(),
-            "virial": list(h["virial"]), "balance": list(h["balance"])}
+            "virial": list(h["virial"]), "balance": balance.tolist()}
 
 
 def _orders(runs) -> dict:

@@ -18,13 +18,18 @@ __all__ = ["thermal_balance", "luminosity_error", "Requirement", "STAR_EQUILIBRI
 
 
 def thermal_balance(meta: Mapping[str, Any]) -> float:
-    """:math:`L_\\mathrm{surface} / \\int\\varepsilon\\,dm - 1` of the stopped star."""
+    """:math:`L_\\mathrm{surface} / \\int\\varepsilon\\,dm - 1` of the stopped star (NaN for
+    a star without thermal terms, which radiates nothing)."""
+    if meta.get("luminosity") is None:
+        return math.nan
     return float(meta["luminosity"]) / float(meta["generation"]) - 1.0
 
 
 def luminosity_error(meta: Mapping[str, Any]) -> float:
     """:math:`L_\\mathrm{SPH} / L_\\mathrm{ODE} - 1`: the surface luminosity against the ODE
-    star's, whose L the eigenvalue fixes."""
+    star's, whose L the eigenvalue fixes (NaN for a star without thermal terms)."""
+    if meta.get("luminosity") is None:
+        return math.nan
     return float(meta["luminosity"]) / float(meta["luminosity_ode"]) - 1.0
 
 

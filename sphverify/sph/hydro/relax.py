@@ -91,7 +91,7 @@ def relax(particles: Particles, physics: Physics, *, kinetic_fraction: float = 1
             history["t"].append(t)
             pause = hook is None or (step > 0 and step % every == 0)
             if balance is None:
-                off = 0.0
+                off = float("nan")              # no balance: not measured, not a criterion
             elif balance_at_pauses and not pause:
                 off = float("nan")              # not measured here; never a stop (NaN < tol)
             else:
@@ -101,7 +101,8 @@ def relax(particles: Particles, physics: Physics, *, kinetic_fraction: float = 1
             bar.set_postfix(t=f"{t:.3g}", K=f"{kinetic:.1e}", virial=f"{e['virial']:.1e}",
                             balance=f"{off:.1e}")
             if (pause and t >= t_min and kinetic < kinetic_fraction
-                    and abs(e["virial"]) < virial_tolerance and abs(off) < balance_tolerance):
+                    and abs(e["virial"]) < virial_tolerance
+                    and (balance is None or abs(off) < balance_tolerance)):
                 return Relaxation(particles, rates, t, step,
                                   {k: np.asarray(v) for k, v in history.items()})
             if t >= t_max or step == max_steps:

@@ -399,7 +399,7 @@ def relax_star(particles, physics, laws, c_v, settings: RelaxSettings, t_dyn,
                implicit=None):
     """Damped relaxation to the hydro criteria and the thermal balance. With ``thermal`` =
     ``solve``, ``split`` or ``implicit``, every ``thermal_every`` steps the march pauses; if
-    the criteria do not hold at that state (the one the march reached: its T evolved since
+    the balance does not hold at that state (the one the march reached: its T evolved since
     the last solve by the explicit terms, by adiabatic and viscous work alone, or by the
     backward-Euler thermal steps, :data:`THERMAL_PATHS`), u is reset to c_v times the thermal
     equilibrium of the frozen particles (:mod:`sphverify.sph.hydro.thermal`), so T follows
@@ -430,6 +430,11 @@ def relax_star(particles, physics, laws, c_v, settings: RelaxSettings, t_dyn,
     measure = None if laws is None else laws.measured_balance if split else laws.balance
     if implicit is not None:
         measure = implicit.balance
+    if alternate:
+        # a path that solves stops only after a solve: a balance that held by chance on the
+        # starting T (never set to an equilibrium) is not the radiating equilibrium
+        solved = measure
+        measure = lambda q, rates, c_v: solved(q, rates, c_v) if solves else float("nan")  # noqa: E731
     try:
         run = relax(particles, physics, kinetic_fraction=o.kinetic_fraction,
                     virial_tolerance=o.virial_tolerance, t_max=o.t_max * t_dyn,
