@@ -314,7 +314,11 @@ def test_the_time_scale_split_stops_balanced_on_the_marched_state():
     balance = np.asarray(meta["history"]["balance"], dtype=float)
     every = 25
     assert balance[-1] == pytest.approx(meta["luminosity"] / meta["generation"] - 1.0)
-    assert np.isnan(balance[1:every]).all() and np.isfinite(balance[every::every]).all()
+    # not measured before the first solve (the pause at step 25), then at every pause
+    pause = np.arange(len(balance)) % every == 0
+    assert np.isnan(balance[:every + 1]).all()
+    assert np.isfinite(balance[2 * every:][pause[2 * every:]]).all()
+    assert np.isnan(balance[every + 1:][~pause[every + 1:]]).all()
     # every solve balanced its frozen star; the last one came before the stop's march, and a
     # pause where the balance held solved nothing (sphverify/sph/hydro/relax.py)
     assert all(abs(s["balance_after"]) <= 1e-8 for s in meta["thermal_solves"])

@@ -115,7 +115,7 @@ def _time_errors(implicit, doubled) -> dict[int, float]:
 def finish_sphere_study(started: list[_Started], fig_dir: Path) -> str:
     """Collect the runs, draw the figures and return the markdown section."""
     lines = ["## The SPH sphere: convergence out to 2.7e5 particles", "",
-             f"SPH with TR-BDF2 ({IMPLICIT['steps']} steps to t_end, Newton on the sparse "
+             f"SPH with TR-BDF2 ({IMPLICIT['n_steps']} steps to t_end, Newton on the sparse "
              "Jacobian) beside the explicit sweep (Heun at 0.4 of the Gershgorin step limit), "
              "FiPy and scikit-fem P1. Errors are relative L2 against the eigen-series "
              "(sphere-robin) or the scene's reference run; the time error of TR-BDF2 is "
