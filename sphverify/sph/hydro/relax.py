@@ -135,22 +135,16 @@ def relax(particles: Particles, physics: Physics, *, kinetic_fraction: float = 1
         f"{last} (tolerance {balance_tolerance:.1e})", hist)
 
 
-def _mass_radius(x, m, fraction: float) -> float:
-    """The radius about the centre of mass that holds ``fraction`` of the mass."""
+def _structure(particles: Particles, rho) -> tuple[float, float]:
+    """R_90 (the 90 %-mass radius about the centre of mass) and the central density: the
+    median SPH density of the particles inside the 10 %-mass radius."""
+    x, m = particles.x, particles.m
     centre = np.sum(m[:, None] * x, axis=0) / m.sum()
     r = np.linalg.norm(x - centre, axis=1)
     order = np.argsort(r)
     inside = np.cumsum(m[order]) / m.sum()
-    return float(r[order][np.searchsorted(inside, fraction)])
-
-
-def _structure(particles: Particles, rho) -> tuple[float, float]:
-    """R_90 (the 90 %-mass radius) and the central density: the median SPH density of the
-    particles inside the 10 %-mass radius."""
-    r10 = _mass_radius(particles.x, particles.m, 0.1)
-    centre = np.sum(particles.m[:, None] * particles.x, axis=0) / particles.m.sum()
-    core = np.linalg.norm(particles.x - centre, axis=1) <= r10
-    return _mass_radius(particles.x, particles.m, 0.9), float(np.median(rho[core]))
+    r10, r90 = r[order][np.searchsorted(inside, [0.1, 0.9])]
+    return float(r90), float(np.median(rho[r <= r10]))
 
 
 def free_evolution(particles: Particles, physics: Physics, duration: float, *,
