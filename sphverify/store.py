@@ -70,17 +70,24 @@ CREATE TABLE IF NOT EXISTS stored_values (
 """
 
 
-def git_commit() -> str:
-    """The git commit of the checkout holding the package, with ``+modified`` when its
-    tracked files differ from it; ``"unknown"`` outside a checkout (an installed copy)."""
-    where = ["git", "-C", str(Path(__file__).resolve().parent)]
+def git_commit(directory: Path | None = None) -> str:
+    """The git commit of the checkout holding ``directory`` (default: the package), with
+    ``+modified`` when its tracked files differ from it; ``"unknown"`` outside a checkout (an
+    installed copy).
+
+    Changes under ``reports/`` do not count: the report's outputs are tracked there, and
+    writing them must not mark the checkout that wrote them as modified.
+    """
+    where = ["git", "-C", str(directory or Path(__file__).resolve().parent)]
     try:
         head = subprocess.run(where + ["rev-parse", "HEAD"], capture_output=True, text=True,
                               timeout=10)
         if head.returncode != 0 or not head.stdout.strip():
             return "unknown"
-        dirty = subprocess.run(where + ["diff", "--quiet", "HEAD", "--"], capture_output=True,
-                               timeout=10).returncode != 0
+        # pathspecs from the repository's root (:(top)), whatever directory git runs in
+        dirty = subprocess.run(where + ["diff", "--quiet", "HEAD", "--", ":(top)",
+                                        ":(top,exclude)reports"],
+                               capture_output=True, timeout=10).returncode != 0
     except (OSError, subprocess.SubprocessError):
         return "unknown"
     return head.stdout.strip() + ("+modified" if dirty else "")
