@@ -189,14 +189,23 @@ def resolve_options(scene: Scene, method: str, options: Options | None = None) -
     Unknown keys, ill-typed or out-of-range values, and an option set where it does not
     apply (``cfl`` with an implicit integrator, say) raise ``ValueError`` naming them.
     """
+    return _resolve(scene, method, options)[0]
+
+
+def _resolve(scene: Scene, method: str, options: Options | None) -> tuple[dict, dict]:
+    """The options of a run's record (:func:`resolve_options`), and those its solver is given:
+    every option, those the set-up does not read at their defaults, and the display-only
+    options given (a progress bar), which reach the solver but not the record or the key."""
     spec = get_method(method)
     table = option_table(scene, method)
     owner = f"method {method!r}"
     if table is not None:
-        resolved = spec.check(scene, table.resolve(f"{owner} on scene {scene.name!r}",
-                                                   options))
+        parsed = table.resolve(f"{owner} on scene {scene.name!r}", options)
+        shown = {key: parsed[key] for key in (options or {}) if not table[key].shapes_result}
+        resolved = spec.check(scene, parsed)
         table.refuse_inapplicable(owner, resolved)
-        return table.applicable(resolved)
+        record = table.applicable(resolved)
+        return record, {**table.defaults(), **record, **shown}
     defaults = spec.defaults(scene)
     resolved = dict(defaults)
     for key, value in (options or {}).items():
@@ -205,22 +214,16 @@ def resolve_options(scene: Scene, method: str, options: Options | None = None) -
             raise ValueError(f"method {method!r} has no option {key!r} on scene "
                              f"{scene.name!r}; its options are: {known}")
         resolved[key] = coerce(owner, key, value, defaults[key])
-    return spec.check(scene, resolved)
+    record = spec.check(scene, resolved)
+    return record, {**defaults, **record}
 
 
 def solve(scene: Scene, method: str, resolution: int, options: Options | None = None) -> Solution:
     """Solve ``scene`` with ``method`` at ``resolution`` (particles, cells or elements)."""
     spec = get_method(method)
-    resolved = resolve_options(scene, method, options)
+    resolved, given = _resolve(scene, method, options)
     if isinstance(resolution, bool) or not isinstance(resolution, int) or resolution < 2:
         raise ValueError(f"resolution must be an integer >= 2, got {resolution!r}")
-    # the options a set-up does not read stay at their defaults, so the solver sees them all;
-    # display-only options given (a progress bar) reach it too, but not the record or the key
-    table = option_table(scene, method)
-    shown = {} if table is None else {
-        key: value for key, value in table.resolve(f"method {method!r}", options).items()
-        if key in (options or {}) and not table[key].shapes_result}
-    given = {**spec.defaults(scene), **resolved, **shown}
     solution = spec.solve(scene, resolution, MappingProxyType(given))
     problem = malformed(solution, scene.name, method, resolution, scene.field)
     if problem:
