@@ -188,6 +188,20 @@ def test_inner_half_l2_is_the_volume_integral():
     assert run["T"]["l2_inner"] == pytest.approx(math.sqrt(num / den), rel=5e-3)
 
 
+def test_the_rms_columns_are_the_per_particle_rms_inside_the_targets_regions():
+    data, _ = _data(_piecewise)
+    run = next(r for r in data.runs if r["masses"] == "equal" and r["n"] == star.HEADLINE
+               and r["path"] == "hydrostatic")
+    # T is 2 % high at every particle inside 0.3 R: its rms there is 2 % exactly; inside
+    # R/2 the stub's particles are even in r, 3/5 of them at 2 % and 2/5 at 10 % (to one
+    # particle of the ~640 counted)
+    assert run["T"]["rms_inner"]["0.3"] == pytest.approx(0.02, rel=1e-12)
+    assert run["T"]["rms_inner"]["0.5"] == pytest.approx(math.sqrt(0.6 * 0.02**2
+                                                                   + 0.4 * 0.10**2), rel=5e-3)
+    header = star._HEADER.index("rms T, rho, r < 0.3 R")
+    assert star._row(run)[header] == f"2.00, {100 * run['rho']['rms_inner']['0.3']:.2f} %"
+
+
 def test_order_is_the_one_the_stub_converges_with():
     data, _ = _data(_converging)
     # a uniform relative error c N^-p gives an inner-half L2 error of exactly c N^-p: the

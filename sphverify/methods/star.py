@@ -63,11 +63,11 @@ hydro criteria; its options are :data:`HYDROSTATIC_TABLE` (no thermal option).
 
 ``meta`` names the path (``thermal`` and ``thermal_path``, :data:`THERMAL_PATHS`) and adds
 to the relaxation's figures the profile errors of :func:`profile_errors`
-(``within_5pct``, ``depart_radius``, ``l2_inner``, ``profile_median``), ``thermal_solves``
-(per solve: balance before and after, pseudo-steps, Newton iterations, wall) and
-``interior_surface_particles``: particles the detector marks as surface (and that radiate)
-with :math:`r < R_\\mathrm{sph} - 2h_i`, :math:`R_\\mathrm{sph}` the outermost particle's
-radius from the centre of mass.
+(``within_5pct``, ``depart_radius``, ``l2_inner``, ``rms_inner``, ``profile_median``),
+``thermal_solves`` (per solve: balance before and after, pseudo-steps, Newton iterations,
+wall) and ``interior_surface_particles``: particles the detector marks as surface (and that
+radiate) with :math:`r < R_\\mathrm{sph} - 2h_i`, :math:`R_\\mathrm{sph}` the outermost
+particle's radius from the centre of mass.
 """
 
 from __future__ import annotations
@@ -225,7 +225,8 @@ def _profile_errors(r, fields, weights, reference):
             "median": {name: f["medians"] for name, f in figures.items()},
             "within_5pct": {name: f["within"] for name, f in figures.items()},
             "depart_radius": {name: f["within"] * R for name, f in figures.items()},
-            "l2_inner": {name: f["l2_inner"] for name, f in figures.items()}}
+            "l2_inner": {name: f["l2_inner"] for name, f in figures.items()},
+            "rms_inner": {name: f["rms_inner"] for name, f in figures.items()}}
 
 
 def profile_errors(solution: Solution, reference) -> dict:
@@ -248,9 +249,15 @@ def profile_errors(solution: Solution, reference) -> dict:
       f is within 5% from the centre out;
     - ``l2_inner[f]``: the relative L2 error, volume weighted,
       :math:`\sqrt{\sum_i V_i (f_i - f_\mathrm{ODE})^2 / \sum_i V_i f_\mathrm{ODE}^2}`
-      over the particles with r < R/2,
+      over the particles with r < R/2;
+    - ``rms_inner[f][edge]``: the per-particle rms relative error
+      :math:`\sqrt{\frac1{N_\mathrm{in}}\sum_{r_i < eR}(f_i/f_\mathrm{ODE}(r_i) - 1)^2}`,
+      unweighted, over the particles with r < e R for e in
+      :data:`~sphverify.verify.profile.RMS_RADII`, keyed ``"0.3"`` and ``"0.5"`` (the balanced
+      star's targets: 1.5 % and 2 %),
 
-    for f in T and rho.
+    for f in T and rho; the radii r are from the centre of mass, the ODE read at each
+    particle's r (``reference.profile``), the same for every figure.
     """
     return _profile_errors(np.asarray(solution.x, dtype=float), solution.fields,
                            np.asarray(solution.weights, dtype=float), reference)
@@ -328,7 +335,8 @@ def solve_star(scene: Scene, n: int, o) -> Solution:
     meta["m"] = fin.m[order].tolist()
     weights = fin.m[order] / rates.rho[order]
     errors = _profile_errors(r[order], {"T": T[order], "rho": rates.rho[order]}, weights, ref)
-    meta.update({key: errors[key] for key in ("within_5pct", "depart_radius", "l2_inner")})
+    meta.update({key: errors[key] for key in ("within_5pct", "depart_radius", "l2_inner",
+                                              "rms_inner")})
     meta["profile_median"] = errors["median"]
     # detector false positives: marked surface deeper than two smoothing lengths below the
     # outermost particle

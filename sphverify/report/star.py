@@ -31,6 +31,9 @@ the ODE profile (:class:`sphverify.cases.star.StarReference`):
 - inner-half relative L2 error, volume-weighted by :math:`m_i/\\rho_i`:
   :math:`\\sqrt{\\sum_{r_i<R/2} w_i (f_i-f_\\mathrm{ODE})^2/\\sum_{r_i<R/2} w_i
   f_\\mathrm{ODE}^2}` (the region the paper models; tests/test_sph_star.py uses the same);
+- per-particle rms relative error :math:`\\sqrt{\\langle e_i^2\\rangle}` over the
+  particles inside 0.3 R_ode and inside R_ode/2 (:data:`~sphverify.verify.profile.RMS_RADII`;
+  the balanced star's targets, 1.5 % and 2 %), unweighted;
 - :math:`R_\\mathrm{sph}/R_\\mathrm{ODE}` (outermost particle), :math:`L_\\mathrm{sph}/
   L_\\mathrm{ODE}` (surface term's luminosity), the balance at the stop, steps, wall time.
 
@@ -58,8 +61,8 @@ from sphverify.report.render import table
 from sphverify.catalogue import make_scene
 from sphverify.sweep import start_sweep
 from sphverify.verify import fit_order
-from sphverify.verify.profile import (PROFILE_BIN, PROFILE_THRESHOLD, best_band,
-                                      bin_medians, inner_l2, within_fraction)
+from sphverify.verify.profile import (PROFILE_BIN, PROFILE_THRESHOLD, RMS_RADII, best_band,
+                                      bin_medians, inner_l2, inner_rms, within_fraction)
 
 __all__ = ["RESOLUTIONS", "HEADLINE", "BALANCED", "PATHS", "PATH_OPTIONS", "run_options",
            "VARIABLE", "QUICK", "OPTIONS", "MASS_OPTIONS", "MASSES", "WITHIN", "BIN",
@@ -154,7 +157,9 @@ def figures_of_merit(record, reference) -> dict:
         fraction, at = within_fraction(medians, float(p["r"].max()), R)
         out[name] = {"within": fraction, "depart_r": fraction * R, "depart_error": at,
                      "band": best_band(medians), "medians": medians.tolist(),
-                     "l2_inner": inner_l2(p["r"], p[name], ode[name], weights, R)}
+                     "l2_inner": inner_l2(p["r"], p[name], ode[name], weights, R),
+                     "rms_inner": {f"{edge:g}": inner_rms(p["r"], p[name], ode[name], R, edge)
+                                   for edge in RMS_RADII}}
     # a star without thermal terms radiates nothing: no luminosity, no balance
     luminosity = meta.get("luminosity")
     last = meta["history"]["balance"][-1]
@@ -284,10 +289,20 @@ def _band(band) -> str:
     return "none" if band is None else f"{band[0]:.2f}-{band[1]:.2f}"
 
 
+#: the rms columns hold T and rho in one cell each, so the table stays within its column
 _HEADER = ["path", "particles", "masses", "T within 5 %", "T departs at r", "T 5 % band",
            "rho within 5 %", "rho departs at r", "rho 5 % band", "L2 T, r < R/2",
-           "L2 rho, r < R/2", "R_sph/R_ode", "L_sph/L_ode", "balance at stop", "steps",
-           "wall s"]
+           "L2 rho, r < R/2"] + [f"rms T, rho, r < {edge:g} R" for edge in RMS_RADII] + [
+           "R_sph/R_ode", "L_sph/L_ode", "balance at stop", "steps", "wall s"]
+
+
+def _rms_pair(run, edge: float) -> str:
+    """T's and rho's per-particle rms relative error inside ``edge`` R_ode, in percent ("-"
+    for a run collected before the figure existed)."""
+    key = f"{edge:g}"
+    if "rms_inner" not in run["T"]:
+        return "-"
+    return f"{100 * run['T']['rms_inner'][key]:.2f}, {100 * run['rho']['rms_inner'][key]:.2f} %"
 
 
 def _row(run) -> list:
@@ -300,8 +315,9 @@ def _row(run) -> list:
         f = run[name]
         cells += [f"{f['within']:.2f}", f"{f['depart_r']:.3f} ({_pct(f['depart_error'])})",
                   _band(f["band"])]
-    cells += [f"{run['T']['l2_inner']:.3e}", f"{run['rho']['l2_inner']:.3e}",
-              f"{run['radius_ratio']:.3f}", f"{run['luminosity_ratio']:.3f}",
+    cells += [f"{run['T']['l2_inner']:.3e}", f"{run['rho']['l2_inner']:.3e}"]
+    cells += [_rms_pair(run, edge) for edge in RMS_RADII]
+    cells += [f"{run['radius_ratio']:.3f}", f"{run['luminosity_ratio']:.3f}",
               f"{run['balance']:+.3f}", run["steps"],
               f"{run['wall_s']:.1f}" + (" (stored)" if run["reused"] else "")]
     return cells
@@ -447,7 +463,10 @@ def render_star_section(data: StarData, fig_dir: Path) -> str:
              f"5 %* is the fraction of R_ode from the centre out to the first bin whose median "
              f"exceeds {100 * WITHIN:g} %, *departs at* that bin's inner edge (its median in "
              "brackets), the *5 % band* the longest run of bins within 5 % wherever it lies; "
-             "L2 errors are relative, volume-weighted (m/rho), over r < R_ode/2.",
+             "L2 errors are relative, volume-weighted (m/rho), over r < R_ode/2; the rms "
+             "columns are the per-particle rms of f/f_ode - 1 (unweighted) over the particles "
+             "inside 0.3 R_ode and R_ode/2, T's then rho's (the balanced star's targets: "
+             "1.5 % and 2 %).",
              "",
              "**The paper's claim** (Brookshaw 1994, constant masses): the SPH star follows "
              "the ODE star to within about 5 % over about one half of the radius. "

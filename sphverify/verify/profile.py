@@ -7,7 +7,10 @@ beyond its radius R, counts as infinitely wrong, never NaN); per bin of width
 fraction of R from the centre out to the inner edge of the first bin whose median exceeds
 :data:`PROFILE_THRESHOLD` (an empty bin inside the outermost particle is passed over: it holds
 no estimate; an empty bin beyond it ends the region, the star has ended there); the longest
-run of bins within 5 % wherever it lies; the inner-half relative L2 error, volume-weighted.
+run of bins within 5 % wherever it lies; the inner-half relative L2 error, volume-weighted;
+the per-particle rms relative error :math:`\\sqrt{\\langle e_i^2\\rangle}` inside each of
+:data:`RMS_RADII` (0.3 R and R/2, the regions of the balanced star's targets: 1.5 % and 2 %),
+every particle counting once whatever its volume.
 
 The SPH star method (:mod:`sphverify.methods.star`) and the report's star section
 (:mod:`sphverify.report.star`) both call these.
@@ -26,12 +29,16 @@ import numpy as np
 from sphverify.verify.norms import relative_errors
 
 __all__ = ["PROFILE_BIN", "PROFILE_THRESHOLD", "relative_profile_error", "bin_medians",
-           "within_fraction", "best_band", "inner_l2", "profile_figures"]
+           "within_fraction", "best_band", "inner_l2", "RMS_RADII", "inner_rms",
+           "profile_figures"]
 
 #: width of the radial bins, in units of the reference radius
 PROFILE_BIN = 0.05
 #: a bin departs from the reference profile when its median relative error exceeds this
 PROFILE_THRESHOLD = 0.05
+#: the per-particle rms relative error is taken inside these fractions of the reference radius
+#: (the balanced star's targets: <= 1.5 % inside 0.3 R, <= 2 % inside R/2)
+RMS_RADII = (0.3, 0.5)
 
 
 def relative_profile_error(values, reference) -> np.ndarray:
@@ -103,10 +110,33 @@ def inner_l2(r, values, reference, weights, radius: float) -> float:
                            np.asarray(reference, dtype=float)[inner], w[inner])["l2"]
 
 
+def inner_rms(r, values, reference, radius: float, fraction: float) -> float:
+    r"""Per-particle rms relative error over the particles with r < ``fraction`` x ``radius``,
+    :math:`\sqrt{\frac1{N_\mathrm{in}}\sum_{r_i < fR} (f_i/f_\mathrm{ref}(r_i) - 1)^2}`, each
+    particle counting once (unweighted, unlike :func:`inner_l2`; infinite if a reference
+    vanishes in the region, :func:`relative_profile_error`).
+
+    >>> round(inner_rms([0.1, 0.2, 0.9], [1.02, 0.98, 5.0], [1.0, 1.0, 1.0], 1.0, 0.3), 12)
+    0.02
+    """
+    if not 0 < fraction <= 1:
+        raise ValueError(f"fraction must be in (0, 1], got {fraction!r}")
+    r = np.asarray(r, dtype=float)
+    inner = r < fraction * radius
+    if not np.any(inner):
+        raise ValueError(f"no particle inside {fraction:g} of the radius {radius!r}: cannot "
+                         "measure the rms error there")
+    error = relative_profile_error(np.asarray(values, dtype=float)[inner],
+                                   np.asarray(reference, dtype=float)[inner])
+    return float(np.sqrt(np.mean(error**2)))
+
+
 def profile_figures(r, fields, references, weights, radius: float) -> dict:
     """Per field of ``fields`` (name -> values at radii ``r``, against ``references`` of the
     same names): the bin medians, the fraction within 5 % with the departing bin's median,
-    the longest 5 % band and the inner-half L2 error (see module)."""
+    the longest 5 % band, the inner-half L2 error and the per-particle rms relative errors
+    inside :data:`RMS_RADII` (``rms_inner``, keyed by the region's edge over the radius as
+    ``f"{edge:g}"``, "0.3" and "0.5": the keys a JSON record keeps; see module)."""
     r = np.asarray(r, dtype=float)
     r_max = float(r.max())
     out = {}
@@ -115,5 +145,8 @@ def profile_figures(r, fields, references, weights, radius: float) -> dict:
         fraction, at = within_fraction(medians, r_max, radius)
         out[name] = {"medians": medians.tolist(), "within": fraction, "depart_error": at,
                      "band": best_band(medians),
-                     "l2_inner": inner_l2(r, values, references[name], weights, radius)}
+                     "l2_inner": inner_l2(r, values, references[name], weights, radius),
+                     "rms_inner": {f"{edge:g}": inner_rms(r, values, references[name],
+                                                          radius, edge)
+                                   for edge in RMS_RADII}}
     return out
