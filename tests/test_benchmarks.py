@@ -1,9 +1,13 @@
 """The benchmark suite's scripts: each answers ``--help`` through the shared harness, and no
-script in benchmarks/ does work when imported (no output, no relaxation, no timing)."""
+script in benchmarks/ does work when imported (no output, no relaxation, no timing);
+``bench_star_order``'s order fit on rows of a known order, and (slow) the script on two tiny
+stars."""
 
 from __future__ import annotations
 
 import json
+import math
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -83,3 +87,65 @@ def test_suite_benchmark_help_names_the_harness_options(probe, path):
     assert code in (0, None), text
     for option in ("--repeat", "--threads", "--json"):
         assert option in text, f"{path.name} --help lacks {option}"
+
+
+# -- bench_star_order: the balanced star's order in N -----------------------------------------
+
+def _bench_star_order():
+    sys.path.insert(0, str(BENCHMARKS))  # the suite's scripts import ``harness``
+    try:
+        import bench_star_order
+    finally:
+        sys.path.remove(str(BENCHMARKS))
+    return bench_star_order
+
+
+def test_star_order_fits_the_order_the_rows_converge_with():
+    # rows whose errors are c N^-p exactly: the fit recovers p in N and 3p in N^(1/3) (the
+    # particles per radius) to rounding, with a zero standard error on a straight line; a
+    # star that did not relax is left out of the fit
+    bench = _bench_star_order()
+    rows = [{"n": n, "particles": n, "L2 T": 0.5 * n ** (-2 / 3), "rms rho <0.5R": 3 * n**-0.25}
+            for n in (1000, 2000, 4000)] + [{"n": 8000, "error": "raised after 1 s: budget"}]
+    fits = bench.orders(rows)
+    assert set(fits) == {"L2 T", "rms rho <0.5R"}
+    assert fits["L2 T"]["N"][0] == pytest.approx(2 / 3, abs=1e-12)
+    assert fits["L2 T"]["N^(1/3)"][0] == pytest.approx(2.0, abs=1e-12)
+    assert fits["rms rho <0.5R"]["N"][0] == pytest.approx(0.25, abs=1e-12)
+    assert fits["L2 T"]["N"][1] == pytest.approx(0.0, abs=1e-12)
+    assert bench.orders(rows[:1] + rows[3:]) == {}  # one relaxed star: no order
+
+
+def _run_star_order(tmp_path, *counts):
+    out = tmp_path / "order.json"
+    env = {**os.environ, "NUMBA_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+    done = subprocess.run([sys.executable, str(BENCHMARKS / "bench_star_order.py"), "--n",
+                           *map(str, counts), "--warm-up", "0", "--json", str(out)],
+                          cwd=ROOT, capture_output=True, text=True, timeout=300, env=env)
+    assert done.returncode == 0, done.stderr
+    return json.loads(out.read_text())
+
+
+@pytest.mark.slow
+def test_star_order_runs_two_tiny_stars_and_fits_their_order(tmp_path):
+    # slow: 200 and 300 particles take 15 s with numba's cache warm on an idle core, 25 s
+    # and more on the shared two (the default suite's budget is under 20 s a test). Each row
+    # holds every figure the module doc lists, each star stopped in balance (|balance|
+    # below the default tolerance 1 %), and two stars give an order with no standard error
+    # (a line through two points; inf is null in the record)
+    record = _run_star_order(tmp_path, 200, 300)
+    assert record["benchmark"] == "bench_star_order" and record["threads"] == 1
+    rows = record["figures"]
+    assert [row["particles"] for row in rows] == [200, 300]
+    for row in rows:
+        assert "error" not in row
+        for column in ("wall s", "cpu s", "steps", "solves", "L/L_ode", "T within 5%",
+                       "rho within 5%", "L2 T", "L2 rho", "rms T <0.3R", "rms rho <0.3R",
+                       "rms T <0.5R", "rms rho <0.5R"):
+            assert column in row, column
+        assert abs(row["balance"]) < 0.01
+        assert 0 < row["rms T <0.3R"] < 1 and 0 < row["L2 rho"] < 1
+    assert record["notes"]["fitted counts"] == [200, 300]
+    fit = record["notes"]["order of L2 T [p, se]"]
+    assert math.isfinite(fit["N"][0]) and fit["N"][1] is None
+    assert fit["N^(1/3)"][0] == pytest.approx(3 * fit["N"][0], abs=1e-3)  # 4-decimal rounding
