@@ -234,8 +234,9 @@ def test_every_thermal_solve_balanced_its_frozen_star(record):
 @pytest.mark.slow
 def test_profile_figures_of_merit_are_in_meta(record):
     meta = record["meta"]
-    for key in ("within_5pct", "depart_radius", "l2_inner"):
+    for key in ("within_5pct", "depart_radius", "l2_inner", "rms_inner"):
         assert set(meta[key]) == {"T", "rho"}
+    assert all(set(meta["rms_inner"][f]) == {"0.3", "0.5"} for f in ("T", "rho"))
     R = record["meta"]["radius_ode"]
     assert all(0 <= meta["depart_radius"][f] <= R for f in ("T", "rho"))
     # the detector's false positives deeper than 2h: 2 of 82 radiating particles measured on
