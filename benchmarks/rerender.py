@@ -52,7 +52,7 @@ def _instrument() -> list:
                                        build.finish_sphere_study)
     build.start_sphere_study = _timed("SPH sphere study submitted (store reads)",
                                       build.start_sphere_study)
-    build.to_html = _timed("HTML page", build.to_html)
+    build.write_html = _timed("HTML pages", build.write_html)
     Figure.savefig = _timed("matplotlib savefig (in the phases above)", Figure.savefig)
     sweep_module.solve = _timed("runs solved", sweep_module.solve)
     finish = build._finish_section

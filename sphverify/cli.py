@@ -321,7 +321,8 @@ def _parser() -> argparse.ArgumentParser:
 
     report = sub.add_parser("report", help="write the verification report")
     report.add_argument("--quick", action="store_true", help="small resolutions only")
-    report.add_argument("--out", default="reports", help="folder of README.md and index.html")
+    report.add_argument("--out", default="reports",
+                        help="folder of README.md, the HTML pages and fig/")
     report.add_argument("--workers", type=_workers, default=2, help="processes of the pool")
     report.add_argument("--store", default=str(DEFAULT_STORE), help="the results store (SQLite)")
     report.add_argument("--no-store", action="store_true", help="do not read or write the store")

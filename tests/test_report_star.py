@@ -12,7 +12,7 @@ from scipy.integrate import quad
 from sphverify.methods.star import StarNotRelaxed
 from sphverify.report import star
 from sphverify.report.star import start_star_study
-from sphverify.report.render import to_html
+from sphverify.report.render import html_pages, slug
 from sphverify.catalogue import expectation, make_scene
 from sphverify.solution import Cost, Solution
 from sphverify.store import ResultStore
@@ -214,7 +214,7 @@ def test_order_is_the_one_the_stub_converges_with():
     assert data.order["T"]["particles"] == [int(0.9 * n) for n in star.RESOLUTIONS]
 
 
-def test_section_renders_with_an_error_row_and_embeds_its_figures(tmp_path):
+def test_section_renders_with_an_error_row_and_references_its_figures(tmp_path):
     data, _ = _data(_piecewise, fail={("hydrostatic", "equal", min(star.RESOLUTIONS))})
     fig = tmp_path / "fig"
     text = star.render_star_section(data, fig)
@@ -225,8 +225,8 @@ def test_section_renders_with_an_error_row_and_embeds_its_figures(tmp_path):
     # equal and variable), convergence and cost
     pngs = sorted(p.name for p in fig.glob("*.png"))
     assert len(pngs) == 11, pngs
-    html = to_html(text, tmp_path, "t")
-    assert html.count("data:image/png;base64,") == 11 and 'src="fig/' not in html
+    page = html_pages(text, tmp_path, "t")[f"sections/{slug(star.TITLE)}.html"]
+    assert page.count('src="../fig/') == 11 and "base64" not in page
     # the table: a row per run, the failed one included
     rows = [line for line in text.splitlines() if line.startswith("| ") and "(" in line
             and "particles" not in line]

@@ -1,5 +1,6 @@
 """The verification report: run (or reuse from the store) the registered sweeps, then write
-``reports/README.md`` and a self-contained ``reports/index.html``.
+``reports/README.md`` and its HTML pages, ``reports/index.html`` (the summary and the contents)
+and ``reports/sections/*.html`` (one page per section), the figures in ``reports/fig/``.
 
 Every case gets a table of N, errors, observed orders, cost, and its pass/fail against the band
 its scene states; figures show profiles against the reference, log-log error against N with
@@ -51,7 +52,7 @@ from sphverify.report.case_section import CaseResult, finish_case, start_case
 from sphverify.report.case_section import CONFIRMED, FAIL, OBSERVED, PASS, REFUTED, STALLED
 from sphverify.report.cases import GROUPS, ReportCase, group_of, report_cases
 from sphverify.report.claims import bar_findings
-from sphverify.report.render import slug, table, to_html
+from sphverify.report.render import slug, table, write_html
 from sphverify.report.sphere import finish_sphere_study, start_sphere_study
 from sphverify.report.stability import stability_section
 from sphverify.report.star import TITLE as STAR_TITLE
@@ -328,7 +329,9 @@ def write_report(out: Path, *, quick: bool = False, store: ResultStore | None = 
                  workers: int = 2, cases: list[ReportCase] | None = None,
                  sphere_study: bool = True, star_study: bool = True, methods=None,
                  executor: Executor | None = None, progress: bool = False) -> list[Path]:
-    """Run every case (reusing stored runs) and write ``out/README.md`` and ``out/index.html``.
+    """Run every case (reusing stored runs) and write ``out/README.md`` and the HTML pages,
+    ``out/index.html`` and ``out/sections/*.html`` (:func:`~sphverify.report.render.write_html`);
+    the paths of the markdown and the index page.
 
     ``cases`` replaces the catalogue; ``sphere_study`` adds the SPH sphere's convergence
     section (:mod:`sphverify.report.sphere`), ``star_study`` the radiating SPH star's
@@ -426,8 +429,7 @@ def write_report(out: Path, *, quick: bool = False, store: ResultStore | None = 
     text = _header(quick, elapsed) + _contents(body) + "\n".join(body)
     readme = out / "README.md"
     readme.write_text(text)
-    html = out / "index.html"
-    html.write_text(to_html(text, out, "sphverify verification report"))
+    html = write_html(text, out, "sphverify verification report")
     if broken:
         raise RuntimeError("report written, but these cases raised: " + "; ".join(broken))
     return [readme, html]

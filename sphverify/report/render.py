@@ -1,14 +1,15 @@
-"""Markdown for reading in a repository, and a self-contained HTML page with embedded figures."""
+"""Markdown for reading in a repository, and HTML pages for reading in a browser: an index
+(the header, the contents and the summary) and one page per section, the figures referenced
+where they are, in ``fig/``."""
 
 from __future__ import annotations
 
-import base64
 import re
 from pathlib import Path
 
 import markdown
 
-__all__ = ["table", "to_html", "slug"]
+__all__ = ["table", "html_pages", "write_html", "slug"]
 
 _STYLE = """
 body { font-family: system-ui, sans-serif; max-width: 60rem; margin: 2rem auto; padding: 0 1rem;
@@ -19,6 +20,9 @@ th, td { border: 1px solid #bbb; padding: 0.2rem 0.4rem; text-align: right;
          overflow-wrap: anywhere; }
 th { background: #eee; }
 img { max-width: 100%; }
+nav { margin: 1rem 0; padding: 0.3rem 0; border-top: 1px solid #ddd;
+      border-bottom: 1px solid #ddd; font-size: 0.9rem; }
+nav a { margin-right: 1.5rem; }
 code { background: #f3f3f3; padding: 0 0.2rem; }
 .pass { color: #070; font-weight: bold; } .fail { color: #b00; font-weight: bold; }
 .stalled { color: #a60; font-weight: bold; }
@@ -46,23 +50,99 @@ def table(header: list[str], rows: list[list]) -> str:
     return "\n".join(lines)
 
 
-def _embed(match: re.Match, base: Path) -> str:
-    src = match.group(1)
-    path = base / src
-    if not path.is_file():
-        raise FileNotFoundError(f"report figure {path} is missing")
-    data = base64.b64encode(path.read_bytes()).decode()
-    return f'src="data:image/png;base64,{data}"'
+#: the top-level sections (``## ``) the index page holds; every other one is a page of its own
+INDEX_SECTIONS = ("contents", "summary")
 
 
-def to_html(text: str, base: Path, title: str) -> str:
-    """Render the report's markdown to one HTML page with every figure embedded."""
+def html_pages(text: str, base: Path, title: str) -> dict[str, str]:
+    """The report's markdown as HTML pages, keyed by their path in the report's folder
+    ``base``: ``index.html`` with the header, the contents and the summary, and
+    ``sections/<anchor>.html`` for every other top-level section, with links to the contents
+    and to the previous and next sections at its top and bottom.
+
+    The markdown is rendered once, so every heading keeps the one anchor it has in the
+    markdown; a link to an anchor goes to the page that holds it. Figures are referenced by
+    relative path (a missing one raises ``FileNotFoundError``).
+    """
     body = markdown.markdown(text, extensions=["tables", "fenced_code", "toc"],
                              extension_configs={"toc": {"slugify": lambda v, sep: slug(v)}})
-    body = re.sub(r'src="([^"]+\.png)"', lambda m: _embed(m, base), body)
+    for src in re.findall(r'src="([^":]+\.png)"', body):
+        if not (base / src).is_file():
+            raise FileNotFoundError(f"report figure {base / src} is missing")
     body = re.sub(r"<td>(PASS|FAIL|stalled|predicted failure, [a-z]+|confirmed|refuted|observed)"
                   r"(\b[^<]*)</td>", lambda m: f'<td class="{_CLASS[m.group(1)]}">'
                   f"{m.group(1)}{m.group(2)}</td>", body)
+    # the index (what comes before the first section, the contents and the summary), then
+    # a page per section in the report's order: (path, heading, html)
+    chunks = re.split(r'(?=<h2 id=")', body)
+    index, sections = chunks[0], []
+    for chunk in chunks[1:]:
+        anchor, heading = re.match(r'<h2 id="([^"]+)">(.*?)</h2>', chunk).groups()
+        if anchor in INDEX_SECTIONS:
+            index += chunk
+        else:
+            sections.append((f"sections/{anchor}.html", re.sub(r"<[^>]+>", "", heading), chunk))
+    pages = [("index.html", title, index), *sections]
+    page_of = {anchor: path for path, _, html in pages
+               for anchor in re.findall(r'\bid="([^"]+)"', html)}
+    written = {}
+    for number, (path, heading, html) in enumerate(pages):
+        html = _relink(html, path, page_of)
+        if number > 0:
+            nav = _nav(pages, number)
+            html = f"{nav}\n{html}\n{nav}"
+            heading = f"{heading} - {title}"
+        written[path] = _document(heading, html)
+    return written
+
+
+def write_html(text: str, out: Path, title: str) -> Path:
+    """Write :func:`html_pages` into the report's folder ``out`` (pages of sections that are no
+    longer in the report removed); the index page's path."""
+    pages = html_pages(text, out, title)
+    sections = out / "sections"
+    sections.mkdir(parents=True, exist_ok=True)
+    for old in sections.glob("*.html"):
+        old.unlink()
+    for path, html in pages.items():
+        (out / path).write_text(html)
+    return out / "index.html"
+
+
+def _relink(html: str, path: str, page_of: dict[str, str]) -> str:
+    """Links and figures of the page at ``path`` relative to it: an anchor on another page
+    points to that page (a section's own heading to the page alone), a file of the report's
+    folder (``fig/...``) gets the page's way up to the folder; web addresses stay."""
+    up = "../" * path.count("/")
+
+    def relative(match: re.Match) -> str:
+        attribute, target = match.groups()
+        if target.startswith("#"):
+            anchor = target[1:]
+            where = page_of.get(anchor, path)
+            if where == path:
+                return match.group(0)
+            target = up + where + ("" if where == f"sections/{anchor}.html" else target)
+        elif not re.match(r"[a-z]+:|/", target):
+            target = up + target
+        return f'{attribute}="{target}"'
+
+    return re.sub(r'\b(href|src)="([^"]*)"', relative, html)
+
+
+def _nav(pages: list[tuple[str, str, str]], number: int) -> str:
+    """The links of section page ``number``: the contents, the previous and the next section."""
+    links = ['<a href="../index.html#contents">Contents</a>']
+    if number > 1:
+        path, heading, _ = pages[number - 1]
+        links.append(f'<a href="../{path}">&larr; {heading}</a>')
+    if number + 1 < len(pages):
+        path, heading, _ = pages[number + 1]
+        links.append(f'<a href="../{path}">{heading} &rarr;</a>')
+    return "<nav>" + "".join(links) + "</nav>"
+
+
+def _document(title: str, body: str) -> str:
     return (f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
             f"<title>{title}</title><style>{_STYLE}</style></head><body>\n{body}\n"
             f"</body></html>\n")
