@@ -6,8 +6,8 @@ Fill a store first with ``sphverify report [--quick] --store STORE`` (the same c
 
 builds the report once (untimed: imports, caches) and then ``--repeat`` times more without a pool (every section and case in this process, so that
 each phase's time is its own) and tabulates, per re-render (the phases' mean; the wall time the
-best): each section beside the sweeps; the
-case sections (tables and figures); the SPH sphere study; the HTML page; the time matplotlib
+best): each section beside the sweeps (the SPH sphere and star studies among them), submitted
+and finished; the case sections (tables and figures); the HTML pages; the time matplotlib
 spent in ``savefig``; how many runs and section values were computed rather than read (0 and
 0 when the store is filled with this code: nothing recomputed). Figures are seconds on this
 machine; other jobs on it change them, so the load average is in the header and the record.
@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import time
 from collections import defaultdict
+from dataclasses import replace
 from pathlib import Path
 
 from harness import Benchmark, best   # benchmarks/harness.py (the script's directory)
@@ -44,14 +45,13 @@ def _timed(label, fn):
 def _instrument() -> list:
     """Wrap the report's phases with timers; the stored values computed are counted."""
     computed = []
-    build.SECTIONS = tuple((title, _timed(f"section: {title}", fn))
-                           for title, fn in build.SECTIONS)
+    # each section's start (its runs submitted, the store read) and finish (tables, figures)
+    build.SECTIONS = tuple(
+        replace(section, start=_timed(f"section submitted: {section.title}", section.start),
+                finish=_timed(f"section: {section.title}", section.finish))
+        for section in build.SECTIONS)
     build.finish_case = _timed("case sections (tables, figures)", build.finish_case)
     build.start_case = _timed("case sweeps submitted (store reads)", build.start_case)
-    build.finish_sphere_study = _timed("SPH sphere study (tables, figures)",
-                                       build.finish_sphere_study)
-    build.start_sphere_study = _timed("SPH sphere study submitted (store reads)",
-                                      build.start_sphere_study)
     build.write_html = _timed("HTML pages", build.write_html)
     Figure.savefig = _timed("matplotlib savefig (in the phases above)", Figure.savefig)
     sweep_module.solve = _timed("runs solved", sweep_module.solve)
