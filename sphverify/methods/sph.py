@@ -28,8 +28,8 @@ from sphverify.sph.integrate import INTEGRATORS, RKL2_STAGES, real_stability_int
 from sphverify.sph.kernels import DEFAULT_KERNEL, H_FACTOR, kernel_names
 from sphverify.sph.neighbours import find_neighbours
 from sphverify.sph.particles import place_on_interval
-from sphverify.sph.radiating import (FLUX_AT, RadiatingBody, ball_body, march_cooling,
-                                     slab_body)
+from sphverify.sph.radiating import (FLUX_AT, OPERATORS, RadiatingBody, ball_body,
+                                     march_cooling, slab_body)
 from sphverify.methods.star import STAR_TABLE, check_star_options, solve_star, star_table
 from sphverify.sph.surface import (SURFACE_FORMS, SurfaceSettings, SurfaceTerm, detect_surface,
                                    lattice_flux, number_density_volume,
@@ -92,6 +92,9 @@ _BODY = (
            "paper (Brookshaw's q k T / h^2)", choices=("boundary", "paper")),
     Option("mean", "arithmetic", "mean of k in the pair term",
            choices=("arithmetic", "harmonic")),
+    Option("operator", OPERATORS[0], "pair operator: brookshaw (the paper's) | renormalised "
+           "(by the second moment where the neighbourhood is full; conservative)",
+           choices=OPERATORS),
     _calibration(),
     Option("flux_at", FLUX_AT[0], "where the surface law is evaluated: particle (Brookshaw) | "
            "surface (at the extrapolated surface temperature)", choices=tuple(FLUX_AT)),
@@ -296,7 +299,7 @@ def cooling_body(scene: Scene, n: int, o) -> RadiatingBody:
     common = dict(h_factor=o["h_factor"], rho=p["rho"], c_v=p["c_v"], kernel=o["kernel"],
                   mean=o["mean"], surface=_surface_settings(scene, o),
                   conductivity=law.k, conductivity_dT=None if law.constant else law.k_dT,
-                  flux_at=o["flux_at"])
+                  flux_at=o["flux_at"], operator=o["operator"])
     if scene.kind == "slab":
         return slab_body(n, p["L"], **common)
     x, d = _ball_particles(o, n, p["R"])

@@ -95,6 +95,36 @@ def _weights(x, m, rho, h, indptr, indices, kid, dim, sigma):
     return out
 
 
+@numba.njit(cache=True, parallel=True)
+def _second_moments(x, rho, indptr, indices, c, dim):
+    """:math:`M_i = \\rho_i \\sum_j c_{ij} r_{ij}^2`, each row summed in CSR order (the same
+    bits for any thread count)."""
+    out = np.empty(x.shape[0])
+    for i in numba.prange(x.shape[0]):
+        acc = 0.0
+        for p in range(indptr[i], indptr[i + 1]):
+            j = indices[p]
+            r2 = 0.0
+            for a in range(dim):
+                d = x[i, a] - x[j, a]
+                r2 += d * d
+            acc += c[p] * r2
+        out[i] = rho[i] * acc
+    return out
+
+
+@numba.njit(cache=True, parallel=True)
+def _pair_scaled(c, s, indptr, indices):
+    """:math:`c_{ij} (s_i + s_j)/2`, one weight at a time (the same bits for any thread
+    count)."""
+    out = np.empty(c.size)
+    for i in numba.prange(s.size):
+        si = s[i]
+        for p in range(indptr[i], indptr[i + 1]):
+            out[p] = c[p] * (0.5 * (si + s[indices[p]]))
+    return out
+
+
 # -- jitted core: gathering the fields into space order and scattering the result back ----
 # A separate pass each: fused into the row loop, the scattered stores would miss the cache,
 # evicted by the stream of weights (about 10 ms at N = 2e5 against 0.4 ms for the pass).
@@ -301,9 +331,14 @@ class BrookshawOperator:
         if backend == "numba":
             self._c = _weights(xs, ms, rhos, hs, self._indptr, self._indices, self.kernel.kid,
                                self.dim, self.kernel.sigma(self.dim))
+            self._moments = _second_moments(xs, rhos, self._indptr, self._indices, self._c,
+                                            self.dim)
         else:
             self._c = twin.weights(xs, ms, rhos, hs, self._indptr, self._indices,
                                    self.kernel, self.dim)
+            self._moments = twin.second_moments(xs, rhos, self._indptr, self._indices,
+                                                self._c)
+        self.renormalised = False
 
     @property
     def nbytes(self) -> int:
@@ -314,6 +349,41 @@ class BrookshawOperator:
     def bytes_per_pair(self) -> float:
         """Bytes read per directed pair by :meth:`rate`: one float64 weight, one int32 index."""
         return (self._c.nbytes + self._indices.nbytes) / max(self.n_pairs, 1)
+
+    # -- renormalisation -----------------------------------------------------------------
+
+    def second_moments(self) -> np.ndarray:
+        """:math:`M_i = \\rho_i \\sum_j c_{ij} r_{ij}^2` in the caller's order (the weights
+        without any renormalisation).
+
+        The operator applied to :math:`T = |\\mathbf x - \\mathbf x_i|^2` with k = 1 gives
+        :math:`2 M_i/\\rho_i` at particle i, where the Laplacian is :math:`2d/\\rho_i`: a full
+        neighbourhood has :math:`M_i = d` in the continuum, and :math:`d(1 + \\epsilon)` on a
+        lattice at fixed h/spacing (its lattice sum, :math:`\\epsilon` = +1.01 % for the
+        cubic in 3D at h = 1.5 spacings); a truncated one (a free surface) has less.
+        """
+        out = np.empty(self.n)
+        out[self._order] = self._moments
+        return out
+
+    def renormalise(self, scale) -> "BrookshawOperator":
+        """A copy with the pair weights :math:`c_{ij} (s_i + s_j)/2` (``scale`` = s, the
+        caller's order, positive and finite).
+
+        With :math:`s_i = d/M_i` (:meth:`second_moments`) on the particles whose
+        neighbourhood is full, each such particle's discrete second moment is d up to the
+        difference of its neighbours' s: the lattice sum goes where all of them are full. The
+        pair mean keeps :math:`c'_{ij} m_i = c'_{ji} m_j` wherever :math:`c` had it, so the
+        pair term still conserves :math:`\\sum_i m_i u_i` exactly (a row scale
+        :math:`s_i c_{ij}` would not, by :math:`(s_i - s_j)` per pair).
+        """
+        s = as_particle_field("renormalisation scale", scale, self.n, positive=True)
+        copy = object.__new__(type(self))
+        copy.__dict__.update(self.__dict__)
+        copy._c = _pair_scaled(self._c, np.ascontiguousarray(s[self._order]), self._indptr,
+                               self._indices)
+        copy.renormalised = True
+        return copy
 
     # -- checks --------------------------------------------------------------------------
 

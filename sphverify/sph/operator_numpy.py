@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["rows_of", "weights", "kappa", "rate"]
+__all__ = ["rows_of", "weights", "second_moments", "kappa", "rate"]
 
 
 def rows_of(indptr):
@@ -40,6 +40,14 @@ def weights(x, m, rho, h, indptr, indices, kernel, dim):
         power *= hinv
     factor = kernel.shape_derivative(r * hinv, dim) * power / r
     return (-kernel.sigma(dim) / rho)[i] * (m / rho)[j] * factor
+
+
+def second_moments(x, rho, indptr, indices, c):
+    """:math:`M_i = \\rho_i \\sum_j c_{ij} r_{ij}^2` in space order (arguments in space
+    order)."""
+    i, j = rows_of(indptr), indices
+    r2 = np.sum((x[i] - x[j]) ** 2, axis=1)
+    return rho * np.bincount(i, weights=c * r2, minlength=x.shape[0])
 
 
 def kappa(ki, kj, harmonic):

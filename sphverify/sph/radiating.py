@@ -42,8 +42,46 @@ from sphverify.sph.neighbours import find_neighbours
 from sphverify.sph.operator import conduction_operator
 from sphverify.sph.surface import SurfaceSettings, SurfaceTerm
 
-__all__ = ["RadiatingBody", "FLUX_AT", "slab_body", "ball_body", "march_cooling",
+__all__ = ["RadiatingBody", "FLUX_AT", "OPERATORS", "renormalisation_scale", "slab_body", "ball_body", "march_cooling",
            "energy_scale", "jacobian_entries"]
+
+
+#: the pair operators of the cooling bodies: Brookshaw's (the paper's) and Brookshaw's
+#: renormalised by the second moment where the neighbourhood is full (:func:`renormalisation_scale`)
+OPERATORS = ("brookshaw", "renormalised")
+
+
+#: q below this fraction of the body's largest q is round-off (a lattice's interior has
+#: q ~ 1e-17 against about 1.5 at the surface)
+LAYER_Q = 1e-8
+
+
+def renormalisation_scale(moments, q, dim: int, ghost_source=None) -> np.ndarray:
+    """The scale :math:`s_i` of :meth:`~sphverify.sph.operator.BrookshawOperator.renormalise`
+    for a body with a free surface: :math:`d/M_i` where the surface term is zero (a full
+    neighbourhood), 1 in the surface layer (q above round-off: :data:`LAYER_Q` of the
+    largest q), and a ghost's its source's.
+
+    The layer keeps Brookshaw's weights because their truncation there is the free surface's
+    boundary condition: the truncated pair sum collects the interior's flux in the layer,
+    where the surface term radiates it (Brookshaw 1994, section 5); a scale of
+    :math:`d/M_i \\approx 1.2` there would conduct 20 % too much across the layer. A mirror's
+    ghost has a truncated neighbourhood of its own but stands for its source, so it takes the
+    source's scale and the mirror stays exact.
+
+    Parameters
+    ----------
+    moments : second moments of all particles, real then ghosts (N,).
+    q : surface function of the real particles (n_real,).
+    dim : dimension d.
+    ghost_source : ghost -> real index, or None.
+    """
+    q = np.asarray(q, dtype=float)
+    n_real = q.size
+    s = np.where(q > LAYER_Q * q.max(), 1.0, dim / np.asarray(moments, dtype=float)[:n_real])
+    if ghost_source is not None:
+        s = np.concatenate([s, s[ghost_source]])
+    return s
 
 
 class RadiatingBody:
@@ -65,6 +103,9 @@ class RadiatingBody:
     conductivity : ``k(T)`` (array in, array out).
     ghost_source : ghost -> real index for insulated mirrors, or None.
     conductivity_dT : ``dk/dT`` (array in, array out), or None when k does not depend on T.
+    operator : ``"brookshaw"`` (the paper's pair weights) or ``"renormalised"`` (the weights
+        renormalised by the second moment where the neighbourhood is full,
+        :func:`renormalisation_scale`; still conservative).
     depth : depth :math:`z_i` of each real particle below the free surface, or None. Given,
         the surface law is evaluated at the surface temperature :math:`T_{s,i}` extrapolated
         from the particle by the boundary condition itself,
@@ -74,7 +115,9 @@ class RadiatingBody:
 
     def __init__(self, x_all, n_real, volume_all, h, rho, c_v, kernel, mean,
                  surface: SurfaceSettings, conductivity, ghost_source=None,
-                 conductivity_dT=None, depth=None):
+                 conductivity_dT=None, depth=None, operator: str = OPERATORS[0]):
+        if operator not in OPERATORS:
+            raise ValueError(f"unknown operator {operator!r}; known operators: {OPERATORS}")
         self.n = n_real
         self.h = h
         self.x = x_all[:n_real]
@@ -92,6 +135,12 @@ class RadiatingBody:
         # fixed particles: the pair weights are computed once (sphverify.sph.operator)
         self.op = conduction_operator(x_all, m_all, self._rho_all, h, kernel=kernel,
                                       mean=mean, neighbours=neighbours)
+        self.surface = SurfaceTerm.build(x_all, volume_all, h, n_real=n_real, kernel=kernel,
+                                         neighbours=neighbours, **surface.keywords())
+        self.operator = operator
+        if operator == "renormalised":
+            self.op = self.op.renormalise(renormalisation_scale(
+                self.op.second_moments(), self.surface.q, self.x.shape[1], ghost_source))
         self._constant_heating = None
         if conductivity_dT is None:  # k independent of T: kappa_ij folded into the weights
             k = conductivity(np.ones(len(x_all)))
@@ -100,8 +149,6 @@ class RadiatingBody:
                                  "conductivity_dT (None means a constant k)")
             k = float(k[0]) if np.all(k == k[0]) else k
             self._constant_heating = self.op.rate_function(k)
-        self.surface = SurfaceTerm.build(x_all, volume_all, h, n_real=n_real, kernel=kernel,
-                                         neighbours=neighbours, **surface.keywords())
         if depth is not None and self.surface.law == "paper":
             raise ValueError("the surface temperature is extrapolated with a boundary law "
                              "(radiative or robin), not with the paper's q k T/h^2 form")
@@ -310,11 +357,11 @@ def _depth(flux_at: str, depth: np.ndarray):
 
 def slab_body(n: int, L: float, *, h_factor: float, rho: float, c_v: float, kernel: str,
               mean: str, surface: SurfaceSettings, conductivity, conductivity_dT=None,
-              flux_at: str = FLUX_AT[0]) -> RadiatingBody:
+              flux_at: str = FLUX_AT[0], operator: str = OPERATORS[0]) -> RadiatingBody:
     """A slab of ``n`` lattice particles across :math:`[0, L]`, insulated mirrors at 0 and the
     free surface at L; positions of the real particles are ``body.x``. ``flux_at``:
     ``"particle"`` (Brookshaw's term) or ``"surface"`` (the law at the surface temperature
-    extrapolated over the depth L - x)."""
+    extrapolated over the depth L - x); ``operator`` one of :data:`OPERATORS`."""
     dx = L / n
     x = (np.arange(n) + 0.5)[:, None] * dx
     h = h_factor * dx
@@ -323,24 +370,26 @@ def slab_body(n: int, L: float, *, h_factor: float, rho: float, c_v: float, kern
     body = RadiatingBody(x_all, n, np.full(len(x_all), dx), h, rho, c_v, kernel, mean,
                          surface, conductivity, ghost_source=mirrors.source,
                          conductivity_dT=conductivity_dT,
-                         depth=_depth(flux_at, L - x[:, 0]))
+                         depth=_depth(flux_at, L - x[:, 0]), operator=operator)
     return body
 
 
 def ball_body(x: np.ndarray, spacing: float, *, h_factor: float, rho: float, c_v: float,
               kernel: str, mean: str, surface: SurfaceSettings, conductivity,
               conductivity_dT=None, curvature: bool = True,
-              flux_at: str = FLUX_AT[0]) -> RadiatingBody:
+              flux_at: str = FLUX_AT[0], operator: str = OPERATORS[0]) -> RadiatingBody:
     """A ball of particles ``x`` (N, 3) of volume ``spacing**3`` each; with ``curvature`` the
     surface term is corrected for the body's radius (the sphere of the particles' volume);
-    ``flux_at`` as for :func:`slab_body`, the depth below that sphere."""
+    ``flux_at`` as for :func:`slab_body`, the depth below that sphere; ``operator`` one of
+    :data:`OPERATORS`."""
     volume = np.full(len(x), spacing**3)
     radius = (3.0 * volume.sum() / (4.0 * np.pi)) ** (1 / 3)
     if curvature:
         surface = replace(surface, curvature_radius=radius)
     depth = _depth(flux_at, radius - np.linalg.norm(x, axis=1))
     body = RadiatingBody(x, len(x), volume, h_factor * spacing, rho, c_v, kernel, mean,
-                         surface, conductivity, conductivity_dT=conductivity_dT, depth=depth)
+                         surface, conductivity, conductivity_dT=conductivity_dT, depth=depth,
+                         operator=operator)
     return body
 
 
