@@ -366,7 +366,7 @@ class BrookshawOperator:
         out[self._order] = self._moments
         return out
 
-    def renormalise(self, scale) -> "BrookshawOperator":
+    def renormalise(self, scale) -> BrookshawOperator:
         """A copy with the pair weights :math:`c_{ij} (s_i + s_j)/2` (``scale`` = s, the
         caller's order, positive and finite).
 

@@ -48,7 +48,9 @@ class StabilityLimits:
 
 def _symbol_operator(operator: str) -> str:
     # at uniform density the two double summations are the same operator: one symbol
-    return "double-sum" if operator.startswith("double") else "brookshaw"
+    if operator.startswith("double"):
+        return "double-sum"
+    return "renormalised" if operator == "renormalised" else "brookshaw"
 
 
 @lru_cache(maxsize=256)

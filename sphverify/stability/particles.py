@@ -30,11 +30,13 @@ __all__ = ["PLACEMENTS", "OPERATORS", "SELF_ADJOINT", "ParticleSet", "particle_s
            "operator_matrix"]
 
 PLACEMENTS = ("lattice", "jitter", "frac", "glass")
-#: Brookshaw's operator with either mean of k, and the two double summations (the second the
-#: differenced gradient that is the symmetric divergence's adjoint, Biriukov & Price 2019)
-OPERATORS = ("brookshaw", "brookshaw-harmonic", "double-sum", "double-adjoint")
+#: Brookshaw's operator with either mean of k, Brookshaw's renormalised by each particle's
+#: second moment (:meth:`~sphverify.sph.operator.BrookshawOperator.renormalise`), and the two
+#: double summations (the second the differenced gradient that is the symmetric divergence's
+#: adjoint, Biriukov & Price 2019)
+OPERATORS = ("brookshaw", "brookshaw-harmonic", "renormalised", "double-sum", "double-adjoint")
 #: the operators that are self-adjoint in the mass inner product (a real spectrum)
-SELF_ADJOINT = ("brookshaw", "brookshaw-harmonic", "double-adjoint")
+SELF_ADJOINT = ("brookshaw", "brookshaw-harmonic", "renormalised", "double-adjoint")
 #: particles per axis of the glass tile: n = 4 or 5 does not relax to its tolerance, and the
 #: cap keeps the tile at 24^3 = 13,824 particles (the CLI's default n = 64 would be 262,144)
 GLASS_N = (6, 24)
@@ -116,7 +118,8 @@ def operator_matrix(pset: ParticleSet, *, kernel=DEFAULT_KERNEL, h_factor=H_FACT
     """The assembled operator A (:math:`\\dot T = A T`, N x N sparse) and the masses.
 
     ``density``: ``"summation"`` (SPH's summation density) or ``"uniform"`` (:math:`\\rho = 1`,
-    the symbols' assumption). Brookshaw's matrix is
+    the symbols' assumption). Brookshaw's matrix (and the renormalised one, with
+    :math:`s_i = d/M_i` at every particle of the periodic set) is
     :meth:`sphverify.sph.operator.BrookshawOperator.matrix` on the set with its images; the
     double summation is assembled from the same pairs:
 
@@ -152,6 +155,8 @@ def operator_matrix(pset: ParticleSet, *, kernel=DEFAULT_KERNEL, h_factor=H_FACT
         mean = "harmonic" if operator == "brookshaw-harmonic" else "arithmetic"
         op = conduction_operator(x_all, m_all, rho_all, h_factor, kernel=kern.name, mean=mean,
                                  neighbours=nl)
+        if operator == "renormalised":  # periodic: every neighbourhood is full; images as sources
+            op = op.renormalise((pset.x.shape[1] / op.second_moments()[:n])[source])
         # k = 1: the pair's k_i + k_j = 2k (or its harmonic twin) is the symbol's factor 2
         return (op.matrix(1.0)[:n] @ fold).tocsr(), np.ones(n)
     i, j = nl.pairs()

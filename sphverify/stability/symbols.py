@@ -48,8 +48,9 @@ from sphverify.sph.kernels import DEFAULT_KERNEL, H_FACTOR, sphere_surface, get_
 
 __all__ = ["continuum_symbol", "lattice_symbol", "lattice_points", "max_rate", "SYMBOL_OPERATORS"]
 
-#: operators with a symbol: Brookshaw's (either mean: the same for constant k), the double sum
-SYMBOL_OPERATORS = ("brookshaw", "double-sum")
+#: operators with a symbol: Brookshaw's (either mean: the same for constant k), Brookshaw's
+#: renormalised by its second moment, the double sum
+SYMBOL_OPERATORS = ("brookshaw", "renormalised", "double-sum")
 
 
 def _omega(z, dim):
@@ -77,7 +78,7 @@ def continuum_symbol(s, *, kernel=DEFAULT_KERNEL, dim=1, h_factor=H_FACTOR, oper
     def fprime(q):
         return float(kern.shape_derivative(q, dim))
 
-    if operator == "brookshaw":
+    if operator in ("brookshaw", "renormalised"):  # the continuum's second moment is d: s = 1
         def integrand(q):  # (-f'/q) q^(d-1): finite at q = 0 for every kernel here
             return (1.0 - _omega(s * q, dim)) * (-fprime(q)) * q ** (dim - 2) if q > 0 else 0.0
         return -2.0 / h_factor**2 * area * sigma * _quad(integrand, kern.support)
@@ -119,6 +120,8 @@ def lattice_symbol(k, *, kernel=DEFAULT_KERNEL, dim=1, h_factor=H_FACTOR, operat
     phase = np.asarray(k, dtype=float) @ n.T
     if operator == "brookshaw":
         return -2.0 * (1.0 - np.cos(phase)) @ G
+    if operator == "renormalised":  # divided by the lattice sum sum_n G |n|^2 / d: -|k|^2 at k -> 0
+        return -2.0 * (1.0 - np.cos(phase)) @ G * dim / float(G @ np.sum(n * n, axis=1))
     g = np.sin(phase) @ gradW
     return -np.sum(g * g, axis=-1)
 
@@ -139,7 +142,7 @@ def max_rate(*, kernel=DEFAULT_KERNEL, dim=1, h_factor=H_FACTOR, operator="brook
     if symbol == "continuum" and not zone:
         rate, k = _max_rate(kernel=kernel, dim=dim, h_factor=h_factor, operator=operator,
                             symbol="continuum", grid=grid or 300, k_max=60.0 / h_factor)
-        if operator == "brookshaw":
+        if operator in ("brookshaw", "renormalised"):
             kern = get_kernel(kernel)
             far = -2.0 / h_factor**2 * sphere_surface(dim) * kern.sigma(dim) * _quad(
                 lambda q: -float(kern.shape_derivative(q, dim)) * q ** (dim - 2) if q > 0
