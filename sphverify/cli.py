@@ -343,7 +343,8 @@ def _parser() -> argparse.ArgumentParser:
     stability.add_argument("--n", type=int, default=d("n"), help="particles per axis (6 to 24 "
                            "for the glass)")
     stability.add_argument("--operator", default=d("operator"),
-                           help="brookshaw | brookshaw-harmonic | double-sum | double-adjoint")
+                           help="brookshaw | brookshaw-harmonic | renormalised | double-sum | "
+                           "double-adjoint")
     stability.add_argument("--stages", type=int, default=d("stages"),
                            help="RKL2's stages (integrator rkl2 only)")
     stability.add_argument("--jitter", type=float, default=d("jitter"), help="in spacings")

@@ -104,11 +104,12 @@ def test_newton_converges_on_the_same_problem():
     np.testing.assert_allclose(10.0 * X**3 + X, 1.0, atol=1e-9)
 
 
+@pytest.mark.parametrize("operator", ["brookshaw", "renormalised"])
 @pytest.mark.parametrize("placement", ["lattice", "glass"])
 @pytest.mark.parametrize("flux_at", ["particle", "surface"])
 @pytest.mark.parametrize("law", ["robin", "radiative"])
 def test_jacobian_matches_finite_differences_with_kramers_conductivity(law, flux_at, placement,
-                                                                      rng):
+                                                                      operator, rng):
     from sphverify import physics
 
     kramers = physics.conductivity_law("kramers", {"rho": 1.0, "sigma": 1.0,
@@ -116,8 +117,10 @@ def test_jacobian_matches_finite_differences_with_kramers_conductivity(law, flux
     x, d = ball_lattice(5) if placement == "lattice" else glass_ball(5)
     body = ball_body(x, d, h_factor=1.5, rho=1.0, c_v=1.0, kernel="cubic", mean="harmonic",
                      surface=SurfaceSettings(law=law, coefficient=1.0,
-                                          T_ext=0.5, lattice_h_factor=1.5),
-                     conductivity=kramers.k, conductivity_dT=kramers.k_dT, flux_at=flux_at)
+                                          T_ext=0.5, lattice_h_factor=1.5,
+                                          q_floor=0.1 if placement == "glass" else 0.0),
+                     conductivity=kramers.k, conductivity_dT=kramers.k_dT, flux_at=flux_at,
+                     operator=operator)
     if placement == "glass" and flux_at == "surface":
         assert np.any(body.depth == 0.0)  # particles outside the volume's sphere: T_s = T
     T = rng.uniform(0.6, 1.0, body.n)

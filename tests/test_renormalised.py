@@ -115,11 +115,10 @@ def test_renormalised_slab_converges_past_the_lattice_floor():
     assert renormalised[-1] < 3e-4
 
 
-def test_renormalised_symbol_is_exact_at_long_wavelengths_and_sets_the_explicit_limit():
-    # the lattice symbol of the renormalised operator is -|k|^2 as k -> 0 (Brookshaw's is off
-    # by the lattice sum), and its explicit limit is Brookshaw's times 1 + lattice sum: the
-    # same spectrum divided by one number on a lattice
-    from sphverify.stability import symbol_limit
+
+def test_renormalised_symbol_is_exact_at_long_wavelengths():
+    # the lattice symbol of the renormalised operator is -|k|^2 as k -> 0; Brookshaw's is off
+    # by the lattice sum (the assembled matrix against the symbol: tests/test_stability.py)
     from sphverify.stability.symbols import lattice_symbol
     k = np.array([[1e-3, 0.0, 0.0], [0.0, 1e-3, 1e-3]])
     exact = -np.sum(k * k, axis=1)
@@ -127,5 +126,14 @@ def test_renormalised_symbol_is_exact_at_long_wavelengths_and_sets_the_explicit_
     renormalised = lattice_symbol(k, dim=3, h_factor=H_FACTOR, operator="renormalised")
     np.testing.assert_allclose(brookshaw / exact, 1.0 + LATTICE_SUM_3D, rtol=2e-4)
     np.testing.assert_allclose(renormalised / exact, 1.0, rtol=1e-6)  # O(k^2 h^2) from k = 1e-3
-    ratio = symbol_limit(dim=3, operator="renormalised") / symbol_limit(dim=3)
-    assert ratio == pytest.approx(1.0 + LATTICE_SUM_3D, rel=2e-4)
+
+
+def test_renormalised_glass_without_a_floor_is_refused():
+    # a glass's interior q is noise (about 0.02): without a floor every particle is "layer"
+    # and the option would silently be Brookshaw's
+    with pytest.raises(ValueError, match="no particle with a full neighbourhood"):
+        renormalisation_scale(np.full(3, 3.0), np.array([0.02, 0.03, 1.4]), 3)
+    x, m, rho, h = cube(6)
+    op = conduction_operator(x, m, rho, h).renormalise(np.ones(216))
+    with pytest.raises(ValueError, match="renormalised already"):
+        op.renormalise(np.ones(216))

@@ -82,7 +82,7 @@ LATTICE_CASES = [(kernel, dim, n) for kernel in ("cubic", "wendland-c4", "gaussi
                  if not (kernel == "gaussian" and dim == 3)]
 
 
-@pytest.mark.parametrize("operator", ["brookshaw", "double-sum"])
+@pytest.mark.parametrize("operator", ["brookshaw", "renormalised", "double-sum"])
 @pytest.mark.parametrize("kernel,dim,n", LATTICE_CASES)
 def test_periodic_lattice_spectrum_is_the_lattice_symbol(kernel, dim, n, operator):
     # on a periodic lattice of uniform density every plane wave exp(2 pi i m.x / n) is an

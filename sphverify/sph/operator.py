@@ -342,8 +342,9 @@ class BrookshawOperator:
 
     @property
     def nbytes(self) -> int:
-        """Bytes held: weights, indices, row pointers and the permutation."""
-        return sum(a.nbytes for a in (self._c, self._indices, self._indptr, self._order))
+        """Bytes held: weights, indices, row pointers, the permutation and the moments."""
+        return sum(a.nbytes for a in (self._c, self._indices, self._indptr, self._order,
+                                      self._moments))
 
     @property
     def bytes_per_pair(self) -> float:
@@ -377,6 +378,8 @@ class BrookshawOperator:
         pair term still conserves :math:`\\sum_i m_i u_i` exactly (a row scale
         :math:`s_i c_{ij}` would not, by :math:`(s_i - s_j)` per pair).
         """
+        if self.renormalised:  # its second moments are the original weights'
+            raise ValueError("the operator is renormalised already")
         s = as_particle_field("renormalisation scale", scale, self.n, positive=True)
         copy = object.__new__(type(self))
         copy.__dict__.update(self.__dict__)

@@ -59,13 +59,17 @@ LAYER_Q = 1e-8
 def renormalisation_scale(moments, q, dim: int, ghost_source=None) -> np.ndarray:
     """The scale :math:`s_i` of :meth:`~sphverify.sph.operator.BrookshawOperator.renormalise`
     for a body with a free surface: :math:`d/M_i` where the surface term is zero (a full
-    neighbourhood), 1 in the surface layer (q above round-off: :data:`LAYER_Q` of the
-    largest q), and a ghost's its source's.
+    neighbourhood), 1 in the surface layer (q > 0 after the surface function's floor, above
+    round-off: :data:`LAYER_Q` of the largest q), and a ghost's its source's. Raises
+    ``ValueError`` when no particle is outside the layer (a glass without a floor, whose
+    interior q is noise of about 0.02), where the option would silently be Brookshaw's.
 
     The layer keeps Brookshaw's weights because their truncation there is the free surface's
     boundary condition: the truncated pair sum collects the interior's flux in the layer,
     where the surface term radiates it (Brookshaw 1994, section 5); a scale of
-    :math:`d/M_i \\approx 1.2` there would conduct 20 % too much across the layer. A mirror's
+    :math:`d/M_i` there (1.5 in the outermost row of a flat 3D lattice, 2 in 1D) would conduct
+    too much across the layer. (A pair between the layer and the interior takes
+    :math:`(1 + s_j)/2`.) A mirror's
     ghost has a truncated neighbourhood of its own but stands for its source, so it takes the
     source's scale and the mirror stays exact.
 
@@ -78,7 +82,12 @@ def renormalisation_scale(moments, q, dim: int, ghost_source=None) -> np.ndarray
     """
     q = np.asarray(q, dtype=float)
     n_real = q.size
-    s = np.where(q > LAYER_Q * q.max(), 1.0, dim / np.asarray(moments, dtype=float)[:n_real])
+    layer = q > LAYER_Q * q.max()
+    if layer.all():
+        raise ValueError("operator 'renormalised' found no particle with a full neighbourhood "
+                         "(q = 0): on a disordered set give the surface function a floor "
+                         "(q_floor > 0)")
+    s = np.where(layer, 1.0, dim / np.asarray(moments, dtype=float)[:n_real])
     if ghost_source is not None:
         s = np.concatenate([s, s[ghost_source]])
     return s

@@ -90,7 +90,8 @@ def stability_limits(*, kernel=DEFAULT_KERNEL, dim=1, h_factor=H_FACTOR,
     integrator : an explicit integrator (``euler``, ``modified-euler`` or ``rkl2``).
     placement : ``lattice``, ``jitter``, ``frac`` (1D) or ``glass`` (3D),
         :func:`sphverify.stability.particles.particle_set`; ``n`` per axis; ``jitter`` in spacings; ``seed`` for the jitter, glass and perturbation.
-    operator : ``brookshaw``, ``brookshaw-harmonic``, ``double-sum`` or ``double-adjoint``.
+    operator : ``brookshaw``, ``brookshaw-harmonic``, ``renormalised``, ``double-sum`` or
+        ``double-adjoint``.
     steps : steps per marched run of the measured limit and of the amplification;
         ``measure=False`` skips the measured limit (NaN).
     stages : RKL2's number of stages (None: its default; other integrators take none).
