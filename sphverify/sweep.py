@@ -173,7 +173,9 @@ def timed_solve(scene: Scene, method: str, n: int, options: Mapping[str, Any] | 
             try:
                 small = min(expectation(scene).sweep_resolutions(method, quick=True,
                                                                  options=options) or (n,))
-                solve(scene, method, min(small, n), options)
+                quiet = {**(options or {}), "progress": False} if "progress" in (options or {}) \
+                    else options   # the warm-up shows no bar
+                solve(scene, method, min(small, n), quiet)
             except Exception:   # noqa: BLE001 - the timed run below raises what is wrong
                 pass
         _WARM.add(key)

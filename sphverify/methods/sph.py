@@ -112,6 +112,7 @@ _BODY = (
     Option("time_tol", 0.0, "tr-bdf2 steps by error estimate, local error <= time_tol "
            "max|T| per step (0: fixed steps)", low=0.0, high=1.0, high_open=True,
            applies=lambda o: o["integrator"] == "tr-bdf2", when="'integrator' = 'tr-bdf2'"),
+    Option("progress", False, "tqdm bar on the time steps", shapes_result=False),
 )
 _BALL = (
     _placement(("lattice", "glass")),
@@ -334,7 +335,7 @@ def _cooling(scene: Scene, n: int, o) -> Solution:
     else:
         dt = _explicit_step(body, max(p["T0"], p["T_ext"]), o, stages)
     run = march_cooling(body, T0, scene.t_end, dt, o["integrator"], tol=o["time_tol"],
-                        stages=stages)
+                        stages=stages, progress=o["progress"])
     radial = scene.kind == "sphere"
     meta = {"h": float(body.h), "particles": body.n, "dt": scene.t_end / run.steps,
             "neighbours": body.neighbours.mean_neighbours,

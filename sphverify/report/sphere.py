@@ -50,6 +50,14 @@ VARIANTS = (
              "sphere-kramers": _ALL[:-2]}),
     Variant("sph implicit, Brookshaw", {"flux_at": "particle"},
             dict.fromkeys(SPHERE_SCENES, _ALL[:-2])),
+    # Brookshaw's operator renormalised by its second moment (docs/notes/renormalised-operator.md)
+    Variant("sph implicit, flux at T_s, renormalised",
+            {"flux_at": "surface", "operator": "renormalised"},
+            dict.fromkeys(SPHERE_SCENES, _ALL)),
+    Variant("sph implicit, flux at T_s, glass, renormalised",
+            {"flux_at": "surface", "placement": "glass", "operator": "renormalised"},
+            {"sphere-robin": _ALL[:-1], "sphere-radiative": _ALL[:-1],
+             "sphere-kramers": _ALL[:-2]}),
 )
 QUICK = (6, 8)
 #: where the time error is measured (the same run at twice the steps), on the first variant
@@ -132,7 +140,11 @@ def finish_sphere_study(started: list[_Started], fig_dir: Path) -> str:
              "of 2.5e-3 (`sphverify.sph.glass`), with the surface function cut at q = 0.1 and "
              "rescaled (SPH option `q_floor`), so that the interior's disorder, |n| of a few "
              "per cent at every resolution, does not radiate; without the floor that noise's "
-             "share of the luminosity grows as n and so does the error.", ""]
+             "share of the luminosity grows as n and so does the error. *Renormalised*: "
+             "Brookshaw's pair weights times (s_i + s_j)/2, s = d/M_i with M_i the particle's "
+             "discrete second moment, where the neighbourhood is full (SPH option `operator`; "
+             "it removes the operator's lattice sum and conserves energy; "
+             "docs/notes/renormalised-operator.md).", ""]
     targets = []
     for item in started:
         sweeps = {label: pending.result() for label, pending in item.sweeps.items()}

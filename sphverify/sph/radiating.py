@@ -29,6 +29,7 @@ import numba
 import numpy as np
 from scipy import sparse
 from scipy.sparse import linalg as splinalg
+from tqdm import tqdm
 
 from sphverify import physics
 from sphverify.march import March
@@ -414,12 +415,13 @@ def _state_jacobian(system: RadiatingBody):
 
 def march_cooling(system: RadiatingBody, T0: np.ndarray, t_end: float, dt: float,
                   integrator: str = "modified-euler", tol: float = 0.0,
-                  stages: int | None = None):
+                  stages: int | None = None, progress: bool = False):
     """March :math:`(T, E_{rad})` to ``t_end`` with steps of at most ``dt``; with ``tol > 0``
     (``tr-bdf2`` only) the steps are chosen by TR-BDF2's error estimate, each step's local
     error in T at most ``tol`` times max |T|, starting from ``dt``
     (:func:`~sphverify.sph.implicit.march_adaptive`; its rejected steps and smallest and
-    largest step are the result's ``control``).
+    largest step are the result's ``control``). ``progress`` shows a tqdm bar over the fixed
+    steps (display only).
 
     Explicit integrators need ``dt`` below the stability limit (:meth:`RadiatingBody.stable_step`;
     ``stages`` for RKL2);
@@ -502,7 +504,8 @@ def march_cooling(system: RadiatingBody, T0: np.ndarray, t_end: float, dt: float
         steps = n_steps
         evaluations = 0
         times, lum, radiated = [0.0], [system.luminosity(T0)], [0.0]
-        for k in range(1, n_steps + 1):
+        for k in tqdm(range(1, n_steps + 1), desc="time steps", disable=not progress,
+                      leave=False):
             state, used = step(state, dt)
             evaluations += used
             T = state[:n]
