@@ -137,3 +137,17 @@ def test_renormalised_glass_without_a_floor_is_refused():
     op = conduction_operator(x, m, rho, h).renormalise(np.ones(216))
     with pytest.raises(ValueError, match="renormalised already"):
         op.renormalise(np.ones(216))
+
+
+def test_the_slab_variant_is_judged_first_order_and_reported():
+    # the renormalised slab's band is the surface layer's O(h), first order; the report runs
+    # it beside each slab's default case
+    from sphverify.catalogue import expectation
+    from sphverify.report.cases import report_cases
+    options = {"flux_at": "surface", "operator": "renormalised"}
+    band = expectation(make_scene("slab-robin")).band("sph", options)
+    assert (band.order, band.tol, band.max_error) == (1.0, 0.2, 3e-4)
+    sphere = expectation(make_scene("sphere-robin")).band("sph", options)
+    assert sphere == expectation(make_scene("sphere-robin")).band("sph", {"flux_at": "surface"})
+    keys = [case.key for case in report_cases()]
+    assert keys.index("slab-robin-renormalised") == keys.index("slab-robin") + 1

@@ -81,10 +81,18 @@ _SLAB_AT_SURFACE = Band(None, 0.0, 2e-3, "l2",
                         "the layer's first-order over-cooling is gone; what is left is the 1D "
                         "lattice sum of Brookshaw's operator, k (1 - 1.23%) at h = 1.5 "
                         "spacings: a floor of 1.24e-3 that does not shrink at fixed h/spacing")
+#: ... and with Brookshaw's operator renormalised by its second moment (option operator)
+_SLAB_RENORMALISED = Band(1.0, 0.2, 3e-4, "l2",
+                          "the lattice sum is removed where the neighbourhood is full and the "
+                          "layer's over-cooling by the law at T_s: what is left is the surface "
+                          "term's spreading of the flux over a layer about h deep, an O(h) "
+                          "error, first order (docs/notes/renormalised-operator.md)")
 _SPHERE_AT_SURFACE = Band(1.5, 0.5, 1e-2, "l2",
                           "the layer's first-order over-cooling is gone (measured order "
-                          "1.5-1.6 over 6..16 per radius) until the 3D lattice sum of the "
-                          "operator, k (1 + 1.01%), floors it near 1.3e-3")
+                          "1.5-1.6 over 6..16 per radius) until the cut lattice's surface "
+                          "layer floors it near 1.3-2e-3 (the operator's lattice sum, k (1 + "
+                          "1.01%), is a small part of it: removed, the floor drops by only "
+                          "0.2-0.5e-3; docs/notes/renormalised-operator.md)")
 _NAIVE = ("FiPy's face value at the boundary is the boundary cell's value, half a cell "
           "inside: an O(dr) error in the boundary flux, first order")
 _NO_CLOSED_FORM = ("no closed form: the reference is skfem-p2 at the finest resolution; "
@@ -142,7 +150,12 @@ class CoolingCase:
         at_surface = _SLAB_AT_SURFACE if self.kind == "slab" else _SPHERE_AT_SURFACE
 
         def sph(options):
-            return at_surface if options.get("flux_at") == "surface" else brookshaw
+            if options.get("flux_at") != "surface":
+                return brookshaw
+            if self.kind == "slab" and options.get("operator") == "renormalised":
+                return _SLAB_RENORMALISED
+            # the sphere's floor is its cut surface layer's, renormalised or not
+            return at_surface
 
         return Expectation(
             bands={**_bands(_NAIVE, self.finest), "sph": sph},

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 from sphverify.catalogue import scene_names
 
-__all__ = ["ReportCase", "BAR_CASES", "report_cases", "GROUPS", "group_of"]
+__all__ = ["ReportCase", "BAR_CASES", "SLAB_VARIANTS", "report_cases", "GROUPS", "group_of"]
 
 #: what the cases verify, in the summary's order: (title, scene names or prefixes)
 GROUPS = (
@@ -83,6 +83,18 @@ BAR_CASES = (
 )
 
 
+#: the best SPH variant measured on the slabs, beside each slab's default case
+SLAB_VARIANTS = tuple(
+    ReportCase(f"{name}-renormalised", f"{name}, SPH: renormalised operator, flux at T_s", name,
+               methods=("sph",), options={"flux_at": "surface", "operator": "renormalised"},
+               note="SPH's best variant on the slab: the boundary law at the extrapolated "
+                    "surface temperature (the layer's over-cooling gone) and Brookshaw's "
+                    "operator renormalised by its second moment (its 1D lattice sum, "
+                    "k (1 - 1.23 %) at h = 1.5 spacings, gone); "
+                    "docs/notes/renormalised-operator.md.")
+    for name in ("slab-robin", "slab-radiative"))
+
+
 def _star_case() -> ReportCase:
     """``sph-star``: the balanced star (the scene's defaults) with the options of the star
     section's balanced run (:func:`sphverify.report.star.run_options`), so that the case and
@@ -107,4 +119,5 @@ def report_cases() -> list[ReportCase]:
         if name == "bar-steady":
             continue  # the bar has its variants above
         cases.append(_star_case() if name == "sph-star" else ReportCase(name, name, name))
+        cases += [variant for variant in SLAB_VARIANTS if variant.scene == name]
     return cases
