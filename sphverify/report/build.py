@@ -349,7 +349,7 @@ def write_report(out: Path, *, quick: bool = False, store: ResultStore | None = 
     out = Path(out)
     fig_dir = out / "fig"
     fig_dir.mkdir(parents=True, exist_ok=True)
-    for old in [*fig_dir.glob("*.png"), *fig_dir.glob("*-gci.csv")]:
+    for old in [*fig_dir.glob("*.png"), *fig_dir.glob("*.csv")]:
         old.unlink()
     results: dict[str, CaseResult] = {}
     broken: list[str] = []
