@@ -156,7 +156,8 @@ def direct_reference(x, m, h, targets, softening: float):
     """The direct sum at ``targets``: ``{"softened": (acc, pot), "point": (acc, pot)}`` and
     the seconds each took (compilation excluded)."""
     zero = np.zeros_like(h)
-    _direct_targets(targets[:1], x[:2], m[:2], zero[:2])  # compile (or load) outside the times
+    _direct_targets(np.zeros(1, dtype=targets.dtype), x[:2], m[:2], zero[:2])  # compile
+    # (or load) outside the times, on a target inside the two-particle arrays
     out, seconds = {}, {}
     for law, eps in (("softened", softening * h), ("point", zero)):
         start = time.perf_counter()

@@ -166,8 +166,8 @@ def _cmd_run(args) -> int:
     scene, options = _scene_and_options(args)
     table = option_table(scene, args.method)
     if table is not None and "progress" in table and "progress" not in options:
-        # a bar on a terminal for the runs that have one (the star's relaxation), never in
-        # a pipe or a log
+        # a bar on a terminal for the runs that have one (the star's relaxation, the cooling
+        # bodies' time steps), never in a pipe or a log
         options = {**options, "progress": sys.stderr.isatty()}
     record = jsonable(run_case(scene, args.method, args.n, options, announce=_announce))
     if args.json:

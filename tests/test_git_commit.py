@@ -25,7 +25,7 @@ def checkout(tmp_path):
     (tmp_path / "reports" / "README.md").write_text("old report\n")
     git(tmp_path, "init", "-q")
     git(tmp_path, "add", ".")
-    git(tmp_path, "commit", "-q", "-m", "first")
+    git(tmp_path, "-c", "commit.gpgsign=false", "commit", "-q", "-m", "first")
     return tmp_path
 
 

@@ -54,6 +54,7 @@ def test_an_option_where_it_does_not_apply_is_refused_by_name(scene_name, option
     ("sphere-robin", {"integrator": "backward-euler"}, {"cfl", "allow_unstable", "stages"}),
     ("sphere-robin", {"integrator": "modified-euler"}, {"steps", "time_tol", "stages"}),
     ("sphere-robin", {"placement": "lattice"}, {"seed"}),
+    ("sphere-robin", {"progress": True}, {"progress"}),
     ("bar-steady", {}, {"cfl", "t_march", "jitter", "seed"}),
     ("sph-star", {"thermal": "explicit"}, {"warm_start", "thermal_every", "max_alternations",
                                            "mass_floor", "mass_knee", "progress"}),
@@ -121,3 +122,22 @@ def test_the_example_scene_file_runs_as_the_readme_says(capsys):
     record = json.loads(capsys.readouterr().out)
     assert record["scene"] == "sphere-robin"
     assert (record["params"]["H"], record["params"]["t_end"]) == (4.0, 0.05)
+
+
+def test_the_cooling_bar_reaches_the_march_but_not_the_record(monkeypatch):
+    # progress is display-only: it reaches march_cooling and stays out of the run's options
+    import sphverify.methods.sph as sph_method
+    from sphverify.methods import solve
+
+    seen = []
+    march = sph_method.march_cooling
+
+    def spy(*args, **kwargs):
+        seen.append(kwargs["progress"])
+        return march(*args, **kwargs)
+
+    monkeypatch.setattr(sph_method, "march_cooling", spy)
+    run = solve(make_scene("slab-robin"), "sph", 25, {"progress": True})
+    assert seen == [True] and "progress" not in run.options
+    solve(make_scene("slab-robin"), "sph", 25)
+    assert seen == [True, False]

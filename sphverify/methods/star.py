@@ -89,7 +89,7 @@ from sphverify.sph.hydro.star import (RUNAWAY, THERMAL_PATHS, THERMAL_TOLERANCE,
                                       RelaxSettings, StarLaws, StarNotRelaxed, ImplicitThermal,
                                       photosphere_factor, relax_star)
 from sphverify.sph.kernels import DEFAULT_KERNEL
-from sphverify.verify.profile import PROFILE_BIN, PROFILE_THRESHOLD, profile_figures
+from sphverify.verify.profile import PROFILE_BIN, PROFILE_THRESHOLD, RMS_RADII, profile_figures
 
 __all__ = ["STAR_TABLE", "STAR_OPTIONS", "HYDROSTATIC_TABLE", "THERMAL_TERMS", "radiating",
            "star_table", "check_star_options", "solve_star", "StarLaws", "StarNotRelaxed",
@@ -216,9 +216,10 @@ def check_star_options(options: dict) -> dict:
 def _profile_errors(r, fields, weights, reference):
     R = reference.radius
     ode = reference.profile(r)
-    if not np.any(np.asarray(r) < 0.5 * R):
-        raise ValueError(f"no particle inside half the ODE radius {R!r}: cannot measure the "
-                         "inner-half error")
+    edge = min(0.5, *RMS_RADII)
+    if not np.any(np.asarray(r) < edge * R):
+        raise ValueError(f"no particle inside {edge:g} of the ODE radius {R!r}: cannot "
+                         "measure the inner errors")
     figures = profile_figures(r, fields, {name: ode[name] for name in fields}, weights, R)
     edges = np.arange(0.0, 1.0 + 0.5 * PROFILE_BIN, PROFILE_BIN) * R
     return {"bin_edges": edges.tolist(),

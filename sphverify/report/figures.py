@@ -1,7 +1,7 @@
 """Report figures: profiles against references, log-log convergence, error against cost, and
-the history of a relaxation. Each figure's data is written beside it, ``STEM.csv`` beside
-``STEM.png``: one row per point, the series' label first (every point given, those a log axis
-cannot draw included)."""
+the history of a relaxation. Each figure drawn here has its data written beside it,
+``STEM.csv`` beside ``STEM.png``: one row per point, the series' label first (every point
+given, those a log axis cannot draw included)."""
 
 from __future__ import annotations
 

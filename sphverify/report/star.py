@@ -298,7 +298,7 @@ _HEADER = ["path", "particles", "masses", "T within 5 %", "T departs at r", "T 5
 
 def _rms_pair(run, edge: float) -> str:
     """T's and rho's per-particle rms relative error inside ``edge`` R_ode, in percent ("-"
-    for a run collected before the figure existed)."""
+    where a figure of merit has no rms)."""
     key = f"{edge:g}"
     if "rms_inner" not in run["T"]:
         return "-"
