@@ -48,6 +48,10 @@ from sphverify.catalogue import make_scene, scene_names
 
 #: seconds after which an example is stopped and counted a hang (hypothesis' deadline is 60 s)
 HANG_SECONDS = 90.0
+#: a cheap pair stays cheap up to this many time steps (a grid step costs about 3 ms at the
+#: resolutions drawn); a valid step count above it is tested on refusals only, like a costly
+#: pair, since its cost and not its validity would decide the outcome
+CHEAP_STEPS = 5000
 #: an input refused "up front" must be refused within this (the machine may be loaded)
 REFUSAL_SECONDS = 20.0
 
@@ -192,6 +196,8 @@ def command_lines(draw):
             options.append(f"{name}={text}")
             if bad:
                 invalid.append("option")
+            elif name.startswith("n_steps") and text.isdigit() and int(text) > CHEAP_STEPS:
+                cheap = False  # valid, but a cost: 1e5 implicit steps take minutes
         if draw(st.integers(0, 9)) == 0:
             options.append(draw(st.sampled_from(["no_such=1", "kernel", "=x"])))
             invalid.append("option")

@@ -464,13 +464,15 @@ def test_profile_errors_depart_at_the_first_bin_beyond_five_percent():
     assert np.isnan(errors["median"]["T"][6]) and np.isnan(errors["median"]["rho"][6])
 
 
-def test_profile_errors_refuse_a_star_with_no_particle_inside_half_the_radius():
-    # the inner-half L2 error is relative over r < R/2: with no particle there it has no
-    # denominator (0/0), so it is refused by name instead of reported as NaN
+@pytest.mark.parametrize("inner", [0.6, 0.4])
+def test_profile_errors_refuse_a_star_with_no_particle_inside_the_inner_radii(inner):
+    # the inner-half L2 and the rms inside 0.3 R are relative over their regions: with no
+    # particle inside 0.3 R the rms has no denominator (0/0), so the star is refused by name
+    # before any figure is measured, instead of reported as NaN
     from sphverify.methods.star import profile_errors
     ref = make_scene("sph-star").exact
-    r = np.linspace(0.6, 0.9, 20) * ref.radius
-    with pytest.raises(ValueError, match="no particle inside half the ODE radius"):
+    r = np.linspace(inner, 0.9, 20) * ref.radius
+    with pytest.raises(ValueError, match="no particle inside 0.3 of the ODE radius"):
         profile_errors(_profile(ref, r, 1.0, 1.0), ref)
 
 
