@@ -90,6 +90,24 @@ def test_a_section_page_links_the_contents_and_its_neighbours_at_top_and_bottom(
     assert 'href="https://example.org/p.html"' in stability
 
 
+def test_a_paged_section_has_a_page_per_case_listed_on_its_own_page(report_dir):
+    text = REPORT.replace("### a case", "Intro.\n\n### a case").replace(
+        "## Stability", "### b case\n\nB.\n\n## Stability")
+    pages = html_pages(text, report_dir, "t", paged=("cases",))
+    assert list(pages) == ["index.html", "sections/cases.html", "sections/a-case.html",
+                           "sections/b-case.html", "sections/stability.html"]
+    cases, a_case = pages["sections/cases.html"], pages["sections/a-case.html"]
+    # the section keeps its introduction and lists its cases, each the heading of its page
+    assert "Intro." in cases and "<img" not in cases and 'id="a-case"' not in cases
+    assert '<a href="../sections/a-case.html">a case</a>' in cases
+    assert '<h2 id="a-case">a case</h2>' in a_case and 'src="../fig/c.png"' in a_case
+    assert '<a href="../sections/cases.html">&larr; Cases</a>' in a_case
+    assert '<a href="../sections/b-case.html">b case &rarr;</a>' in a_case
+    # the summary's link to the case goes to the case's page
+    assert '<a href="sections/a-case.html">a case</a>' in pages["index.html"]
+    assert "B." in pages["sections/b-case.html"] and "B." not in a_case
+
+
 def _targets(out: Path):
     """Every link and figure of the written pages: (page, file, anchor)."""
     for page in [out / "index.html", *sorted((out / "sections").glob("*.html"))]:

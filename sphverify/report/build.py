@@ -1,6 +1,6 @@
 """The verification report: run (or reuse from the store) the registered sweeps, then write
 ``reports/README.md`` and its HTML pages, ``reports/index.html`` (the summary and the contents)
-and ``reports/sections/*.html`` (one page per section), the figures in ``reports/fig/``.
+and ``reports/sections/*.html`` (one page per section and per case), the figures in ``reports/fig/``.
 
 Every case gets a table of N, errors, observed orders, cost, and its pass/fail against the band
 its scene states; figures show profiles against the reference, log-log error against N with
@@ -133,6 +133,9 @@ def study(title: str, start: Callable, finish: Callable, priority: int) -> Secti
 
 
 SPHERE_TITLE = "The SPH sphere"
+#: the heat diffusion cases' section: a page per case in the HTML
+CASES_TITLE = "Heat diffusion cases"
+
 #: the sections beside the cases, in the report's order; the studies' largest runs go to the
 #: pool after the one-job sections and before the cases, the star's (the longest) first
 SECTIONS = (study(SPHERE_TITLE, start_sphere_study, finish_sphere_study, priority=2),
@@ -424,12 +427,13 @@ def write_report(out: Path, *, quick: bool = False, store: ResultStore | None = 
     body = _summary(results)
     if broken:
         body += ["**Cases that raised:** " + "; ".join(broken), ""]
-    body += ["## Heat diffusion cases", "", findings] + sections + extra
+    body += [f"## {CASES_TITLE}", "", findings] + sections + extra
     elapsed = time.perf_counter() - start
     text = _header(quick, elapsed) + _contents(body) + "\n".join(body)
     readme = out / "README.md"
     readme.write_text(text)
-    html = write_html(text, out, "sphverify verification report")
+    html = write_html(text, out, "sphverify verification report",
+                      paged=(slug(CASES_TITLE),))
     if broken:
         raise RuntimeError("report written, but these cases raised: " + "; ".join(broken))
     return [readme, html]

@@ -54,11 +54,14 @@ def table(header: list[str], rows: list[list]) -> str:
 INDEX_SECTIONS = ("contents", "summary")
 
 
-def html_pages(text: str, base: Path, title: str) -> dict[str, str]:
+def html_pages(text: str, base: Path, title: str,
+               paged: tuple[str, ...] = ()) -> dict[str, str]:
     """The report's markdown as HTML pages, keyed by their path in the report's folder
     ``base``: ``index.html`` with the header, the contents and the summary, and
     ``sections/<anchor>.html`` for every other top-level section, with links to the contents
-    and to the previous and next sections at its top and bottom.
+    and to the previous and next pages at its top and bottom. A section whose anchor is in
+    ``paged`` keeps its introduction and a list of its subsections (``###``), and each
+    subsection is a page of its own after it, its heading the page's.
 
     The markdown is rendered once, so every heading keeps the one anchor it has in the
     markdown; a link to an anchor goes to the page that holds it. Figures are referenced by
@@ -80,8 +83,10 @@ def html_pages(text: str, base: Path, title: str) -> dict[str, str]:
         anchor, heading = re.match(r'<h2 id="([^"]+)">(.*?)</h2>', chunk).groups()
         if anchor in INDEX_SECTIONS:
             index += chunk
+        elif anchor in paged:
+            sections += _paged(anchor, heading, chunk)
         else:
-            sections.append((f"sections/{anchor}.html", re.sub(r"<[^>]+>", "", heading), chunk))
+            sections.append((f"sections/{anchor}.html", _text(heading), chunk))
     pages = [("index.html", title, index), *sections]
     page_of = {anchor: path for path, _, html in pages
                for anchor in re.findall(r'\bid="([^"]+)"', html)}
@@ -96,10 +101,28 @@ def html_pages(text: str, base: Path, title: str) -> dict[str, str]:
     return written
 
 
-def write_html(text: str, out: Path, title: str) -> Path:
+def _text(heading: str) -> str:
+    return re.sub(r"<[^>]+>", "", heading)
+
+
+def _paged(anchor: str, heading: str, chunk: str) -> list[tuple[str, str, str]]:
+    """A section's introduction with a list of its subsections, then a page per subsection
+    (its ``<h3>`` made the page's ``<h2>``, with the same anchor)."""
+    parts = re.split(r'(?=<h3 id=")', chunk)
+    pages, items = [], []
+    for part in parts[1:]:
+        sub, sub_heading = re.match(r'<h3 id="([^"]+)">(.*?)</h3>', part).groups()
+        pages.append((f"sections/{sub}.html", _text(sub_heading),
+                      re.sub(r"^<h3 (.*?)</h3>", r"<h2 \1</h2>", part)))
+        items.append(f'<li><a href="#{sub}">{sub_heading}</a></li>')
+    listing = "<ul>\n" + "\n".join(items) + "\n</ul>\n" if items else ""
+    return [(f"sections/{anchor}.html", _text(heading), parts[0] + listing), *pages]
+
+
+def write_html(text: str, out: Path, title: str, paged: tuple[str, ...] = ()) -> Path:
     """Write :func:`html_pages` into the report's folder ``out`` (pages of sections that are no
     longer in the report removed); the index page's path."""
-    pages = html_pages(text, out, title)
+    pages = html_pages(text, out, title, paged)
     sections = out / "sections"
     sections.mkdir(parents=True, exist_ok=True)
     for old in sections.glob("*.html"):
