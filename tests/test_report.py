@@ -161,12 +161,17 @@ def test_quick_report_builds_every_section(tmp_path):
     text = (tmp_path / "README.md").read_text()
     for heading in ("## Summary", "## The SPH sphere", "## Radiative free surface",
                     "## Stellar references", "## The radiating star", "## Stability",
-                    "### The paper's claims on the bar"):
+                    "### The paper's claims on the bar", "### The SPH sphere's best variant"):
         assert heading in text, heading
+    assert text.index("### The SPH sphere's best variant") < text.index("## Heat diffusion")
     assert "**ERROR**" not in text and "Cases that raised" not in text
-    # the index and a page per section, their figures the files in fig/
+    # the index, a page per section and a page per heat diffusion case, their figures the
+    # files in fig/
     sections = sorted(p.name for p in (tmp_path / "sections").glob("*.html"))
-    assert len(sections) == 6 and "heat-diffusion-cases.html" in sections, sections
+    cases = text[text.index("## Heat diffusion cases"):].split("\n## ")[0]
+    n_cases = len(re.findall(r"^### ", cases, flags=re.M))
+    assert n_cases > 20 and len(sections) == 6 + n_cases, sections
+    assert "heat-diffusion-cases.html" in sections and "sphere-robin.html" in sections
     for page, file, anchor in _targets(tmp_path):
         assert file.is_file() and (not anchor or f'id="{anchor}"' in file.read_text()), \
             (page, file, anchor)
@@ -185,6 +190,35 @@ def test_quick_report_builds_every_section(tmp_path):
     assert "Grid convergence index" in text and "(fig/slab-robin-gci.csv)" in text
     assert (tmp_path / "fig" / "slab-robin-gci.csv").is_file()
     assert "the pinned file `references/pinned-slab-radiative.json`" in text
+
+
+class _Sweep:
+    """What the sphere study reads of a sweep: its resolutions and errors."""
+
+    def __init__(self, errors: dict):
+        self.resolutions, self._errors = list(errors), list(errors.values())
+
+    def errors(self, norm):
+        return self._errors
+
+    def result(self):
+        return self
+
+
+def test_the_summary_names_each_spheres_best_variant_against_its_targets():
+    from sphverify.report import sphere
+
+    first, *others = sphere.VARIANTS
+    # the first variant meets the targets: monotone, order 1 in n, 1e-3 at 32 per radius
+    sweeps = {first.label: _Sweep({8: 4e-3, 16: 2e-3, 32: 1e-3})}
+    sweeps |= {v.label: _Sweep({8: 4e-3, 16: 3e-3, 32: 2.9e-3}) for v in others}
+    sweeps[others[-1].label] = _Sweep({8: 4e-3, 16: 4e-3})  # no run at 32: not a candidate
+    started = [sphere._Started("sphere-robin", sweeps, None)]
+    lines = sphere.sphere_summary(started)
+    row = [line for line in "\n".join(lines).splitlines() if line.startswith("| sphere-robin")]
+    assert row == [f"| sphere-robin | {first.label} | 1.00e-03 | 1.00 | yes | met |"]
+    assert "(#the-sph-sphere-convergence-out-to-27e5-particles)" in "\n".join(lines)
+    assert sphere.sphere_summary([]) == []
 
 
 def _job(value):

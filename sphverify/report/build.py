@@ -53,7 +53,7 @@ from sphverify.report.case_section import CONFIRMED, FAIL, OBSERVED, PASS, REFUT
 from sphverify.report.cases import GROUPS, ReportCase, group_of, report_cases
 from sphverify.report.claims import bar_findings
 from sphverify.report.render import slug, table, write_html
-from sphverify.report.sphere import finish_sphere_study, start_sphere_study
+from sphverify.report.sphere import finish_sphere_study, sphere_summary, start_sphere_study
 from sphverify.report.stability import stability_section
 from sphverify.report.star import TITLE as STAR_TITLE
 from sphverify.report.star import finish_star_study, start_star_study
@@ -107,13 +107,15 @@ class Section:
     """A part of the report beside the cases, in the cases' protocol (plan and submit the
     runs, then collect and render): ``start(quick, store, executor, fig_dir)`` submits its
     runs (stored ones reused) and returns a handle, ``finish(handle, fig_dir, store)``
-    collects them and returns the section's markdown. Sections start in ``priority`` order
-    (the pool is first in, first out) and appear in the order of :data:`SECTIONS`."""
+    collects them and returns the section's markdown; ``summary(handle)``, if given, the
+    lines it adds to the report's summary (after ``finish``). Sections start in ``priority``
+    order (the pool is first in, first out) and appear in the order of :data:`SECTIONS`."""
 
     title: str
     start: Callable
     finish: Callable
     priority: int = 0
+    summary: Callable | None = None
 
 
 def beside(title: str, section: Callable[[Path, bool], str]) -> Section:
@@ -124,12 +126,14 @@ def beside(title: str, section: Callable[[Path, bool], str]) -> Section:
                    lambda future, fig_dir, store: _finish_section(future, store))
 
 
-def study(title: str, start: Callable, finish: Callable, priority: int) -> Section:
+def study(title: str, start: Callable, finish: Callable, priority: int,
+          summary: Callable | None = None) -> Section:
     """A section whose runs are sweeps of their own, ``start(quick, store, executor)`` and
-    ``finish(started, fig_dir) -> markdown`` (the SPH sphere and the radiating star)."""
+    ``finish(started, fig_dir) -> markdown`` (the SPH sphere and the radiating star), and
+    ``summary(started) -> lines`` for the report's summary."""
     return Section(title, lambda quick, store, executor, fig_dir:
                    start(quick, store, executor),
-                   lambda started, fig_dir, store: finish(started, fig_dir), priority)
+                   lambda started, fig_dir, store: finish(started, fig_dir), priority, summary)
 
 
 SPHERE_TITLE = "The SPH sphere"
@@ -138,7 +142,8 @@ CASES_TITLE = "Heat diffusion cases"
 
 #: the sections beside the cases, in the report's order; the studies' largest runs go to the
 #: pool after the one-job sections and before the cases, the star's (the longest) first
-SECTIONS = (study(SPHERE_TITLE, start_sphere_study, finish_sphere_study, priority=2),
+SECTIONS = (study(SPHERE_TITLE, start_sphere_study, finish_sphere_study, priority=2,
+                  summary=sphere_summary),
             beside("Radiative free surface", _surface),
             beside("Stellar references", _stellar),
             study(STAR_TITLE, start_star_study, finish_star_study, priority=1),
@@ -212,8 +217,9 @@ class _Shared(Executor):
 _SUMMARY_HEADER = ["case", "method", "finest N", "finest error", "order", "expected", "verdict"]
 
 
-def _summary(results: dict[str, CaseResult]) -> list[str]:
-    """The summary: verdict counts, then one table per group of what the cases verify."""
+def _summary(results: dict[str, CaseResult], studies: list[str] = ()) -> list[str]:
+    """The summary: verdict counts, then one table per group of what the cases verify, then
+    the studies' lines (``studies``)."""
     groups: dict[str, list] = {}
     for result in results.values():
         groups.setdefault(group_of(result.case.scene), []).extend(result.summary)
@@ -232,7 +238,7 @@ def _summary(results: dict[str, CaseResult]) -> list[str]:
     for title in [t for t, _ in GROUPS] + ["Other"]:
         if title in groups:
             lines += [f"### {title}", "", table(_SUMMARY_HEADER, groups[title]), ""]
-    return lines
+    return lines + list(studies)
 
 
 _SHORT = {CONFIRMED: "confirmed", REFUTED: "refuted"}
@@ -396,13 +402,15 @@ def write_report(out: Path, *, quick: bool = False, store: ResultStore | None = 
                 continue
             results[item.case.key] = result
             sections.append(result.markdown)
-        extra = []
+        extra, studies = [], []
         for section in beside_cases:
             handle = handles[section.title]
             try:
                 if isinstance(handle, Exception):
                     raise handle
                 extra.append(section.finish(handle, fig_dir, store))
+                if section.summary is not None:
+                    studies += section.summary(handle)
             except Exception as err:
                 if handle is not err:
                     broken.append(f"{section.title}: {type(err).__name__}: {err}")
@@ -424,7 +432,7 @@ def write_report(out: Path, *, quick: bool = False, store: ResultStore | None = 
         if pool is not None:
             pool.shutdown()
     findings = "" if methods else bar_findings(results)  # the paper's claims are on SPH
-    body = _summary(results)
+    body = _summary(results, studies)
     if broken:
         body += ["**Cases that raised:** " + "; ".join(broken), ""]
     body += [f"## {CASES_TITLE}", "", findings] + sections + extra

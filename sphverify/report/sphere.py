@@ -18,13 +18,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from sphverify.report.figures import convergence_figure, cost_figure
-from sphverify.report.render import table
+from sphverify.report.render import slug, table
 from sphverify.catalogue import expectation, make_scene
 from sphverify.sweep import SharedReference, start_sweep
 from sphverify.verify import fit_order
 
 __all__ = ["SPHERE_SCENES", "VARIANTS", "IMPLICIT", "start_sphere_study",
-           "finish_sphere_study"]
+           "finish_sphere_study", "sphere_summary"]
 
 SPHERE_SCENES = ("sphere-robin", "sphere-radiative", "sphere-kramers")
 
@@ -63,6 +63,10 @@ QUICK = (6, 8)
 #: where the time error is measured (the same run at twice the steps), on the first variant
 TIME_CHECK = (8, 16)
 GRID = ("fipy", "skfem")
+
+
+TITLE = "The SPH sphere: convergence out to 2.7e5 particles"
+_ANCHOR = slug(TITLE)
 
 
 @dataclass
@@ -122,7 +126,7 @@ def _time_errors(implicit, doubled) -> dict[int, float]:
 
 def finish_sphere_study(started: list[_Started], fig_dir: Path) -> str:
     """Collect the runs, draw the figures and return the markdown section."""
-    lines = ["## The SPH sphere: convergence out to 2.7e5 particles", "",
+    lines = [f"## {TITLE}", "",
              f"SPH with TR-BDF2 ({IMPLICIT['n_steps']} steps to t_end, Newton on the sparse "
              "Jacobian) beside the explicit sweep (Heun at 0.4 of the Gershgorin step limit), "
              "FiPy and scikit-fem P1. Errors are relative L2 against the eigen-series "
@@ -188,6 +192,28 @@ def finish_sphere_study(started: list[_Started], fig_dir: Path) -> str:
 
 #: the issue's targets for the SPH sphere: order in h, error at TARGET_N per radius
 TARGET_ORDER, TARGET_ERROR, TARGET_N = 0.9, 5e-3, 32
+
+
+def sphere_summary(started: list[_Started]) -> list[str]:
+    """The summary's lines for the study: per scene, the implicit variant with the smallest
+    error at :data:`TARGET_N` per radius, judged against the targets (the scene's default,
+    explicit SPH, is the case's row above it)."""
+    rows = []
+    for item in started:
+        sweeps = {label: item.sweeps[label].result() for label in
+                  (variant.label for variant in VARIANTS)}
+        measured = [row for row in _target_rows(item.scene, sweeps) if row[2] != "-"]
+        if measured:
+            rows.append(min(measured, key=lambda row: float(row[2])))
+    if not rows:
+        return []
+    return ["### The SPH sphere's best variant", "",
+            f"Per scene the implicit SPH variant of [the sphere study](#{_ANCHOR}) with the "
+            f"smallest error at {TARGET_N} per radius, against its targets (monotone errors, "
+            f"a fitted order of at least {TARGET_ORDER}, below {TARGET_ERROR:.1%} at "
+            f"{TARGET_N}):", "",
+            table(["scene", "best SPH variant", f"error at {TARGET_N}", "order", "monotone",
+                   "targets"], rows), ""]
 
 
 def _target_rows(scene: str, sweeps) -> list[list]:
