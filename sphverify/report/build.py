@@ -1,6 +1,7 @@
 """The verification report: run (or reuse from the store) the registered sweeps, then write
 ``reports/README.md`` and its HTML pages, ``reports/index.html`` (the summary and the contents)
-and ``reports/sections/*.html`` (one page per section and per case), the figures in ``reports/fig/``.
+and ``reports/sections/*.html`` (one page per section and per case), the figures in
+``reports/fig/``.
 
 Every case gets a table of N, errors, observed orders, cost, and its pass/fail against the band
 its scene states; figures show profiles against the reference, log-log error against N with
@@ -14,8 +15,8 @@ Every part of the report beside the cases is a :class:`Section` of :data:`SECTIO
 cases' protocol: start (plan and submit the runs, stored ones reused), then finish (collect
 and render). The studies (:func:`study`) submit sweeps of their own; a one-job section
 (:func:`beside`) is ``section(fig_dir, quick)``, which writes its figures into ``fig_dir`` and
-returns its markdown (it runs in the pool). Its heavy computations are functions of plain arguments that return data,
-decorated with :func:`sphverify.store.stored`::
+returns its markdown (it runs in the pool). Its heavy computations are functions of plain
+arguments that return data, decorated with :func:`sphverify.store.stored`::
 
     from sphverify.store import stored
 
@@ -308,10 +309,10 @@ def _header(quick: bool, elapsed: float) -> str:
         "its bound; \"stalled at N = n\" is a fit in its band whose finest pair is not; FAIL "
         "is anything else. Wall times exclude the first-call cost (numba's compilation, first "
         "imports): each process solves a set-up once, untimed, at its smallest resolution "
-        "before the timed runs (the SPH star excepted). Each grid case also has a grid convergence index "
-        "table (Roache) of the volume-weighted mean temperature, its data beside the figures "
-        "in fig/, and a case measured against a pinned reference names the file, its settings "
-        "and its estimated error.",
+        "before the timed runs (the SPH star excepted). Each grid case also has a grid "
+        "convergence index table (Roache) of the volume-weighted mean temperature, its data "
+        "beside the figures in fig/, and a case measured against a pinned reference names "
+        "the file, its settings and its estimated error.",
         "",
     ])
 

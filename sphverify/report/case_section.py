@@ -106,9 +106,9 @@ def start_case(case: ReportCase, quick: bool, store, executor) -> StartedCase:
     pending = []
     for m in methods:
         options = resolve_options(scene, m, case.options if m == "sph" else None)
-        pending.append(start_sweep(case.scene, m, expectation(scene).sweep_resolutions(m, quick, options),
-                                   overrides, options, store=store, executor=executor,
-                                   reference=reference))
+        resolutions = expectation(scene).sweep_resolutions(m, quick, options)
+        pending.append(start_sweep(case.scene, m, resolutions, overrides, options, store=store,
+                                   executor=executor, reference=reference))
     return StartedCase(case, scene, overrides, preview, pending)
 
 

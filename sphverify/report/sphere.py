@@ -98,9 +98,9 @@ def start_sphere_study(quick: bool, store, executor) -> list[_Started]:
             name, "sph", expectation(scene).sweep_resolutions("sph", quick), overrides, store=store,
             executor=executor, reference=reference)
         for method in GRID:
-            sweeps[method] = start_sweep(name, method, expectation(scene).sweep_resolutions(method, quick),
-                                         overrides, store=store, executor=executor,
-                                         reference=reference)
+            resolutions = expectation(scene).sweep_resolutions(method, quick)
+            sweeps[method] = start_sweep(name, method, resolutions, overrides, store=store,
+                                         executor=executor, reference=reference)
         doubled = start_sweep(name, "sph", checks, overrides,
                               options={**IMPLICIT, **VARIANTS[0].options,
                                        "n_steps": 2 * IMPLICIT["n_steps"]},

@@ -10,8 +10,9 @@ the adjoint double summation (Biriukov & Price 2019) beside the other two, and R
 super-time-stepping (Meyer, Balsara & Aslam 2014): its limits and its cost against Euler.
 
 The newer parts are data computed by functions (``adjoint_rows``, ``adjoint_bar_rows``,
-``rkl2_limit_rows``, ``rkl2_cost_rows``, ``implicit_rows``: lists of plain dicts) and rendered separately (``render_*``), so that the
-numbers can be stored and the text rebuilt without recomputing them.
+``rkl2_limit_rows``, ``rkl2_cost_rows``, ``implicit_rows``: lists of plain dicts) and
+rendered separately (``render_*``), so that the numbers can be stored and the text rebuilt
+without recomputing them.
 
 Each table row's numbers come from a function of plain arguments kept in the report's store
 (:func:`sphverify.store.stored`), so a report re-rendered with the same code recomputes none
@@ -117,8 +118,9 @@ def _double_sum_table(cases, steps):
                                                                      found["double-sum"])
         if d_eigen == 0.0:
             growing.append(f"{kernel} {dim}D {placement}")
-        rows.append([kernel, dim, placement, found["particles"], _f(b_eigen), _f(b_measured), _f(d_eigen),
-                     _f(d_measured), f"{d_real:.1e}", f"{d_measured / b_measured:.2f}"])
+        rows.append([kernel, dim, placement, found["particles"], _f(b_eigen), _f(b_measured),
+                     _f(d_eigen), _f(d_measured), f"{d_real:.1e}",
+                     f"{d_measured / b_measured:.2f}"])
     header = ["kernel", "d", "placement", "N", "Brookshaw eigen", "Brookshaw measured",
               "double-sum eigen", "double-sum measured", "double-sum max Re(lambda)/abs(lambda)",
               "double-sum/Brookshaw (measured)"]

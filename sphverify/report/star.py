@@ -5,7 +5,8 @@ Runs. Every run is one relaxation of :func:`sphverify.methods.star.solve_star`, 
 through the report's executor with :func:`sphverify.sweep.start_sweep` (one sweep per run, so
 that a run which raises costs only its own row), stored and reused like every run of the
 report: the equal-mass sweep over particle number at :data:`RESOLUTIONS` (particles), the
-profile figures at :data:`HEADLINE` (the paper's 3544), the variable-mass star (``masses = variable``) at :data:`VARIABLE`.
+profile figures at :data:`HEADLINE` (the paper's 3544), the variable-mass star
+(``masses = variable``) at :data:`VARIABLE`.
 ``--quick`` runs both mass laws at :data:`QUICK` only.
 
 Options (:data:`OPTIONS`): the hydrostatic criteria (K/|Omega| < 1e-4, virial residual
@@ -454,10 +455,10 @@ def render_star_section(data: StarData, fig_dir: Path) -> str:
              "T by a smoothing-length error of the condensed core, which expands nearly "
              "adiabatically, and the envelope's density is high by the kernel's smoothing "
              "of its convex profile, ~h^2; the shorter h shrinks both, the softening a sixth "
-             "of the centre's (docs/star-section.md). Variable masses (m ~ rho from the centre) make h nearly "
-             "uniform, so their core is coarser than with equal masses and their centre "
-             "lower (the variable row): at a given particle count they trade the core for "
-             "the envelope.",
+             "of the centre's (docs/star-section.md). Variable masses (m ~ rho from the "
+             "centre) make h nearly uniform, so their core is coarser than with equal masses "
+             "and their centre lower (the variable row): at a given particle count they trade "
+             "the core for the envelope.",
              "",
              f"Figures of merit: the median |relative error| per {BIN:g} R_ode bin; *within "
              f"5 %* is the fraction of R_ode from the centre out to the first bin whose median "
