@@ -1,7 +1,8 @@
 """Report figures: profiles against references, log-log convergence, error against cost, and
 the history of a relaxation. Each figure drawn here has its data written beside it,
 ``STEM.csv`` beside ``STEM.png``: one row per point, the series' label first (every point
-given, those a log axis cannot draw included)."""
+given, those a log axis cannot draw included), by :func:`write_data`, which the other
+sections' figures write their data with too."""
 
 from __future__ import annotations
 
@@ -15,7 +16,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-__all__ = ["profile_figure", "convergence_figure", "cost_figure", "history_figure"]
+__all__ = ["profile_figure", "convergence_figure", "cost_figure", "history_figure",
+           "write_data"]
 
 _MARKERS = "osD^v<>p*h"
 
@@ -41,17 +43,19 @@ def _legend(ax, left_out: int = 0) -> None:
                 ha="center", va="center", fontsize=9)
 
 
-def _write_data(path: Path, columns: tuple[str, str, str], series) -> None:
-    """``series`` (label, x, y) as ``path`` with the suffix .csv: one row per point."""
+def write_data(path: Path, columns: tuple[str, ...], series) -> None:
+    """``series`` (label, x, y, ...) as ``path`` with the suffix .csv: one row per point, the
+    label first, then a value from each of the series' arrays (``columns`` names them all,
+    "series" first; None is written as nan)."""
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path.with_suffix(".csv"), "w", newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(columns)
-        for label, x, y in series:
-            for a, b in zip(np.asarray(x, dtype=float).ravel(),
-                            np.asarray([np.nan if v is None else v for v in y],
-                                       dtype=float).ravel()):
-                writer.writerow([label, repr(float(a)), repr(float(b))])
+        for label, *values in series:
+            values = [np.asarray([np.nan if v is None else v for v in np.ravel(value)],
+                                 dtype=float) for value in values]
+            for point in zip(*values):
+                writer.writerow([label, *(repr(float(v)) for v in point)])
 
 
 def _save(fig, path: Path) -> Path:
@@ -66,8 +70,8 @@ def profile_figure(path: Path, title: str, curves, reference=None, field="T",
                    xlabel="x or r") -> Path:
     """``curves``: list of (label, x, values), each its own marker and colour, hollow so
     that coincident methods stay visible; ``reference``: (label, x, values) drawn as a line."""
-    _write_data(path, ("series", xlabel, field),
-                ([reference] if reference is not None else []) + list(curves))
+    write_data(path, ("series", xlabel, field),
+               ([reference] if reference is not None else []) + list(curves))
     fig, ax = plt.subplots(figsize=(6.6, 3.6))
     if reference is not None:
         label, x, y = reference
@@ -86,7 +90,7 @@ def profile_figure(path: Path, title: str, curves, reference=None, field="T",
 def convergence_figure(path: Path, title: str, series, slopes=(1, 2, 3), norm="l2",
                        xlabel="resolution N") -> Path:
     """``series``: list of (label, resolutions, errors); dashed reference slopes N^-p."""
-    _write_data(path, ("series", xlabel, f"relative {norm.upper()} error"), series)
+    write_data(path, ("series", xlabel, f"relative {norm.upper()} error"), series)
     fig, ax = plt.subplots(figsize=(6.6, 3.6))
     anchor, left_out, drawn = None, 0, []
     for (label, n, e), marker in zip(series, _MARKERS):
@@ -113,8 +117,8 @@ def convergence_figure(path: Path, title: str, series, slopes=(1, 2, 3), norm="l
 
 def cost_figure(path: Path, title: str, series, norm="l2") -> Path:
     """``series``: list of (label, wall_seconds, errors)."""
-    _write_data(path, ("series", "wall time per run [s]", f"relative {norm.upper()} error"),
-                series)
+    write_data(path, ("series", "wall time per run [s]", f"relative {norm.upper()} error"),
+               series)
     fig, ax = plt.subplots(figsize=(6.6, 3.6))
     left_out = 0
     for (label, t, e), marker in zip(series, _MARKERS):
@@ -137,7 +141,7 @@ def history_figure(path: Path, title: str, series, tolerances=()) -> Path:
     of the series. The axis starts three decades below the smallest tolerance (a state set
     up at rest has K = 0, a residual crossing zero dips without bound)."""
     floor = 1e-3 * min((value for _, value in tolerances), default=1e-9)
-    _write_data(path, ("series", "t", "value"), series)
+    write_data(path, ("series", "t", "value"), series)
     fig, ax = plt.subplots(figsize=(6.6, 3.6))
     for label, t, values in series:
         # a figure measured at some steps only (NaN, or null from the store, between them)

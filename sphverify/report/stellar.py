@@ -2,7 +2,9 @@
 
 The star models and polytropes are the section's computation: :func:`_star_data`,
 :func:`_polytrope_data` and :func:`_theta_curve` keep their profiles and numbers in the report's
-store (:func:`sphverify.store.stored`), and the figures and tables are drawn from them.
+store (:func:`sphverify.store.stored`), and the figures and tables are drawn from them. Each
+figure's data is written beside it (``STEM.csv``, :func:`sphverify.report.figures.write_data`)
+and linked next to it.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from sphverify.report.figures import plt
+from sphverify.report.figures import plt, write_data
 from sphverify.stellar import DEFAULT_STAR, radiative_star, structure_residuals
 from sphverify.stellar.lane_emden import lane_emden
 from sphverify.store import stored
@@ -74,8 +76,16 @@ def _constants_table() -> str:
     return "\n".join(lines)
 
 
-def _save(fig, outdir: Path, name: str) -> str:
-    """Lay out, write ``outdir / name`` at 110 dpi and close ``fig``; its file name."""
+def _data_link(png: str) -> str:
+    """The markdown link to the data beside figure ``png``: in the report's fig/, which the
+    report puts before the section's bare figure names (those ending .png only)."""
+    return f"[data](fig/{Path(png).stem}.csv)"
+
+
+def _save(fig, outdir: Path, name: str, columns, series) -> str:
+    """Lay out, write ``outdir / name`` at 110 dpi and close ``fig``; its file name. The
+    figure's data, ``series`` (label, x, y) under ``columns``, is written beside it."""
+    write_data(outdir / name, columns, series)
     fig.tight_layout()
     fig.savefig(outdir / name, dpi=110)
     plt.close(fig)
@@ -90,15 +100,18 @@ def _tolerance_study(outdir: Path, plt) -> tuple[str, str]:
     errors = {n: [abs(_polytrope(n, rtol=10.0**-k).xi1 - ref) for k in rtols]
               for n, (ref, rtols) in references.items()}
     fig, ax = plt.subplots(figsize=(5, 3.6))
+    series = []  # the errors themselves, a zero one included (drawn at 1e-17)
     for n, err in errors.items():
         rt = 10.0 ** -ks[: len(err)]
         label = f"n = {n:g}" + (" (vs rtol 1e-13)" if n == 3.0 else " (vs closed form)")
         ax.loglog(rt, np.maximum(err, 1e-17), "o-", label=label)
+        series.append((label, rt, err))
     ax.loglog(10.0**-ks, 10.0**-ks, "k--", label="error = rtol")
     ax.set_xlabel("integrator rtol")
     ax.set_ylabel("|xi1 - reference|")
     ax.legend(fontsize=8)
-    png = _save(fig, outdir, "stellar_xi1_tolerance.png")
+    png = _save(fig, outdir, "stellar_xi1_tolerance.png",
+                ("series", "integrator rtol", "|xi1 - reference|"), series)
     rows = ["| rtol | n = 1: xi1 - pi | n = 3: xi1 - xi1(1e-13) |", "|---|---|---|"]
     for i, k in enumerate(ks):
         e3 = f"{errors[3.0][i]:.2e}" if i < len(errors[3.0]) else "(reference)"
@@ -108,36 +121,47 @@ def _tolerance_study(outdir: Path, plt) -> tuple[str, str]:
 
 def _lane_emden_figure(outdir: Path, plt) -> str:
     fig, ax = plt.subplots(figsize=(5, 3.6))
+    series = []
     for n in (0.0, 1.0, 1.5, 3.0, 4.0):
         xi1 = _polytrope(n).xi1
-        ax.plot(np.linspace(0, xi1, 300), _theta_curve(n, xi1), label=f"n = {n:g}")
-    ax.plot(np.linspace(0, 16, 300), _theta_curve(5.0, 16.0), "--", label="n = 5 (no surface)")
+        xi, theta = np.linspace(0, xi1, 300), _theta_curve(n, xi1)
+        ax.plot(xi, theta, label=f"n = {n:g}")
+        series.append((f"n = {n:g}", xi, theta))
+    xi, theta = np.linspace(0, 16, 300), _theta_curve(5.0, 16.0)
+    ax.plot(xi, theta, "--", label="n = 5 (no surface)")
+    series.append(("n = 5 (no surface)", xi, theta))
     ax.set_xlim(0, 16)
     ax.set_ylim(0, 1.02)
     ax.set_xlabel("xi")
     ax.set_ylabel("theta")
     ax.legend(fontsize=8)
-    return _save(fig, outdir, "stellar_lane_emden.png")
+    return _save(fig, outdir, "stellar_lane_emden.png", ("series", "xi", "theta"), series)
 
 
 def _star_figures(outdir: Path, plt, stars) -> tuple[str, str]:
     fig, ax = plt.subplots(figsize=(5.5, 3.8))
-    star = stars["default"]
+    star, series = stars["default"], []
     for name in ("rho", "P", "T", "m", "L"):
         values = getattr(star, name)
-        ax.plot(star.r, values / np.max(values), label=f"{name} / max")
+        scaled = values / np.max(values)
+        ax.plot(star.r, scaled, label=f"{name} / max")
+        series.append((f"{name} / max", star.r, scaled))
     ax.set_xlabel("r / R")
     ax.legend(fontsize=8)
     ax.set_title(f"default radiative star (nu = {DEFAULT_STAR['nu']:g})", fontsize=9)
-    profiles = _save(fig, outdir, "stellar_radiative_profiles.png")
+    profiles = _save(fig, outdir, "stellar_radiative_profiles.png",
+                     ("series", "r / R", "value / max"), series)
     fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    series = []
     for label, s in stars.items():
         ax.plot(s.r[:-1], s.grad_rad[:-1], label=f"grad_rad, {label}")
+        series.append((f"grad_rad, {label}", s.r[:-1], s.grad_rad[:-1]))
     ax.axhline(0.4, color="k", ls="--", label="grad_ad = 0.4")
     ax.set_xlabel("r / R")
     ax.set_ylabel("dlnT/dlnP")
     ax.legend(fontsize=8)
-    return profiles, _save(fig, outdir, "stellar_gradients.png")
+    return profiles, _save(fig, outdir, "stellar_gradients.png",
+                           ("series", "r / R", "dlnT/dlnP"), series)
 
 
 #: the profiles and numbers of a star model the section draws and prints
@@ -184,7 +208,7 @@ integrated by DOP853 from the central series at xi = 0.01, with theta as the ind
 variable for the last stretch to the surface; published constants from Chandrasekhar (1939)
 Table 4 (`references/lane_emden_constants.csv`).
 
-![Lane-Emden functions]({le_png})
+![Lane-Emden functions]({le_png}) {_data_link(le_png)}
 
 ### Constants: integrated vs published
 
@@ -192,7 +216,7 @@ Table 4 (`references/lane_emden_constants.csv`).
 
 ### Accuracy reached against the integrator tolerance
 
-![xi1 error vs rtol]({tol_png})
+![xi1 error vs rtol]({tol_png}) {_data_link(tol_png)}
 
 {tol_table}
 
@@ -205,7 +229,7 @@ Parameters: {params}; ideal gas, Kramers opacity kappa0 rho T^-3.5, eps = eps0 r
 zero surface conditions. The eigenvalue is eps0 (with P_c, T_c, L_s). L_s = {star.L_s:.4g} gives a
 Kelvin-Helmholtz time G M^2/(R L) = {1 / star.L_s:.0f} dynamical times.
 
-![radiative star profiles]({prof_png})
+![radiative star profiles]({prof_png}) {_data_link(prof_png)}
 
 | eigenvalue | shooting (rtol 1e-12) | solve_bvp (tol 1e-9) | relative difference |
 |---|---|---|---|
@@ -215,7 +239,7 @@ Residuals of the structure equations on the returned profile (max |lhs - rhs| / 
 mass {res['mass']:.1e}, hydrostatic {res['hydrostatic']:.1e}, energy {res['energy']:.1e},
 radiative transfer {res['radiative']:.1e}.
 
-![radiative vs adiabatic gradient]({grad_png})
+![radiative vs adiabatic gradient]({grad_png}) {_data_link(grad_png)}
 
 The default star is radiative throughout (max grad_rad = {np.max(star.grad_rad):.3f} < 0.4, at
 the centre); with nu = {HIGH_NU:g} (CNO-like) grad_rad reaches {np.max(hot.grad_rad):.2f} and

@@ -9,6 +9,8 @@ references on the slab and sphere scenes.
 The SPH runs and lattice sums behind the figures and tables are functions of plain arguments
 that return data, kept in the report's store (:func:`sphverify.store.stored`); the figures are
 drawn from that data, so a report re-rendered with the same code recomputes none of them.
+Each figure's data is written beside it (``STEM.csv``,
+:func:`sphverify.report.figures.write_data`) and linked next to it.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ import time
 import numpy as np
 
 from sphverify.methods import solve
-from sphverify.report.figures import plt
+from sphverify.report.figures import plt, write_data
 from sphverify.report.render import table
 from sphverify.catalogue import make_scene
 from sphverify.sph.bodies import ball_lattice
@@ -50,6 +52,12 @@ def _normal_slice(n):
             "q": q[near]}
 
 
+def _data_link(png):
+    """The markdown link to the data beside figure ``png``: in the report's fig/, which the
+    report puts before the section's bare figure names (those ending .png only)."""
+    return f"[data](fig/{pathlib.Path(png).stem}.csv)"
+
+
 def _normals_figure(outdir, n):
     s = _normal_slice(n)
     fig, ax = plt.subplots(figsize=(5, 5))
@@ -59,6 +67,9 @@ def _normals_figure(outdir, n):
     ax.set_aspect("equal")
     ax.set_title(f"-n (first moment), |z| < h, ball n = {n}")
     path = outdir / "surface_normals.png"
+    # an arrow a row: its particle's position, the vector drawn (-n) and q, its colour
+    write_data(path, ("series", "x", "y", "-n_x", "-n_y", "q"),
+               [(f"ball n = {n}, |z| < h", s["x"], s["y"], s["u"], s["v"], s["q"])])
     fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
     return path.name
@@ -87,7 +98,7 @@ def _luminosity_ratios(form, resolutions):
 
 
 def _luminosity_figure(outdir, resolutions):
-    rows, fig = [], plt.figure(figsize=(5, 4))
+    rows, series, fig = [], [], plt.figure(figsize=(5, 4))
     ax = fig.gca()
     for form in SURFACE_FORMS:
         ratios = _luminosity_ratios(form, resolutions)
@@ -95,6 +106,8 @@ def _luminosity_figure(outdir, resolutions):
         corrected = [abs(1 - r) for r in ratios["corrected"]]
         ax.loglog(resolutions, paper, "o-", label=f"{form}, paper's calibration")
         ax.loglog(resolutions, corrected, "s--", label=f"{form}, lattice + curvature")
+        series += [(f"{form}, paper's calibration", resolutions, paper),
+                   (f"{form}, lattice + curvature", resolutions, corrected)]
         for n, count, r_paper, r_corrected in zip(resolutions, ratios["particles"],
                                                    ratios["paper"], ratios["corrected"]):
             rows.append((form, n, count, f"{r_paper:.4f}", f"{r_corrected:.4f}"))
@@ -106,6 +119,8 @@ def _luminosity_figure(outdir, resolutions):
     ax.set_ylabel("|L / 4 pi R^2 sigma T^4 - 1|")
     ax.legend(fontsize=7)
     path = outdir / "surface_luminosity.png"
+    write_data(path, ("series", "particles per radius n", "|L / 4 pi R^2 sigma T^4 - 1|"),
+               series)
     fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
     return path.name, rows
@@ -126,7 +141,7 @@ def _profile_runs(name, ref_method, resolutions):
 
 
 def _profiles(outdir, quick):
-    rows = []
+    rows, series = [], []
     fig, axes = plt.subplots(1, len(PROFILE_SCENES), figsize=(4 * len(PROFILE_SCENES), 3.4))
     for ax, (name, ref_method) in zip(axes, PROFILE_SCENES.items()):
         slab = make_scene(name).kind == "slab"
@@ -142,10 +157,14 @@ def _profiles(outdir, quick):
         rows.append((name, "order", "", f"{fit_order(res, errors).order:.2f}", "", ""))
         ax.plot(data["x"], data["T"], ".", ms=2, label=f"sph n={res[-1]}")
         ax.plot(data["ref_x"], data["ref_T"], "k-", lw=1, label=ref_method)
+        # the panels in one file: each series named by its scene
+        series += [(f"{name}: sph n={res[-1]}", data["x"], data["T"]),
+                   (f"{name}: {ref_method}", data["ref_x"], data["ref_T"])]
         ax.set_title(name, fontsize=9)
         ax.set_xlabel("x" if slab else "r")
         ax.legend(fontsize=7)
     path = outdir / "surface_profiles.png"
+    write_data(path, ("series", "x or r", "T"), series)
     fig.savefig(path, dpi=100, bbox_inches="tight")
     plt.close(fig)
     return path.name, rows
@@ -206,8 +225,9 @@ def surface_section(outdir: pathlib.Path, quick: bool) -> str:
            f"Defaults h/spacing: {DEFAULT_H_FACTOR}.", "",
            table(["kernel", "form", "d", *[f"h/dx={r}" for r in ratios]], rows), ""]
 
+    name = _normals_figure(outdir, 8 if quick else 12)
     md += ["### Surface vectors on a slice of a ball (the paper's figure 3)", "",
-           f"![normals]({_normals_figure(outdir, 8 if quick else 12)})", ""]
+           f"![normals]({name}) {_data_link(name)}", ""]
 
     res = (6, 8) if quick else (6, 8, 10, 12, 16)
     name, rows = _luminosity_figure(outdir, res)
@@ -216,7 +236,7 @@ def surface_section(outdir: pathlib.Path, quick: bool) -> str:
            "a first-order bias in h/R. The corrected column divides q by the flat-lattice "
            "flux at the same h/spacing and by the continuum ball factor at h/R (R from the "
            "particles' total volume). n = 9.46 per radius is the paper's 3544 particles.", "",
-           f"![luminosity]({name})", "",
+           f"![luminosity]({name}) {_data_link(name)}", "",
            table(["form", "n", "N", "paper ratio", "corrected ratio"], rows), ""]
 
     rows = []
@@ -249,7 +269,7 @@ def surface_section(outdir: pathlib.Path, quick: bool) -> str:
     md += ["### SPH against the grid references", "",
            "Relative volume-weighted L2 error of T at t_end (reference interpolated at the "
            "particle radii), energy budget |E(t) - E(0) + int L dt| / E(0), wall time.", "",
-           f"![profiles]({name})", "",
+           f"![profiles]({name}) {_data_link(name)}", "",
            table(["scene", "n", "particles", "L2 error", "energy error", "wall s"], rows), "",
            f"_Section built in {time.perf_counter() - start:.1f} s._", ""]
     return "\n".join(md)
