@@ -141,3 +141,20 @@ def test_the_cooling_bar_reaches_the_march_but_not_the_record(monkeypatch):
     assert seen == [True] and "progress" not in run.options
     solve(make_scene("slab-robin"), "sph", 25)
     assert seen == [True, False]
+
+
+@pytest.mark.parametrize("method", ["fipy", "skfem"])
+def test_the_grid_bar_is_display_only(method, capsys):
+    # the bar counts the planned time steps on stderr; the record and the numbers are the
+    # same with and without it
+    import numpy as np
+
+    from sphverify.methods import solve
+
+    scene = make_scene("slab-robin")
+    shown = solve(scene, method, 8, {"progress": True, "n_steps": 20})
+    assert "time steps" in capsys.readouterr().err
+    quiet = solve(scene, method, 8, {"n_steps": 20})
+    assert "time steps" not in capsys.readouterr().err
+    assert "progress" not in shown.options and shown.options == quiet.options
+    np.testing.assert_array_equal(shown.fields["T"], quiet.fields["T"])

@@ -78,10 +78,10 @@ def half_cell_face_value(T_cell: float, width: float, conductivity, flux, flux_d
     with ``width`` :math:`w = \\Delta r/2` (Patankar 1980, section 4.2). For constant :math:`k`
     this is :math:`T_b + (w/k) q(T_b) = T_N`. (Weighting the flux by :math:`(R/r)^2` across a
     spherical half cell, :math:`w = (\\Delta r/2) R/r_N`, was measured to double the error of
-    the radiating sphere on 8 cells: the cell value is a volume average, not a point value.) With :math:`k' \\ge 0`
-    and :math:`q', q'' \\ge 0` the residual is concave and decreasing in :math:`T_b`, so
-    Newton from :math:`T_b = T_N` (above the root when :math:`q(T_N) \\ge 0`) decreases
-    monotonically onto it.
+    the radiating sphere on 8 cells: the cell value is a volume average, not a point value.)
+    With :math:`k' \\ge 0` and :math:`q', q'' \\ge 0` the residual is concave and decreasing
+    in :math:`T_b`, so Newton from :math:`T_b = T_N` (above the root when
+    :math:`q(T_N) \\ge 0`) decreases monotonically onto it.
     """
     Tb = T_cell
     for _ in range(100):

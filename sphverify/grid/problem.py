@@ -75,6 +75,7 @@ class DiffusionProblem:
         temperature scale, and the iteration cap.
     estimate_time_error : repeat the march with half the steps and report Richardson's
         estimate of the time error (:func:`sphverify.grid.timestepping.march`).
+    progress : a tqdm bar over the time steps (display only).
     temperature_scale : the largest temperature the problem's data name (initial and
         external), :math:`\\ge 0`: the scale of the nonlinear tolerance and of the energy
         error when the state itself is zero (a body at :math:`T_0 = 0` heated from outside),
@@ -99,6 +100,7 @@ class DiffusionProblem:
     tol: float
     max_iter: int
     estimate_time_error: bool = False
+    progress: bool = False
     temperature_scale: float = 0.0
 
     def __post_init__(self):

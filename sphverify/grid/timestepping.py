@@ -59,6 +59,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from tqdm import tqdm
 
 from sphverify.grid.problem import DiffusionProblem
 from sphverify.march import March
@@ -136,26 +137,29 @@ def _march(problem: DiffusionProblem, T: np.ndarray, n_steps: int, stage, tenden
     iterations = rejected = taken = 0
     # a stack of (dt, scheme, halvings): a rejected step returns as two halves
     pending = [(dt, scheme, 0) for dt, scheme in reversed(_steps(problem, n_steps))]
-    while pending:
-        dt, scheme, halvings = pending.pop()
-        table = tableau(scheme)
-        try:
-            Y, its, powers = _step(table, T, dt, stage, tendency, luminosity)
-        except StageFailure as failure:
-            if halvings >= MAX_HALVINGS:
-                raise StageFailure(f"{failure} at t = {t:.6g}, after {halvings} halvings of "
-                                   f"the step (now {dt:.3g})") from failure
-            rejected += 1
-            pending += [(0.5 * dt, scheme, halvings + 1)] * 2
-            continue
-        iterations += its
-        taken += 1
-        T = Y
-        t += dt
-        times.append(t)
-        lum.append(powers[-1])
-        radiated += dt * sum(b * L for b, L in zip(table[-1], powers))
-        radiated_abs += dt * sum(abs(b * L) for b, L in zip(table[-1], powers))
+    with tqdm(total=len(pending), desc="time steps", disable=not problem.progress,
+              leave=False) as bar:
+        while pending:
+            dt, scheme, halvings = pending.pop()
+            table = tableau(scheme)
+            try:
+                Y, its, powers = _step(table, T, dt, stage, tendency, luminosity)
+            except StageFailure as failure:
+                if halvings >= MAX_HALVINGS:
+                    raise StageFailure(f"{failure} at t = {t:.6g}, after {halvings} halvings of "
+                                       f"the step (now {dt:.3g})") from failure
+                rejected += 1
+                pending += [(0.5 * dt, scheme, halvings + 1)] * 2
+                continue
+            iterations += its
+            taken += 1
+            bar.update(0.5 ** halvings)  # a step halved h times is that part of a planned step
+            T = Y
+            t += dt
+            times.append(t)
+            lum.append(powers[-1])
+            radiated += dt * sum(b * L for b, L in zip(table[-1], powers))
+            radiated_abs += dt * sum(abs(b * L) for b, L in zip(table[-1], powers))
     energy_end = energy(T)
     at_scale = abs(energy(np.full_like(T, problem.temperature_scale)))
     scale = max(abs(energy0), abs(energy_end), radiated_abs, at_scale)

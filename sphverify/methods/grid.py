@@ -9,7 +9,8 @@ from :mod:`sphverify.physics`, boundary from the scene's terms) and solves it on
 :math:`t_i = t_{end} (i/N)^g`), ``n_steps`` and ``n_steps_p2`` (the step count of P2, whose
 O(h^3) error needs a finer time resolution); a step count of 0 is chosen from the resolution
 by :func:`auto_steps`; ``nonlinear_tol`` and ``max_iter`` are Newton's tolerance and
-iteration cap per step. Each option is declared once, :func:`grid_table`. Every run repeats its march with half the steps and
+iteration cap per step; ``progress`` a bar over the time steps (display only). Each option
+is declared once, :func:`grid_table`. Every run repeats its march with half the steps and
 records the estimated time error as ``meta["time_error_l2"]``.
 """
 
@@ -128,6 +129,7 @@ def grid_table(scene: Scene, steps_key: str = "n_steps") -> OptionTable:
         Option("nonlinear_tol", 1e-10, "Newton's tolerance on each step's update", low=0.0,
                low_open=True),
         Option("max_iter", 50, "Newton iterations per time step at most", low=1),
+        Option("progress", False, "tqdm bar on the time steps", shapes_result=False),
     ))
 
 
@@ -191,7 +193,7 @@ def problem_from_scene(scene: Scene, options=None, n_steps_key: str = "n_steps",
         initial=initial, t0=t0, t_end=scene.t_end,
         n_steps=n_steps, scheme=scheme,
         grading=t["time_grading"], tol=t["nonlinear_tol"], max_iter=t["max_iter"],
-        estimate_time_error=True,
+        estimate_time_error=True, progress=t["progress"],
     )
 
 
