@@ -18,7 +18,8 @@ PySPH (``LinkedListNNPS`` with its neighbour cache, as ``SPHEvaluator`` builds i
 
 sphverify:
 
-- rebuild: ``find_neighbours`` (cKDTree pairs over space-ordered particles, CSR), fixed h;
+- rebuild: ``find_neighbours`` (the compiled cell search, rows over the cell order, CSR),
+  fixed h (against its former cKDTree path: benchmarks/bench_neighbours.py);
 - density: ``summation_density`` over that list;
 - moving step: ``adapt_smoothing`` (the variable-h path: the compiled cell search for
   candidates, Newton-Raphson on h and rho to 1e-8, the force pairs listed once each) and
@@ -240,10 +241,8 @@ def profile(bench, side: int, shuffle: bool) -> None:
     both directions and their caller-order CSR (built on first use), pair_forces, and the
     mean-support list derived from the force pairs, each the least CPU time of three calls
     after a warm-up, the private phases called with the arguments adapt_smoothing gives
-    them. cProfile cannot see inside cKDTree's or numba's compiled code, so the phases are
+    them. cProfile cannot see inside numba's compiled code, so the phases are
     timed directly."""
-    from scipy.spatial import cKDTree
-
     from sphverify.sph.hydro import search, smoothing
     from sphverify.sph.kernels import get_kernel
 
@@ -253,7 +252,8 @@ def profile(bench, side: int, shuffle: bool) -> None:
     kern = get_kernel("cubic")
     sol = adapt_smoothing(x, m, h, eta=H_FACTOR)
     reach = smoothing.REACH * kern.support * sol.h
-    tree = cKDTree(x)
+    fixed_reach = np.full(n, kern.support * H_FACTOR * dx)
+    fixed_grid = search.cell_grid(x, fixed_reach)
     grid = search.cell_grid(x, reach)
     order = grid.order
     hs, ms = sol.h[order], m[order]
@@ -279,9 +279,12 @@ def profile(bench, side: int, shuffle: bool) -> None:
     space = search.symmetric_pairs(*gathered)
     phases = {
         "find_neighbours (total)": lambda: find_neighbours(x, h, kernel="cubic"),
-        "  cKDTree(x) build": lambda: cKDTree(x),
-        "  cKDTree.query_pairs(2h)": lambda: tree.query_pairs(kern.support * float(h.max()),
-                                                              output_type="ndarray"),
+        "  its cell grid (counting sort)": lambda: search.cell_grid(x, fixed_reach),
+        "  its rows (cell scan, CSR)": lambda: search._mean_support_rows(
+            fixed_grid.x, h, fixed_reach[fixed_grid.order], fixed_grid.start, fixed_grid.lo,
+            float(fixed_grid.side), fixed_grid.shape, kern.support * 0.5,
+            (kern.support * H_FACTOR * dx) ** 2, True, 0, np.zeros(n + 1, dtype=np.int64),
+            np.empty(64 * n + 1024, dtype=np.int64)),
         "adapt_smoothing (total)": lambda: adapt_smoothing(x, m, sol.h, eta=H_FACTOR),
         "  cell grid (counting sort)": lambda: search.cell_grid(x, reach),
         "  search + Newton, per particle": search_and_solve,
@@ -297,7 +300,7 @@ def profile(bench, side: int, shuffle: bool) -> None:
     for name, fun in phases.items():
         fun()  # warm-up
         cpu[name] = min(_cpu(fun) for _ in range(3))  # the least disturbed of three
-    named = [k for k in cpu if k.startswith("  ") and not k.startswith("  cKDTree")]
+    named = [k for k in cpu if k.startswith("  ") and not k.startswith("  its ")]
     cpu["  rest: reordering, checks"] = cpu["adapt_smoothing (total)"] - sum(cpu[k] for k in named)
     label = "shuffled" if shuffle else "spatially ordered"
     bench.note(**{f"{label}, N = {n}": (

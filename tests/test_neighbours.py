@@ -1,10 +1,11 @@
-"""Neighbour lists against brute force, CSR twins, summation density."""
+"""Neighbour lists against brute force and against the former cKDTree path, CSR twins,
+summation density."""
 
 import numpy as np
 import pytest
 
 from sphverify.sph.density import summation_density
-from sphverify.sph.neighbours import find_neighbours, pairs_to_csr
+from sphverify.sph.neighbours import _find_neighbours_kdtree, find_neighbours, pairs_to_csr
 
 
 @pytest.mark.parametrize("dim", [1, 2, 3])
@@ -70,3 +71,128 @@ def test_squared_distance_is_the_axis_ordered_sum(rng, dim):
     for a in range(1, dim):
         want = want + d[..., a] * d[..., a]
     np.testing.assert_array_equal(all_pairs(x), want)
+
+
+# -- the compiled cell search against the former cKDTree path ----------------------------------
+
+def _pair_set(nl):
+    return set(zip(*(a.tolist() for a in nl.pairs())))
+
+
+def _assert_same_list(x, h, kernel="cubic"):
+    new = find_neighbours(x, h, kernel=kernel)
+    old = _find_neighbours_kdtree(x, h, kernel=kernel)
+    assert _pair_set(new) == _pair_set(old)
+    assert new.n_pairs == old.n_pairs
+    n = len(x)
+    # order a permutation, CSR over the ordered particles, rows sorted, no self pairs,
+    # symmetric (row a holds b iff row b holds a)
+    np.testing.assert_array_equal(np.sort(new.order), np.arange(n))
+    assert new.indptr[0] == 0 and new.indptr[-1] == new.indices.size
+    rows = np.repeat(np.arange(n), np.diff(new.indptr))
+    assert (new.indices != rows).all()
+    assert all((np.diff(new.indices[new.indptr[a]:new.indptr[a + 1]]) > 0).all()
+               for a in range(n))
+    fwd = set(zip(rows.tolist(), new.indices.tolist()))
+    assert fwd == {(b, a) for a, b in fwd}
+    assert new.indices.flags.owndata and new.indices.dtype == np.int64
+    assert (new.n, new.dim, new.kernel) == (old.n, old.dim, old.kernel)
+    np.testing.assert_array_equal(new.h, old.h)
+    return new
+
+
+def _lattice(rng, side, dim, jitter):
+    axes = [np.arange(side, dtype=float)] * dim
+    x = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, dim)
+    return x + rng.uniform(-jitter, jitter, x.shape)
+
+
+@pytest.mark.parametrize("dim", [1, 2, 3])
+@pytest.mark.parametrize("variable", [False, True])
+@pytest.mark.parametrize("kernel", ["cubic", "gaussian"])
+def test_cell_search_is_the_kdtree_list_random(rng, dim, variable, kernel):
+    n = {1: 400, 2: 900, 3: 1500}[dim]
+    x = rng.random((n, dim)) * [3.0, 1.0, 0.5][:dim] - 0.7  # an anisotropic box off the origin
+    h = 0.6 * n ** (-1.0 / dim)
+    if variable:
+        h = h * (0.5 + rng.random(n))
+    _assert_same_list(x, h, kernel)
+
+
+@pytest.mark.parametrize("dim", [1, 2, 3])
+@pytest.mark.parametrize("variable", [False, True])
+def test_cell_search_is_the_kdtree_list_jittered_lattice(rng, dim, variable):
+    side = {1: 300, 2: 30, 3: 11}[dim]
+    x = _lattice(rng, side, dim, 0.1)
+    x = x[rng.permutation(len(x))]  # the caller's order does not matter
+    h = np.full(len(x), 1.2)
+    if variable:
+        h *= 1.0 + 0.3 * np.sin(x[:, 0])
+    nl = _assert_same_list(x, h)
+    assert nl.mean_neighbours > {1: 3, 2: 10, 3: 40}[dim]
+
+
+@pytest.mark.parametrize("dim", [1, 2, 3])
+def test_cell_search_keeps_pairs_at_the_support_as_before(rng, dim):
+    # integer lattices: many pairs at exactly representable r^2 = k, and the support put on
+    # them and a few roundings to either side. One h: the former test r^2 <= (q_s h)^2 keeps a
+    # pair at the support; variable h (alternating, mean the same): sqrt(r^2) < q_s (h_i+h_j)/2
+    # does not. Both implementations apply the same floating-point test.
+    side = {1: 40, 2: 12, 3: 6}[dim]
+    x = _lattice(rng, side, dim, 0.0) * 0.5 + 3.0  # spacing 0.5: differences still exact
+    r = {1: 1.5, 2: 2.5, 3: 1.5}[dim]  # lattice distances, r and r^2 exact: (1.5, 2), (1, 1, .5)
+    for k in range(-3, 4):
+        h = r / 2.0 * (1.0 + k * 2.0**-52)
+        _assert_same_list(x, np.full(len(x), h))
+        h_var = np.where(np.arange(len(x)) % 2 == 0, h * 0.75, h * 1.25)
+        _assert_same_list(x, h_var)
+    i, j = find_neighbours(x, r / 2.0).pairs()
+    assert (np.sum((x[i] - x[j]) ** 2, axis=1) == r * r).any()  # pairs at the support kept
+    h_var = np.where(np.arange(len(x)) % 2 == 0, r / 2.0 * 0.75, r / 2.0 * 1.25)
+    i, j = find_neighbours(x, h_var).pairs()
+    assert not ((np.sum((x[i] - x[j]) ** 2, axis=1) == r * r) & (i % 2 != j % 2)).any()
+
+
+def test_cell_search_pairs_within_roundings_of_the_mean_support(rng):
+    # isolated pairs in random directions, each pair's h set so that q_s (h_i + h_j)/2 is its
+    # distance to within a few roundings (both h differ, the pairs' h differ from each other)
+    m = 600
+    centres = _lattice(rng, 10, 3, 0.0)[:m] * 10.0
+    direction = rng.normal(size=(m, 3))
+    direction /= np.linalg.norm(direction, axis=1)[:, None]
+    d = 1.0 + rng.random(m)
+    x = np.concatenate([centres, centres + d[:, None] * direction])
+    dist = np.linalg.norm(x[m:] - x[:m], axis=1)
+    split = 0.5 + 0.3 * rng.random(m)
+    nudge = 1.0 + rng.integers(-4, 5, m) * 2.0**-53
+    h = np.concatenate([dist * split, dist * (1.0 - split)]) * np.tile(nudge, 2)
+    nl = _assert_same_list(x, h)
+    assert 0 < nl.n_pairs < 2 * m  # some pairs in, some out
+
+
+def test_cell_search_far_particle_and_tiny_box(rng):
+    # one particle far from the rest: the grid's cell count stays bounded, the pairs the same
+    x = rng.random((500, 3))
+    x[0] = [1e6, -3e5, 2e4]
+    _assert_same_list(x, 0.08)
+    _assert_same_list(x, 0.08 * (1.0 + rng.random(500)))
+    # coordinates large against the spacing (rounding of x -+ reach)
+    _assert_same_list(1e7 + rng.random((400, 2)), 0.05)
+
+
+def test_cell_search_buffer_grows(rng):
+    # a dense cluster: more pairs than the first buffer holds, rows carried on after growing
+    x = rng.random((300, 2)) * 0.01
+    nl = _assert_same_list(x, 0.01)
+    assert nl.mean_neighbours > 64 * 1.5
+
+
+def test_coincident_particles_named_as_before():
+    x = np.stack(np.meshgrid(*[np.arange(5.0)] * 3), -1).reshape(-1, 3)
+    x = np.vstack([x, x[[17]]])
+    for h in (1.0, np.linspace(0.9, 1.1, len(x))):
+        with pytest.raises(ValueError, match=f"coincident particles 17 and {len(x) - 1} at "
+                                             rf"\[{x[17, 0]}, {x[17, 1]}, {x[17, 2]}\]"):
+            find_neighbours(x, h)
+        with pytest.raises(ValueError, match=f"coincident particles 17 and {len(x) - 1}"):
+            _find_neighbours_kdtree(x, h)

@@ -1,9 +1,12 @@
-"""Neighbour lists: scipy's cKDTree pairs in compressed sparse row (CSR) form.
+"""Neighbour lists in compressed sparse row (CSR) form, from the compiled cell search.
 
-Particles are first ordered along a space-filling sequence of cells (see :func:`spatial_order`)
-so that neighbours sit close in memory; the list keeps that permutation, and the operators apply
-it and undo it, so callers may pass particles in any order and get results in their own order.
-Fixed-particle scenes build the list once and reuse it.
+:func:`find_neighbours` bins the particles into cells (a counting sort,
+:func:`sphverify.sph.hydro.search.cell_grid`) and renumbers them in cell order, so that
+neighbours sit close in memory; each particle's row comes from the cells its reach touches,
+its partners in ascending order. The list keeps that permutation, and the operators apply it
+and undo it, so callers may pass particles in any order and get results in their own order.
+Fixed-particle scenes build the list once and reuse it. The former search (cKDTree pairs over
+:func:`spatial_order`, the same pair set) is kept as the tests' and the benchmark's reference.
 """
 
 from __future__ import annotations
@@ -47,9 +50,12 @@ class NeighbourList:
 
     Attributes
     ----------
-    order : permutation; ``x[order]`` are the particles in space order.
+    order : permutation; ``x[order]`` are the particles in space order (the cell order of
+        :func:`find_neighbours`' grid).
     indptr, indices : CSR rows over the ordered particles; row ``a`` lists the ordered
-        indices ``b != a`` with :math:`|x_a - x_b| < q_s (h_a + h_b)/2`.
+        indices ``b != a`` with :math:`|x_a - x_b| < q_s (h_a + h_b)/2` (from
+        :func:`find_neighbours` in ascending order; with one h, a pair exactly at the support
+        included).
     kernel : name of the kernel whose support defined the list.
     n, dim : particle count and dimension.
     h : the smoothing lengths (in the caller's order) the list was built for.
@@ -93,6 +99,7 @@ def spatial_order(x: np.ndarray, cell: float) -> np.ndarray:
 
     A simple cell sort is enough to make neighbour access nearly sequential in memory; it is
     what makes the pair loop's speed independent of the order the caller's particles come in.
+    (The former cKDTree search's order; :func:`find_neighbours` now takes the cell grid's.)
     """
     lo = x.min(axis=0)
     cells = np.floor((x - lo) / cell).astype(np.int64)
@@ -143,7 +150,16 @@ def find_neighbours(x, h, *, kernel: str = DEFAULT_KERNEL) -> NeighbourList:
 
     Two particles are neighbours when :math:`|x_i - x_j| < q_s \\bar h_{ij}`, with
     :math:`\\bar h_{ij} = (h_i + h_j)/2` and :math:`q_s` the kernel's support in units of h
-    (2 for the cubic B-spline and the Wendland kernels, 3 for the Gaussian).
+    (2 for the cubic B-spline and the Wendland kernels, 3 for the Gaussian); with one h for
+    all a pair exactly at the support is kept (the test is ``r^2 <= (q_s h)^2``, as the former
+    cKDTree search had it; the kernel is zero there).
+
+    The compiled cell search of :mod:`sphverify.sph.hydro.search`
+    (:func:`~sphverify.sph.hydro.search.mean_support_rows`): the particles binned by a
+    counting sort into cells of half the smallest search reach, ``order`` their cell order,
+    and each particle's row, its partners in ascending order, from the cells its reach
+    touches. Serial and deterministic (the same list for any thread count). Coincident
+    particles (r = 0) are refused by name.
 
     Examples
     --------
@@ -152,6 +168,33 @@ def find_neighbours(x, h, *, kernel: str = DEFAULT_KERNEL) -> NeighbourList:
     >>> find_neighbours(x, 0.9).mean_neighbours   # support 1.8: the nearest on each side
     1.8
     """
+    # imported here: the hydro package imports this module
+    from sphverify.sph.hydro.search import mean_support_rows
+
+    x = as_positions(x)
+    h = as_smoothing_length(h, len(x))
+    kern = get_kernel(kernel)
+    order, indptr, indices, coincident = mean_support_rows(x, h, float(kern.support))
+    if coincident:
+        _refuse_coincident(x, order, indptr, indices)
+    return NeighbourList(order=order, indptr=indptr, indices=indices, kernel=kern.name,
+                         n=len(x), dim=x.shape[1], h=h)
+
+
+def _refuse_coincident(x, order, indptr, indices):
+    # the first pair at r^2 = 0 in the rows' order, named by the caller's indices
+    r2 = _squared_distances(np.ascontiguousarray(x[order]), indptr, indices)
+    p = int(np.flatnonzero(r2 == 0.0)[0])
+    row = int(np.searchsorted(indptr, p, side="right") - 1)
+    a, b = sorted((int(order[row]), int(order[indices[p]])))
+    raise ValueError(f"coincident particles {a} and {b} at {x[a].tolist()}")
+
+
+def _find_neighbours_kdtree(x, h, *, kernel: str = DEFAULT_KERNEL) -> NeighbourList:
+    """The former :func:`find_neighbours`, kept as the reference the tests and
+    ``benchmarks/bench_neighbours.py`` compare with: :func:`spatial_order`, scipy's
+    ``cKDTree.query_pairs`` at the largest support, the pairs filtered to the mean support
+    when h varies, :func:`pairs_to_csr` (rows in pair order, not sorted)."""
     x = as_positions(x)
     h = as_smoothing_length(h, len(x))
     support = get_kernel(kernel).support
@@ -169,8 +212,8 @@ def find_neighbours(x, h, *, kernel: str = DEFAULT_KERNEL) -> NeighbourList:
         a, b = order[coincident[0, 0]], order[coincident[0, 1]]
         raise ValueError(f"coincident particles {a} and {b} at {x[a].tolist()}")
     indptr, indices = pairs_to_csr(len(x), first, second)
-    return NeighbourList(order=order, indptr=indptr, indices=indices, kernel=get_kernel(kernel).name,
-                         n=len(x), dim=x.shape[1], h=h)
+    return NeighbourList(order=order, indptr=indptr, indices=indices,
+                         kernel=get_kernel(kernel).name, n=len(x), dim=x.shape[1], h=h)
 
 
 @numba.njit(cache=True)

@@ -1,5 +1,6 @@
-"""Compiled neighbour search for variable smoothing lengths: a cell grid, a per-particle search
-radius, and the symmetric force pairs, all in CSR form without scipy.sparse.
+"""Compiled neighbour search: a cell grid, a per-particle search radius, the symmetric force
+pairs of variable smoothing lengths and the mean-support list of fixed ones, all in CSR form
+without scipy.sparse.
 
 :func:`gather` lists, for one particle i, every j != i with :math:`r_{ij} < R_i`, ``R_i`` the
 particle's own search radius, with :math:`r_{ij}^2`, so the Newton iteration on h and rho
@@ -29,6 +30,13 @@ Design:
 - **Serial, deterministic.** Every loop is serial; each particle's candidates come in cell
   order, the same for any thread count.
 
+The fixed-h list of :func:`sphverify.sph.neighbours.find_neighbours`, the pairs within the mean
+support :math:`|r_{ij}| < q_s (h_i + h_j)/2`, comes from the same grid
+(:func:`mean_support_rows`): each particle scans the cells within
+:math:`q_s (h_i + \\max h)/2` and writes its whole row at once (both directions tested, no
+symmetrising pass), its partners in ascending order; the pair test is the former cKDTree
+path's, bit for bit.
+
 The force pairs, the symmetric pairs :math:`|r_{ij}| < q_s\\max(h_i, h_j)`, come from the
 search each unordered pair once (:func:`sphverify.sph.hydro.smoothing.adapt_smoothing` selects
 them while each particle is solved); :func:`symmetric_pairs` writes both directions, in CSR,
@@ -46,7 +54,7 @@ import numpy as np
 from sphverify.sph.neighbours import squared_distance
 
 __all__ = ["CellGrid", "cell_grid", "candidate_bound", "gather", "candidates",
-           "symmetric_pairs", "to_caller_order"]
+           "mean_support_rows", "symmetric_pairs", "to_caller_order"]
 
 #: cell side over the smallest search radius
 CELL_FRACTION = 0.5
@@ -217,6 +225,107 @@ def candidates(grid: CellGrid, radius: np.ndarray):
             r2s = np.concatenate([r2s, np.empty(cap - r2s.size)])
     used = int(indptr[n])
     return indptr, idx[:used], r2s[:used]
+
+
+@numba.njit(cache=True)
+def _mean_support_rows(xs, hs, reach, start, lo, side, shape, half_support, r2_max, uniform,
+                       first, indptr, idx):
+    # rows first, first + 1, ... of the pairs within the mean support, into idx; returns the
+    # first row not filled (n when done: a row is left when its cells could overflow idx) and
+    # whether a pair at r^2 = 0 was kept
+    n = xs.shape[0]
+    size = idx.size
+    fill = indptr[first]
+    coincident = False
+    for i in range(first, n):
+        lo0, hi0, lo1, hi1, lo2, hi2 = _cell_range(xs, i, reach[i], lo, side, shape)
+        h_i = hs[i]
+        for c0 in range(lo0, hi0 + 1):
+            for c1 in range(lo1, hi1 + 1):
+                row = (c0 * shape[1] + c1) * shape[2]
+                a, b = start[row + lo2], start[row + hi2 + 1]
+                if fill + (b - a) > size:
+                    return i, coincident
+                # written always, kept by advancing the count (as in gather); the cells come
+                # in ascending order, so the row's indices come sorted
+                if uniform:
+                    for j in range(a, b):
+                        r2 = squared_distance(xs, i, j)
+                        keep = (r2 <= r2_max) & (j != i)
+                        coincident |= keep & (r2 == 0.0)
+                        idx[fill] = j
+                        fill += keep
+                else:
+                    for j in range(a, b):
+                        r2 = squared_distance(xs, i, j)
+                        keep = (np.sqrt(r2) < half_support * (h_i + hs[j])) & (j != i)
+                        coincident |= keep & (r2 == 0.0)
+                        idx[fill] = j
+                        fill += keep
+        indptr[i + 1] = fill
+    return n, coincident
+
+
+def mean_support_rows(x: np.ndarray, h: np.ndarray, support: float):
+    """The pairs within the mean support, :math:`|x_i - x_j| < q_s (h_i + h_j)/2`, as CSR over
+    the particles in cell order (the list of :func:`sphverify.sph.neighbours.find_neighbours`).
+
+    ``x`` (N, d), d <= 3, ``h`` (N,) > 0, ``support`` the kernel's :math:`q_s`. Returns
+    ``(order, indptr, indices, coincident)``: ``x[order]`` the particles in cell order, row a
+    of the CSR the ordered b != a of the pair set, in ascending order, and ``coincident``
+    whether a kept pair has r^2 = 0.
+
+    The pair test is the former cKDTree path's, bit for bit: with one h for all,
+    ``r2 <= R * R``, ``R = support * h`` (``cKDTree.query_pairs(R)``'s own test, which keeps
+    a pair exactly at the support, of zero weight); with variable h,
+    ``sqrt(r2) < support * 0.5 * (h_i + h_j)``, ``r2`` the axis-ordered sum of
+    :func:`~sphverify.sph.neighbours.squared_distance` (the same bits as the former
+    ``np.linalg.norm`` of the difference). Particle i scans the cells within
+    ``support * 0.5 * (h_i + max h)`` (one h: ``R``), widened by 1e-12 of itself and 1e-15
+    of the largest coordinate: a kept pair lies within a few roundings of that reach per
+    axis, and the cells' bounds ``floor(((x -+ reach) - lo)/side)`` are the binning's
+    ``floor((x - lo)/side)`` of a point rounded outwards of it, so every kept pair is
+    scanned, whatever the rounding. The cells are :func:`cell_grid`'s, half the smallest
+    reach. A row's test count is its cell box over its sphere, about 3 times its pairs in a
+    uniform region; with variable h the reach grows with the largest h, so a list over h
+    varying several times (a star) is better derived from the force pairs
+    (:meth:`~sphverify.sph.hydro.smoothing.SmoothingSolution.neighbour_list`).
+    """
+    x = np.ascontiguousarray(x, dtype=float)
+    h = np.ascontiguousarray(h, dtype=float)
+    n = len(x)
+    h_max = float(h.max())
+    uniform = float(h.min()) == h_max
+    half_support = support * 0.5
+    if uniform:
+        r_max = support * h_max
+        exact = np.full(n, r_max)
+    else:
+        r_max = 0.0
+        exact = half_support * (h + h_max)
+    reach = exact * (1.0 + 1e-12) + 1e-15 * float(np.abs(x).max())
+    grid = cell_grid(x, reach)
+    reach = np.ascontiguousarray(reach[grid.order])
+    hs = np.ascontiguousarray(h[grid.order])
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    cap = 64 * n + 1024
+    idx = np.empty(cap, dtype=np.int64)
+    row, coincident = 0, False
+    while row < n:
+        row, found = _mean_support_rows(grid.x, hs, reach, grid.start, grid.lo,
+                                        float(grid.side), grid.shape, half_support,
+                                        r_max * r_max, uniform, row, indptr, idx)
+        coincident |= found
+        if row < n:  # the rows so far fill the buffer: grow it, carry on from row
+            grown = np.empty(2 * idx.size + 2 * n, dtype=np.int64)
+            grown[:indptr[row]] = idx[:indptr[row]]
+            idx = grown
+    used = int(indptr[n])
+    try:
+        idx.resize(used)  # in place: the unused tail is given back without a copy
+    except ValueError:  # another reference to the buffer (a debugger's): copy instead
+        idx = idx[:used].copy()
+    return grid.order, indptr, idx, bool(coincident)
 
 
 @numba.njit(cache=True)
