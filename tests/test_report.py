@@ -146,16 +146,36 @@ def test_missing_figure_is_an_error(tmp_path):
         html_pages("![x](fig/none.png)", tmp_path, "t")
 
 
+#: the cases the end-to-end report leaves out: the FiPy-heavy ones (FiPy assembles its
+#: matrices in Python, about 30 ms a solve on any grid, so these are most of the quick
+#: report's CPU time). Each of their scene-method pairs still runs in
+#: tests/test_registry.py and converges in the grid tests; their sections render with the
+#: code every other case's goes through
+LEFT_OUT = ("lumped-cooling", "zeldovich-planar", "zeldovich-spherical", "sphere-kramers")
+
+#: the report built in a fresh interpreter, as ``sphverify report --quick --no-store`` does
+_QUICK_REPORT = """
+import sys
+from pathlib import Path
+
+from sphverify.report.build import report_cases, write_report
+
+left_out = set(sys.argv[2:])
+write_report(Path(sys.argv[1]), quick=True, workers=2,
+             cases=[case for case in report_cases() if case.key not in left_out])
+"""
+
+
 @pytest.mark.slow
 def test_quick_report_builds_every_section(tmp_path):
-    """The whole report pipeline end to end, as a user runs it (the quick preview, about a
-    minute): every case and section is written, none raised, and the HTML embeds every
-    figure. It runs the command in a fresh interpreter, as a user does."""
+    """The whole report pipeline end to end (the quick preview, every section and every case
+    but :data:`LEFT_OUT`, a few minutes), in a fresh interpreter with the report's own pool,
+    as a user runs it: every case and section is written, none raised, and every page's
+    figures and links are there."""
     import subprocess
     import sys
 
-    result = subprocess.run([sys.executable, "-m", "sphverify.cli", "report", "--quick",
-                             "--no-store", "--out", str(tmp_path)],
+    result = subprocess.run([sys.executable, "-c", _QUICK_REPORT, str(tmp_path), *LEFT_OUT],
                             capture_output=True, text=True)
     assert result.returncode == 0, result.stderr[-2000:]
     text = (tmp_path / "README.md").read_text()
@@ -170,7 +190,10 @@ def test_quick_report_builds_every_section(tmp_path):
     sections = sorted(p.name for p in (tmp_path / "sections").glob("*.html"))
     cases = text[text.index("## Heat diffusion cases"):].split("\n## ")[0]
     n_cases = len(re.findall(r"^### ", cases, flags=re.M))
-    assert n_cases > 20 and len(sections) == 6 + n_cases, sections
+    from sphverify.report.build import report_cases
+
+    kept = [case for case in report_cases() if case.key not in LEFT_OUT]
+    assert n_cases == len(kept) + 1 and len(sections) == 6 + n_cases, sections  # + the claims
     assert "heat-diffusion-cases.html" in sections and "sphere-robin.html" in sections
     for page, file, anchor in _targets(tmp_path):
         assert file.is_file() and (not anchor or f'id="{anchor}"' in file.read_text()), \
@@ -212,13 +235,19 @@ def test_the_summary_names_each_spheres_best_variant_against_its_targets():
     # the first variant meets the targets: monotone, order 1 in n, 1e-3 at 32 per radius
     sweeps = {first.label: _Sweep({8: 4e-3, 16: 2e-3, 32: 1e-3})}
     sweeps |= {v.label: _Sweep({8: 4e-3, 16: 3e-3, 32: 2.9e-3}) for v in others}
-    sweeps[others[-1].label] = _Sweep({8: 4e-3, 16: 4e-3})  # no run at 32: not a candidate
+    sweeps[others[-1].label] = _Sweep({8: 4e-3, 16: 4e-3, 32: 4e-3})
     started = [sphere._Started("sphere-robin", sweeps, None)]
     lines = sphere.sphere_summary(started)
     row = [line for line in "\n".join(lines).splitlines() if line.startswith("| sphere-robin")]
-    assert row == [f"| sphere-robin | {first.label} | 1.00e-03 | 1.00 | yes | met |"]
+    assert row == [f"| sphere-robin | {first.label} | 32 | 1.00e-03 | 1.00 | met |"]
     assert "(#the-sph-sphere-convergence-out-to-27e5-particles)" in "\n".join(lines)
     assert sphere.sphere_summary([]) == []
+    # a preview (no run at 32 per radius): the finest common resolution, not judged
+    sweeps = {v.label: _Sweep({6: 5e-3, 8: 4e-3 if v is first else 3e-3}) for v in sphere.VARIANTS}
+    lines = sphere.sphere_summary([sphere._Started("sphere-robin", sweeps, None)])
+    row = [line for line in "\n".join(lines).splitlines() if line.startswith("| sphere-robin")]
+    assert row == [f"| sphere-robin | {others[0].label} | 8 | 3.00e-03 | 1.78 | not judged "
+                   "(no run at 32) |"]
 
 
 def _job(value):
@@ -341,3 +370,29 @@ def test_html_report_loads_every_figure_without_sideways_scrolling(report_dir):
     assert page["page_width"] > 1280 and page["wide_tables"] == 1 and not page["ok"], page
     assert gone == {"page": "gone.html", "missing": True, "ok": False}
     assert not measured["ok"]
+
+
+def test_a_case_names_the_command_that_reproduces_each_sweep(tmp_path, capsys):
+    """The command under a case's table, run as written, gives that table's sweep: the same
+    resolutions, options and errors."""
+    import json
+    import shlex
+
+    from sphverify.cli import main
+    from sphverify.report.build import report_cases
+    from sphverify.report.case_section import finish_case, reproduce_command, start_case
+
+    case = next(c for c in report_cases() if c.key == "bar-frac-wide")  # two SPH options
+    result = finish_case(start_case(case, True, None, None), tmp_path)
+    (command,) = re.findall(r"Reproduce: `([^`]+)`", result.markdown)
+    words = shlex.split(command)
+    assert words[:2] == ["sphverify", "sweep"] and "--option h_factor=3.0" in command
+    assert main(words[1:] + ["--json", "--no-store"]) == 0
+    again = json.loads(capsys.readouterr().out)
+    (sweep,) = result.sweeps
+    assert [r["n"] for r in again["runs"]] == sweep.resolutions
+    assert again["options"] == sweep.options
+    assert [r["errors"]["l2"] for r in again["runs"]] == sweep.errors("l2")
+    # scene parameters go as --set, booleans and floats as the command line reads them
+    assert reproduce_command("s", "fipy", [4, 8], {"T0": 2.0}, {"progress": False}) == \
+        "sphverify sweep s --method fipy --n 4 8 --set T0=2.0 --option progress=false"

@@ -25,6 +25,7 @@ from sphverify.verify import check_band, observed_orders
 from sphverify.verify.star import check_requirements
 
 __all__ = ["CaseResult", "StartedCase", "start_case", "finish_case", "verdict_label",
+           "reproduce_command",
            "PASS", "FAIL", "STALLED", "CONFIRMED", "REFUTED", "OBSERVED"]
 
 
@@ -71,6 +72,23 @@ PASS, FAIL = "PASS", "FAIL"
 STALLED = "stalled at N"
 CONFIRMED, REFUTED = "predicted failure, confirmed", "predicted failure, refuted"
 OBSERVED = "observed"
+
+
+def _argument(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return repr(value) if isinstance(value, float) else str(value)
+
+
+def reproduce_command(scene: str, method: str, resolutions, overrides=None,
+                      options=None) -> str:
+    """The ``sphverify sweep`` command that computes a sweep again: the scene's parameter
+    ``overrides`` as ``--set``, the method's ``options`` as ``--option`` (the others at their
+    defaults)."""
+    words = ["sphverify sweep", scene, "--method", method, "--n", *map(str, resolutions)]
+    words += [f"--set {k}={_argument(v)}" for k, v in (overrides or {}).items()]
+    words += [f"--option {k}={_argument(v)}" for k, v in (options or {}).items()]
+    return " ".join(words)
 
 
 def verdict_label(result, predicted_failure: str = "") -> str:
@@ -164,7 +182,10 @@ def finish_case(started: StartedCase, fig_dir: Path, figures=None) -> CaseResult
             rows.append(row)
         if any(run.get("energy_error") is not None for run in sw.runs):
             header.append("energy error")
-        lines += [f"Method `{sw.method}`:", "", table(header, rows), ""]
+        given = case.options if sw.method == "sph" else None  # as start_case passes them
+        lines += [f"Method `{sw.method}`:", "", table(header, rows), "",
+                  "Reproduce: `" + reproduce_command(case.scene, sw.method, sw.resolutions,
+                                                     overrides, given) + "`", ""]
         if band is not None:
             verdict = check_band(band, sw.resolutions, errors_l2)
             missed = check_requirements(case.requirements, sw.runs[-1]["meta"])

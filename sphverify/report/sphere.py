@@ -14,9 +14,10 @@ reused like every other run of the report.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
+from sphverify.report.case_section import reproduce_command
 from sphverify.report.figures import convergence_figure, cost_figure
 from sphverify.report.render import slug, table
 from sphverify.catalogue import expectation, make_scene
@@ -74,6 +75,7 @@ class _Started:
     scene: str
     sweeps: dict  # label -> PendingSweep
     doubled: object  # PendingSweep of the implicit runs at twice the steps
+    overrides: dict = field(default_factory=dict)  # the scene's (a quick preview's)
 
 
 def start_sphere_study(quick: bool, store, executor) -> list[_Started]:
@@ -105,7 +107,7 @@ def start_sphere_study(quick: bool, store, executor) -> list[_Started]:
                               options={**IMPLICIT, **VARIANTS[0].options,
                                        "n_steps": 2 * IMPLICIT["n_steps"]},
                               store=store, executor=executor, reference=reference)
-        started.append(_Started(name, sweeps, doubled))
+        started.append(_Started(name, sweeps, doubled, overrides))
     return started
 
 
@@ -166,9 +168,11 @@ def finish_sphere_study(started: list[_Started], fig_dir: Path) -> str:
                              f"{run['wall_s']:.1f}", run["steps"]])
             fit = fit_order(implicit.resolutions, implicit.errors("l2"))
             tail = fit_order(implicit.resolutions[-3:], implicit.errors("l2")[-3:])
+            command = reproduce_command(item.scene, "sph", implicit.resolutions,
+                                        item.overrides, {**IMPLICIT, **variant.options})
             lines += [f"*{label}:*", "",
                       table(["n per radius", "particles", "L2 error", "time error", "wall s",
-                             "steps"], rows), "",
+                             "steps"], rows), "", f"Reproduce: `{command}`", "",
                       f"Observed order in h: {fit.order:.2f} ± {fit.stderr:.2f} over all n, "
                       f"{tail.order:.2f} over the finest three.", ""]
         stem = f"sphere-study-{item.scene}"
@@ -196,24 +200,31 @@ TARGET_ORDER, TARGET_ERROR, TARGET_N = 0.9, 5e-3, 32
 
 def sphere_summary(started: list[_Started]) -> list[str]:
     """The summary's lines for the study: per scene, the implicit variant with the smallest
-    error at :data:`TARGET_N` per radius, judged against the targets (the scene's default,
-    explicit SPH, is the case's row above it)."""
+    error at the finest resolution every variant measured (:data:`TARGET_N` per radius, or
+    less in a quick preview), judged against the targets where that is :data:`TARGET_N`.
+    The scene's default, explicit SPH, is the case's row above it."""
     rows = []
     for item in started:
-        sweeps = {label: item.sweeps[label].result() for label in
-                  (variant.label for variant in VARIANTS)}
-        measured = [row for row in _target_rows(item.scene, sweeps) if row[2] != "-"]
-        if measured:
-            rows.append(min(measured, key=lambda row: float(row[2])))
+        sweeps = [(variant.label, item.sweeps[variant.label].result()) for variant in VARIANTS]
+        finest = min(max(sweep.resolutions) for _, sweep in sweeps)
+        targets = {row[1]: row[-1] for row in _target_rows(item.scene, dict(sweeps))}
+        measured = []
+        for label, sweep in sweeps:
+            errors = dict(zip(sweep.resolutions, sweep.errors("l2")))
+            order = fit_order(sweep.resolutions, sweep.errors("l2")).order
+            judged = targets[label] if finest == TARGET_N else f"not judged (no run at {TARGET_N})"
+            measured.append((errors[finest], [item.scene, label, finest, f"{errors[finest]:.2e}",
+                                              f"{order:.2f}", judged]))
+        rows.append(min(measured, key=lambda pair: pair[0])[1])
     if not rows:
         return []
     return ["### The SPH sphere's best variant", "",
             f"Per scene the implicit SPH variant of [the sphere study](#{_ANCHOR}) with the "
-            f"smallest error at {TARGET_N} per radius, against its targets (monotone errors, "
-            f"a fitted order of at least {TARGET_ORDER}, below {TARGET_ERROR:.1%} at "
-            f"{TARGET_N}):", "",
-            table(["scene", "best SPH variant", f"error at {TARGET_N}", "order", "monotone",
-                   "targets"], rows), ""]
+            "smallest error at the finest resolution every variant measured, and its targets "
+            f"(monotone errors, a fitted order of at least {TARGET_ORDER}, below "
+            f"{TARGET_ERROR:.1%} at {TARGET_N} per radius):", "",
+            table(["scene", "best SPH variant", "n per radius", "error", "order", "targets"],
+                  rows), ""]
 
 
 def _target_rows(scene: str, sweeps) -> list[list]:
