@@ -34,7 +34,6 @@ is in the header and the record, with the bandwidth of a numpy copy for scale.
 
 from __future__ import annotations
 
-import argparse
 import time
 
 import numba
@@ -42,7 +41,7 @@ import numpy as np
 from harness import Benchmark, best   # benchmarks/harness.py (the script's directory)
 
 from sphverify.sph import ConductionOperator, conduction_operator, find_neighbours
-from sphverify.sph import operator as fixed
+from sphverify.sph import operator_jit as jit
 
 
 def lattice(n_target: int, rng) -> tuple[np.ndarray, float]:
@@ -101,13 +100,13 @@ def loop_only(op, T, k, premultiplied: bool) -> tuple:
     out = np.empty(op.n)
     if np.ndim(k) == 0:
         args = (Ts, op._indptr, op._indices, op._c, op._kappa(float(k)), out)
-        return fixed._rows_fixed_serial, args
+        return jit.rows_fixed_serial, args
     ks = np.ascontiguousarray(k[order])
     if premultiplied:
-        w = fixed._premultiplied(ks, op._indptr, op._indices, op._c, op._harmonic)
-        return fixed._rows_fixed_serial, (Ts, op._indptr, op._indices, w, 1.0, out)
+        w = jit.premultiplied(ks, op._indptr, op._indices, op._c, op._harmonic)
+        return jit.rows_fixed_serial, (Ts, op._indptr, op._indices, w, 1.0, out)
     args = (Ts, ks, op._indptr, op._indices, op._c, op._harmonic, out)
-    return fixed._rows_varying_serial, args
+    return jit.rows_varying_serial, args
 
 
 #: (k per particle or constant, mean, call): ``rate`` is ``op.rate(T, k)``, ``fixed k`` is

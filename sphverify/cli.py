@@ -247,7 +247,9 @@ def _cmd_options(args) -> int:
                  for key in ("option", "type", "default", "valid")}
         print("  " + "  ".join(f"{key:<{width[key]}}" for key in width) + "  help")
         for row in rows:
-            applies = "" if row["applies"] in ("always", "") else f" (when {row['applies']})"
+            applies = row["applies"]
+            applies = ("" if applies in ("always", "") else f" ({applies})"
+                       if applies == "display only" else f" (when {applies})")
             print("  " + "  ".join(f"{str(row[key]):<{width[key]}}" for key in width)
                   + f"  {row['help']}{applies}")
     return 0

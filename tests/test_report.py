@@ -183,7 +183,7 @@ def test_quick_report_builds_every_section(tmp_path):
                     "## Stellar references", "## The radiating star", "## Stability",
                     "### The paper's claims on the bar", "### The SPH sphere's best variant"):
         assert heading in text, heading
-    assert text.index("### The SPH sphere's best variant") < text.index("## Heat diffusion")
+    assert text.index("### The SPH sphere's best variant") < text.index("\n## Heat diffusion cases")
     assert "**ERROR**" not in text and "Cases that raised" not in text
     # the index, a page per section and a page per heat diffusion case, their figures the
     # files in fig/
@@ -235,7 +235,8 @@ def test_the_summary_names_each_spheres_best_variant_against_its_targets():
     # the first variant meets the targets: monotone, order 1 in n, 1e-3 at 32 per radius
     sweeps = {first.label: _Sweep({8: 4e-3, 16: 2e-3, 32: 1e-3})}
     sweeps |= {v.label: _Sweep({8: 4e-3, 16: 3e-3, 32: 2.9e-3}) for v in others}
-    sweeps[others[-1].label] = _Sweep({8: 4e-3, 16: 4e-3, 32: 4e-3})
+    # a variant stopped short of 32 per radius (as Brookshaw's surface term is) is no candidate
+    sweeps[others[-1].label] = _Sweep({8: 4e-4, 16: 2e-4})
     started = [sphere._Started("sphere-robin", sweeps, None)]
     lines = sphere.sphere_summary(started)
     row = [line for line in "\n".join(lines).splitlines() if line.startswith("| sphere-robin")]

@@ -30,7 +30,7 @@ def _rows(path):
 
 def test_each_figure_has_its_data_beside_it_linked_next_to_it(section):
     outdir, markdown = section
-    figures = re.findall(r"!\[[^]]*\]\(([^)]+)\.png\)( \[data\]\(fig/([^)]+)\.csv\))?",
+    figures = re.findall(r"!\[[^]]*\]\(([^)]+)\.png\)( \[data\]\(([^)/]+)\.csv\))?",
                          markdown)
     assert sorted(stem for stem, _, _ in figures) == sorted(COLUMNS)
     assert all(data == stem for stem, _, data in figures)

@@ -129,7 +129,8 @@ def grid_table(scene: Scene, steps_key: str = "n_steps") -> OptionTable:
         Option("nonlinear_tol", 1e-10, "Newton's tolerance on each step's update", low=0.0,
                low_open=True),
         Option("max_iter", 50, "Newton iterations per time step at most", low=1),
-        Option("progress", False, "tqdm bar on the time steps", shapes_result=False),
+        Option("progress", DiffusionProblem.progress, "tqdm bar on the time steps",
+               shapes_result=False),
     ))
 
 

@@ -99,8 +99,9 @@ def _finish_section(future, store: ResultStore | None) -> str:
     markdown, values = future.result()
     if store is not None and not isinstance(future, Future):
         store.put_values(values.new)  # computed in this process, on demand
-    # sections name their figures by bare file name in fig_dir; the report sits above
-    return re.sub(r"\]\(([^)/]+\.png)\)", r"](fig/\1)", markdown)
+    # sections name their figures (and their data) by bare file name in fig_dir; the report
+    # sits above
+    return re.sub(r"\]\(([^)/]+\.(?:png|csv))\)", r"](fig/\1)", markdown)
 
 
 @dataclass(frozen=True)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import shlex
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -25,7 +26,7 @@ from sphverify.verify import check_band, observed_orders
 from sphverify.verify.star import check_requirements
 
 __all__ = ["CaseResult", "StartedCase", "start_case", "finish_case", "verdict_label",
-           "reproduce_command",
+           "reproduce_command", "PREVIEW_REFERENCE",
            "PASS", "FAIL", "STALLED", "CONFIRMED", "REFUTED", "OBSERVED"]
 
 
@@ -77,7 +78,12 @@ OBSERVED = "observed"
 def _argument(value) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
-    return repr(value) if isinstance(value, float) else str(value)
+    return shlex.quote(repr(value) if isinstance(value, float) else str(value))
+
+
+#: after a preview's command where the errors are against a reference run: ``sweep`` measures
+#: against the full report's reference, the preview against a quick one
+PREVIEW_REFERENCE = " (against the full reference; this preview's is a quick one)"
 
 
 def reproduce_command(scene: str, method: str, resolutions, overrides=None,
@@ -183,9 +189,10 @@ def finish_case(started: StartedCase, fig_dir: Path, figures=None) -> CaseResult
         if any(run.get("energy_error") is not None for run in sw.runs):
             header.append("energy error")
         given = case.options if sw.method == "sph" else None  # as start_case passes them
+        command = reproduce_command(case.scene, sw.method, sw.resolutions, overrides, given)
+        against = PREVIEW_REFERENCE if preview and scene.exact is None else ""
         lines += [f"Method `{sw.method}`:", "", table(header, rows), "",
-                  "Reproduce: `" + reproduce_command(case.scene, sw.method, sw.resolutions,
-                                                     overrides, given) + "`", ""]
+                  f"Reproduce: `{command}`{against}", ""]
         if band is not None:
             verdict = check_band(band, sw.resolutions, errors_l2)
             missed = check_requirements(case.requirements, sw.runs[-1]["meta"])

@@ -16,7 +16,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-__all__ = ["profile_figure", "convergence_figure", "cost_figure", "history_figure",
+__all__ = ["profile_figure", "convergence_figure", "cost_figure", "history_figure", "data_link",
            "write_data"]
 
 _MARKERS = "osD^v<>p*h"
@@ -56,6 +56,12 @@ def write_data(path: Path, columns: tuple[str, ...], series) -> None:
                                  dtype=float) for value in values]
             for point in zip(*values):
                 writer.writerow([label, *(repr(float(v)) for v in point)])
+
+
+def data_link(png) -> str:
+    """The markdown link to the data beside figure ``png`` (``STEM.csv``), by bare file name
+    as a section names its figures (the report puts them in ``fig/``)."""
+    return f"[data]({Path(png).stem}.csv)"
 
 
 def _save(fig, path: Path) -> Path:

@@ -1,6 +1,6 @@
 """Markdown for reading in a repository, and HTML pages for reading in a browser: an index
-(the header, the contents and the summary) and one page per section, the figures referenced
-where they are, in ``fig/``."""
+(the header, the contents and the summary) and one page per section (or per subsection, for a
+paged section), the figures referenced where they are, in ``fig/``."""
 
 from __future__ import annotations
 

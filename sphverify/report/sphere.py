@@ -17,7 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from sphverify.report.case_section import reproduce_command
+from sphverify.report.case_section import PREVIEW_REFERENCE, reproduce_command
 from sphverify.report.figures import convergence_figure, cost_figure
 from sphverify.report.render import slug, table
 from sphverify.catalogue import expectation, make_scene
@@ -76,6 +76,7 @@ class _Started:
     sweeps: dict  # label -> PendingSweep
     doubled: object  # PendingSweep of the implicit runs at twice the steps
     overrides: dict = field(default_factory=dict)  # the scene's (a quick preview's)
+    preview: bool = False
 
 
 def start_sphere_study(quick: bool, store, executor) -> list[_Started]:
@@ -107,7 +108,7 @@ def start_sphere_study(quick: bool, store, executor) -> list[_Started]:
                               options={**IMPLICIT, **VARIANTS[0].options,
                                        "n_steps": 2 * IMPLICIT["n_steps"]},
                               store=store, executor=executor, reference=reference)
-        started.append(_Started(name, sweeps, doubled, overrides))
+        started.append(_Started(name, sweeps, doubled, overrides, quick))
     return started
 
 
@@ -170,9 +171,11 @@ def finish_sphere_study(started: list[_Started], fig_dir: Path) -> str:
             tail = fit_order(implicit.resolutions[-3:], implicit.errors("l2")[-3:])
             command = reproduce_command(item.scene, "sph", implicit.resolutions,
                                         item.overrides, {**IMPLICIT, **variant.options})
+            against = (PREVIEW_REFERENCE if item.preview and make_scene(item.scene).exact is None
+                       else "")
             lines += [f"*{label}:*", "",
                       table(["n per radius", "particles", "L2 error", "time error", "wall s",
-                             "steps"], rows), "", f"Reproduce: `{command}`", "",
+                             "steps"], rows), "", f"Reproduce: `{command}`{against}", "",
                       f"Observed order in h: {fit.order:.2f} ± {fit.stderr:.2f} over all n, "
                       f"{tail.order:.2f} over the finest three.", ""]
         stem = f"sphere-study-{item.scene}"
@@ -200,14 +203,18 @@ TARGET_ORDER, TARGET_ERROR, TARGET_N = 0.9, 5e-3, 32
 
 def sphere_summary(started: list[_Started]) -> list[str]:
     """The summary's lines for the study: per scene, the implicit variant with the smallest
-    error at the finest resolution every variant measured (:data:`TARGET_N` per radius, or
-    less in a quick preview), judged against the targets where that is :data:`TARGET_N`.
-    The scene's default, explicit SPH, is the case's row above it."""
+    error at :data:`TARGET_N` per radius among those that reach it, judged against the
+    targets; in a quick preview, where none does, at the finest resolution every variant
+    measured, not judged. The scene's default, explicit SPH, is the case's row above it."""
     rows = []
     for item in started:
         sweeps = [(variant.label, item.sweeps[variant.label].result()) for variant in VARIANTS]
-        finest = min(max(sweep.resolutions) for _, sweep in sweeps)
         targets = {row[1]: row[-1] for row in _target_rows(item.scene, dict(sweeps))}
+        reaching = [(label, sweep) for label, sweep in sweeps if TARGET_N in sweep.resolutions]
+        if reaching:
+            sweeps, finest = reaching, TARGET_N
+        else:
+            finest = min(max(sweep.resolutions) for _, sweep in sweeps)
         measured = []
         for label, sweep in sweeps:
             errors = dict(zip(sweep.resolutions, sweep.errors("l2")))
@@ -220,9 +227,9 @@ def sphere_summary(started: list[_Started]) -> list[str]:
         return []
     return ["### The SPH sphere's best variant", "",
             f"Per scene the implicit SPH variant of [the sphere study](#{_ANCHOR}) with the "
-            "smallest error at the finest resolution every variant measured, and its targets "
-            f"(monotone errors, a fitted order of at least {TARGET_ORDER}, below "
-            f"{TARGET_ERROR:.1%} at {TARGET_N} per radius):", "",
+            f"smallest error at {TARGET_N} per radius (in a preview, at the finest resolution "
+            "every variant measured), and its targets (monotone errors, a fitted order of at "
+            f"least {TARGET_ORDER}, below {TARGET_ERROR:.1%} at {TARGET_N} per radius):", "",
             table(["scene", "best SPH variant", "n per radius", "error", "order", "targets"],
                   rows), ""]
 

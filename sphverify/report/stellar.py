@@ -17,7 +17,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from sphverify.report.figures import plt, write_data
+from sphverify.report.figures import data_link, plt, write_data
 from sphverify.stellar import DEFAULT_STAR, radiative_star, structure_residuals
 from sphverify.stellar.lane_emden import lane_emden
 from sphverify.store import stored
@@ -75,11 +75,6 @@ def _constants_table() -> str:
                  "| inf | inf |")
     return "\n".join(lines)
 
-
-def _data_link(png: str) -> str:
-    """The markdown link to the data beside figure ``png``: in the report's fig/, which the
-    report puts before the section's bare figure names (those ending .png only)."""
-    return f"[data](fig/{Path(png).stem}.csv)"
 
 
 def _save(fig, outdir: Path, name: str, columns, series) -> str:
@@ -203,12 +198,12 @@ def stellar_section(outdir: Path) -> str:
     params = ", ".join(f"{k} = {v:g}" for k, v in DEFAULT_STAR.items())
     return f"""## Stellar references: Lane-Emden polytropes and the radiative star
 
-The ODE references the SPH radiating star is compared with (Brookshaw 1994, figures 4 and 5). Lane-Emden is
-integrated by DOP853 from the central series at xi = 0.01, with theta as the independent
-variable for the last stretch to the surface; published constants from Chandrasekhar (1939)
-Table 4 (`references/lane_emden_constants.csv`).
+The ODE references the SPH radiating star is compared with (Brookshaw 1994, figures 4
+and 5). Lane-Emden is integrated by DOP853 from the central series at xi = 0.01, with theta
+as the independent variable for the last stretch to the surface; published constants from
+Chandrasekhar (1939) Table 4 (`references/lane_emden_constants.csv`).
 
-![Lane-Emden functions]({le_png}) {_data_link(le_png)}
+![Lane-Emden functions]({le_png}) {data_link(le_png)}
 
 ### Constants: integrated vs published
 
@@ -216,7 +211,7 @@ Table 4 (`references/lane_emden_constants.csv`).
 
 ### Accuracy reached against the integrator tolerance
 
-![xi1 error vs rtol]({tol_png}) {_data_link(tol_png)}
+![xi1 error vs rtol]({tol_png}) {data_link(tol_png)}
 
 {tol_table}
 
@@ -229,7 +224,7 @@ Parameters: {params}; ideal gas, Kramers opacity kappa0 rho T^-3.5, eps = eps0 r
 zero surface conditions. The eigenvalue is eps0 (with P_c, T_c, L_s). L_s = {star.L_s:.4g} gives a
 Kelvin-Helmholtz time G M^2/(R L) = {1 / star.L_s:.0f} dynamical times.
 
-![radiative star profiles]({prof_png}) {_data_link(prof_png)}
+![radiative star profiles]({prof_png}) {data_link(prof_png)}
 
 | eigenvalue | shooting (rtol 1e-12) | solve_bvp (tol 1e-9) | relative difference |
 |---|---|---|---|
@@ -239,7 +234,7 @@ Residuals of the structure equations on the returned profile (max |lhs - rhs| / 
 mass {res['mass']:.1e}, hydrostatic {res['hydrostatic']:.1e}, energy {res['energy']:.1e},
 radiative transfer {res['radiative']:.1e}.
 
-![radiative vs adiabatic gradient]({grad_png}) {_data_link(grad_png)}
+![radiative vs adiabatic gradient]({grad_png}) {data_link(grad_png)}
 
 The default star is radiative throughout (max grad_rad = {np.max(star.grad_rad):.3f} < 0.4, at
 the centre); with nu = {HIGH_NU:g} (CNO-like) grad_rad reaches {np.max(hot.grad_rad):.2f} and

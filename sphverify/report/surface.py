@@ -21,7 +21,7 @@ import time
 import numpy as np
 
 from sphverify.methods import solve
-from sphverify.report.figures import plt, write_data
+from sphverify.report.figures import data_link, plt, write_data
 from sphverify.report.render import table
 from sphverify.catalogue import make_scene
 from sphverify.sph.bodies import ball_lattice
@@ -51,11 +51,6 @@ def _normal_slice(n):
     return {"x": x[near, 0], "y": x[near, 1], "u": -vec[near, 0], "v": -vec[near, 1],
             "q": q[near]}
 
-
-def _data_link(png):
-    """The markdown link to the data beside figure ``png``: in the report's fig/, which the
-    report puts before the section's bare figure names (those ending .png only)."""
-    return f"[data](fig/{pathlib.Path(png).stem}.csv)"
 
 
 def _normals_figure(outdir, n):
@@ -227,7 +222,7 @@ def surface_section(outdir: pathlib.Path, quick: bool) -> str:
 
     name = _normals_figure(outdir, 8 if quick else 12)
     md += ["### Surface vectors on a slice of a ball (the paper's figure 3)", "",
-           f"![normals]({name}) {_data_link(name)}", ""]
+           f"![normals]({name}) {data_link(name)}", ""]
 
     res = (6, 8) if quick else (6, 8, 10, 12, 16)
     name, rows = _luminosity_figure(outdir, res)
@@ -236,7 +231,7 @@ def surface_section(outdir: pathlib.Path, quick: bool) -> str:
            "a first-order bias in h/R. The corrected column divides q by the flat-lattice "
            "flux at the same h/spacing and by the continuum ball factor at h/R (R from the "
            "particles' total volume). n = 9.46 per radius is the paper's 3544 particles.", "",
-           f"![luminosity]({name}) {_data_link(name)}", "",
+           f"![luminosity]({name}) {data_link(name)}", "",
            table(["form", "n", "N", "paper ratio", "corrected ratio"], rows), ""]
 
     rows = []
@@ -269,7 +264,7 @@ def surface_section(outdir: pathlib.Path, quick: bool) -> str:
     md += ["### SPH against the grid references", "",
            "Relative volume-weighted L2 error of T at t_end (reference interpolated at the "
            "particle radii), energy budget |E(t) - E(0) + int L dt| / E(0), wall time.", "",
-           f"![profiles]({name}) {_data_link(name)}", "",
+           f"![profiles]({name}) {data_link(name)}", "",
            table(["scene", "n", "particles", "L2 error", "energy error", "wall s"], rows), "",
            f"_Section built in {time.perf_counter() - start:.1f} s._", ""]
     return "\n".join(md)

@@ -99,10 +99,10 @@ class BrookshawOperator:
         order = self._order
         xs, ms, rhos, hs = (np.ascontiguousarray(a[order]) for a in (x, m, rho, h))
         if backend == "numba":
-            self._c = jit.weights(xs, ms, rhos, hs, self._indptr, self._indices, self.kernel.kid,
-                               self.dim, self.kernel.sigma(self.dim))
+            self._c = jit.weights(xs, ms, rhos, hs, self._indptr, self._indices,
+                                  self.kernel.kid, self.dim, self.kernel.sigma(self.dim))
             self._moments = jit.second_moments(xs, rhos, self._indptr, self._indices, self._c,
-                                            self.dim)
+                                               self.dim)
         else:
             self._c = twin.weights(xs, ms, rhos, hs, self._indptr, self._indices,
                                    self.kernel, self.dim)
@@ -284,7 +284,7 @@ class BrookshawOperator:
         if not ((k > 0.0) & (k < np.inf)).all():
             self._raise_bad(np.zeros(self.n), k)
         w = jit.premultiplied(np.ascontiguousarray(k[self._order]), self._indptr, self._indices,
-                           self._c, self._harmonic)
+                              self._c, self._harmonic)
         return lambda T: self._rate_fixed(self._temperature(T), k, w, 1.0, parallel)
 
     def _rate_numpy(self, T, k):

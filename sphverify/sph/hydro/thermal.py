@@ -44,12 +44,12 @@ the heat content by exactly :math:`\\Delta t(\\int\\varepsilon\\,dm - L)` at the
 Neighbours: the pairs within the mean support :math:`q_s(h_i+h_j)/2` come from
 :func:`frozen_neighbours`, the compiled cell-grid search of
 :mod:`sphverify.sph.hydro.search` with each particle's own radius :math:`q_s h_i`, unless
-the caller passes a list. Not :func:`sphverify.sph.neighbours.find_neighbours`: its kd-tree
-pass takes every pair within :math:`q_s\\max_i h_i` and filters after, and in a star h
+the caller passes a list. Not :func:`sphverify.sph.neighbours.find_neighbours`: its search
+reaches :math:`q_s(h_i + \\max_j h_j)/2` from each particle and filters after, and in a star h
 grows ten times from the centre to the envelope, so that radius reaches across most of the
-star and the pass builds a large fraction of all N^2/2 pairs (0.78 of them at 3544
-particles: 0.67 s of CPU, half of it the kernel's page faults, against 0.024 s here;
-docs/notes/star-thermal-paths.md, "The pauses' neighbour search").
+star and the pass tests a large fraction of all N^2/2 pairs (the former kd-tree pass
+built 0.78 of them at 3544 particles: 0.67 s of CPU, half of it the kernel's page faults,
+against 0.024 s here; docs/notes/star-thermal-paths.md, "The pauses' neighbour search").
 """
 
 from __future__ import annotations
