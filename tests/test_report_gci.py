@@ -151,7 +151,7 @@ def test_the_report_has_a_gci_table_per_grid_case_with_its_data(small_grid_repor
         assert data[0]["target"] == target and data[0]["status"] == ""
         assert float(data[0]["order"]) == pytest.approx(float(cell["observed p"]), abs=0.006)
         assert float(data[0]["exact"]) == pytest.approx(float(cell[f"{target} ⟨T⟩"]), rel=1e-9)
-    html = (small_grid_report / "sections" / "heat-diffusion-cases.html").read_text()
+    html = (small_grid_report / "sections" / "robin-slab.html").read_text()  # the case's page
     assert 'href="../fig/robin-gci.csv"' in html and "⟨T⟩" in html
 
 
