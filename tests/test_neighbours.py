@@ -196,3 +196,16 @@ def test_coincident_particles_named_as_before():
             find_neighbours(x, h)
         with pytest.raises(ValueError, match=f"coincident particles 17 and {len(x) - 1}"):
             _find_neighbours_kdtree(x, h)
+
+
+def test_a_list_too_large_for_the_machine_is_refused_before_it_is_built(monkeypatch):
+    # the pair buffer grows by doubling; past its bound the search raises MemoryError (the
+    # command line's one-line exit 2) instead of filling the memory until the system kills it
+    import sphverify.sph.hydro.search as search
+
+    monkeypatch.setattr(search, "MAX_PAIR_BYTES", 8 * 100_000)
+    rng = np.random.default_rng(0)
+    x = rng.random((2000, 3))
+    with pytest.raises(MemoryError, match="neighbour list of 2000 particles"):
+        find_neighbours(x, 0.3)   # about 0.11 of the cube each: ~4e5 pairs
+    assert find_neighbours(x, 0.02).n_pairs < 100_000

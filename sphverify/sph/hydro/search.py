@@ -48,6 +48,8 @@ comes out complete and with sorted column indices.
 
 from __future__ import annotations
 
+import os
+
 import numba
 import numpy as np
 
@@ -60,6 +62,12 @@ __all__ = ["CellGrid", "cell_grid", "candidate_bound", "gather", "candidates",
 CELL_FRACTION = 0.5
 #: the cell side grows until the grid has at most this many cells a particle
 MAX_CELLS_PER_PARTICLE = 8
+
+#: the most bytes the pair buffer of :func:`mean_support_rows` may grow to: a quarter of this
+#: machine's memory (the weights and the operators' copies come on top). A list that would
+#: need more is refused with MemoryError, as numpy refuses an array too large, rather than
+#: grown until the system kills the process
+MAX_PAIR_BYTES = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") // 4
 
 
 class CellGrid:
@@ -317,7 +325,13 @@ def mean_support_rows(x: np.ndarray, h: np.ndarray, support: float):
                                         r_max * r_max, uniform, row, indptr, idx)
         coincident |= found
         if row < n:  # the rows so far fill the buffer: grow it, carry on from row
-            grown = np.empty(2 * idx.size + 2 * n, dtype=np.int64)
+            size = 2 * idx.size + 2 * n
+            if 8 * size > MAX_PAIR_BYTES:
+                raise MemoryError(f"the neighbour list of {n} particles holds more than "
+                                  f"{int(indptr[row])} pairs by particle {row}: more than "
+                                  f"{MAX_PAIR_BYTES / 2**30:.1f} GiB, a quarter of this "
+                                  "machine's memory")
+            grown = np.empty(size, dtype=np.int64)
             grown[:indptr[row]] = idx[:indptr[row]]
             idx = grown
     used = int(indptr[n])
