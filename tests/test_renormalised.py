@@ -9,7 +9,7 @@ from sphverify.catalogue import make_scene
 from sphverify.methods import solve
 from sphverify.sph import conduction_operator
 from sphverify.sph.particles import lattice
-from sphverify.sph.radiating import renormalisation_scale
+from sphverify.sph.operator_choice import renormalisation_scale
 from sphverify.verify.convergence import observed_orders
 from sphverify.verify.norms import errors_against
 

@@ -27,9 +27,9 @@ from sphverify.sph.density import summation_density
 from sphverify.sph.integrate import INTEGRATORS, RKL2_STAGES, real_stability_interval
 from sphverify.sph.kernels import DEFAULT_KERNEL, H_FACTOR, kernel_names
 from sphverify.sph.neighbours import find_neighbours
+from sphverify.sph.operator_choice import OPERATORS
 from sphverify.sph.particles import place_on_interval
-from sphverify.sph.radiating import (FLUX_AT, OPERATORS, RadiatingBody, ball_body,
-                                     march_cooling, slab_body)
+from sphverify.sph.radiating import FLUX_AT, RadiatingBody, ball_body, march_cooling, slab_body
 from sphverify.methods.star import STAR_TABLE, check_star_options, solve_star, star_table
 from sphverify.sph.surface import (SURFACE_FORMS, SurfaceSettings, SurfaceTerm, detect_surface,
                                    lattice_flux, number_density_volume,

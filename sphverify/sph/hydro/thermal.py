@@ -15,7 +15,7 @@ unit volume (the free-surface term, its surface frozen with the particles).
 :func:`thermal_equilibrium` solves :math:`F(T) = 0` by pseudo-transient continuation:
 backward-Euler steps :math:`T^{n+1} - \\Delta t\\,F(T^{n+1})/c_v = T^n`, each by Newton's
 method on the sparse Jacobian (:class:`sphverify.sph.implicit.Newton`, the pair entries of
-:func:`sphverify.sph.radiating.jacobian_entries` with :math:`k'(T)`, and the diagonal
+:func:`sphverify.sph.operator_choice.jacobian_entries` with :math:`k'(T)`, and the diagonal
 :math:`\\varepsilon' - \\Lambda'/\\rho`), with :math:`\\Delta t` growing by
 :data:`GROWTH` after every converged step and cut by :data:`CUT` after a failed one (a step
 whose Newton iteration diverges, or leaves T non-positive, is retried from its start). A small
@@ -68,7 +68,7 @@ from sphverify.sph.hydro.search import candidates, cell_grid, symmetric_pairs
 from sphverify.sph.implicit import ImplicitSolveError, Newton, SplitJacobian
 from sphverify.sph.kernels import DEFAULT_KERNEL, get_kernel
 from sphverify.sph.neighbours import NeighbourList, neighbours_from_pairs
-from sphverify.sph.radiating import jacobian_entries
+from sphverify.sph.operator_choice import jacobian_entries
 from sphverify.sph.validate import as_positions, as_smoothing_length
 
 __all__ = ["ThermalLaws", "ThermalEquilibrium", "ThermalNotConverged", "FrozenThermal",
