@@ -12,18 +12,53 @@ from sphverify.sph.validate import as_particle_field
 __all__ = ["summation_density"]
 
 
-@numba.njit(cache=True)
-def _density(x, m, h, indptr, indices, kid, dim, sigma):
-    n = x.shape[0]
-    out = np.empty(n)
-    for i in range(n):
-        acc = m[i] * shape_scalar(0.0, kid, dim) / h[i] ** dim
+@numba.njit(cache=True, inline="always")
+def _inverse_power(h, dim):
+    # 1/h^dim by multiplication (a power with an integer exponent is a library call)
+    inv = 1.0 / h
+    out = inv
+    for _ in range(dim - 1):
+        out *= inv
+    return out
+
+
+@numba.njit(cache=True, inline="always")
+def _density_row(i, x, m, h, indptr, indices, kid, dim, sigma, uniform):
+    # one particle's sum over its row in CSR order (the same bits whichever thread runs it);
+    # with one h for all (``uniform``) the pair's 1/h^d is the particle's own, taken out of
+    # the sum
+    hi = h[i]
+    acc = m[i] * shape_scalar(0.0, kid, dim) * _inverse_power(hi, dim)
+    if uniform:
+        inv = 1.0 / hi
+        pairs = 0.0
         for p in range(indptr[i], indptr[i + 1]):
             j = indices[p]
-            r2 = squared_distance(x, i, j)
-            hij = 0.5 * (h[i] + h[j])
-            acc += m[j] * shape_scalar(np.sqrt(r2) / hij, kid, dim) / hij**dim
-        out[i] = sigma * acc
+            pairs += m[j] * shape_scalar(np.sqrt(squared_distance(x, i, j)) * inv, kid, dim)
+        return sigma * (acc + pairs * _inverse_power(hi, dim))
+    for p in range(indptr[i], indptr[i + 1]):
+        j = indices[p]
+        inv = 2.0 / (hi + h[j])  # 1 / hbar_ij
+        w = 1.0
+        for _ in range(dim):
+            w *= inv
+        acc += m[j] * shape_scalar(np.sqrt(squared_distance(x, i, j)) * inv, kid, dim) * w
+    return sigma * acc
+
+
+@numba.njit(cache=True)
+def _density_serial(x, m, h, indptr, indices, kid, dim, sigma, uniform):
+    out = np.empty(x.shape[0])
+    for i in range(x.shape[0]):
+        out[i] = _density_row(i, x, m, h, indptr, indices, kid, dim, sigma, uniform)
+    return out
+
+
+@numba.njit(cache=True, parallel=True)
+def _density_parallel(x, m, h, indptr, indices, kid, dim, sigma, uniform):
+    out = np.empty(x.shape[0])
+    for i in numba.prange(x.shape[0]):
+        out[i] = _density_row(i, x, m, h, indptr, indices, kid, dim, sigma, uniform)
     return out
 
 
@@ -37,8 +72,13 @@ def _density_numpy(x, m, h, indptr, indices, kernel, dim):
 
 
 def summation_density(x, m, h, *, kernel: str = DEFAULT_KERNEL,
-                      neighbours: NeighbourList | None = None, backend: str = "numba"):
+                      neighbours: NeighbourList | None = None, backend: str = "numba",
+                      parallel: bool | None = None):
     """SPH summation density of particles ``x`` with masses ``m`` and smoothing lengths ``h``.
+
+    ``parallel``: the particles' rows spread over numba's threads (``None``: when numba has
+    more than one). Each row is summed in its CSR order by one thread, so the result is the
+    same bits with any thread count.
 
     Examples
     --------
@@ -53,8 +93,11 @@ def summation_density(x, m, h, *, kernel: str = DEFAULT_KERNEL,
     order = neighbours.order
     xs, ms, hs = np.ascontiguousarray(x[order]), m[order], h[order]
     if backend == "numba":
-        rho = _density(xs, ms, hs, neighbours.indptr, neighbours.indices, kern.kid, dim,
-                       kern.sigma(dim))
+        if parallel is None:
+            parallel = numba.get_num_threads() > 1
+        rows = _density_parallel if parallel else _density_serial
+        rho = rows(xs, ms, hs, neighbours.indptr, neighbours.indices, kern.kid, dim,
+                   kern.sigma(dim), bool(hs.min() == hs.max()))
     elif backend == "numpy":
         rho = _density_numpy(xs, ms, hs, neighbours.indptr, neighbours.indices, kern, dim)
     else:
