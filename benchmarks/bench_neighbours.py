@@ -11,9 +11,9 @@ PySPH.
 
 - new: ``sphverify.sph.neighbours.find_neighbours`` (cell grid by counting sort, each
   particle's row from the cells its reach touches, CSR rows sorted);
-- old: ``sphverify.sph.neighbours._find_neighbours_kdtree``, the former ``find_neighbours``
-  (cell-sort order, ``cKDTree.query_pairs`` at the largest support, the mean-support filter when
-  h varies, ``pairs_to_csr``), kept as the reference.
+- old: ``find_neighbours_kdtree`` of benchmarks/reference_neighbours.py, the former
+  ``find_neighbours`` (cell-sort order, ``cKDTree.query_pairs`` at the largest support, the
+  mean-support filter when h varies, ``pairs_to_csr``), kept as the reference.
 
 Each figure is one call after a warm-up call (compilation excluded), repeated ``repeat`` times,
 min and median of the wall and of the CPU time (one thread: the CPU time is the work, the wall
@@ -34,8 +34,9 @@ import statistics  # noqa: E402
 import numpy as np  # noqa: E402
 from bench_pysph import H_FACTOR, particles, timed  # noqa: E402  (the script's directory)
 from harness import Benchmark  # noqa: E402
+from reference_neighbours import find_neighbours_kdtree  # noqa: E402
 
-from sphverify.sph.neighbours import _find_neighbours_kdtree, find_neighbours  # noqa: E402
+from sphverify.sph.neighbours import find_neighbours  # noqa: E402
 
 KERNEL = "cubic"
 
@@ -47,7 +48,7 @@ def _pair_keys(nl) -> np.ndarray:
 
 def measure(bench, label: str, x: np.ndarray, h: np.ndarray, repeat: int) -> None:
     new = find_neighbours(x, h, kernel=KERNEL)
-    old = _find_neighbours_kdtree(x, h, kernel=KERNEL)
+    old = find_neighbours_kdtree(x, h, kernel=KERNEL)
     if not np.array_equal(_pair_keys(new), _pair_keys(old)):
         raise AssertionError(f"{label}: the two lists differ")
     bench.note(**{f"{label}: particles": len(x), f"{label}: directed pairs": new.n_pairs,
@@ -55,7 +56,7 @@ def measure(bench, label: str, x: np.ndarray, h: np.ndarray, repeat: int) -> Non
     t = {"new: find_neighbours (cell search)": timed(
              lambda: find_neighbours(x, h, kernel=KERNEL), repeat),
          "old: cKDTree.query_pairs + filter + CSR": timed(
-             lambda: _find_neighbours_kdtree(x, h, kernel=KERNEL), repeat)}
+             lambda: find_neighbours_kdtree(x, h, kernel=KERNEL), repeat)}
     stats = {}
     for name, times in t.items():
         stats[name] = {

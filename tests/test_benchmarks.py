@@ -16,7 +16,10 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 BENCHMARKS = ROOT / "benchmarks"
-SUITE = sorted(p for p in BENCHMARKS.glob("*.py") if p.name not in ("__init__.py", "harness.py"))
+#: the files of benchmarks/ that are no scripts: the package's marker and the modules the
+#: scripts import
+LIBRARY = ("__init__.py", "harness.py", "reference_neighbours.py")
+SUITE = sorted(p for p in BENCHMARKS.glob("*.py") if p.name not in LIBRARY)
 INVESTIGATIONS = sorted(p for p in (BENCHMARKS / "investigations").glob("star_*.py"))
 
 # one interpreter imports every module, each with its output captured and its time taken,
@@ -76,7 +79,7 @@ def test_nothing_in_benchmarks_runs_at_import(probe):
 
 
 def test_no_benchmark_imports_the_tests():
-    for path in [*SUITE, *INVESTIGATIONS, BENCHMARKS / "harness.py"]:
+    for path in [*SUITE, *INVESTIGATIONS, *(BENCHMARKS / name for name in LIBRARY)]:
         text = path.read_text()
         assert "from tests" not in text and "import tests" not in text, path.name
 

@@ -1,11 +1,12 @@
-"""Neighbour lists against brute force and against the former cKDTree path, CSR twins,
-summation density."""
+"""Neighbour lists against brute force and against the former cKDTree path
+(benchmarks/reference_neighbours.py), CSR twins, summation density."""
 
 import numpy as np
 import pytest
 
+from benchmarks.reference_neighbours import find_neighbours_kdtree
 from sphverify.sph.density import summation_density
-from sphverify.sph.neighbours import _find_neighbours_kdtree, find_neighbours, pairs_to_csr
+from sphverify.sph.neighbours import find_neighbours, pairs_to_csr
 
 
 @pytest.mark.parametrize("dim", [1, 2, 3])
@@ -81,7 +82,7 @@ def _pair_set(nl):
 
 def _assert_same_list(x, h, kernel="cubic"):
     new = find_neighbours(x, h, kernel=kernel)
-    old = _find_neighbours_kdtree(x, h, kernel=kernel)
+    old = find_neighbours_kdtree(x, h, kernel=kernel)
     assert _pair_set(new) == _pair_set(old)
     assert new.n_pairs == old.n_pairs
     n = len(x)
@@ -195,7 +196,7 @@ def test_coincident_particles_named_as_before():
                                              rf"\[{x[17, 0]}, {x[17, 1]}, {x[17, 2]}\]"):
             find_neighbours(x, h)
         with pytest.raises(ValueError, match=f"coincident particles 17 and {len(x) - 1}"):
-            _find_neighbours_kdtree(x, h)
+            find_neighbours_kdtree(x, h)
 
 
 def test_a_list_too_large_for_the_machine_is_refused_before_it_is_built(monkeypatch):

@@ -5,8 +5,9 @@
 neighbours sit close in memory; each particle's row comes from the cells its reach touches,
 its partners in ascending order. The list keeps that permutation, and the operators apply it
 and undo it, so callers may pass particles in any order and get results in their own order.
-Fixed-particle scenes build the list once and reuse it. The former search (cKDTree pairs over
-:func:`spatial_order`, the same pair set) is kept as the tests' and the benchmark's reference.
+Fixed-particle scenes build the list once and reuse it. The former search (cKDTree pairs, the
+same pair set) is the tests' and the benchmark's reference, outside the package:
+``benchmarks/reference_neighbours.py``.
 """
 
 from __future__ import annotations
@@ -15,12 +16,11 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
-from scipy.spatial import cKDTree
 
 from sphverify.sph.kernels import DEFAULT_KERNEL, get_kernel
 from sphverify.sph.validate import as_positions, as_smoothing_length
 
-__all__ = ["NeighbourList", "find_neighbours", "neighbours_for", "spatial_order", "pairs_to_csr",
+__all__ = ["NeighbourList", "find_neighbours", "neighbours_for", "pairs_to_csr",
            "neighbours_from_pairs", "squared_distance"]
 
 
@@ -92,19 +92,6 @@ class NeighbourList:
             )
         if not np.array_equal(np.broadcast_to(h, (self.n,)), self.h):
             raise ValueError("neighbour list was built for other smoothing lengths than h")
-
-
-def spatial_order(x: np.ndarray, cell: float) -> np.ndarray:
-    """Permutation ordering particles by cells of side ``cell``, cells in row-major order.
-
-    A simple cell sort is enough to make neighbour access nearly sequential in memory; it is
-    what makes the pair loop's speed independent of the order the caller's particles come in.
-    (The former cKDTree search's order; :func:`find_neighbours` now takes the cell grid's.)
-    """
-    lo = x.min(axis=0)
-    cells = np.floor((x - lo) / cell).astype(np.int64)
-    keys = tuple(cells[:, d] for d in reversed(range(x.shape[1])))
-    return np.lexsort(keys)
 
 
 @numba.njit(cache=True)
@@ -188,32 +175,6 @@ def _refuse_coincident(x, order, indptr, indices):
     row = int(np.searchsorted(indptr, p, side="right") - 1)
     a, b = sorted((int(order[row]), int(order[indices[p]])))
     raise ValueError(f"coincident particles {a} and {b} at {x[a].tolist()}")
-
-
-def _find_neighbours_kdtree(x, h, *, kernel: str = DEFAULT_KERNEL) -> NeighbourList:
-    """The former :func:`find_neighbours`, kept as the reference the tests and
-    ``benchmarks/bench_neighbours.py`` compare with: :func:`spatial_order`, scipy's
-    ``cKDTree.query_pairs`` at the largest support, the pairs filtered to the mean support
-    when h varies, :func:`pairs_to_csr` (rows in pair order, not sorted)."""
-    x = as_positions(x)
-    h = as_smoothing_length(h, len(x))
-    support = get_kernel(kernel).support
-    order = spatial_order(x, support * float(h.mean()))
-    xs, hs = x[order], h[order]
-    tree = cKDTree(xs)
-    pairs = tree.query_pairs(support * float(hs.max()), output_type="ndarray")
-    first, second = pairs[:, 0], pairs[:, 1]
-    if hs.min() != hs.max():  # variable h: keep pairs within the support of the mean h
-        dist = np.linalg.norm(xs[first] - xs[second], axis=1)
-        keep = dist < support * 0.5 * (hs[first] + hs[second])
-        first, second = first[keep], second[keep]
-    coincident = tree.query_pairs(0.0, output_type="ndarray")  # cheap: a zero-radius search
-    if len(coincident):
-        a, b = order[coincident[0, 0]], order[coincident[0, 1]]
-        raise ValueError(f"coincident particles {a} and {b} at {x[a].tolist()}")
-    indptr, indices = pairs_to_csr(len(x), first, second)
-    return NeighbourList(order=order, indptr=indptr, indices=indices,
-                         kernel=get_kernel(kernel).name, n=len(x), dim=x.shape[1], h=h)
 
 
 @numba.njit(cache=True)
