@@ -397,3 +397,15 @@ def test_a_case_names_the_command_that_reproduces_each_sweep(tmp_path, capsys):
     # scene parameters go as --set, booleans and floats as the command line reads them
     assert reproduce_command("s", "fipy", [4, 8], {"T0": 2.0}, {"progress": False}) == \
         "sphverify sweep s --method fipy --n 4 8 --set T0=2.0 --option progress=false"
+
+
+def test_a_command_writes_numpy_scalars_as_python_ones():
+    import numpy as np
+
+    from sphverify.report.case_section import reproduce_command
+
+    assert reproduce_command("s", "sph", [4], {"T0": np.float64(3.0)},
+                             {"q_floor": np.float32(0.5), "n_steps": np.int64(16),
+                              "progress": np.bool_(False)}) == \
+        reproduce_command("s", "sph", [4], {"T0": 3.0},
+                          {"q_floor": 0.5, "n_steps": 16, "progress": False})

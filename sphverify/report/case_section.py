@@ -76,6 +76,8 @@ OBSERVED = "observed"
 
 
 def _argument(value) -> str:
+    if isinstance(value, np.generic):
+        value = value.item()  # np.float64(3.0) is 3.0 on the command line
     if isinstance(value, bool):
         return "true" if value else "false"
     return shlex.quote(repr(value) if isinstance(value, float) else str(value))
