@@ -230,6 +230,7 @@ class _Sweep:
 
 def test_the_summary_names_each_spheres_best_variant_against_its_targets():
     from sphverify.report import sphere
+    from sphverify.verify import fit_order
 
     first, *others = sphere.VARIANTS
     # the first variant meets the targets: monotone, order 1 in n, 1e-3 at 32 per radius
@@ -249,6 +250,21 @@ def test_the_summary_names_each_spheres_best_variant_against_its_targets():
     row = [line for line in "\n".join(lines).splitlines() if line.startswith("| sphere-robin")]
     assert row == [f"| sphere-robin | {others[0].label} | 8 | 3.00e-03 | 1.78 | not judged "
                    "(no run at 32) |"]
+    # variants measured at different resolutions: the finest one all of them have (here 6;
+    # 8, the smallest of their finest, is not among the others' runs)
+    errors = {6: 4.5e-3, 12: 2e-3}
+    sweeps = {v.label: _Sweep({6: 5e-3, 8: 4e-3} if v is first else errors)
+              for v in sphere.VARIANTS}
+    lines = sphere.sphere_summary([sphere._Started("sphere-robin", sweeps, None)])
+    row = [line for line in "\n".join(lines).splitlines() if line.startswith("| sphere-robin")]
+    order = fit_order(list(errors), list(errors.values())).order
+    assert row == [f"| sphere-robin | {others[0].label} | 6 | 4.50e-03 | {order:.2f} | not "
+                   "judged (no run at 32) |"]
+    # sphere-kramers has no targets (the study's "The targets"): shown, never judged
+    sweeps = {v.label: _Sweep({8: 4e-3, 16: 2e-3, 32: 1e-3}) for v in sphere.VARIANTS}
+    lines = sphere.sphere_summary([sphere._Started("sphere-kramers", sweeps, None)])
+    (row,) = [line for line in "\n".join(lines).splitlines() if line.startswith("| sphere-")]
+    assert row.endswith("| no target |")
 
 
 def _job(value):

@@ -191,21 +191,24 @@ def finish_sphere_study(started: list[_Started], fig_dir: Path) -> str:
     lines += ["### The targets", "",
               f"Errors decreasing monotonically in n, a fitted order of at least {TARGET_ORDER} "
               f"in h and an error below {TARGET_ERROR:.1%} at {TARGET_N} per radius (for "
-              "sphere-robin and sphere-radiative; sphere-kramers is shown beside them):", "",
+              f"{' and '.join(TARGET_SCENES)}; sphere-kramers is shown beside them):", "",
               table(["scene", "variant", f"error at {TARGET_N}", "order", "monotone",
                      "all three"], targets), ""]
     return "\n".join(lines)
 
 
-#: the issue's targets for the SPH sphere: order in h, error at TARGET_N per radius
+#: the issue's targets for the SPH sphere: order in h, error at TARGET_N per radius, for the
+#: TARGET_SCENES (sphere-kramers is shown beside them)
 TARGET_ORDER, TARGET_ERROR, TARGET_N = 0.9, 5e-3, 32
+TARGET_SCENES = ("sphere-robin", "sphere-radiative")
 
 
 def sphere_summary(started: list[_Started]) -> list[str]:
     """The summary's lines for the study: per scene, the implicit variant with the smallest
     error at :data:`TARGET_N` per radius among those that reach it, judged against the
-    targets; in a quick preview, where none does, at the finest resolution every variant
-    measured, not judged. The scene's default, explicit SPH, is the case's row above it."""
+    targets (:data:`TARGET_SCENES` only: the others have none); in a quick preview, where none
+    reaches it, at the finest resolution all variants measured, not judged. The scene's
+    default, explicit SPH, is the case's row above it."""
     rows = []
     for item in started:
         sweeps = [(variant.label, item.sweeps[variant.label].result()) for variant in VARIANTS]
@@ -214,12 +217,20 @@ def sphere_summary(started: list[_Started]) -> list[str]:
         if reaching:
             sweeps, finest = reaching, TARGET_N
         else:
-            finest = min(max(sweep.resolutions) for _, sweep in sweeps)
+            common = set.intersection(*(set(sweep.resolutions) for _, sweep in sweeps))
+            if not common:
+                raise ValueError(f"{item.scene}: the variants share no resolution")
+            finest = max(common)
         measured = []
         for label, sweep in sweeps:
             errors = dict(zip(sweep.resolutions, sweep.errors("l2")))
             order = fit_order(sweep.resolutions, sweep.errors("l2")).order
-            judged = targets[label] if finest == TARGET_N else f"not judged (no run at {TARGET_N})"
+            if item.scene not in TARGET_SCENES:
+                judged = "no target"
+            elif finest == TARGET_N:
+                judged = targets[label]
+            else:
+                judged = f"not judged (no run at {TARGET_N})"
             measured.append((errors[finest], [item.scene, label, finest, f"{errors[finest]:.2e}",
                                               f"{order:.2f}", judged]))
         rows.append(min(measured, key=lambda pair: pair[0])[1])
@@ -228,8 +239,9 @@ def sphere_summary(started: list[_Started]) -> list[str]:
     return ["### The SPH sphere's best variant", "",
             f"Per scene the implicit SPH variant of [the sphere study](#{_ANCHOR}) with the "
             f"smallest error at {TARGET_N} per radius (in a preview, at the finest resolution "
-            "every variant measured), and its targets (monotone errors, a fitted order of at "
-            f"least {TARGET_ORDER}, below {TARGET_ERROR:.1%} at {TARGET_N} per radius):", "",
+            "all variants measured), and its targets (monotone errors, a fitted order of at "
+            f"least {TARGET_ORDER}, below {TARGET_ERROR:.1%} at {TARGET_N} per radius; for "
+            f"{' and '.join(TARGET_SCENES)} only):", "",
             table(["scene", "best SPH variant", "n per radius", "error", "order", "targets"],
                   rows), ""]
 
