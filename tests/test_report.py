@@ -425,3 +425,57 @@ def test_a_command_writes_numpy_scalars_as_python_ones():
                               "progress": np.bool_(False)}) == \
         reproduce_command("s", "sph", [4], {"T0": 3.0},
                           {"q_floor": 0.5, "n_steps": 16, "progress": False})
+
+
+def _preview(scene_name, overrides=()):
+    from sphverify.catalogue import make_scene
+
+    overrides = dict(overrides)
+    return make_scene(scene_name, {**make_scene(scene_name, overrides).quick_params, **overrides})
+
+
+def test_a_sweeps_command_notes_its_reference_only_where_its_runs_had_another(monkeypatch):
+    """The note after a reproduce command names the reference the table's errors are against
+    when it is not the one the command measures against (``sphverify sweep``'s, the full
+    report's): a preview's quick reference where that is another run."""
+    from types import SimpleNamespace
+
+    import sphverify.sweep as sweep_module
+    from sphverify.report.cases import report_cases
+    from sphverify.report.case_section import planned_reference, reference_note
+    from sphverify.report.sphere import SPHERE_SCENES
+    from sphverify.sweep import reference_for, reference_resolution, reference_source
+
+    # reference_for's choice without its run: a computed reference is its method and resolution
+    monkeypatch.setattr(sweep_module, "solve", lambda scene, method, n: SimpleNamespace(
+        method=method, resolution=n, meta={}, cost=SimpleNamespace(wall_s=1.0)))
+    previews = [_preview(c.scene, c.overrides) for c in report_cases()]
+    previews += [_preview(name) for name in SPHERE_SCENES]
+    checked = 0
+    for scene in previews:
+        if scene.exact is None:
+            used = reference_source(reference_for(scene, quick=True))
+            assert planned_reference(scene, quick=True) == {k: v for k, v in used.items()
+                                                            if k != "wall_s"}, scene.name
+            # every preview of the report is against its full reference: the pinned file
+            # serves both resolutions, or the scene fixes one
+            assert reference_note(scene, [{"reference": used}]) == "", scene.name
+            checked += 1
+    assert checked
+    # with parameters no pinned file holds, a preview computes its reference at the quick
+    # resolution and the command at the full one: the note names what the errors are against
+    scene = _preview("slab-radiative", {"T_ext": 0.2})
+    quick, full = reference_resolution(scene, quick=True), reference_resolution(scene)
+    assert quick != full
+    note = reference_note(scene, [{"reference": planned_reference(scene, quick=True)}])
+    assert f"against `{scene.reference}` at N = {quick};" in note
+    assert f"the command's against `{scene.reference}` at N = {full})" in note
+    # against the pinned file: named; against the command's own: no note; no closed form's
+    scene = _preview("slab-radiative")
+    pinned = planned_reference(scene)
+    computed = {"source": "computed", "method": pinned["method"], "n": 128, "wall_s": 1.0}
+    mixed = [{"reference": pinned}, {"reference": computed}]
+    assert f"the command's against the pinned file `{pinned['file']}`" in \
+        reference_note(scene, mixed)
+    assert reference_note(scene, [{"reference": pinned}]) == ""
+    assert reference_note(_preview("slab-robin"), [{"reference": {"source": "exact"}}]) == ""

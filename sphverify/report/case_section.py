@@ -16,17 +16,19 @@ from typing import Any
 import numpy as np
 
 from sphverify.methods import get_method, resolve_options
+from sphverify.pinned import load_pinned
 from sphverify.report.cases import ReportCase
 from sphverify.report.figures import convergence_figure, cost_figure, profile_figure
 from sphverify.report.gci import gci_lines, reference_lines
 from sphverify.report.render import table
 from sphverify.catalogue import expectation, make_scene
-from sphverify.sweep import SharedReference, Sweep, start_sweep, submit
+from sphverify.sweep import (SharedReference, Sweep, reference_resolution, reference_source,
+                             start_sweep, submit)
 from sphverify.verify import check_band, observed_orders
 from sphverify.verify.star import check_requirements
 
 __all__ = ["CaseResult", "StartedCase", "start_case", "finish_case", "verdict_label",
-           "reproduce_command", "PREVIEW_REFERENCE",
+           "reproduce_command", "planned_reference", "reference_note",
            "PASS", "FAIL", "STALLED", "CONFIRMED", "REFUTED", "OBSERVED"]
 
 
@@ -83,9 +85,45 @@ def _argument(value) -> str:
     return shlex.quote(repr(value) if isinstance(value, float) else str(value))
 
 
-#: after a preview's command where the errors are against a reference run: ``sweep`` measures
-#: against the full report's reference, the preview against a quick one
-PREVIEW_REFERENCE = " (against the full reference; this preview's is a quick one)"
+def planned_reference(scene, quick: bool = False) -> dict:
+    """The reference :func:`sphverify.sweep.reference_for` takes for ``scene`` (``quick``: a
+    preview's), as a run records it (:func:`sphverify.sweep.reference_source`), without
+    solving: the pinned file at the reference resolution or finer, else the reference method
+    at that resolution. With ``quick`` false it is the one ``sphverify sweep``, and so a
+    sweep's reproduce command, measures against."""
+    resolution = reference_resolution(scene, quick)
+    pinned = load_pinned(scene, min_resolution=resolution)
+    if pinned is not None:
+        return reference_source(pinned)
+    return {"source": "computed", "method": scene.reference, "n": resolution}
+
+
+def _same_reference(a: dict, b: dict) -> bool:
+    return all(a.get(k) == b.get(k) for k in ("source", "file", "method", "n"))
+
+
+def _reference_words(reference: dict) -> str:
+    if reference.get("source") == "pinned":
+        return f"the pinned file `{reference['file']}`"
+    return f"`{reference.get('method')}` at N = {reference.get('n')}"
+
+
+def reference_note(scene, runs) -> str:
+    """The note after a sweep's reproduce command when its ``runs`` were measured against
+    another reference than the command's (:func:`planned_reference`; a preview's quick one,
+    say): the one they were; "" when it is the same, or the scene has a closed form."""
+    if scene.exact is not None:
+        return ""
+    command = planned_reference(scene)
+    used = []
+    for run in runs:
+        reference = run.get("reference") or {}
+        if not any(_same_reference(reference, seen) for seen in used):
+            used.append(reference)
+    if all(_same_reference(reference, command) for reference in used):
+        return ""
+    return (f" (the errors above are against {' and '.join(map(_reference_words, used))}; "
+            f"the command's against {_reference_words(command)})")
 
 
 def reproduce_command(scene: str, method: str, resolutions, overrides=None,
@@ -192,7 +230,7 @@ def finish_case(started: StartedCase, fig_dir: Path, figures=None) -> CaseResult
             header.append("energy error")
         given = case.options if sw.method == "sph" else None  # as start_case passes them
         command = reproduce_command(case.scene, sw.method, sw.resolutions, overrides, given)
-        against = PREVIEW_REFERENCE if preview and scene.exact is None else ""
+        against = reference_note(scene, sw.runs)
         lines += [f"Method `{sw.method}`:", "", table(header, rows), "",
                   f"Reproduce: `{command}`{against}", ""]
         if band is not None:

@@ -17,7 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from sphverify.report.case_section import PREVIEW_REFERENCE, reproduce_command
+from sphverify.report.case_section import reference_note, reproduce_command
 from sphverify.report.figures import convergence_figure, cost_figure
 from sphverify.report.render import slug, table
 from sphverify.catalogue import expectation, make_scene
@@ -63,6 +63,7 @@ VARIANTS = (
 QUICK = (6, 8)
 #: where the time error is measured (the same run at twice the steps), on the first variant
 TIME_CHECK = (8, 16)
+DOUBLED = {**IMPLICIT, **VARIANTS[0].options, "n_steps": 2 * IMPLICIT["n_steps"]}
 GRID = ("fipy", "skfem")
 
 
@@ -76,7 +77,6 @@ class _Started:
     sweeps: dict  # label -> PendingSweep
     doubled: object  # PendingSweep of the implicit runs at twice the steps
     overrides: dict = field(default_factory=dict)  # the scene's (a quick preview's)
-    preview: bool = False
 
 
 def start_sphere_study(quick: bool, store, executor) -> list[_Started]:
@@ -104,11 +104,9 @@ def start_sphere_study(quick: bool, store, executor) -> list[_Started]:
             resolutions = expectation(scene).sweep_resolutions(method, quick)
             sweeps[method] = start_sweep(name, method, resolutions, overrides, store=store,
                                          executor=executor, reference=reference)
-        doubled = start_sweep(name, "sph", checks, overrides,
-                              options={**IMPLICIT, **VARIANTS[0].options,
-                                       "n_steps": 2 * IMPLICIT["n_steps"]},
-                              store=store, executor=executor, reference=reference)
-        started.append(_Started(name, sweeps, doubled, overrides, quick))
+        doubled = start_sweep(name, "sph", checks, overrides, options=DOUBLED, store=store,
+                              executor=executor, reference=reference)
+        started.append(_Started(name, sweeps, doubled, overrides))
     return started
 
 
@@ -155,9 +153,11 @@ def finish_sphere_study(started: list[_Started], fig_dir: Path) -> str:
     targets = []
     for item in started:
         sweeps = {label: pending.result() for label, pending in item.sweeps.items()}
+        scene = make_scene(item.scene, item.overrides)
         targets += _target_rows(item.scene, sweeps)
         lines += [f"### {item.scene}: SPH sweeps", ""]
-        time_errors = _time_errors(sweeps[VARIANTS[0].label], item.doubled.result())
+        doubled = item.doubled.result()
+        time_errors = _time_errors(sweeps[VARIANTS[0].label], doubled)
         for variant in VARIANTS:
             label = variant.label
             implicit = sweeps[label]
@@ -171,8 +171,12 @@ def finish_sphere_study(started: list[_Started], fig_dir: Path) -> str:
             tail = fit_order(implicit.resolutions[-3:], implicit.errors("l2")[-3:])
             command = reproduce_command(item.scene, "sph", implicit.resolutions,
                                         item.overrides, {**IMPLICIT, **variant.options})
-            against = (PREVIEW_REFERENCE if item.preview and make_scene(item.scene).exact is None
-                       else "")
+            against = reference_note(scene, implicit.runs)
+            if variant is VARIANTS[0]:  # the time error needs the runs at twice the steps too
+                again = reproduce_command(item.scene, "sph", doubled.resolutions,
+                                          item.overrides, DOUBLED)
+                against += (f"; the time error, by Richardson in time against the same runs "
+                            f"at twice the steps: `{again}`{reference_note(scene, doubled.runs)}")
             lines += [f"*{label}:*", "",
                       table(["n per radius", "particles", "L2 error", "time error", "wall s",
                              "steps"], rows), "", f"Reproduce: `{command}`{against}", "",
