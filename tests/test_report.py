@@ -185,6 +185,14 @@ def test_quick_report_builds_every_section(tmp_path):
         assert heading in text, heading
     assert text.index("### The SPH sphere's best variant") < text.index("\n## Heat diffusion cases")
     assert "**ERROR**" not in text and "Cases that raised" not in text
+    from sphverify.report.build import SECTIONS
+
+    for section in SECTIONS:  # each section's one name: its heading, and an error's if it fails
+        assert f"\n## {section.title}\n" in text, section.title
+    # no preview here is against another reference than its command's (the test of
+    # reference_note below); the sphere's time error names its second sweep
+    assert "the errors above are against" not in text
+    assert "at twice the steps: `sphverify sweep sphere-robin --method sph --n 8 " in text
     # the index, a page per section and a page per heat diffusion case, their figures the
     # files in fig/
     sections = sorted(p.name for p in (tmp_path / "sections").glob("*.html"))

@@ -181,3 +181,27 @@ def test_a_section_that_raises_is_shown_in_its_place_and_the_report_then_raises(
     early, toy, late = (text.index(f"## {title}\n") for title in ("Early", "Toy", "Late"))
     assert early < toy < late
     assert "planned runs diverged" in text and "no such run" in text
+
+
+def test_a_summary_that_raises_is_one_error_in_the_summary_and_its_section_stands(
+        tmp_path, monkeypatch):
+    """A section whose own markdown is made but whose summary hook raises: the section is in
+    its place once, under its one title, and the error is in the summary, named by it."""
+    from sphverify.expected import Expectation
+
+    def broken_summary(handle):
+        raise KeyError("no run at 32")
+
+    monkeypatch.setattr(Expectation, "sweep_resolutions",
+                        lambda self, method, quick=False, options=None: [20, 40])
+    monkeypatch.setattr(figures, "_save", _blank_png)
+    monkeypatch.setattr(build, "SECTIONS", (
+        build.study("Toy", lambda quick, store, executor: None,
+                    lambda started, fig_dir: _toy_section(fig_dir, False), 0, broken_summary),))
+    with pytest.raises(RuntimeError, match="Toy, its summary: KeyError"):
+        build.write_report(tmp_path, quick=True, workers=1, cases=TINY)
+    text = (tmp_path / "README.md").read_text()
+    assert text.count("**ERROR**") == 1 and "**Cases that raised:** Toy, its summary" in text
+    assert text.count("## Toy\n") == 1 and "last x 1" in text
+    summary = text[text.index("## Summary\n"):text.index(f"## {build.CASES_TITLE}\n")]
+    assert "### Toy: its summary\n\n**ERROR**: `KeyError: 'no run at 32'`" in summary

@@ -54,11 +54,15 @@ from sphverify.report.case_section import CONFIRMED, FAIL, OBSERVED, PASS, REFUT
 from sphverify.report.cases import GROUPS, ReportCase, group_of, report_cases
 from sphverify.report.claims import bar_findings
 from sphverify.report.render import slug, table, write_html
+from sphverify.report.sphere import TITLE as SPHERE_TITLE
 from sphverify.report.sphere import finish_sphere_study, sphere_summary, start_sphere_study
+from sphverify.report.stability import TITLE as STABILITY_TITLE
 from sphverify.report.stability import stability_section
 from sphverify.report.star import TITLE as STAR_TITLE
 from sphverify.report.star import finish_star_study, start_star_study
+from sphverify.report.stellar import TITLE as STELLAR_TITLE
 from sphverify.report.stellar import stellar_section
+from sphverify.report.surface import TITLE as SURFACE_TITLE
 from sphverify.report.surface import surface_section
 from sphverify.store import (ResultStore, StoredValues, git_commit, software_versions,
                              using_values)
@@ -138,7 +142,6 @@ def study(title: str, start: Callable, finish: Callable, priority: int,
                    lambda started, fig_dir, store: finish(started, fig_dir), priority, summary)
 
 
-SPHERE_TITLE = "The SPH sphere"
 #: the heat diffusion cases' section: a page per case in the HTML
 CASES_TITLE = "Heat diffusion cases"
 
@@ -146,10 +149,10 @@ CASES_TITLE = "Heat diffusion cases"
 #: pool after the one-job sections and before the cases, the star's (the longest) first
 SECTIONS = (study(SPHERE_TITLE, start_sphere_study, finish_sphere_study, priority=2,
                   summary=sphere_summary),
-            beside("Radiative free surface", _surface),
-            beside("Stellar references", _stellar),
+            beside(SURFACE_TITLE, _surface),
+            beside(STELLAR_TITLE, _stellar),
             study(STAR_TITLE, start_star_study, finish_star_study, priority=1),
-            beside("Stability", stability_section))
+            beside(STABILITY_TITLE, stability_section))
 
 
 #: thread counts of the BLAS libraries and numba in the report's worker processes: the
@@ -411,12 +414,16 @@ def write_report(out: Path, *, quick: bool = False, store: ResultStore | None = 
                 if isinstance(handle, Exception):
                     raise handle
                 extra.append(section.finish(handle, fig_dir, store))
-                if section.summary is not None:
-                    studies += section.summary(handle)
             except Exception as err:
                 if handle is not err:
                     broken.append(f"{section.title}: {type(err).__name__}: {err}")
                 extra.append(_error_section(section.title, err, "##"))
+                continue
+            try:  # a summary that fails is an error in the summary; the section stands
+                studies += section.summary(handle) if section.summary is not None else []
+            except Exception as err:
+                broken.append(f"{section.title}, its summary: {type(err).__name__}: {err}")
+                studies.append(_error_section(f"{section.title}: its summary", err))
         for result in results.values():
             try:
                 for figure in result.figures:

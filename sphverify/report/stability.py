@@ -40,7 +40,9 @@ from sphverify.stability.regions import explicit_integrators
 from sphverify.store import stored
 from sphverify.verify import errors_against
 
-__all__ = ["stability_section"]
+__all__ = ["stability_section", "TITLE"]
+
+TITLE = "Stability: explicit time-step limits (Brookshaw 1994, linear stability)"
 
 STEPS = 300  # per marched run of a measured limit: a bias of at most ln(sqrt N)/(2 STEPS)
 #: (placement, dimension, particles per axis)
@@ -399,7 +401,7 @@ def stability_section(outdir: Path, quick: bool) -> str:
     steps = STEPS
     limits, worst = _limits_table(kernels, integrators, quick, steps)
     rho_low, rho_high = _glass_densities()
-    md = ["## Stability: explicit time-step limits (Brookshaw 1994, linear stability)", "",
+    md = [f"## {TITLE}", "",
           f"Every limit is dt_max kappa / spacing^2 (kappa = k/(rho c_v), spacing = (V/N)^(1/d)), "
           f"Brookshaw's operator (both means coincide for constant k), h = {H_FACTOR} spacings. "
           "continuum: the paper's integral symbol, maximised over the first Brillouin zone; "

@@ -22,7 +22,9 @@ from sphverify.stellar import DEFAULT_STAR, radiative_star, structure_residuals
 from sphverify.stellar.lane_emden import lane_emden
 from sphverify.store import stored
 
-__all__ = ["stellar_section"]
+__all__ = ["stellar_section", "TITLE"]
+
+TITLE = "Stellar references: Lane-Emden polytropes and the radiative star"
 
 TABLE = files("sphverify.references") / "lane_emden_constants.csv"
 HIGH_NU = 18.0
@@ -196,7 +198,7 @@ def stellar_section(outdir: Path) -> str:
         f"{abs(getattr(star, q) / getattr(bvp, q) - 1):.1e} |"
         for q in ("P_c", "T_c", "rho_c", "L_s", "eps0"))
     params = ", ".join(f"{k} = {v:g}" for k, v in DEFAULT_STAR.items())
-    return f"""## Stellar references: Lane-Emden polytropes and the radiative star
+    return f"""## {TITLE}
 
 The ODE references the SPH radiating star is compared with (Brookshaw 1994, figures 4
 and 5). Lane-Emden is integrated by DOP853 from the central series at xi = 0.01, with theta

@@ -32,7 +32,9 @@ from sphverify.sph.surface import (DEFAULT_H_FACTOR, SURFACE_FORMS, calibration_
                                    surface_function, surface_vector)
 from sphverify.verify import errors_against, fit_order
 
-__all__ = ["surface_section", "PROFILE_SCENES"]
+__all__ = ["surface_section", "PROFILE_SCENES", "TITLE"]
+
+TITLE = "Radiative free surface (Brookshaw 1994, section 5)"
 
 #: the diffusion scenes with an SPH set-up, and the grid method each is compared with
 PROFILE_SCENES = {"slab-radiative": "skfem-p2", "slab-robin": "exact",
@@ -195,7 +197,7 @@ def surface_section(outdir: pathlib.Path, quick: bool) -> str:
     outdir = pathlib.Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    md = ["## Radiative free surface (Brookshaw 1994, section 5)", "",
+    md = [f"## {TITLE}", "",
           "The surface term rho du/dt = -q sigma (T^4 - T_ext^4)/h with q = C |n|. "
           "C is computed by quadrature of the continuum |n|(depth) profile of a half-space "
           "so that the depth integral of q is h (first moment: C = 2/mu2; colour gradient: "
