@@ -47,7 +47,11 @@ def test_the_lane_emden_data_is_the_curves_drawn(section):
     n1 = np.array([row[1:] for row in rows if row[0] == "n = 1"], dtype=float)
     np.testing.assert_array_equal(n1[:, 0], np.linspace(0, stellar._polytrope(1.0).xi1, 300))
     np.testing.assert_array_equal(n1[:, 1], stellar._theta_curve(1.0, n1[-1, 0]))
-    np.testing.assert_allclose(n1[1:, 1], np.sin(n1[1:, 0]) / n1[1:, 0], atol=1e-8)
+    # theta is DOP853's dense output at rtol 1e-13, atol 1e-16 (lane_emden in
+    # sphverify/stellar/lane_emden.py), some 60 steps to xi1 for n = 1: their local errors
+    # sum to below 1e-11, and the CSV holds every digit (repr); 1e-10 is the bound
+    # tests/test_stellar.py::test_theta_matches_closed_form holds theta to
+    np.testing.assert_allclose(n1[1:, 1], np.sin(n1[1:, 0]) / n1[1:, 0], rtol=0, atol=1e-10)
 
 
 def test_the_tolerance_study_writes_each_error_the_table_holds(section):
