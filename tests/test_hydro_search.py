@@ -307,25 +307,48 @@ def test_evaluation_rates_with_the_derived_list_equal_a_fresh_search(monkeypatch
     assert np.abs(b).max() > 0  # the case does conduct
 
 
-def test_search_is_thread_count_independent():
-    # every compiled loop of the search, the Newton iteration and the pair builds is serial:
-    # the same bits on one thread as on all
+SOLUTION_FIELDS = ("h", "rho", "omega", "iterations", "order", "pair_indptr", "pair_indices",
+                   "pair_r2", "indptr", "indices", "space_indices")
+
+
+def assert_same_solution(a, b):
+    for name in SOLUTION_FIELDS:
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_parallel_search_is_the_serial_one_for_any_thread_count(case):
+    # the parallel path solves each particle and lists each row as the serial pass does,
+    # operation for operation, only in two passes: the same bits serial, on one thread and on
+    # every thread numba has
     import numba
 
-    x, m, d = star_like()
+    x, m, d = CASES[case]()
+    serial = adapt_smoothing(x, m, d, parallel=False)
     old = numba.get_num_threads()
-    numba.set_num_threads(1)
     try:
-        one = adapt_smoothing(x, m, d)
+        numba.set_num_threads(1)
+        one = adapt_smoothing(x, m, d, parallel=True)
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+        every = adapt_smoothing(x, m, d, parallel=True)
     finally:
         numba.set_num_threads(old)
-    every = adapt_smoothing(x, m, d)
-    for name in ("h", "rho", "omega", "indptr", "indices", "order", "space_indices",
-                 "pair_indices"):
-        np.testing.assert_array_equal(getattr(one, name), getattr(every, name))
+    assert_same_solution(one, serial)
+    assert_same_solution(every, serial)
 
 
-def test_outgrowing_the_search_raises_naming_the_particle():
+def test_parallel_search_survives_its_buffers_growing(monkeypatch):
+    # candidates' buffers of 8 a particle and chunk regions of 16 pairs a particle: both
+    # regrow (the region doubles until the ~58 gather pairs fit), the first pass run again
+    x, m, d = star_like()
+    serial = adapt_smoothing(x, m, d, parallel=False)
+    monkeypatch.setattr(smoothing, "GATHER_PER_PARTICLE", 1)
+    monkeypatch.setattr(smoothing, "REGION_MARGIN", 0.0)
+    assert_same_solution(adapt_smoothing(x, m, d, parallel=True), serial)
+
+
+@pytest.mark.parametrize("parallel", [False, True])
+def test_outgrowing_the_search_raises_naming_the_particle(parallel):
     # a particle 100 spacings from the rest has no neighbour within reach: its h grows past
     # every search, widened 1.5 times each, until the budget of searches is spent
     x, m, d = jittered_lattice(6, 3, False)
@@ -333,14 +356,15 @@ def test_outgrowing_the_search_raises_naming_the_particle():
     m = np.append(m, m[0])
     with pytest.raises(smoothing.SmoothingNotConverged,
                        match=r"particle 216 at \[100.0, 0.5, 0.5\].*after 2 searches"):
-        adapt_smoothing(x, m, d, max_rebuilds=2)
+        adapt_smoothing(x, m, d, max_rebuilds=2, parallel=parallel)
 
 
-def test_newton_budget_raises_naming_the_particle():
+@pytest.mark.parametrize("parallel", [False, True])
+def test_newton_budget_raises_naming_the_particle(parallel):
     # from a guess 10 times too small the clamped steps (x1.2 each) need 13 iterations
     x, m, d = jittered_lattice(6, 3, False)
     with pytest.raises(smoothing.SmoothingNotConverged, match=r"did not converge in 3 Newton"):
-        adapt_smoothing(x, m, 0.1 * d, max_iterations=3)
+        adapt_smoothing(x, m, 0.1 * d, max_iterations=3, parallel=parallel)
 
 
 def test_pairs_of_other_particles_are_refused():
@@ -377,10 +401,27 @@ def test_candidate_csr_is_the_per_particle_gather():
         np.testing.assert_array_equal(r2[indptr[a]:indptr[a + 1]], buf_r2[:c])
 
 
-def test_coincident_particles_are_refused_by_name():
+@pytest.mark.parametrize("parallel", [False, True])
+def test_coincident_particles_are_refused_by_name(parallel):
     # two particles at one point: r_ij = 0, where the force's x_ij/r_ij is undefined; the
     # smoothing names both instead of letting a division by zero surface later
     x = np.stack(np.meshgrid(*[np.arange(5.0)] * 3), -1).reshape(-1, 3)
     x = np.vstack([x, x[[17]]])
     with pytest.raises(ValueError, match=f"coincident particles 17 and {len(x) - 1}"):
-        adapt_smoothing(x, 1.0, 1.0)
+        adapt_smoothing(x, 1.0, 1.0, parallel=parallel)
+
+
+@pytest.mark.parametrize("budget", [dict(max_rebuilds=2), dict(max_iterations=3)])
+def test_a_failure_reads_the_same_serial_and_parallel(budget):
+    # the first failing particle in space order, with the h it failed at: the serial pass
+    # stops there, the parallel one solves every particle and reports the first failure
+    x, m, d = jittered_lattice(6, 3, False)
+    x = np.vstack([x, [[100.0, 0.5, 0.5]]])
+    m = np.append(m, m[0])
+    guess = 0.1 * d if "max_iterations" in budget else d
+    messages = []
+    for parallel in (False, True):
+        with pytest.raises(smoothing.SmoothingNotConverged) as failure:
+            adapt_smoothing(x, m, guess, parallel=parallel, **budget)
+        messages.append(str(failure.value))
+    assert messages[0] == messages[1]

@@ -51,7 +51,7 @@ import numpy as np
 
 from sphverify.sph.hydro.search import cell_grid, gather, symmetric_pairs, to_caller_order
 from sphverify.sph.kernels import (CUBIC, DEFAULT_KERNEL, get_kernel, shape_derivative_scalar,
-                                   shape_scalar)
+                                   shape_scalar, sphere_surface)
 from sphverify.sph.neighbours import NeighbourList, neighbours_from_pairs
 from sphverify.sph.validate import as_particle_field, as_positions
 
@@ -69,6 +69,12 @@ REACH = 1.1
 #: a particle measured on a jittered lattice), and the kept pairs are returned as views of
 #: the buffers, so the margin is memory held
 GATHER_PER_PARTICLE = 40
+#: the parallel search's chunk of particles (in cell order) a thread takes at a time
+PARALLEL_CHUNK = 1024
+#: a chunk's buffer of gather pairs holds this many times the neighbours eta asks for, a
+#: particle (the count within the support adapts to that on average; a chunk that needs more
+#: has its buffer doubled and is searched again)
+REGION_MARGIN = 1.25
 
 
 class SmoothingNotConverged(RuntimeError):
@@ -203,18 +209,43 @@ def _solve_one(mi, hi, reach, mj, r, count, eta, kid, dim, sigma, support, tol, 
     return hi, 0.0, 0.0, 2, max_iter
 
 
+@numba.njit(cache=True, inline="always")
+def _search_one(xs, ms, hi, i, start, lo, side, shape, eta, kid, dim, sigma, support, tol,
+                max_iter, max_searches, w0, cj, cr2, cm, cr):
+    # gather particle i's candidates within REACH times the support of its h into the local
+    # buffers cj, cr2 (cr their distances), solve h and rho on them, widening and searching
+    # again while h outgrows the reach. Returns status (0 converged, 2 no convergence, 3
+    # still out of reach after max_searches, 4 the cells visited hold more than the buffers),
+    # the candidates' count, h, rho, omega and the Newton iterations
+    st, count, rho_i, omega_i, its = 3, 0, 0.0, 0.0, 0
+    for _ in range(max_searches):
+        reach = REACH * support * hi
+        count = gather(xs, i, reach, start, lo, side, shape, cj, cr2)
+        if count < 0:
+            return 4, 0, hi, 0.0, 0.0, 0
+        for p in range(count):  # each distance's root once, for every iteration
+            cm[p] = ms[cj[p]]
+            cr[p] = np.sqrt(cr2[p])
+        hi, rho_i, omega_i, st, its = _solve_one(
+            ms[i], hi, reach, cm, cr, count, eta, kid, dim, sigma, support, tol, max_iter, w0)
+        if st != 1:
+            break
+    if st == 1:
+        st = 3
+    return st, count, hi, rho_i, omega_i, its
+
+
 @numba.njit(cache=True)
 def _search_and_solve(xs, ms, h, start, lo, side, shape, eta, kid, dim, sigma, support, tol,
                       max_iter, max_searches, first, size, gptr, gidx, gr2, rho, omega, status,
                       iterations):
-    # per ordered particle from `first`: gather the candidates within REACH times the support
-    # of its h into a local buffer of `size`, solve h and rho on them (widening and searching
-    # again if h outgrows the reach), and append its force pairs with r^2 to gidx/gr2, each
-    # unordered pair once (in the row of the later one unless the earlier one's support
-    # reaches the later one). Returns the first particle not done: n; or one that failed
-    # (status 2, 3); or one whose candidates (status 4) or pairs (status 5) did not fit, h[i]
-    # untouched: the caller grows the buffers and calls again from there. The buffers are never rebound here
-    # (a rebound array in the loop costs more than the search).
+    # per ordered particle from `first`: search and solve it (_search_one) and append its
+    # force pairs with r^2 to gidx/gr2, each unordered pair once (in the row of the later one
+    # unless the earlier one's support reaches the later one). Returns the first particle not
+    # done: n; or one that failed (status 2, 3); or one whose candidates (status 4) or pairs
+    # (status 5) did not fit, h[i] untouched: the caller grows the buffers and calls again
+    # from there. The buffers are never rebound here (a rebound array in the loop costs more
+    # than the search).
     n = xs.shape[0]
     w0 = shape_scalar(0.0, kid, dim)
     cap = gidx.size
@@ -224,26 +255,12 @@ def _search_and_solve(xs, ms, h, start, lo, side, shape, eta, kid, dim, sigma, s
     cr = np.empty(size)
     fill = gptr[first]
     for i in range(first, n):
-        hi = h[i]
-        st = 3
-        count = 0
-        rho_i, omega_i, its = 0.0, 0.0, 0
-        for search in range(max_searches):
-            reach = REACH * support * hi
-            count = gather(xs, i, reach, start, lo, side, shape, cj, cr2)
-            if count < 0:  # the cells visited hold more than the buffer
-                status[i] = 4
-                return i
-            for p in range(count):  # each distance's root once, for every iteration
-                cm[p] = ms[cj[p]]
-                cr[p] = np.sqrt(cr2[p])
-            hi, rho_i, omega_i, st, its = _solve_one(
-                ms[i], hi, reach, cm, cr, count, eta, kid, dim, sigma, support, tol,
-                max_iter, w0)
-            if st != 1:
-                break
-        if st == 1:
-            st = 3
+        st, count, hi, rho_i, omega_i, its = _search_one(
+            xs, ms, h[i], i, start, lo, side, shape, eta, kid, dim, sigma, support, tol,
+            max_iter, max_searches, w0, cj, cr2, cm, cr)
+        if st == 4:
+            status[i] = 4
+            return i
         if st != 0:
             h[i] = hi
             status[i] = st
@@ -267,14 +284,162 @@ def _search_and_solve(xs, ms, h, start, lo, side, shape, eta, kid, dim, sigma, s
     return n
 
 
+@numba.njit(cache=True, parallel=True)
+def _search_and_solve_chunks(xs, ms, h_guess, start, lo, side, shape, eta, kid, dim, sigma,
+                             support, tol, max_iter, max_searches, chunk, size, per, h, rho,
+                             omega, status, iterations, row_start, row_count, cidx, cr2s):
+    # the parallel first pass: chunks of `chunk` ordered particles spread over the threads,
+    # each particle searched and solved as in _search_and_solve, from its guess, its gather
+    # pairs (r < q_s h_i, in candidate order) with r^2 written to its chunk's region of
+    # cidx/cr2s, `per` a particle ([per a, per b) for the chunk's particles a..b-1): the
+    # final h of every particle is needed before the pairs can be listed once each. A
+    # particle's status is as in _search_and_solve; status 5 (its region is full) leaves the
+    # rest of its chunk undone
+    n = xs.shape[0]
+    w0 = shape_scalar(0.0, kid, dim)
+    for c in numba.prange((n + chunk - 1) // chunk):
+        a = c * chunk
+        b = min(n, a + chunk)
+        cj = np.empty(size, dtype=np.int64)
+        cr2 = np.empty(size)
+        cm = np.empty(size)
+        cr = np.empty(size)
+        fill = per * a
+        end = per * b
+        for i in range(a, b):
+            st, count, hi, rho_i, omega_i, its = _search_one(
+                xs, ms, h_guess[i], i, start, lo, side, shape, eta, kid, dim, sigma, support,
+                tol, max_iter, max_searches, w0, cj, cr2, cm, cr)
+            status[i] = st
+            if st != 0:
+                h[i] = hi  # a failure's h, for its message (status 4 is searched again)
+                continue
+            if fill + count > end:
+                status[i] = 5
+                break
+            si = support * hi
+            row_start[i] = fill
+            for p in range(count):
+                cidx[fill] = cj[p]
+                cr2s[fill] = cr2[p]
+                fill += cr[p] < si
+            row_count[i] = fill - row_start[i]
+            h[i], rho[i], omega[i], iterations[i] = hi, rho_i, omega_i, its
+    return 0
+
+
+@numba.njit(cache=True, parallel=True)
+def _keep_pairs(h, support, row_start, row_count, cidx, cr2s, keep, counts):
+    # the parallel second pass: which of each row's gather pairs _search_and_solve's rule
+    # keeps, now that every h is final (a later j always, an earlier j only if its own
+    # support does not reach i), and how many a row
+    for i in numba.prange(h.size):
+        k = 0
+        for p in range(row_start[i], row_start[i] + row_count[i]):
+            j = cidx[p]
+            kept = (j > i) | (np.sqrt(cr2s[p]) >= support * h[j])
+            keep[p] = kept
+            k += kept
+        counts[i + 1] = k
+
+
+@numba.njit(cache=True, parallel=True)
+def _copy_kept(row_start, row_count, cidx, cr2s, keep, gptr, gidx, gr2):
+    # the kept pairs side by side: the same pairs, in the same order, as the serial pass
+    # lists (the outputs come from numpy, whose large arrays get huge pages: a fresh 100 MB
+    # in 4 KiB pages costs more in page faults than this copy)
+    for i in numba.prange(row_start.size):
+        q = gptr[i]
+        for p in range(row_start[i], row_start[i] + row_count[i]):
+            if keep[p]:  # (no write-always trick: past its row's end is another row's)
+                gidx[q] = cidx[p]
+                gr2[q] = cr2s[p]
+                q += 1
+
+
+def _search_serial(grid, hs, ms, eta, kid, dim, sigma, support, max_searches, max_iter):
+    # one pass in cell order (_search_and_solve), each particle's pairs listed as it is
+    # solved; a short buffer is grown and the pass carried on from the particle it stopped at.
+    # Stops at the first particle that fails (status 2 or 3)
+    n = len(hs)
+    rho_s, omega_s = np.empty(n), np.empty(n)
+    status, iterations = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+    gptr = np.zeros(n + 1, dtype=np.int64)
+    cap = GATHER_PER_PARTICLE * n + 64
+    gidx, gr2 = np.empty(cap, dtype=np.int64), np.empty(cap)
+    size = 8 * GATHER_PER_PARTICLE  # the candidates' buffer: the cells visited hold ~250
+    row = 0
+    while row < n:
+        row = _search_and_solve(grid.x, ms, hs, grid.start, grid.lo, float(grid.side),
+                                grid.shape, eta, kid, dim, sigma, support, H_TOLERANCE,
+                                max_iter, max_searches, row, size, gptr, gidx, gr2, rho_s,
+                                omega_s, status, iterations)
+        if row == n or status[row] in (2, 3):
+            break
+        # a buffer was short: grow it, redo the particle from its start
+        if status[row] == 4:
+            size *= 4
+        else:
+            cap *= 2
+            gidx = np.concatenate([gidx, np.empty(cap - gidx.size, dtype=np.int64)])
+            gr2 = np.concatenate([gr2, np.empty(cap - gr2.size)])
+        status[row] = 0
+    used = int(gptr[n]) if row == n else 0
+    return hs, rho_s, omega_s, iterations, status, gptr, gidx[:used], gr2[:used]
+
+
+def _search_parallel(grid, hs, ms, eta, kid, dim, sigma, support, max_searches, max_iter):
+    # two passes over numba's threads: every particle searched and solved, its gather pairs
+    # kept (_search_and_solve_chunks), then the pairs listed once each by the serial pass's
+    # rule (_pairs_once). Each particle's solve and row are the serial pass's, operation for
+    # operation, so the result is the same bits for any thread count and as the serial
+    # pass's. A short buffer (a particle's cells or a chunk's region) is grown and the first
+    # pass run again
+    n = len(hs)
+    h, rho_s, omega_s = np.empty(n), np.empty(n), np.empty(n)
+    status, iterations = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+    row_start, row_count = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+    size = 8 * GATHER_PER_PARTICLE
+    # a chunk's region: REGION_MARGIN times the neighbours eta asks for, a particle (58
+    # within the cubic's 2h in 3D at the default eta), and a few more
+    ball = sphere_surface(dim) / dim * (support * eta) ** dim
+    per = int(REGION_MARGIN * ball) + 16
+    while True:
+        cidx, cr2s = np.empty(per * n, dtype=np.int64), np.empty(per * n)
+        status[:] = 0  # (a chunk left at a full region leaves its later particles' as they were)
+        _search_and_solve_chunks(grid.x, ms, hs, grid.start, grid.lo, float(grid.side),
+                                 grid.shape, eta, kid, dim, sigma, support, H_TOLERANCE,
+                                 max_iter, max_searches, PARALLEL_CHUNK, size, per, h,
+                                 rho_s, omega_s, status, iterations, row_start, row_count,
+                                 cidx, cr2s)
+        if (status == 4).any():
+            size *= 4
+        elif (status == 5).any():
+            per *= 2
+        else:
+            break
+    if status.any():
+        return h, rho_s, omega_s, iterations, status, None, None, None
+    keep, counts = np.empty(cidx.size, dtype=np.bool_), np.zeros(n + 1, dtype=np.int64)
+    _keep_pairs(h, support, row_start, row_count, cidx, cr2s, keep, counts)
+    gptr = np.cumsum(counts)
+    gidx, gr2 = np.empty(gptr[n], dtype=np.int64), np.empty(gptr[n])
+    _copy_kept(row_start, row_count, cidx, cr2s, keep, gptr, gidx, gr2)
+    return h, rho_s, omega_s, iterations, status, gptr, gidx, gr2
+
+
 def adapt_smoothing(x, m, h_guess, *, eta: float = DEFAULT_ETA, kernel: str = DEFAULT_KERNEL,
-                    max_rebuilds: int = 20, max_iterations: int = 50) -> SmoothingSolution:
+                    max_rebuilds: int = 20, max_iterations: int = 50,
+                    parallel: bool | None = None) -> SmoothingSolution:
     """Solve :math:`\\rho_i = \\sum_j m_j W(r_{ij}, h_i)`, :math:`h_i = \\eta (m_i/\\rho_i)^{1/d}`.
 
     ``h_guess`` (scalar or per particle) starts the iteration: the previous step's h in a time
     march. Candidate neighbours are searched within ``REACH`` times the support of the guess; a
     particle whose h grows beyond that is searched again with the larger h (1.5 times, up to
-    ``max_rebuilds`` searches).
+    ``max_rebuilds`` searches). ``parallel``: the particles spread over numba's threads
+    (``None``: when numba has more than one), in two passes (every h first, then the pairs);
+    each particle's solve and row are the serial pass's, so the result is the same bits with
+    any thread count, and as the serial one's.
 
     Examples
     --------
@@ -295,40 +460,23 @@ def adapt_smoothing(x, m, h_guess, *, eta: float = DEFAULT_ETA, kernel: str = DE
     support = kern.support
     grid = cell_grid(x, REACH * support * h)
     order = grid.order
-    hs, ms = h[order], m[order]
-    rho_s, omega_s = np.empty(n), np.empty(n)
-    status, iterations = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
-    gptr = np.zeros(n + 1, dtype=np.int64)
-    cap = GATHER_PER_PARTICLE * n + 64
-    gidx, gr2 = np.empty(cap, dtype=np.int64), np.empty(cap)
-    size = 8 * GATHER_PER_PARTICLE  # the candidates' buffer: the cells visited hold ~250
-    row = 0
-    while row < n:
-        row = _search_and_solve(grid.x, ms, hs, grid.start, grid.lo, float(grid.side),
-                                grid.shape, float(eta), kern.kid, dim, sigma, support,
-                                H_TOLERANCE, max_iterations, max_rebuilds, row, size, gptr,
-                                gidx, gr2, rho_s, omega_s, status, iterations)
-        if row == n:
-            break
+    if parallel is None:
+        parallel = numba.get_num_threads() > 1
+    search = _search_parallel if parallel else _search_serial
+    hs, rho_s, omega_s, iterations, status, gptr, gidx, gr2 = search(
+        grid, h[order], m[order], float(eta), kern.kid, dim, sigma, support, max_rebuilds,
+        max_iterations)
+    failed = np.flatnonzero(status)
+    if failed.size:
+        row = int(failed[0])
         i = int(order[row])
         if status[row] == 2:
             raise SmoothingNotConverged(
                 f"smoothing length of particle {i} at {x[i].tolist()} did not converge "
                 f"in {max_iterations} Newton iterations (h = {hs[row]:.3e})")
-        if status[row] == 3:
-            raise SmoothingNotConverged(
-                f"smoothing length of particle {i} at {x[i].tolist()} still outgrows its "
-                f"neighbour search after {max_rebuilds} searches (h = {hs[row]:.3e})")
-        # a buffer was short: grow it, redo the particle from its start
-        if status[row] == 4:
-            size *= 4
-        else:
-            cap *= 2
-            gidx = np.concatenate([gidx, np.empty(cap - gidx.size, dtype=np.int64)])
-            gr2 = np.concatenate([gr2, np.empty(cap - gr2.size)])
-        status[row] = 0
-    used = int(gptr[n])
-    gidx, gr2 = gidx[:used], gr2[:used]
+        raise SmoothingNotConverged(
+            f"smoothing length of particle {i} at {x[i].tolist()} still outgrows its "
+            f"neighbour search after {max_rebuilds} searches (h = {hs[row]:.3e})")
     same = np.flatnonzero(gr2 == 0.0)
     if same.size:
         a = int(np.searchsorted(gptr, same[0], side="right") - 1)
