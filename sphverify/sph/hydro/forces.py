@@ -31,11 +31,12 @@ With self-gravity the softening's own grad-h term :math:`G\\zeta_i/\\Omega_i` jo
 
 Every pair term is antisymmetric in (i, j), so total momentum and angular momentum are
 conserved to round-off, and :math:`\\sum_i m_i(\\mathbf v_i\\cdot\\dot{\\mathbf v}_i + \\dot u_i)
-= 0`. Two loops, both serial (each particle's sum has one order whatever the thread
-count): :func:`hydro_forces` runs over rows (particle i gathers from its neighbours, every pair
-seen from both sides), :func:`pair_forces` over each unordered pair once, in the neighbour
-search's space order, adding the pair's shared bracket to both particles (half the kernel
-gradients, and the pair list needs no move to the caller's numbering); the two agree to
+= 0`. Two loops, each particle's sum in one order whatever the thread count:
+:func:`hydro_forces` runs over rows, serially (particle i gathers from its neighbours, every
+pair seen from both sides), :func:`pair_forces` over each unordered pair once, in the
+neighbour search's space order, adding the pair's shared bracket to both particles (half the
+kernel gradients, and the pair list needs no move to the caller's numbering), in blocks of
+rows that threads can share (:mod:`sphverify.sph.hydro.blocks`); the two agree to
 round-off. The moving-particle model calls :func:`pair_forces`, and with self-gravity the
 softening's grad-h term over the same pairs
 (:func:`~sphverify.sph.hydro.gravity.pair_softening_correction`): no caller-order list.
@@ -46,6 +47,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from sphverify.sph.hydro.blocks import blocks_of, reduce_parallel, reduce_serial
 from sphverify.sph.kernels import DEFAULT_KERNEL, get_kernel, shape_derivative_scalar
 from sphverify.sph.neighbours import squared_distance
 
@@ -141,32 +143,27 @@ def hydro_forces(x, v, m, h, rho, omega, P, c, indptr, indices, *, alpha=1.0, be
                    kern.support)
 
 
-@numba.njit(cache=True)
-def _pair_forces(x, v, m, h, rho, omega, P, c, zeta, indptr, indices, alpha, beta, kid, dim,
-                 sigma, support):
-    # each unordered pair once: its bracket, shared by both particles, added to both
+@numba.njit(cache=True, inline="always")
+def _pair_block(blk, rows, lo, base, x, v, m, h, rho, f_term, hinv, gfac, c, indptr, indices, alpha,
+                beta, kid, dim, support, buf, mu_buf):
+    # the rows of block blk, each unordered pair once: its bracket, shared by both particles,
+    # added to both, into the block's buffer (columns: acceleration, work, heat; mu apart)
     n = x.shape[0]
-    acc = np.zeros((n, dim))
-    work = np.zeros(n)
-    heat = np.zeros(n)
-    mu_max = np.zeros(n)
-    hinv = np.empty(n)
-    gfac = np.empty(n)  # sigma / h^(d+1): W'(r, h)/r = gfac f'(q)/r
-    f_term = np.empty(n)  # P/(Omega rho^2) + G zeta/Omega
-    for i in range(n):
-        hinv[i] = 1.0 / h[i]
-        gfac[i] = sigma * hinv[i] ** (dim + 1)
-        f_term[i] = P[i] / (omega[i] * rho[i] * rho[i]) + zeta[i] / omega[i]
+    first = blk * rows
+    last = min(n, first + rows)
+    lo_b, off = lo[blk], base[blk]
     dx = np.empty(dim)
     acc_i = np.empty(dim)
-    for i in range(n):
+    for i in range(first, last):
+        si_ = off + i - lo_b
         for a in range(dim):
             acc_i[a] = 0.0
         work_i = 0.0
         heat_i = 0.0
-        mu_i = mu_max[i]
+        mu_i = mu_buf[si_, 0]
         for p in range(indptr[i], indptr[i + 1]):
             j = indices[p]
+            sj_ = off + j - lo_b
             r2, vr, r = _separation(x, v, i, j, dx, dim)
             gi = _gradient(r, hinv[i], gfac[i], 1.0, kid, dim, support)
             gj = _gradient(r, hinv[j], gfac[j], 1.0, kid, dim, support)
@@ -174,31 +171,64 @@ def _pair_forces(x, v, m, h, rho, omega, P, c, zeta, indptr, indices, alpha, bet
             if vr < 0.0:
                 visc, mu = _viscosity(i, j, r2, vr, h, c, rho, alpha, beta)
                 mu_i = max(mu_i, -mu)
-                mu_max[j] = max(mu_max[j], -mu)
+                mu_buf[sj_, 0] = max(mu_buf[sj_, 0], -mu)
             gbar = 0.5 * (gi + gj)
             bracket = f_term[i] * gi + f_term[j] * gj + visc * gbar
             si = m[j] * bracket
             sj = m[i] * bracket
             for a in range(dim):
                 acc_i[a] -= si * dx[a]
-                acc[j, a] += sj * dx[a]
+                buf[sj_, a] += sj * dx[a]
             pair_heat = visc * vr * gbar
             work_i += m[j] * vr * gi
-            work[j] += m[i] * vr * gj
+            buf[sj_, dim] += m[i] * vr * gj
             heat_i += m[j] * pair_heat
-            heat[j] += m[i] * pair_heat
+            buf[sj_, dim + 1] += m[i] * pair_heat
         for a in range(dim):
-            acc[i, a] += acc_i[a]
-        work[i] += work_i
-        heat[i] += heat_i
-        mu_max[i] = mu_i
-    dudt = np.empty(n)
-    for i in range(n):
-        dudt[i] = P[i] / (omega[i] * rho[i] * rho[i]) * work[i] + 0.5 * heat[i]
-    return acc, dudt, mu_max
+            buf[si_, a] += acc_i[a]
+        buf[si_, dim] += work_i
+        buf[si_, dim + 1] += heat_i
+        mu_buf[si_, 0] = mu_i
 
 
-def pair_forces(x, v, m, P, c, solution, *, alpha=1.0, beta=2.0, kernel=DEFAULT_KERNEL, zeta=None):
+@numba.njit(cache=True)
+def _pair_blocks_serial(rows, lo, base, x, v, m, h, rho, f_term, hinv, gfac, c, indptr, indices,
+                        alpha, beta, kid, dim, support, buf, mu_buf):
+    for blk in range(lo.size):
+        _pair_block(blk, rows, lo, base, x, v, m, h, rho, f_term, hinv, gfac, c, indptr, indices,
+                    alpha, beta, kid, dim, support, buf, mu_buf)
+
+
+@numba.njit(cache=True, parallel=True)
+def _pair_blocks_parallel(rows, lo, base, x, v, m, h, rho, f_term, hinv, gfac, c, indptr, indices,
+                          alpha, beta, kid, dim, support, buf, mu_buf):
+    for blk in numba.prange(lo.size):
+        _pair_block(blk, rows, lo, base, x, v, m, h, rho, f_term, hinv, gfac, c, indptr, indices,
+                    alpha, beta, kid, dim, support, buf, mu_buf)
+
+
+def _pair_forces(x, v, m, h, rho, omega, P, c, zeta, indptr, indices, alpha, beta, kid, dim,
+                 sigma, support, parallel):
+    # the blocks' buffers (sphverify.sph.hydro.blocks), summed in block order: the same bits
+    # serial and parallel
+    hinv = 1.0 / h
+    gfac = sigma * hinv ** (dim + 1)  # sigma / h^(d+1): W'(r, h)/r = gfac f'(q)/r
+    f_term = P / (omega * rho * rho) + zeta / omega  # P/(Omega rho^2) + G zeta/Omega
+    blocks = blocks_of(indptr, indices, parallel)
+    buf, mu_buf = np.zeros((blocks.size, dim + 2)), np.zeros((blocks.size, 1))
+    loop = _pair_blocks_parallel if parallel else _pair_blocks_serial
+    loop(blocks.rows, blocks.lo, blocks.base, x, v, m, h, rho, f_term, hinv, gfac, c, indptr,
+         indices, alpha, beta, kid, dim, support, buf, mu_buf)
+    total, mu_max = np.empty((x.shape[0], dim + 2)), np.empty((x.shape[0], 1))
+    reduce = reduce_parallel if parallel else reduce_serial
+    reduce(blocks, buf, total)
+    reduce(blocks, mu_buf, mu_max, is_max=True)
+    dudt = P / (omega * rho * rho) * total[:, dim] + 0.5 * total[:, dim + 1]
+    return total[:, :dim], dudt, mu_max[:, 0]
+
+
+def pair_forces(x, v, m, P, c, solution, *, alpha=1.0, beta=2.0, kernel=DEFAULT_KERNEL, zeta=None,
+                parallel: bool | None = None):
     r""":func:`hydro_forces` over the force pairs of ``solution`` (a
     :class:`~sphverify.sph.hydro.smoothing.SmoothingSolution`: h, rho, :math:`\Omega` and its
     pairs listed once each over the space-ordered particles), in the caller's order.
@@ -209,8 +239,11 @@ def pair_forces(x, v, m, P, c, solution, *, alpha=1.0, beta=2.0, kernel=DEFAULT_
     :math:`\overline{\nabla W}` are symmetric), so it is evaluated once and added to both
     particles with opposite signs, as are the two du/dt terms, half the kernel gradients of
     a row-by-row loop. The loop runs over the particles in the search's space order (the
-    inputs gathered into it, the results scattered back), serially. Each particle's sums
-    then run in another order than :func:`hydro_forces`'s: the results agree to round-off.
+    inputs gathered into it, the results scattered back), in blocks of rows
+    (:mod:`sphverify.sph.hydro.blocks`), spread over numba's threads with ``parallel``
+    (``None``: when numba has more than one): the same bits with any thread count. Each
+    particle's sums then run in another order than :func:`hydro_forces`'s: the results agree
+    to round-off.
     """
     kern = get_kernel(kernel)
     order = solution.order
@@ -236,7 +269,8 @@ def pair_forces(x, v, m, P, c, solution, *, alpha=1.0, beta=2.0, kernel=DEFAULT_
         np.ascontiguousarray(x[order]), np.ascontiguousarray(v[order]), field("m", m),
         field("h", solution.h), field("rho", solution.rho), field("omega", solution.omega),
         field("P", P), field("c", c), zeta, solution.pair_indptr, solution.pair_indices,
-        float(alpha), float(beta), kern.kid, dim, kern.sigma(dim), kern.support)
+        float(alpha), float(beta), kern.kid, dim, kern.sigma(dim), kern.support,
+        numba.get_num_threads() > 1 if parallel is None else parallel)
     acc, dudt, mu_max = np.empty((n, dim)), np.empty(n), np.empty(n)
     acc[order], dudt[order], mu_max[order] = acc_s, dudt_s, mu_s
     return acc, dudt, mu_max

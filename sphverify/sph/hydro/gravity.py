@@ -55,6 +55,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from sphverify.sph.hydro.blocks import blocks_of, reduce_parallel, reduce_serial
 from sphverify.sph.neighbours import squared_distance
 
 __all__ = ["softened_potential", "softened_force", "softening_correction",
@@ -127,26 +128,46 @@ def _zeta(x, m, h, eps, rho, indptr, indices, G):
     return zeta
 
 
-@numba.njit(cache=True)
-def _zeta_pairs(m, h, eps, rho, indptr, indices, r2, G):
-    # each unordered pair once (the smoothing's space-ordered half list, with the r^2 its
-    # search found): its term goes to the particle whose softening is the pair's (both at a
-    # tie, half each)
-    n = m.shape[0]
-    acc = np.zeros(n)
-    for i in range(n):
+@numba.njit(cache=True, inline="always")
+def _zeta_block(blk, rows, lo, base, m, h, eps, indptr, indices, r2, buf):
+    # the rows of block blk, each unordered pair once (the smoothing's space-ordered half
+    # list, with the r^2 its search found): its term goes to the particle whose softening is
+    # the pair's (both at a tie, half each), into the block's buffer
+    first = blk * rows
+    last = min(m.shape[0], first + rows)
+    for i in range(first, last):
         for p in range(indptr[i], indptr[i + 1]):
             j = indices[p]
             r = np.sqrt(r2[p])
             tie = 0.5 if eps[j] == eps[i] else 1.0
             if eps[j] <= eps[i] and r < 2.0 * eps[i]:
-                acc[i] += tie * m[j] * _dphi_dh(r, eps[i], h[i])
+                buf[base[blk] + i - lo[blk], 0] += tie * m[j] * _dphi_dh(r, eps[i], h[i])
             if eps[i] <= eps[j] and r < 2.0 * eps[j]:
-                acc[j] += tie * m[i] * _dphi_dh(r, eps[j], h[j])
-    zeta = np.empty(n)
-    for i in range(n):
-        zeta[i] = G * (-h[i] / (3.0 * rho[i])) * acc[i]
-    return zeta
+                buf[base[blk] + j - lo[blk], 0] += tie * m[i] * _dphi_dh(r, eps[j], h[j])
+
+
+@numba.njit(cache=True)
+def _zeta_blocks_serial(rows, lo, base, m, h, eps, indptr, indices, r2, buf):
+    for blk in range(lo.size):
+        _zeta_block(blk, rows, lo, base, m, h, eps, indptr, indices, r2, buf)
+
+
+@numba.njit(cache=True, parallel=True)
+def _zeta_blocks_parallel(rows, lo, base, m, h, eps, indptr, indices, r2, buf):
+    for blk in numba.prange(lo.size):
+        _zeta_block(blk, rows, lo, base, m, h, eps, indptr, indices, r2, buf)
+
+
+def _zeta_pairs(m, h, eps, rho, indptr, indices, r2, G, parallel):
+    # the blocks' buffers (sphverify.sph.hydro.blocks), summed in block order: the same bits
+    # serial and parallel
+    blocks = blocks_of(indptr, indices, parallel)
+    buf = np.zeros((blocks.size, 1))
+    loop = _zeta_blocks_parallel if parallel else _zeta_blocks_serial
+    loop(blocks.rows, blocks.lo, blocks.base, m, h, eps, indptr, indices, r2, buf)
+    acc = np.empty((m.shape[0], 1))
+    (reduce_parallel if parallel else reduce_serial)(blocks, buf, acc)
+    return G * (-h / (3.0 * rho)) * acc[:, 0]
 
 
 def softening_correction(x, m, h, rho, indptr, indices, G: float = 1.0,
@@ -175,8 +196,8 @@ def softening_correction(x, m, h, rho, indptr, indices, G: float = 1.0,
                  float(G))
 
 
-def pair_softening_correction(x, m, solution, G: float = 1.0,
-                              softening: float = 1.0) -> np.ndarray:
+def pair_softening_correction(x, m, solution, G: float = 1.0, softening: float = 1.0,
+                              parallel: bool | None = None) -> np.ndarray:
     r""":func:`softening_correction` over the force pairs of ``solution`` (a
     :class:`~sphverify.sph.hydro.smoothing.SmoothingSolution`: h, rho and its pairs listed
     once each over the space-ordered particles, the list the step's force loop takes), in
@@ -188,7 +209,9 @@ def pair_softening_correction(x, m, solution, G: float = 1.0,
     both directions is built, and each pair's distance is the r^2 the search stored with it
     (``x`` is checked against the solution's particles, not read again). Each particle's sum
     runs in another order than :func:`softening_correction`'s: the two agree to round-off
-    (tested).
+    (tested). The pairs run in blocks of rows (:mod:`sphverify.sph.hydro.blocks`), spread
+    over numba's threads with ``parallel`` (``None``: when numba has more than one): the
+    same bits with any thread count.
     """
     f = check_softening(softening)
     order = solution.order
@@ -205,7 +228,7 @@ def pair_softening_correction(x, m, solution, G: float = 1.0,
     zeta_s = _zeta_pairs(np.ascontiguousarray(np.broadcast_to(m, (n,))[order]), h, f * h,
                          np.ascontiguousarray(solution.rho[order], dtype=float),
                          solution.pair_indptr, solution.pair_indices, solution.pair_r2,
-                         float(G))
+                         float(G), numba.get_num_threads() > 1 if parallel is None else parallel)
     zeta = np.empty(n)
     zeta[order] = zeta_s
     return zeta

@@ -27,8 +27,10 @@ Design:
   grid of tiny cells over a huge box; the cell side grows until the grid has at most
   ``MAX_CELLS_PER_PARTICLE`` cells a particle (the cost then moves to the distance tests,
   never to memory).
-- **Serial, deterministic.** Every loop is serial; each particle's candidates come in cell
-  order, the same for any thread count.
+- **Deterministic.** Each particle's candidates come in cell order, the same for any thread
+  count; the loops here are serial, and
+  :func:`~sphverify.sph.hydro.smoothing.adapt_smoothing` spreads its particles over threads
+  with the same result.
 
 The fixed-h list of :func:`sphverify.sph.neighbours.find_neighbours`, the pairs within the mean
 support :math:`|r_{ij}| < q_s (h_i + h_j)/2`, comes from the same grid
