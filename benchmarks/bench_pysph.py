@@ -2,6 +2,7 @@
 1.0b2, on one thread, on the same particles.
 
     python benchmarks/bench_pysph.py [--side 58] [--repeat 3] [--profile] [--json OUT]
+    NUMBA_NUM_THREADS=2 python benchmarks/bench_pysph.py --threads 2   # and on two threads
 
 Needs PySPH (``pip install pysph``; not a dependency of sphverify). Particles: a cubic lattice
 of ``side``^3 sites (58^3 = 195 112, about 2e5) in a unit-density box, each site jittered by a
@@ -32,8 +33,11 @@ Each figure is one call after a warm-up call (compilation excluded), repeated ``
 the min and the median of the wall and of the CPU time are tabulated (one thread: the CPU time is
 the work, the wall time adds whatever else the machine runs); pairs/s counts directed pairs
 j != i (PySPH's own cache also holds each particle itself, counted separately). The ratios are
-PySPH's time over sphverify's, > 1 when sphverify is faster. Results and the profile:
-docs/notes/pysph-comparison.md.
+PySPH's time over sphverify's, > 1 when sphverify is faster. With ``--threads T`` (T > 1)
+sphverify's find_neighbours, summation_density, adapt_smoothing and pair_forces are timed
+again on T threads (wall time: the CPU time then adds up over the threads), with their
+speed-ups over one thread and whether the results are the same bits; PySPH stays on one.
+Results and the profile: docs/notes/pysph-comparison.md.
 """
 
 from __future__ import annotations
@@ -42,6 +46,10 @@ import os
 
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
+# numba's OpenMP workers sleep as soon as a parallel loop ends, instead of spinning on a core
+# for a while: spinning would count in the process's CPU time of the one-thread steps timed
+# after a --threads measurement (PySPH's among them)
+os.environ.setdefault("OMP_WAIT_POLICY", "passive")
 
 import statistics  # noqa: E402
 import time  # noqa: E402
@@ -138,13 +146,36 @@ class PySPHStep:
         return total
 
 
-def measure(side: int, shuffle: bool, repeat: int) -> dict[str, list[float]]:
+#: sphverify's steps timed again on more threads (``--threads``), against their one-thread
+#: wall time: each gives the same bits with any thread count
+THREADED = ("sphverify find_neighbours", "sphverify summation_density",
+            "sphverify adapt_smoothing", "sphverify pair_forces")
+
+
+def _one_openmp_thread() -> None:
+    """PySPH's OpenMP loops on one thread. A PySPH built with OpenMP shares libgomp with
+    numba's threading layer, whose thread pool set the main thread's OpenMP thread count to
+    numba's: OMP_NUM_THREADS alone no longer holds it to one (measured: PySPH's rebuild ran
+    on two threads after numba's pool started)."""
+    import ctypes
+    import ctypes.util
+
+    name = ctypes.util.find_library("gomp")
+    if name is not None:
+        ctypes.CDLL(name).omp_set_num_threads(1)
+
+
+def measure(side: int, shuffle: bool, repeat: int, threads: int) -> dict[str, list[float]]:
+    import numba
+
+    numba.set_num_threads(1)
     x, dx = particles(side, shuffle)
     n = len(x)
     m = np.full(n, dx**3)
     h = np.full(n, H_FACTOR * dx)
     t = {}
 
+    _one_openmp_thread()
     py = PySPHStep(x, dx)
     py.rebuild()
     cache_entries = py.pairs()
@@ -169,9 +200,36 @@ def measure(side: int, shuffle: bool, repeat: int) -> dict[str, list[float]]:
     t["sphverify hydro_forces (row by row)"] = timed(
         lambda: hydro_forces(x, v, m, sol.h, sol.rho, sol.omega, P, c, sol.indptr, sol.indices),
         repeat)
+    steps = {
+        "sphverify find_neighbours": lambda: find_neighbours(x, h, kernel="cubic"),
+        "sphverify summation_density": lambda: summation_density(x, m, h, kernel="cubic",
+                                                                 neighbours=nl),
+        "sphverify adapt_smoothing": lambda: adapt_smoothing(x, m, sol.h, eta=H_FACTOR),
+        "sphverify pair_forces": lambda: pair_forces(x, v, m, P, c, sol),
+    }
+    if threads > 1:
+        one = {name: steps[name]() for name in THREADED}
+        numba.set_num_threads(threads)
+        for name in THREADED:
+            t[f"{name} ({threads} threads)"] = timed(steps[name], repeat)
+        many = {name: steps[name]() for name in THREADED}
+        numba.set_num_threads(1)
+        same = all(_same(one[k], many[k]) for k in THREADED)
     counts = {"N": n, "pysph cache entries": cache_entries, "fixed-h pairs": nl.n_pairs,
-              "adapt_smoothing pairs": int(sol.indptr[-1])}
+              "adapt_smoothing pairs": int(sol.indptr[-1]), "threads": threads,
+              "same bits": same if threads > 1 else None}
     return t, counts
+
+
+def _same(a, b) -> bool:
+    """The same bits: arrays, tuples of arrays, or solutions' arrays."""
+    if isinstance(a, tuple):
+        return all(_same(p, q) for p, q in zip(a, b))
+    if hasattr(a, "__dataclass_fields__") or hasattr(a, "indptr"):
+        names = ("h", "rho", "omega", "order", "pair_indptr", "pair_indices", "pair_r2") \
+            if hasattr(a, "pair_r2") else ("order", "indptr", "indices")
+        return all(np.array_equal(getattr(a, k), getattr(b, k)) for k in names)
+    return np.array_equal(a, b)
 
 
 def _stat(times, clock: int, f) -> float:
@@ -226,6 +284,23 @@ def report(bench, label: str, t: dict, counts: dict) -> None:
                  for clock in (0, 1) for f in (min, statistics.median)]
         bench.row(order=label, measured="ratio PySPH/sphverify: " + name.strip(),
                   **dict(zip(("wall min", "wall med", "cpu min", "cpu med"), cells)))
+    threads = counts["threads"]
+    if threads == 1:
+        return
+    bench.note(**{f"{label}: the same bits on {threads} threads as on one":
+                  counts["same bits"]})
+    moving = ("sphverify adapt_smoothing", "sphverify pair_forces")
+    pysph = ("pysph rebuild (update + cache fill)", "pysph SummationDensity eval",
+             "pysph MomentumEquation eval")
+    for name, one in [(k, (k,)) for k in THREADED] + [("moving step", moving)]:
+        many = tuple(f"{k} ({threads} threads)" for k in one)
+        cells = [total(one, 0, f) / total(many, 0, f) for f in (min, statistics.median)]
+        bench.row(order=label, measured=f"speed-up on {threads} threads (wall): {name}",
+                  **dict(zip(("wall min", "wall med"), cells)))
+    cells = [total(pysph, 0, f) / total(tuple(f"{k} ({threads} threads)" for k in moving), 0, f)
+             for f in (min, statistics.median)]
+    bench.row(order=label, measured=f"ratio PySPH (1 thread)/sphverify ({threads} threads), "
+              "wall: moving step", **dict(zip(("wall min", "wall med"), cells)))
 
 
 def _cpu(fun) -> float:
@@ -333,7 +408,7 @@ def main(argv=None):
         bench.parser.error("PySPH is not installed (pip install pysph); --profile runs without it")
     bench.note(PySPH=pysph.__version__, OMP_NUM_THREADS=os.environ.get("OMP_NUM_THREADS"))
     for shuffle in (False, True):
-        t, counts = measure(args.side, shuffle, args.repeat)
+        t, counts = measure(args.side, shuffle, args.repeat, args.threads)
         report(bench, "shuffled" if shuffle else "spatially ordered", t, counts)
     bench.finish()
 
