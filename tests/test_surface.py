@@ -132,13 +132,41 @@ def test_numba_and_numpy_surface_vectors_agree(dim, form, rng):
     np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-13)
 
 
+def on_threads(fun):
+    """``fun(parallel)`` serial, in parallel on one thread and on every thread numba has."""
+    import numba
+
+    serial = fun(False)
+    old = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        one = fun(True)
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+        every = fun(True)
+    finally:
+        numba.set_num_threads(old)
+    return serial, one, every
+
+
 @pytest.mark.parametrize("form", FORMS)
 def test_parallel_surface_vectors_match_serial(form, rng):
     x = rng.uniform(0.0, 1.0, size=(500, 3))
-    a = surface_vector(x, 1.0 / 500, 0.15, form=form)
-    b = surface_vector(x, 1.0 / 500, 0.15, form=form, parallel=True)
     # one row function for both loops: identical bits whatever the thread count
-    np.testing.assert_array_equal(a, b)
+    serial, one, every = on_threads(
+        lambda parallel: surface_vector(x, 1.0 / 500, 0.15, form=form, parallel=parallel))
+    np.testing.assert_array_equal(serial, one)
+    np.testing.assert_array_equal(serial, every)
+
+
+def test_parallel_renormalisation_matrix_matches_serial(rng):
+    x = rng.uniform(0.0, 1.0, size=(500, 3))
+    serial, one, every = on_threads(
+        lambda parallel: renormalisation_matrix(x, 1.0 / 500, 0.15, parallel=parallel))
+    np.testing.assert_array_equal(serial, one)
+    np.testing.assert_array_equal(serial, every)
+    # and the numpy twin's sums, in another order: round-off on O(1) entries
+    np.testing.assert_allclose(serial, renormalisation_matrix(x, 1.0 / 500, 0.15,
+                                                              backend="numpy"), atol=1e-13)
 
 
 @pytest.mark.parametrize("form", FORMS)

@@ -25,20 +25,35 @@ from sphverify.sph.surface._pairs import check_backend, pair_distance, pairs, pr
 __all__ = ["number_density_volume", "renormalisation_matrix", "renormalisation_eigenvalue"]
 
 
+@numba.njit(cache=True, inline="always")
+def _renormalisation_row(i, out, x, volume, h, indptr, indices, kid, dim, sigma):
+    for p in range(indptr[i], indptr[i + 1]):
+        j = indices[p]
+        r, hij = pair_distance(x, h, i, j, dim)
+        power = hij  # hij^(d+1) by products
+        for _ in range(dim):
+            power *= hij
+        # (r_j - r_i) (x) grad_i W_ij = -(r_j - r_i) (x) (r_j - r_i) W'/r
+        weight = -volume[j] * sigma * shape_derivative_scalar(r / hij, kid, dim) / (power * r)
+        for a in range(dim):
+            for b in range(dim):
+                out[i, a, b] += weight * (x[j, a] - x[i, a]) * (x[j, b] - x[i, b])
+
+
 @numba.njit(cache=True)
 def _renormalisation_serial(x, volume, h, indptr, indices, kid, dim, sigma):
-    n = x.shape[0]
-    out = np.zeros((n, dim, dim))
-    for i in range(n):
-        for p in range(indptr[i], indptr[i + 1]):
-            j = indices[p]
-            r, hij = pair_distance(x, h, i, j, dim)
-            # (r_j - r_i) (x) grad_i W_ij = -(r_j - r_i) (x) (r_j - r_i) W'/r
-            weight = -volume[j] * sigma * shape_derivative_scalar(r / hij, kid, dim) / (
-                hij ** (dim + 1) * r)
-            for a in range(dim):
-                for b in range(dim):
-                    out[i, a, b] += weight * (x[j, a] - x[i, a]) * (x[j, b] - x[i, b])
+    out = np.zeros((x.shape[0], dim, dim))
+    for i in range(x.shape[0]):
+        _renormalisation_row(i, out, x, volume, h, indptr, indices, kid, dim, sigma)
+    return out
+
+
+@numba.njit(cache=True, parallel=True)
+def _renormalisation_parallel(x, volume, h, indptr, indices, kid, dim, sigma):
+    # each row summed by one thread in CSR order: the serial loop's bits
+    out = np.zeros((x.shape[0], dim, dim))
+    for i in numba.prange(x.shape[0]):
+        _renormalisation_row(i, out, x, volume, h, indptr, indices, kid, dim, sigma)
     return out
 
 
@@ -65,12 +80,13 @@ def number_density_volume(x, h, *, kernel: str = DEFAULT_KERNEL,
 
 def renormalisation_matrix(x, volume, h, *, kernel: str = DEFAULT_KERNEL,
                            neighbours: NeighbourList | None = None,
-                           backend: str = "numba") -> np.ndarray:
+                           backend: str = "numba", parallel: bool | None = None) -> np.ndarray:
     """:math:`B_i = \\sum_j V_j (\\mathbf r_j - \\mathbf r_i)\\otimes\\nabla_i W_{ij}`.
 
     Shape (N, d, d): the SPH renormalisation matrix of Marrone et al. (2010); it is the
     identity for a full neighbourhood (:math:`\\int -x\\, \\partial_x W\\, dV = 1`) and
-    symmetric for radial kernels.
+    symmetric for radial kernels. ``parallel``: the rows over numba's threads (``None``: when
+    numba has more than one), the same bits.
     """
     check_backend(backend)
     xs, vs, hs, kern, nl = prepare(x, volume, h, kernel, neighbours)
@@ -78,8 +94,10 @@ def renormalisation_matrix(x, volume, h, *, kernel: str = DEFAULT_KERNEL,
     if backend == "numpy":
         B = _renormalisation_numpy(xs, vs, hs, nl, kern, dim)
     else:
-        B = _renormalisation_serial(xs, vs, hs, nl.indptr, nl.indices, kern.kid, dim,
-                                    kern.sigma(dim))
+        if parallel is None:
+            parallel = numba.get_num_threads() > 1
+        loop = _renormalisation_parallel if parallel else _renormalisation_serial
+        B = loop(xs, vs, hs, nl.indptr, nl.indices, kern.kid, dim, kern.sigma(dim))
     return unsort(B, nl)
 
 

@@ -49,13 +49,16 @@ def _surface_row(i, out, x, volume, h, indptr, indices, kid, dim, sigma, form):
     for p in range(indptr[i], indptr[i + 1]):
         j = indices[p]
         r, hij = pair_distance(x, h, i, j, dim)
+        power = hij  # hij^d by products
+        for _ in range(dim - 1):
+            power *= hij
         if form == 0:
             # first moment: V_j (r_j - r_i) W_ij
-            weight = volume[j] * shape_scalar(r / hij, kid, dim) / hij**dim
+            weight = volume[j] * shape_scalar(r / hij, kid, dim) / power
         else:
             # colour gradient: V_j grad_i W_ij = V_j W'(r)/r (r_i - r_j), written along r_j - r_i
             weight = -volume[j] * shape_derivative_scalar(r / hij, kid, dim) / (
-                hij ** (dim + 1) * r)
+                power * hij * r)
         for a in range(dim):
             out[i, a] += weight * (x[j, a] - x[i, a])
     scale = sigma / h[i] if form == 0 else sigma * h[i]
@@ -97,7 +100,7 @@ def _surface_numpy(x, volume, h, nl, kernel, dim, form):
 
 def surface_vector(x, volume, h, *, form: str = "first-moment", kernel: str = DEFAULT_KERNEL,
                    neighbours: NeighbourList | None = None, backend: str = "numba",
-                   parallel: bool = False) -> np.ndarray:
+                   parallel: bool | None = None) -> np.ndarray:
     """Brookshaw's surface vector :math:`\\mathbf n_i` (eq. 23 or 24) of every particle.
 
     Parameters
@@ -105,7 +108,8 @@ def surface_vector(x, volume, h, *, form: str = "first-moment", kernel: str = DE
     x : (N, d) positions. volume : particle volumes :math:`V_j` (scalar or per particle).
     h : smoothing lengths. form : ``"first-moment"`` (eq. 23) or ``"colour-gradient"``
         (eq. 24). kernel : kernel name. neighbours : a list for these x and h (built if None).
-    backend : ``"numba"`` or ``"numpy"`` (same numbers). parallel : the parallel jitted loop.
+    backend : ``"numba"`` or ``"numpy"`` (same numbers). parallel : the rows over numba's
+        threads (``None``: when numba has more than one), the same bits.
 
     Returns
     -------
@@ -126,6 +130,8 @@ def surface_vector(x, volume, h, *, form: str = "first-moment", kernel: str = DE
     if backend == "numpy":
         vec = _surface_numpy(xs, vs, hs, nl, kern, dim, fid)
     else:
+        if parallel is None:
+            parallel = numba.get_num_threads() > 1
         loop = _surface_parallel if parallel else _surface_serial
         vec = loop(xs, vs, hs, nl.indptr, nl.indices, kern.kid, dim, kern.sigma(dim), fid)
     return unsort(vec, nl)
