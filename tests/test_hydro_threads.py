@@ -68,7 +68,7 @@ def test_blocks_cover_every_pair_and_reduce_to_the_plain_sums(rng):
     b = blocks.blocks_of(indptr, indices, parallel=False)
     assert b.lo.size == blocks.BLOCKS
     rows = np.repeat(np.arange(n), np.diff(indptr))
-    owner = rows // b.rows
+    owner = np.searchsorted(b.first, rows, side="right") - 1
     for k in (rows, indices):  # every particle a pair adds to has a row in its block
         assert (k >= b.lo[owner]).all()
         assert (k - b.lo[owner] < (b.base[owner + 1] - b.base[owner])).all()

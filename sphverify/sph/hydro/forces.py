@@ -144,17 +144,14 @@ def hydro_forces(x, v, m, h, rho, omega, P, c, indptr, indices, *, alpha=1.0, be
 
 
 @numba.njit(cache=True, inline="always")
-def _pair_block(blk, rows, lo, base, x, v, m, h, rho, f_term, hinv, gfac, c, indptr, indices, alpha,
-                beta, kid, dim, support, buf, mu_buf):
+def _pair_block(blk, first, lo, base, x, v, m, h, rho, f_term, hinv, gfac, c, indptr, indices,
+                alpha, beta, kid, dim, support, buf, mu_buf):
     # the rows of block blk, each unordered pair once: its bracket, shared by both particles,
     # added to both, into the block's buffer (columns: acceleration, work, heat; mu apart)
-    n = x.shape[0]
-    first = blk * rows
-    last = min(n, first + rows)
     lo_b, off = lo[blk], base[blk]
     dx = np.empty(dim)
     acc_i = np.empty(dim)
-    for i in range(first, last):
+    for i in range(first[blk], first[blk + 1]):
         si_ = off + i - lo_b
         for a in range(dim):
             acc_i[a] = 0.0
@@ -192,19 +189,19 @@ def _pair_block(blk, rows, lo, base, x, v, m, h, rho, f_term, hinv, gfac, c, ind
 
 
 @numba.njit(cache=True)
-def _pair_blocks_serial(rows, lo, base, x, v, m, h, rho, f_term, hinv, gfac, c, indptr, indices,
-                        alpha, beta, kid, dim, support, buf, mu_buf):
+def _pair_blocks_serial(first, lo, base, x, v, m, h, rho, f_term, hinv, gfac, c, indptr,
+                        indices, alpha, beta, kid, dim, support, buf, mu_buf):
     for blk in range(lo.size):
-        _pair_block(blk, rows, lo, base, x, v, m, h, rho, f_term, hinv, gfac, c, indptr, indices,
-                    alpha, beta, kid, dim, support, buf, mu_buf)
+        _pair_block(blk, first, lo, base, x, v, m, h, rho, f_term, hinv, gfac, c, indptr,
+                    indices, alpha, beta, kid, dim, support, buf, mu_buf)
 
 
 @numba.njit(cache=True, parallel=True)
-def _pair_blocks_parallel(rows, lo, base, x, v, m, h, rho, f_term, hinv, gfac, c, indptr, indices,
-                          alpha, beta, kid, dim, support, buf, mu_buf):
+def _pair_blocks_parallel(first, lo, base, x, v, m, h, rho, f_term, hinv, gfac, c, indptr,
+                          indices, alpha, beta, kid, dim, support, buf, mu_buf):
     for blk in numba.prange(lo.size):
-        _pair_block(blk, rows, lo, base, x, v, m, h, rho, f_term, hinv, gfac, c, indptr, indices,
-                    alpha, beta, kid, dim, support, buf, mu_buf)
+        _pair_block(blk, first, lo, base, x, v, m, h, rho, f_term, hinv, gfac, c, indptr,
+                    indices, alpha, beta, kid, dim, support, buf, mu_buf)
 
 
 def _pair_forces(x, v, m, h, rho, omega, P, c, zeta, indptr, indices, alpha, beta, kid, dim,
@@ -217,7 +214,7 @@ def _pair_forces(x, v, m, h, rho, omega, P, c, zeta, indptr, indices, alpha, bet
     blocks = blocks_of(indptr, indices, parallel)
     buf, mu_buf = np.zeros((blocks.size, dim + 2)), np.zeros((blocks.size, 1))
     loop = _pair_blocks_parallel if parallel else _pair_blocks_serial
-    loop(blocks.rows, blocks.lo, blocks.base, x, v, m, h, rho, f_term, hinv, gfac, c, indptr,
+    loop(blocks.first, blocks.lo, blocks.base, x, v, m, h, rho, f_term, hinv, gfac, c, indptr,
          indices, alpha, beta, kid, dim, support, buf, mu_buf)
     total, mu_max = np.empty((x.shape[0], dim + 2)), np.empty((x.shape[0], 1))
     reduce = reduce_parallel if parallel else reduce_serial

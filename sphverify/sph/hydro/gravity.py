@@ -25,10 +25,10 @@ shorter softening cuts the softening's share of the relaxed star's central defic
 docs/notes/star-centre.md). The pair's softening is :math:`\\epsilon_{ij} = \\max(\\epsilon_i, \\epsilon_j)`,
 the convention of pytreegrav (Grudić & Gurvich 2021, whose softening radius is the kernel
 support, :math:`2\\epsilon` here), so that the direct sum checks the tree's multipole
-approximation and nothing else. The direct sum is O(N^2); each target sums its sources in
-index order, serially or with the targets spread over numba's threads (``parallel``), the
-same floating-point operations in the same order either way, so the result does not depend
-on the thread count. The tree (pytreegrav's Barnes–Hut, monopole, ``theta`` its opening
+approximation and nothing else. The direct sum is O(N^2), each pair evaluated once and
+added to both particles, in blocks of rows (:mod:`sphverify.sph.hydro.blocks`), serially or
+spread over numba's threads (``parallel``): the same floating-point operations in the same
+order either way, so the result does not depend on the thread count. The tree (pytreegrav's Barnes–Hut, monopole, ``theta`` its opening
 angle, walked serially) is the O(N log N) path.
 
 Since h follows the density, the pair potential changes through h as well as r; the
@@ -55,7 +55,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from sphverify.sph.hydro.blocks import blocks_of, reduce_parallel, reduce_serial
+from sphverify.sph.hydro.blocks import (blocks_of, reduce_parallel, reduce_serial,
+                                        triangle_blocks)
 from sphverify.sph.neighbours import squared_distance
 
 __all__ = ["softened_potential", "softened_force", "softening_correction",
@@ -129,13 +130,11 @@ def _zeta(x, m, h, eps, rho, indptr, indices, G):
 
 
 @numba.njit(cache=True, inline="always")
-def _zeta_block(blk, rows, lo, base, m, h, eps, indptr, indices, r2, buf):
+def _zeta_block(blk, first, lo, base, m, h, eps, indptr, indices, r2, buf):
     # the rows of block blk, each unordered pair once (the smoothing's space-ordered half
     # list, with the r^2 its search found): its term goes to the particle whose softening is
     # the pair's (both at a tie, half each), into the block's buffer
-    first = blk * rows
-    last = min(m.shape[0], first + rows)
-    for i in range(first, last):
+    for i in range(first[blk], first[blk + 1]):
         for p in range(indptr[i], indptr[i + 1]):
             j = indices[p]
             r = np.sqrt(r2[p])
@@ -147,15 +146,15 @@ def _zeta_block(blk, rows, lo, base, m, h, eps, indptr, indices, r2, buf):
 
 
 @numba.njit(cache=True)
-def _zeta_blocks_serial(rows, lo, base, m, h, eps, indptr, indices, r2, buf):
+def _zeta_blocks_serial(first, lo, base, m, h, eps, indptr, indices, r2, buf):
     for blk in range(lo.size):
-        _zeta_block(blk, rows, lo, base, m, h, eps, indptr, indices, r2, buf)
+        _zeta_block(blk, first, lo, base, m, h, eps, indptr, indices, r2, buf)
 
 
 @numba.njit(cache=True, parallel=True)
-def _zeta_blocks_parallel(rows, lo, base, m, h, eps, indptr, indices, r2, buf):
+def _zeta_blocks_parallel(first, lo, base, m, h, eps, indptr, indices, r2, buf):
     for blk in numba.prange(lo.size):
-        _zeta_block(blk, rows, lo, base, m, h, eps, indptr, indices, r2, buf)
+        _zeta_block(blk, first, lo, base, m, h, eps, indptr, indices, r2, buf)
 
 
 def _zeta_pairs(m, h, eps, rho, indptr, indices, r2, G, parallel):
@@ -164,7 +163,7 @@ def _zeta_pairs(m, h, eps, rho, indptr, indices, r2, G, parallel):
     blocks = blocks_of(indptr, indices, parallel)
     buf = np.zeros((blocks.size, 1))
     loop = _zeta_blocks_parallel if parallel else _zeta_blocks_serial
-    loop(blocks.rows, blocks.lo, blocks.base, m, h, eps, indptr, indices, r2, buf)
+    loop(blocks.first, blocks.lo, blocks.base, m, h, eps, indptr, indices, r2, buf)
     acc = np.empty((m.shape[0], 1))
     (reduce_parallel if parallel else reduce_serial)(blocks, buf, acc)
     return G * (-h / (3.0 * rho)) * acc[:, 0]
@@ -254,82 +253,84 @@ def softened_force(r, h) -> np.ndarray:
     return _vectorised(1, r.ravel().copy(), h.ravel().copy()).reshape(r.shape)
 
 
-@numba.njit(cache=True)
-def _target(i, x, m, eps):
-    """Acceleration (over -G) and potential (over G) at particle i: its sources in index
-    order. Beyond the pair's support (r >= 2 eps_ij, most pairs) the pair is Newtonian, with
-    one square root and one division; inside it, the kernel's polynomials."""
+@numba.njit(cache=True, inline="always")
+def _direct_block(blk, first, lo, base, x, m, eps, buf):
+    """The rows of block blk of every pair (i, j > i), each pair once: its acceleration
+    (over -G) and potential (over G) added to both particles, into the block's buffer
+    (columns: acceleration, potential). Beyond the pair's support (r >= 2 eps_ij, most
+    pairs) the pair is Newtonian, with one square root and one division; inside it, the
+    kernel's polynomials."""
     n = x.shape[0]
-    a0 = 0.0
-    a1 = 0.0
-    a2 = 0.0
-    phi = 0.0
-    for j in range(n):
-        if j == i:
-            continue
-        d0 = x[i, 0] - x[j, 0]
-        d1 = x[i, 1] - x[j, 1]
-        d2 = x[i, 2] - x[j, 2]
-        r2 = d0 * d0 + d1 * d1 + d2 * d2
-        e = max(eps[i], eps[j])
-        if r2 >= 4.0 * e * e:
-            inv = 1.0 / np.sqrt(r2)
-            f = m[j] * inv * inv * inv
-            phi -= m[j] * inv
-        else:
-            r = np.sqrt(r2)
-            f = m[j] * _dphi(r, e) / r
-            phi += m[j] * _phi(r, e)
-        a0 += f * d0
-        a1 += f * d1
-        a2 += f * d2
-    return a0, a1, a2, phi
+    off = base[blk] - lo[blk]
+    for i in range(first[blk], first[blk + 1]):
+        xi0, xi1, xi2 = x[i, 0], x[i, 1], x[i, 2]
+        ei, mi = eps[i], m[i]
+        a0 = a1 = a2 = phi = 0.0
+        for j in range(i + 1, n):
+            d0 = xi0 - x[j, 0]
+            d1 = xi1 - x[j, 1]
+            d2 = xi2 - x[j, 2]
+            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            e = max(ei, eps[j])
+            if r2 >= 4.0 * e * e:
+                inv = 1.0 / np.sqrt(r2)
+                g = inv * inv * inv
+                pair_phi = -inv
+            else:
+                r = np.sqrt(r2)
+                g = _dphi(r, e) / r
+                pair_phi = _phi(r, e)
+            fj = m[j] * g
+            fi = mi * g
+            a0 += fj * d0
+            a1 += fj * d1
+            a2 += fj * d2
+            phi += m[j] * pair_phi
+            buf[off + j, 0] -= fi * d0
+            buf[off + j, 1] -= fi * d1
+            buf[off + j, 2] -= fi * d2
+            buf[off + j, 3] += mi * pair_phi
+        buf[off + i, 0] += a0
+        buf[off + i, 1] += a1
+        buf[off + i, 2] += a2
+        buf[off + i, 3] += phi
 
 
 @numba.njit(cache=True)
-def _direct_serial(x, m, eps, G):
-    n = x.shape[0]
-    acc = np.empty((n, 3))
-    pot = np.empty(n)
-    for i in range(n):
-        a0, a1, a2, phi = _target(i, x, m, eps)
-        acc[i, 0] = -G * a0
-        acc[i, 1] = -G * a1
-        acc[i, 2] = -G * a2
-        pot[i] = G * phi
-    return acc, pot
+def _direct_serial(first, lo, base, x, m, eps, buf):
+    for blk in range(lo.size):
+        _direct_block(blk, first, lo, base, x, m, eps, buf)
 
 
 @numba.njit(cache=True, parallel=True)
-def _direct_parallel(x, m, eps, G):
-    # the targets are independent and each sums in _target's fixed order: the same
-    # operations as _direct_serial whatever thread takes a target (no reduction across them)
-    n = x.shape[0]
-    acc = np.empty((n, 3))
-    pot = np.empty(n)
-    for i in numba.prange(n):
-        a0, a1, a2, phi = _target(i, x, m, eps)
-        acc[i, 0] = -G * a0
-        acc[i, 1] = -G * a1
-        acc[i, 2] = -G * a2
-        pot[i] = G * phi
-    return acc, pot
+def _direct_parallel(first, lo, base, x, m, eps, buf):
+    for blk in numba.prange(lo.size):
+        _direct_block(blk, first, lo, base, x, m, eps, buf)
 
 
 def direct_gravity(x, m, h, G: float = 1.0, parallel: bool | None = None):
     """Accelerations (N, 3) and potentials (N,) by direct summation over all pairs, ``h`` the
     softening lengths (pair softening max(h_i, h_j)).
 
-    ``parallel``: spread the targets over numba's threads (``None``: when numba has more than
-    one, ``numba.get_num_threads() > 1``); each target's sum is the serial one, operation for
-    operation, so the result is bit-identical with any thread count (tested).
+    Each pair is evaluated once and added to both particles, in blocks of rows with about
+    as many pairs each (:func:`sphverify.sph.hydro.blocks.triangle_blocks`), so the total
+    momentum is conserved to the round-off of the sums. ``parallel``: the blocks over
+    numba's threads (``None``: when numba has more than one, ``numba.get_num_threads() >
+    1``); a particle's total is its blocks' in block order whichever thread ran them, so the
+    result is bit-identical with any thread count (tested).
     """
     x = np.ascontiguousarray(x, dtype=float)
-    m = np.ascontiguousarray(m, dtype=float)
+    m = np.ascontiguousarray(np.broadcast_to(m, (len(x),)), dtype=float)
     h = np.ascontiguousarray(h, dtype=float)
     if parallel is None:
         parallel = numba.get_num_threads() > 1
-    return (_direct_parallel if parallel else _direct_serial)(x, m, h, float(G))
+    blocks = triangle_blocks(len(x))
+    buf = np.zeros((blocks.size, 4))
+    loop = _direct_parallel if parallel else _direct_serial
+    loop(blocks.first, blocks.lo, blocks.base, x, m, h, buf)
+    total = np.empty((len(x), 4))
+    (reduce_parallel if parallel else reduce_serial)(blocks, buf, total)
+    return -float(G) * total[:, :3], float(G) * total[:, 3]
 
 
 def tree_gravity(x, m, h, G: float = 1.0, theta: float = 0.5):
