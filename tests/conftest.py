@@ -1,6 +1,7 @@
 """Shared test set-up: floating-point errors raise, a seeded generator, the Agg backend,
 ``--runslow`` for the long sweeps, and the hypothesis profiles of the command-line properties."""
 
+import os
 from datetime import timedelta
 
 import matplotlib
@@ -18,6 +19,16 @@ _CLI = dict(derandomize=True, database=None, deadline=timedelta(seconds=60),
             print_blob=True)
 settings.register_profile("cli-quick", max_examples=25, **_CLI)
 settings.register_profile("cli-slow", max_examples=2000, **_CLI)
+
+
+def pytest_configure(config):
+    # pytest-xdist runs one worker a core: each worker's numba loops then run on one thread
+    # (parallel loops check for more than one), not a pool a core each, oversubscribing the
+    # machine. The tests of thread-count independence set the count they need themselves.
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        import numba
+
+        numba.set_num_threads(1)
 
 
 def pytest_addoption(parser):
