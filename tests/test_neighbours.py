@@ -210,3 +210,36 @@ def test_a_list_too_large_for_the_machine_is_refused_before_it_is_built(monkeypa
     with pytest.raises(MemoryError, match="neighbour list of 2000 particles"):
         find_neighbours(x, 0.3)   # about 0.11 of the cube each: ~4e5 pairs
     assert find_neighbours(x, 0.02).n_pairs < 100_000
+
+
+@pytest.mark.parametrize("dim", [1, 2, 3])
+@pytest.mark.parametrize("varying", [False, True])
+def test_parallel_rows_are_the_serial_rows_for_any_thread_count(rng, dim, varying):
+    # every row is scanned by one thread as the serial pass scans it, then the rows are
+    # copied side by side: the same order, indptr and indices, bit for bit
+    import numba
+
+    n = 6000
+    x = rng.random((n, dim)) * n ** (1.0 / dim)
+    h = 1.3 * (1.0 + 0.4 * rng.random(n)) if varying else np.full(n, 1.3)
+    serial = find_neighbours(x, h, parallel=False)
+    old = numba.get_num_threads()
+    try:
+        for threads in (1, numba.config.NUMBA_NUM_THREADS):
+            numba.set_num_threads(threads)
+            got = find_neighbours(x, h, parallel=True)
+            for name in ("order", "indptr", "indices"):
+                np.testing.assert_array_equal(getattr(got, name), getattr(serial, name))
+    finally:
+        numba.set_num_threads(old)
+
+
+def test_parallel_rows_survive_their_regions_filling(rng):
+    # 64 pairs a row to start with: a dense list (~300 a row) doubles the regions twice
+    x = rng.random((3000, 3))
+    h = np.full(3000, 0.14)
+    serial = find_neighbours(x, h, parallel=False)
+    assert serial.mean_neighbours > 128
+    got = find_neighbours(x, h, parallel=True)
+    np.testing.assert_array_equal(got.indices, serial.indices)
+    np.testing.assert_array_equal(got.indptr, serial.indptr)

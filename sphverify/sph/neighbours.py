@@ -132,7 +132,8 @@ def pairs_to_csr(n: int, first: np.ndarray, second: np.ndarray, *, jit: bool = T
     return _pairs_to_csr_numpy(n, first, second)
 
 
-def find_neighbours(x, h, *, kernel: str = DEFAULT_KERNEL) -> NeighbourList:
+def find_neighbours(x, h, *, kernel: str = DEFAULT_KERNEL,
+                    parallel: bool | None = None) -> NeighbourList:
     """Build the neighbour list of particles ``x`` (shape (N, d)) with smoothing lengths ``h``.
 
     Two particles are neighbours when :math:`|x_i - x_j| < q_s \\bar h_{ij}`, with
@@ -145,7 +146,8 @@ def find_neighbours(x, h, *, kernel: str = DEFAULT_KERNEL) -> NeighbourList:
     (:func:`~sphverify.sph.hydro.search.mean_support_rows`): the particles binned by a
     counting sort into cells of half the smallest search reach, ``order`` their cell order,
     and each particle's row, its partners in ascending order, from the cells its reach
-    touches. Serial and deterministic (the same list for any thread count). Coincident
+    touches. ``parallel``: the rows over numba's threads (``None``: when numba has more than
+    one), each row the serial pass's: the same list for any thread count. Coincident
     particles (r = 0) are refused by name.
 
     Examples
@@ -161,7 +163,8 @@ def find_neighbours(x, h, *, kernel: str = DEFAULT_KERNEL) -> NeighbourList:
     x = as_positions(x)
     h = as_smoothing_length(h, len(x))
     kern = get_kernel(kernel)
-    order, indptr, indices, coincident = mean_support_rows(x, h, float(kern.support))
+    order, indptr, indices, coincident = mean_support_rows(x, h, float(kern.support),
+                                                           parallel)
     if coincident:
         _refuse_coincident(x, order, indptr, indices)
     return NeighbourList(order=order, indptr=indptr, indices=indices, kernel=kern.name,

@@ -28,9 +28,9 @@ Design:
   ``MAX_CELLS_PER_PARTICLE`` cells a particle (the cost then moves to the distance tests,
   never to memory).
 - **Deterministic.** Each particle's candidates come in cell order, the same for any thread
-  count; the loops here are serial, and
-  :func:`~sphverify.sph.hydro.smoothing.adapt_smoothing` spreads its particles over threads
-  with the same result.
+  count; :func:`mean_support_rows` and
+  :func:`~sphverify.sph.hydro.smoothing.adapt_smoothing` spread their particles over
+  threads with the same result.
 
 The fixed-h list of :func:`sphverify.sph.neighbours.find_neighbours`, the pairs within the mean
 support :math:`|r_{ij}| < q_s (h_i + h_j)/2`, comes from the same grid
@@ -237,6 +237,40 @@ def candidates(grid: CellGrid, radius: np.ndarray):
     return indptr, idx[:used], r2s[:used]
 
 
+@numba.njit(cache=True, inline="always")
+def _mean_support_row(xs, hs, reach, start, lo, side, shape, half_support, r2_max, uniform, i,
+                      idx, fill, end):
+    # row i of the pairs within the mean support, written into idx from fill; returns the
+    # fill after it (-1 when its cells could overflow idx before end) and whether a pair at
+    # r^2 = 0 was kept
+    lo0, hi0, lo1, hi1, lo2, hi2 = _cell_range(xs, i, reach[i], lo, side, shape)
+    h_i = hs[i]
+    coincident = False
+    for c0 in range(lo0, hi0 + 1):
+        for c1 in range(lo1, hi1 + 1):
+            row = (c0 * shape[1] + c1) * shape[2]
+            a, b = start[row + lo2], start[row + hi2 + 1]
+            if fill + (b - a) > end:
+                return -1, coincident
+            # written always, kept by advancing the count (as in gather); the cells come in
+            # ascending order, so the row's indices come sorted
+            if uniform:
+                for j in range(a, b):
+                    r2 = squared_distance(xs, i, j)
+                    keep = (r2 <= r2_max) & (j != i)
+                    coincident |= keep & (r2 == 0.0)
+                    idx[fill] = j
+                    fill += keep
+            else:
+                for j in range(a, b):
+                    r2 = squared_distance(xs, i, j)
+                    keep = (np.sqrt(r2) < half_support * (h_i + hs[j])) & (j != i)
+                    coincident |= keep & (r2 == 0.0)
+                    idx[fill] = j
+                    fill += keep
+    return fill, coincident
+
+
 @numba.njit(cache=True)
 def _mean_support_rows(xs, hs, reach, start, lo, side, shape, half_support, r2_max, uniform,
                        first, indptr, idx):
@@ -244,43 +278,121 @@ def _mean_support_rows(xs, hs, reach, start, lo, side, shape, half_support, r2_m
     # first row not filled (n when done: a row is left when its cells could overflow idx) and
     # whether a pair at r^2 = 0 was kept
     n = xs.shape[0]
-    size = idx.size
-    fill = indptr[first]
     coincident = False
+    fill = indptr[first]
     for i in range(first, n):
-        lo0, hi0, lo1, hi1, lo2, hi2 = _cell_range(xs, i, reach[i], lo, side, shape)
-        h_i = hs[i]
-        for c0 in range(lo0, hi0 + 1):
-            for c1 in range(lo1, hi1 + 1):
-                row = (c0 * shape[1] + c1) * shape[2]
-                a, b = start[row + lo2], start[row + hi2 + 1]
-                if fill + (b - a) > size:
-                    return i, coincident
-                # written always, kept by advancing the count (as in gather); the cells come
-                # in ascending order, so the row's indices come sorted
-                if uniform:
-                    for j in range(a, b):
-                        r2 = squared_distance(xs, i, j)
-                        keep = (r2 <= r2_max) & (j != i)
-                        coincident |= keep & (r2 == 0.0)
-                        idx[fill] = j
-                        fill += keep
-                else:
-                    for j in range(a, b):
-                        r2 = squared_distance(xs, i, j)
-                        keep = (np.sqrt(r2) < half_support * (h_i + hs[j])) & (j != i)
-                        coincident |= keep & (r2 == 0.0)
-                        idx[fill] = j
-                        fill += keep
+        fill, found = _mean_support_row(xs, hs, reach, start, lo, side, shape, half_support,
+                                        r2_max, uniform, i, idx, fill, idx.size)
+        if fill < 0:
+            return i, coincident
+        coincident |= found
         indptr[i + 1] = fill
     return n, coincident
 
 
-def mean_support_rows(x: np.ndarray, h: np.ndarray, support: float):
+@numba.njit(cache=True, parallel=True)
+def _mean_support_chunks(xs, hs, reach, start, lo, side, shape, half_support, r2_max, uniform,
+                         chunk, per, idx, row_start, row_count, full, found):
+    # the rows over numba's threads, a chunk of `chunk` rows at a time, each chunk into its
+    # own region of idx (`per` entries a row); full[c]: the region was short (the chunk left
+    # undone), found[c]: a kept pair at r^2 = 0
+    n = xs.shape[0]
+    for c in numba.prange(full.size):
+        a = c * chunk
+        b = min(n, a + chunk)
+        fill = per * a
+        end = per * b
+        full[c] = False
+        found[c] = False
+        for i in range(a, b):
+            row_start[i] = fill
+            fill, seen = _mean_support_row(xs, hs, reach, start, lo, side, shape,
+                                           half_support, r2_max, uniform, i, idx, fill, end)
+            if fill < 0:
+                full[c] = True
+                break
+            found[c] |= seen
+            row_count[i] = fill - row_start[i]
+
+
+@numba.njit(cache=True, parallel=True)
+def _copy_rows(row_start, indptr, idx, out):
+    for i in numba.prange(row_start.size):
+        a = row_start[i]
+        for q in range(indptr[i + 1] - indptr[i]):
+            out[indptr[i] + q] = idx[a + q]
+
+
+#: the parallel rows' chunk (rows a thread takes at a time)
+ROW_CHUNK = 4096
+
+
+def _pair_buffer(size: int, n: int) -> np.ndarray:
+    """A pair buffer of ``size`` entries for ``n`` particles, or MemoryError past
+    :data:`MAX_PAIR_BYTES`."""
+    if 8 * size > MAX_PAIR_BYTES:
+        raise MemoryError(f"the neighbour list of {n} particles needs a buffer of more than "
+                          f"{size} pairs: more than {MAX_PAIR_BYTES / 2**30:.1f} GiB, a "
+                          "quarter of this machine's memory")
+    return np.empty(size, dtype=np.int64)
+
+
+def _rows_serial(grid, hs, reach, half_support, r2_max, uniform):
+    n = len(hs)
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    idx = np.empty(64 * n + 1024, dtype=np.int64)
+    row, coincident = 0, False
+    while row < n:
+        row, found = _mean_support_rows(grid.x, hs, reach, grid.start, grid.lo,
+                                        float(grid.side), grid.shape, half_support,
+                                        r2_max, uniform, row, indptr, idx)
+        coincident |= found
+        if row < n:  # the rows so far fill the buffer: grow it, carry on from row
+            grown = _pair_buffer(2 * idx.size + 2 * n, n)
+            grown[:indptr[row]] = idx[:indptr[row]]
+            idx = grown
+    used = int(indptr[n])
+    try:
+        idx.resize(used)  # in place: the unused tail is given back without a copy
+    except ValueError:  # another reference to the buffer (a debugger's): copy instead
+        idx = idx[:used].copy()
+    return indptr, idx, coincident
+
+
+def _rows_parallel(grid, hs, reach, half_support, r2_max, uniform):
+    # chunks of rows over the threads, each into its own region (64 pairs a row, doubled and
+    # run again while a region is short), then the rows copied side by side: each row is
+    # the serial pass's, the same indices in the same order
+    n = len(hs)
+    chunks = max(1, -(-n // ROW_CHUNK))
+    row_start, row_count = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+    full, found = np.zeros(chunks, dtype=np.bool_), np.zeros(chunks, dtype=np.bool_)
+    per = 64
+    idx = np.empty(per * n + 1024, dtype=np.int64)
+    while True:
+        _mean_support_chunks(grid.x, hs, reach, grid.start, grid.lo, float(grid.side),
+                             grid.shape, half_support, r2_max, uniform, ROW_CHUNK, per, idx,
+                             row_start, row_count, full, found)
+        if not full.any():
+            break
+        per *= 2
+        idx = _pair_buffer(per * n + 1024, n)
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(row_count, out=indptr[1:])
+    out = np.empty(indptr[n], dtype=np.int64)
+    _copy_rows(row_start, indptr, idx, out)
+    return indptr, out, bool(found.any())
+
+
+def mean_support_rows(x: np.ndarray, h: np.ndarray, support: float,
+                      parallel: bool | None = None):
     """The pairs within the mean support, :math:`|x_i - x_j| < q_s (h_i + h_j)/2`, as CSR over
     the particles in cell order (the list of :func:`sphverify.sph.neighbours.find_neighbours`).
 
-    ``x`` (N, d), d <= 3, ``h`` (N,) > 0, ``support`` the kernel's :math:`q_s`. Returns
+    ``x`` (N, d), d <= 3, ``h`` (N,) > 0, ``support`` the kernel's :math:`q_s`;
+    ``parallel``: the rows over numba's threads, in chunks of :data:`ROW_CHUNK` rows, each
+    into a region of its own, then copied side by side (``None``: when numba has more than
+    one thread); each row is the serial pass's. Returns
     ``(order, indptr, indices, coincident)``: ``x[order]`` the particles in cell order, row a
     of the CSR the ordered b != a of the pair set, in ascending order, and ``coincident``
     whether a kept pair has r^2 = 0.
@@ -317,30 +429,10 @@ def mean_support_rows(x: np.ndarray, h: np.ndarray, support: float):
     grid = cell_grid(x, reach)
     reach = np.ascontiguousarray(reach[grid.order])
     hs = np.ascontiguousarray(h[grid.order])
-    indptr = np.zeros(n + 1, dtype=np.int64)
-    cap = 64 * n + 1024
-    idx = np.empty(cap, dtype=np.int64)
-    row, coincident = 0, False
-    while row < n:
-        row, found = _mean_support_rows(grid.x, hs, reach, grid.start, grid.lo,
-                                        float(grid.side), grid.shape, half_support,
-                                        r_max * r_max, uniform, row, indptr, idx)
-        coincident |= found
-        if row < n:  # the rows so far fill the buffer: grow it, carry on from row
-            size = 2 * idx.size + 2 * n
-            if 8 * size > MAX_PAIR_BYTES:
-                raise MemoryError(f"the neighbour list of {n} particles holds more than "
-                                  f"{int(indptr[row])} pairs by particle {row}: more than "
-                                  f"{MAX_PAIR_BYTES / 2**30:.1f} GiB, a quarter of this "
-                                  "machine's memory")
-            grown = np.empty(size, dtype=np.int64)
-            grown[:indptr[row]] = idx[:indptr[row]]
-            idx = grown
-    used = int(indptr[n])
-    try:
-        idx.resize(used)  # in place: the unused tail is given back without a copy
-    except ValueError:  # another reference to the buffer (a debugger's): copy instead
-        idx = idx[:used].copy()
+    if parallel is None:
+        parallel = numba.get_num_threads() > 1
+    rows = _rows_parallel if parallel else _rows_serial
+    indptr, idx, coincident = rows(grid, hs, reach, half_support, r_max * r_max, uniform)
     return grid.order, indptr, idx, bool(coincident)
 
 
