@@ -75,9 +75,9 @@ class SelfGravity:
 
     ``softening`` f: the softening length is f h (0 < f <= 1; 1, the gas's own kernel, by
     default), in the sum, the tree and the softening's grad-h term alike
-    (:mod:`sphverify.sph.hydro.gravity`). ``parallel``: the direct sum's targets spread over
-    numba's threads (``None``: when numba has more than one); the result is the same bits
-    with any thread count, so this is a cost choice only.
+    (:mod:`sphverify.sph.hydro.gravity`). ``parallel``: the direct sum's blocks of pairs
+    spread over numba's threads (``None``: when numba has more than one); the result is the
+    same bits with any thread count, so this is a cost choice only.
     """
 
     G: float = 1.0
