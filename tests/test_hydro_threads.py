@@ -85,3 +85,37 @@ def test_blocks_cover_every_pair_and_reduce_to_the_plain_sums(rng):
     most = np.zeros(n)
     np.maximum.at(most, indices, values)
     np.testing.assert_array_equal(top[:, 1], most)
+
+
+def test_the_moving_step_does_not_depend_on_the_thread_count():
+    # one right-hand side with every term the star has (the search, h and rho, forces with
+    # viscosity, direct self-gravity and its softening term, conduction, a surface loss on
+    # the detector's mask, generation): every loop on it gives the same bits on any thread
+    # count, so the whole step does
+    from sphverify.sph.hydro import Particles, Physics, SelfGravity, evaluate
+    from sphverify.sph.surface import SurfaceTerm, detect_surface
+
+    x, m, d = star_like()
+    u = 1.0 + np.linalg.norm(x, axis=1) ** 2
+    v = np.random.default_rng(4).normal(scale=0.1, size=x.shape)
+
+    def cooling(x, m, rho, h, T, neighbours):
+        term = SurfaceTerm.build(x, m / rho, h, form="first-moment", law="radiative",
+                                 q_floor=0.1, neighbours=neighbours)
+        surface = detect_surface(x, h, method="eigenvalue", neighbours=neighbours)
+        return np.where(surface, term.rate(T), 0.0)
+
+    physics = Physics(gravity=SelfGravity(method="direct", softening=0.5),
+                      conductivity=lambda T, rho: T**3 / rho, cooling=cooling,
+                      generation=lambda T, rho: rho * T**4)
+
+    old = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)  # every loop's serial variant
+        one = evaluate(Particles.create(x, m, u, v=v, h=d), physics)
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)  # the parallel ones
+        every = evaluate(Particles.create(x, m, u, v=v, h=d), physics)
+    finally:
+        numba.set_num_threads(old)
+    for name in ("a", "dudt", "rho", "h", "mu_max", "potential", "diffusivity"):
+        np.testing.assert_array_equal(getattr(one, name), getattr(every, name), name)
