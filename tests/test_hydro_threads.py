@@ -95,6 +95,9 @@ def test_the_moving_step_does_not_depend_on_the_thread_count():
     from sphverify.sph.hydro import Particles, Physics, SelfGravity, evaluate
     from sphverify.sph.surface import SurfaceTerm, detect_surface
 
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("numba has one thread here: nothing to compare")
+
     x, m, d = star_like()
     u = 1.0 + np.linalg.norm(x, axis=1) ** 2
     v = np.random.default_rng(4).normal(scale=0.1, size=x.shape)
