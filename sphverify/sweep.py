@@ -33,7 +33,7 @@ from sphverify.verify.gci import volume_mean
 
 __all__ = ["record_of", "run_case", "sweep", "start_sweep", "PendingSweep", "Sweep",
            "reference_for", "reference_job", "reference_resolution", "submit",
-           "SharedReference", "reference_source"]
+           "SharedReference", "reference_source", "planned_reference"]
 
 
 def reference_resolution(scene: Scene, quick: bool = False) -> int:
@@ -78,6 +78,21 @@ def reference_source(reference: Solution | None) -> dict:
     if "pinned" in reference.meta:
         return {"source": "pinned", "file": reference.meta["pinned"], **entry}
     return {"source": "computed", **entry, "wall_s": reference.cost.wall_s}
+
+
+def planned_reference(scene: Scene, quick: bool = False) -> dict:
+    """The reference :func:`reference_for` takes for ``scene`` (``quick``: a preview's), as a
+    run records it (:func:`reference_source`), without solving: ``{"source": "exact"}`` for a
+    closed form, else the pinned file at the reference resolution or finer, else the reference
+    method at that resolution. With ``quick`` false it is the one ``sphverify sweep``, and so a
+    sweep's reproduce command, measures against."""
+    if scene.exact is not None:
+        return {"source": "exact"}
+    resolution = reference_resolution(scene, quick)
+    pinned = load_pinned(scene, min_resolution=resolution)
+    if pinned is not None:
+        return reference_source(pinned)
+    return {"source": "computed", "method": scene.reference, "n": resolution}
 
 
 def _functionals(solution: Solution, field: str) -> dict:

@@ -450,9 +450,10 @@ def test_a_sweeps_command_notes_its_reference_only_where_its_runs_had_another(mo
 
     import sphverify.sweep as sweep_module
     from sphverify.report.cases import report_cases
-    from sphverify.report.case_section import planned_reference, reference_note
+    from sphverify.report.case_section import reference_note
     from sphverify.report.sphere import SPHERE_SCENES
-    from sphverify.sweep import reference_for, reference_resolution, reference_source
+    from sphverify.sweep import (planned_reference, reference_for, reference_resolution,
+                                 reference_source)
 
     # reference_for's choice without its run: a computed reference is its method and resolution
     monkeypatch.setattr(sweep_module, "solve", lambda scene, method, n: SimpleNamespace(

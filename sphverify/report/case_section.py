@@ -16,19 +16,17 @@ from typing import Any
 import numpy as np
 
 from sphverify.methods import get_method, resolve_options
-from sphverify.pinned import load_pinned
 from sphverify.report.cases import ReportCase
 from sphverify.report.figures import convergence_figure, cost_figure, profile_figure
 from sphverify.report.gci import gci_lines, reference_lines
 from sphverify.report.render import table
 from sphverify.catalogue import expectation, make_scene
-from sphverify.sweep import (SharedReference, Sweep, reference_resolution, reference_source,
-                             start_sweep, submit)
+from sphverify.sweep import SharedReference, Sweep, planned_reference, start_sweep, submit
 from sphverify.verify import check_band, observed_orders
 from sphverify.verify.star import check_requirements
 
 __all__ = ["CaseResult", "StartedCase", "start_case", "finish_case", "verdict_label",
-           "reproduce_command", "planned_reference", "reference_note",
+           "reproduce_command", "reference_note",
            "PASS", "FAIL", "STALLED", "CONFIRMED", "REFUTED", "OBSERVED"]
 
 
@@ -85,19 +83,6 @@ def _argument(value) -> str:
     return shlex.quote(repr(value) if isinstance(value, float) else str(value))
 
 
-def planned_reference(scene, quick: bool = False) -> dict:
-    """The reference :func:`sphverify.sweep.reference_for` takes for ``scene`` (``quick``: a
-    preview's), as a run records it (:func:`sphverify.sweep.reference_source`), without
-    solving: the pinned file at the reference resolution or finer, else the reference method
-    at that resolution. With ``quick`` false it is the one ``sphverify sweep``, and so a
-    sweep's reproduce command, measures against."""
-    resolution = reference_resolution(scene, quick)
-    pinned = load_pinned(scene, min_resolution=resolution)
-    if pinned is not None:
-        return reference_source(pinned)
-    return {"source": "computed", "method": scene.reference, "n": resolution}
-
-
 def _same_reference(a: dict, b: dict) -> bool:
     return all(a.get(k) == b.get(k) for k in ("source", "file", "method", "n"))
 
@@ -110,8 +95,9 @@ def _reference_words(reference: dict) -> str:
 
 def reference_note(scene, runs) -> str:
     """The note after a sweep's reproduce command when its ``runs`` were measured against
-    another reference than the command's (:func:`planned_reference`; a preview's quick one,
-    say): the one they were; "" when it is the same, or the scene has a closed form."""
+    another reference than the command's (:func:`sphverify.sweep.planned_reference`; a
+    preview's quick one, say): the one they were; "" when it is the same, or the scene has a
+    closed form."""
     if scene.exact is not None:
         return ""
     command = planned_reference(scene)
