@@ -1,10 +1,13 @@
 """Results store: one SQLite row per finished run, written atomically.
 
 A run is keyed by scene, method, resolution, the resolved scene parameters, the resolved method
-options and everything else that shapes its result (:func:`run_inputs`): a fingerprint of the
-package's source, the source of a method registered by an entry point, the content of the pinned
-reference file the scene's reference reads, and the versions of Python and the numerical
-libraries. A rerun skips what is done; a change of any of these never reuses stale rows.
+options, the reference its errors are measured against (:func:`run_key`: the closed form, the
+pinned file, or the method and resolution of a reference computed for it; a quick preview's
+may be coarser than a full sweep's) and everything else that shapes its result
+(:func:`run_inputs`): a fingerprint of the package's source, the source of a method registered
+by an entry point, the content of the pinned reference file the scene's reference reads, and
+the versions of Python and the numerical libraries. A rerun skips what is done; a change of any
+of these never reuses stale rows.
 
 Records are stored as strict JSON: a non-finite number is ``null``, and the record's
 ``"nonfinite"`` note names each such field with its value (``{"errors.l2": "nan"}``), so a stored
@@ -224,12 +227,26 @@ def run_inputs(scene: str, method: str) -> dict[str, Any]:
 _KEYED_VERSIONS = ("python", "numpy", "scipy", "fipy", "scikit-fem", "numba")
 
 
+#: what names the reference a run is measured against (a computed one's seconds do not)
+_REFERENCE_FIELDS = ("source", "file", "method", "n")
+
+
 def run_key(scene: str, method: str, resolution: int, params: Mapping[str, Any],
-            options: Mapping[str, Any]) -> str:
-    """The store key of a run: scene, method, resolution, scene parameters, method options
-    and :func:`run_inputs` (code, method code, reference file, library versions)."""
+            options: Mapping[str, Any], reference: Mapping[str, Any]) -> str:
+    """The store key of a run: scene, method, resolution, scene parameters, method options,
+    the reference its errors are measured against and :func:`run_inputs` (code, method code,
+    reference file, library versions).
+
+    ``reference`` is that reference as a run records it (:func:`sphverify.sweep.reference_source`;
+    before it is solved :func:`sphverify.sweep.planned_reference`): ``{"source": "exact"}`` for
+    a closed form, the pinned file, or the reference method and resolution of a run computed
+    for it. Its source, file, method and resolution enter the key; a computed run's seconds
+    do not. A preview's runs measured against a coarser reference than a full sweep's are so
+    stored apart from the full sweep's."""
+    against = {k: reference[k] for k in _REFERENCE_FIELDS if k in reference}
     text = to_json({"scene": scene, "method": method, "n": resolution, "params": params,
-                    "options": options, "inputs": run_inputs(scene, method)})
+                    "options": options, "reference": against,
+                    "inputs": run_inputs(scene, method)})
     return hashlib.sha256(text.encode()).hexdigest()
 
 

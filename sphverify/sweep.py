@@ -85,7 +85,8 @@ def planned_reference(scene: Scene, quick: bool = False) -> dict:
     run records it (:func:`reference_source`), without solving: ``{"source": "exact"}`` for a
     closed form, else the pinned file at the reference resolution or finer, else the reference
     method at that resolution. With ``quick`` false it is the one ``sphverify sweep``, and so a
-    sweep's reproduce command, measures against."""
+    sweep's reproduce command, measures against. A run's store key holds it
+    (:class:`PendingSweep`)."""
     if scene.exact is not None:
         return {"source": "exact"}
     resolution = reference_resolution(scene, quick)
@@ -274,6 +275,29 @@ class SharedReference:
     def result(self):
         return self.future().result()
 
+    def planned(self) -> dict:
+        """The reference this run will be, known without solving it (:func:`planned_reference`
+        for its scene and quick flag)."""
+        _, name, overrides, quick = self._job
+        return planned_reference(make_scene(name, overrides), quick)
+
+
+def _measured_against(scene: Scene, reference) -> dict:
+    """What a sweep's runs are measured against, given the ``reference`` passed to it: a
+    :class:`SharedReference` the one it plans (a preview's quick one, say), a reference
+    :class:`~sphverify.solution.Solution` itself, None the reference the sweep submits beside
+    it (the full sweep's); a closed form ``{"source": "exact"}``. Their store key holds it."""
+    if scene.exact is not None:
+        return {"source": "exact"}
+    if reference is None:
+        return planned_reference(scene)
+    if isinstance(reference, SharedReference):
+        return reference.planned()
+    if isinstance(reference, Solution):
+        return reference_source(reference)
+    raise TypeError(f"a sweep's reference is a SharedReference, a Solution or None, not "
+                    f"{type(reference).__name__}: its runs' store key names it")
+
 
 @dataclass(frozen=True)
 class Sweep:
@@ -334,7 +358,11 @@ class PendingSweep:
         self.resolutions = resolutions
         self.records: dict[int, dict] = {}
         self.pending: dict[int, tuple[str, Any]] = {}
-        keys = {n: run_key(scene.name, method, n, scene.params, options) for n in resolutions}
+        # the key names the reference the runs are measured against: a preview's quick
+        # reference may be another run than the full sweep's
+        against = _measured_against(scene, reference)
+        keys = {n: run_key(scene.name, method, n, scene.params, options, against)
+                for n in resolutions}
         # every stored row is read before any run is submitted: a store that cannot be read
         # fails before the work
         stored = {n: store.get(key) if store is not None else None for n, key in keys.items()}
@@ -345,14 +373,16 @@ class PendingSweep:
                 job = (scene.name, dict(overrides), method, n, dict(options))
                 self.pending[n] = (key, submit(executor, _solve_job, job))
         if self.pending and scene.exact is None and reference is None:
-            resolution = reference_resolution(scene)
-            if announce is not None and load_pinned(scene, min_resolution=resolution) is None:
+            if announce is not None and against["source"] == "computed":
                 announce(f"no pinned reference for {scene.name} at these parameters: computing "
-                         f"{scene.reference} at n={resolution} beside the sweep (a fine run: "
-                         "expect tens of seconds or more)")
+                         f"{against['method']} at n={against['n']} beside the sweep (a fine "
+                         "run: expect tens of seconds or more)")
             reference = submit(executor, reference_job, scene.name, dict(overrides))
         if self.pending and isinstance(reference, SharedReference):
             reference = reference.future()
+        if isinstance(reference, Solution):  # already computed: a finished future of it
+            reference, solution = Future(), reference
+            reference.set_result(solution)
         self.reference = reference
         self.progress = progress
         self._error: BaseException | None = None
@@ -422,7 +452,10 @@ def start_sweep(name: str, method: str, resolutions, overrides: Mapping[str, Any
                 progress: bool = False, announce=None) -> PendingSweep:
     """Validate and submit a sweep's missing runs; collect them with ``.result()``.
 
-    ``reference`` (a future of the reference run) lets many sweeps of one scene share it;
+    ``reference`` (a :class:`SharedReference`, or a reference run already computed) lets many
+    sweeps of one scene share it; without it the sweep submits the full sweep's reference
+    (:func:`planned_reference`). The runs' store key names the reference they are measured
+    against, so a preview's runs against a quick reference are not served to a full sweep;
     ``announce`` (a callable taking one line) is told when the reference is computed on the
     fly (no pinned file serves these parameters), as :func:`reference_for` tells it.
     """

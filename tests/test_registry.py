@@ -12,7 +12,7 @@ import pytest
 from sphverify.methods import get_method, method_names, option_table, resolve_options, solve
 from sphverify.catalogue import expectation, make_scene, scene_names
 from sphverify.store import ResultStore, run_key
-from sphverify.sweep import record_of, reference_for
+from sphverify.sweep import planned_reference, record_of, reference_for
 
 PAIRS = [(name, method) for name in scene_names() for method in make_scene(name).methods]
 #: run with --runslow: the SPH star's smallest quick resolution relaxes 1000 particles (25-45 s
@@ -69,7 +69,7 @@ def test_every_scene_and_method_runs_and_is_measured(name, method, tmp_path):
     # missing term is not
     assert 0.0 <= record["errors"]["l2"] < 0.1
     store = ResultStore(tmp_path / "runs.sqlite")
-    key = run_key(scene.name, method, n, scene.params, options)
+    key = run_key(scene.name, method, n, scene.params, options, record["reference"])
     store.put(key, record)
     assert store.get(key)["errors"] == pytest.approx(record["errors"])
 
@@ -92,5 +92,6 @@ def test_method_options_enter_the_store_key(name):
     scene = make_scene(name)
     method = scene.methods[0]
     options = resolve_options(scene, method)
-    key = run_key(scene.name, method, 8, scene.params, options)
-    assert key != run_key(scene.name, method, 8, scene.params, {**options, "extra": 1})
+    against = planned_reference(scene)
+    key = run_key(scene.name, method, 8, scene.params, options, against)
+    assert key != run_key(scene.name, method, 8, scene.params, {**options, "extra": 1}, against)

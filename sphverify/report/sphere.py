@@ -83,8 +83,10 @@ def start_sphere_study(quick: bool, store, executor) -> list[_Started]:
     """Submit every run of the section to ``executor`` (stored runs are reused)."""
     started = []
     for name in SPHERE_SCENES:
-        # a quick preview takes the scene's quick parameters, as the case sections do, so its
-        # runs (measured against the quick reference) are stored apart from the full ones
+        # a quick preview takes the scene's quick parameters, as the case sections do; its
+        # runs' store keys name the quick reference they are measured against
+        # (sphverify.sweep.planned_reference), so where that is another run than the full
+        # one they are stored apart from the full runs
         overrides = dict(make_scene(name).quick_params) if quick else {}
         scene = make_scene(name, overrides)
         reference = (None if scene.exact is not None
