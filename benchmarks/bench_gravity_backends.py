@@ -55,7 +55,7 @@ import numba
 import numpy as np
 from harness import Benchmark   # benchmarks/harness.py (the script's directory)
 
-from sphverify.sph.hydro.gravity import _target
+from sphverify.sph.hydro.gravity import _dphi, _phi
 
 #: the default particle counts
 COUNTS = (10_000, 50_000, 200_000)
@@ -137,10 +137,38 @@ BACKENDS = {"pytreegrav": (tree_backend, "softened", False),
 # --------------------------------------------------------------------------- the reference
 
 
+@numba.njit(cache=True)
+def _target(i, x, m, eps):
+    # acceleration (over -G) and potential (over G) at particle i from every other, in index
+    # order, with the package's pair law (direct_gravity's, which sums each pair once over
+    # all particles: too many at 2e5 particles, hence a sample of targets here)
+    a0 = a1 = a2 = phi = 0.0
+    for j in range(x.shape[0]):
+        if j == i:
+            continue
+        d0 = x[i, 0] - x[j, 0]
+        d1 = x[i, 1] - x[j, 1]
+        d2 = x[i, 2] - x[j, 2]
+        r2 = d0 * d0 + d1 * d1 + d2 * d2
+        e = max(eps[i], eps[j])
+        if r2 >= 4.0 * e * e:
+            inv = 1.0 / np.sqrt(r2)
+            f = m[j] * inv * inv * inv
+            phi -= m[j] * inv
+        else:
+            r = np.sqrt(r2)
+            f = m[j] * _dphi(r, e) / r
+            phi += m[j] * _phi(r, e)
+        a0 += f * d0
+        a1 += f * d1
+        a2 += f * d2
+    return a0, a1, a2, phi
+
+
 @numba.njit(cache=True, parallel=True)
 def _direct_targets(targets, x, m, eps):
-    # the package's per-target sum (direct_gravity's, G = 1); eps = 0 makes every pair
-    # Newtonian (r^2 >= 0 always takes its point-mass branch)
+    # the direct sum at a sample of targets (G = 1); eps = 0 makes every pair Newtonian
+    # (r^2 >= 0 always takes its point-mass branch)
     acc = np.empty((targets.size, 3))
     pot = np.empty(targets.size)
     for k in numba.prange(targets.size):
