@@ -425,3 +425,15 @@ def test_a_failure_reads_the_same_serial_and_parallel(budget):
             adapt_smoothing(x, m, guess, parallel=parallel, **budget)
         messages.append(str(failure.value))
     assert messages[0] == messages[1]
+
+
+def test_parallel_search_with_a_far_particle_alone_in_its_chunk():
+    # 16^3 + 1 particles: the far one, last in cell order, is a chunk of its own whose
+    # candidates (every particle within its wide reach) exceed its share of the region; the
+    # region's room for one particle's candidates holds them, and the result is the serial one
+    x, m, d = jittered_lattice(16, 3, False)
+    x = np.vstack([x, [[3.0, 0.5, 0.5]]])
+    m = np.append(m, m[0])
+    assert len(x) % smoothing.PARALLEL_CHUNK == 1
+    assert_same_solution(adapt_smoothing(x, m, d, parallel=True),
+                         adapt_smoothing(x, m, d, parallel=False))

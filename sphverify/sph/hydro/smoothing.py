@@ -39,6 +39,13 @@ row (31 of 77 candidates a particle on a jittered lattice), which the pair-symme
 space order and over the caller's, are built on first use. The pairs within the mean support
 :math:`q_s (h_i + h_j)/2`, which conduction and the surface terms use, are a subset of these:
 :meth:`SmoothingSolution.neighbour_list` filters them out without a second search.
+
+On more than one thread (``parallel``) the particles are shared out in chunks of
+``PARALLEL_CHUNK`` in cell order, in two passes: each particle searched and solved as above,
+from its own guess, with its gather pairs kept in its chunk's region; then, every h being
+final, each row's pairs kept by the same rule and copied side by side. Each particle's
+Newton iteration and row are the serial pass's, operation for operation: the same bits for
+any thread count.
 """
 
 from __future__ import annotations
@@ -64,16 +71,18 @@ DEFAULT_ETA = 1.2
 H_TOLERANCE = 1e-8
 #: candidate neighbours are searched within this factor times the support of the current h
 REACH = 1.1
-#: the pair buffers start at this many a particle (grown when a search needs more): h adapts
-#: to about 58 neighbours within q_s h (DEFAULT_ETA, 3D), each unordered pair is kept once (31
-#: a particle measured on a jittered lattice), and the kept pairs are returned as views of
-#: the buffers, so the margin is memory held
+#: the serial pass's pair buffers start at this many a particle (grown when a search needs
+#: more): h adapts to about 58 neighbours within q_s h (DEFAULT_ETA, 3D), each unordered pair
+#: is kept once (31 a particle measured on a jittered lattice), and the kept pairs are
+#: returned as views of the buffers, so the margin is memory held; a particle's candidates'
+#: buffer starts at 8 times this
 GATHER_PER_PARTICLE = 40
 #: the parallel search's chunk of particles (in cell order) a thread takes at a time
 PARALLEL_CHUNK = 1024
 #: a chunk's buffer of gather pairs holds this many times the neighbours eta asks for, a
-#: particle (the count within the support adapts to that on average; a chunk that needs more
-#: has its buffer doubled and is searched again)
+#: particle, and one particle's candidates more (the count within the support adapts to the
+#: neighbours on average; a chunk whose particles need more has the buffers doubled and the
+#: pass run again)
 REGION_MARGIN = 1.25
 
 
@@ -291,10 +300,11 @@ def _search_and_solve_chunks(xs, ms, h_guess, start, lo, side, shape, eta, kid, 
     # the parallel first pass: chunks of `chunk` ordered particles spread over the threads,
     # each particle searched and solved as in _search_and_solve, from its guess, its gather
     # pairs (r < q_s h_i, in candidate order) with r^2 written to its chunk's region of
-    # cidx/cr2s, `per` a particle ([per a, per b) for the chunk's particles a..b-1): the
-    # final h of every particle is needed before the pairs can be listed once each. A
-    # particle's status is as in _search_and_solve; status 5 (its region is full) leaves the
-    # rest of its chunk undone
+    # cidx/cr2s, `per` a particle and `size` (a particle's candidates at most) more: chunk c,
+    # particles a..b-1, has [per a + c size, per b + (c + 1) size). The final h of every
+    # particle is needed before the pairs can be listed once each. A particle's status is as
+    # in _search_and_solve; status 5 (its region is full: its chunk's particles have more
+    # than `per` gather pairs each on average) leaves the rest of its chunk undone
     n = xs.shape[0]
     w0 = shape_scalar(0.0, kid, dim)
     for c in numba.prange((n + chunk - 1) // chunk):
@@ -304,8 +314,8 @@ def _search_and_solve_chunks(xs, ms, h_guess, start, lo, side, shape, eta, kid, 
         cr2 = np.empty(size)
         cm = np.empty(size)
         cr = np.empty(size)
-        fill = per * a
-        end = per * b
+        fill = per * a + c * size
+        end = per * b + (c + 1) * size
         for i in range(a, b):
             st, count, hi, rho_i, omega_i, its = _search_one(
                 xs, ms, h_guess[i], i, start, lo, side, shape, eta, kid, dim, sigma, support,
@@ -391,10 +401,10 @@ def _search_serial(grid, hs, ms, eta, kid, dim, sigma, support, max_searches, ma
 def _search_parallel(grid, hs, ms, eta, kid, dim, sigma, support, max_searches, max_iter):
     # two passes over numba's threads: every particle searched and solved, its gather pairs
     # kept (_search_and_solve_chunks), then the pairs listed once each by the serial pass's
-    # rule (_pairs_once). Each particle's solve and row are the serial pass's, operation for
-    # operation, so the result is the same bits for any thread count and as the serial
-    # pass's. A short buffer (a particle's cells or a chunk's region) is grown and the first
-    # pass run again
+    # rule (_keep_pairs, _copy_kept). Each particle's solve and row are the serial pass's,
+    # operation for operation, so the result is the same bits for any thread count and as
+    # the serial pass's. A short buffer (a particle's cells, or a chunk's region when its
+    # particles average more than `per` gather pairs) is grown and the first pass run again
     n = len(hs)
     h, rho_s, omega_s = np.empty(n), np.empty(n), np.empty(n)
     status, iterations = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
@@ -404,8 +414,10 @@ def _search_parallel(grid, hs, ms, eta, kid, dim, sigma, support, max_searches, 
     # within the cubic's 2h in 3D at the default eta), and a few more
     ball = sphere_surface(dim) / dim * (support * eta) ** dim
     per = int(REGION_MARGIN * ball) + 16
+    chunks = -(-n // PARALLEL_CHUNK)
     while True:
-        cidx, cr2s = np.empty(per * n, dtype=np.int64), np.empty(per * n)
+        room = per * n + chunks * size
+        cidx, cr2s = np.empty(room, dtype=np.int64), np.empty(room)
         status[:] = 0  # (a chunk left at a full region leaves its later particles' as they were)
         _search_and_solve_chunks(grid.x, ms, hs, grid.start, grid.lo, float(grid.side),
                                  grid.shape, eta, kid, dim, sigma, support, H_TOLERANCE,
@@ -460,8 +472,8 @@ def adapt_smoothing(x, m, h_guess, *, eta: float = DEFAULT_ETA, kernel: str = DE
     support = kern.support
     grid = cell_grid(x, REACH * support * h)
     order = grid.order
-    if parallel is None:
-        parallel = numba.get_num_threads() > 1
+    if parallel is None:  # (one chunk has nothing to share out)
+        parallel = numba.get_num_threads() > 1 and n > PARALLEL_CHUNK
     search = _search_parallel if parallel else _search_serial
     hs, rho_s, omega_s, iterations, status, gptr, gidx, gr2 = search(
         grid, h[order], m[order], float(eta), kern.kid, dim, sigma, support, max_rebuilds,
