@@ -80,9 +80,9 @@ def particles(side: int, shuffle: bool):
 
 
 def timed(fun, repeat: int) -> list[tuple[float, float]]:
-    """(wall, CPU) seconds of ``repeat`` calls after a warm-up call. Everything here runs on
-    one thread, so the process's CPU time is the work done, less disturbed than the wall
-    time by other jobs on a shared machine."""
+    """(wall, CPU) seconds of ``repeat`` calls after a warm-up call. On one thread the
+    process's CPU time is the work done, less disturbed than the wall time by other jobs on
+    a shared machine (on more, it adds up over the threads: compare the wall)."""
     fun()  # warm-up: compilation, first-touch allocation
     out = []
     for _ in range(repeat):

@@ -78,8 +78,9 @@ def test_tree_agrees_with_direct_sum(polytrope_gravity):
 
 @pytest.mark.slow
 def test_gravity_is_thread_count_independent(polytrope_gravity):
-    # serial tree walks (parallel=False), and a direct sum whose threads share whole targets
-    # (parallel with more than one thread, the fixture's; serial with one): the same bits
+    # serial tree walks (parallel=False), and a direct sum whose threads share whole blocks
+    # of pairs, summed in block order (parallel with more than one thread, the fixture's;
+    # serial with one): the same bits
     import numba
 
     p, h, (a, _) = polytrope_gravity
@@ -125,8 +126,9 @@ def test_direct_sum_is_the_pair_formula(small_star, softening):
 
 @pytest.mark.parametrize("threads", [1, 2])
 def test_parallel_direct_sum_is_the_serial_one_bit_for_bit(small_star, threads):
-    # each target sums its sources in the same order in both variants, so the threads share
-    # out whole targets and no floating-point sum is reordered: equal to the last bit
+    # both variants add each block's pairs in the same order into the block's buffer and the
+    # buffers in block order, so the threads share out whole blocks and no floating-point
+    # sum is reordered: equal to the last bit
     import numba
 
     if threads > numba.config.NUMBA_NUM_THREADS:
