@@ -1,9 +1,11 @@
 """Cost of the direct gravity sum on the SPH star's initial particles: the serial loop and the
-parallel one (targets over numba's threads) at 1, 2, ... threads, and whether they agree bit
-for bit (docs/hydro.md, "Serial loops, and one parallel sum").
+parallel one (blocks of pairs over numba's threads) at 1, 2, ... threads, whether they agree
+bit for bit (docs/hydro.md, "Every loop on any thread count, the same bits"), and with
+``--tree`` pytreegrav's tree on the same particles (its walk serial; its compilation, 30 to
+50 s in a fresh process, excluded like numba's).
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/bench_gravity.py [--n 1000 3544] [--softening f]
-        [--repeat 7] [--threads T] [--json OUT]
+        [--tree] [--repeat 7] [--threads T] [--json OUT]
 
 ``--n``: the particles asked of the ``sph-star`` scene (each star exactly that many), placed
 and smoothed as its adapter does (default SPH options, ``eta`` 1.0). The parallel sum runs at
@@ -15,7 +17,7 @@ import numba
 import numpy as np
 from harness import Benchmark, best, star_start   # benchmarks/harness.py (the script's directory)
 
-from sphverify.sph.hydro import adapt_smoothing, direct_gravity
+from sphverify.sph.hydro import adapt_smoothing, direct_gravity, tree_gravity
 
 
 def star_particles(n):
@@ -31,6 +33,8 @@ def main(argv=None):
                               help="particles of the sph-star scene (default 1000 3544)")
     bench.parser.add_argument("--softening", type=float, default=1.0,
                               help="softening length over h (default 1)")
+    bench.parser.add_argument("--tree", action="store_true",
+                              help="also time the tree (theta 0.5) on the same particles")
     args = bench.parse(argv)
     f, most = args.softening, args.threads
     for n in args.n:
@@ -38,8 +42,11 @@ def main(argv=None):
         eps = f * h
         serial = direct_gravity(p.x, p.m, eps, parallel=False)
         t_serial = best(lambda: direct_gravity(p.x, p.m, eps, parallel=False), args.repeat)
-        pairs = len(p.x) * (len(p.x) - 1)
+        pairs = len(p.x) * (len(p.x) - 1) // 2  # each evaluated once
         row = {"N": len(p.x), "softening/h": f, "pairs": pairs, "serial s": t_serial}
+        if args.tree:
+            row["tree s"] = best(lambda: tree_gravity(p.x, p.m, eps), args.repeat)
+            bench.formats["tree s"] = ".4f"
         same = True
         try:
             for t in range(1, most + 1):
