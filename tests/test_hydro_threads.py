@@ -11,21 +11,7 @@ from sphverify.sph.hydro.forces import pair_forces
 from sphverify.sph.hydro.gravity import pair_softening_correction
 from sphverify.sph.hydro.smoothing import adapt_smoothing
 from tests.test_hydro_search import jittered_lattice, star_like
-
-
-def on_threads(fun):
-    """``fun(parallel)`` serial, in parallel on one thread and on every thread numba has."""
-    serial = fun(False)
-    old = numba.get_num_threads()
-    try:
-        numba.set_num_threads(1)
-        one = fun(True)
-        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-        every = fun(True)
-    finally:
-        numba.set_num_threads(old)
-    return serial, one, every
-
+from tests.threads import on_threads
 
 CASES = {"star-like": star_like, "lattice-3d": lambda: jittered_lattice(14, 3, True),
          "lattice-2d": lambda: jittered_lattice(40, 2, True),

@@ -15,6 +15,7 @@ from sphverify.sph.surface import (DEFAULT_H_FACTOR, SURFACE_FORMS, SurfaceTerm,
                                    outward_normals, projected_kernel, renormalisation_matrix,
                                    second_moment, surface_vector)
 from sphverify.verify import fit_order
+from tests.threads import on_threads
 
 KERNELS = kernel_names()
 FORMS = list(SURFACE_FORMS)
@@ -130,22 +131,6 @@ def test_numba_and_numpy_surface_vectors_agree(dim, form, rng):
     b = surface_vector(x, volume, h, form=form, backend="numpy")
     # same sums in another order: round-off of a few ulps on O(1) values
     np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-13)
-
-
-def on_threads(fun):
-    """``fun(parallel)`` serial, in parallel on one thread and on every thread numba has."""
-    import numba
-
-    serial = fun(False)
-    old = numba.get_num_threads()
-    try:
-        numba.set_num_threads(1)
-        one = fun(True)
-        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-        every = fun(True)
-    finally:
-        numba.set_num_threads(old)
-    return serial, one, every
 
 
 @pytest.mark.parametrize("form", FORMS)
