@@ -318,7 +318,8 @@ def profile(bench, side: int, shuffle: bool) -> None:
     after a warm-up, the private phases called with the arguments adapt_smoothing gives
     them. cProfile cannot see inside numba's compiled code, so the phases are
     timed directly."""
-    from sphverify.sph.hydro import search, smoothing
+    from sphverify.sph import cell_search as search
+    from sphverify.sph.hydro import smoothing
     from sphverify.sph.kernels import get_kernel
 
     x, dx = particles(side, shuffle)

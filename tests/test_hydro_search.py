@@ -10,7 +10,8 @@ from scipy.spatial import cKDTree
 
 from sphverify.sph.conduction import conduction_rate
 from sphverify.sph.glass import glass_ball
-from sphverify.sph.hydro import Particles, Physics, adapt_smoothing, evaluate, search, smoothing
+from sphverify.sph import cell_search as search
+from sphverify.sph.hydro import Particles, Physics, adapt_smoothing, evaluate, smoothing
 from sphverify.sph.hydro.forces import hydro_forces, pair_forces
 from sphverify.sph.hydro.smoothing import SmoothingSolution
 from sphverify.sph.kernels import get_kernel, shape_scalar

@@ -56,7 +56,7 @@ def test_squared_distance_is_the_axis_ordered_sum(rng, dim):
     # order, the 3D written-out form included, so the same bits as numpy's left-to-right sum
     import numba
 
-    from sphverify.sph.neighbours import squared_distance
+    from sphverify.sph.cell_search import squared_distance
 
     @numba.njit
     def all_pairs(x):
@@ -202,7 +202,7 @@ def test_coincident_particles_named_as_before():
 def test_a_list_too_large_for_the_machine_is_refused_before_it_is_built(monkeypatch):
     # the pair buffer grows by doubling; past its bound the search raises MemoryError (the
     # command line's one-line exit 2) instead of filling the memory until the system kills it
-    import sphverify.sph.hydro.search as search
+    import sphverify.sph.cell_search as search
 
     monkeypatch.setattr(search, "MAX_PAIR_BYTES", 8 * 100_000)
     rng = np.random.default_rng(0)

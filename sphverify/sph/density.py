@@ -6,7 +6,8 @@ import numba
 import numpy as np
 
 from sphverify.sph.kernels import DEFAULT_KERNEL, shape_scalar
-from sphverify.sph.neighbours import NeighbourList, neighbours_for, squared_distance
+from sphverify.sph.cell_search import squared_distance
+from sphverify.sph.neighbours import NeighbourList, neighbours_for
 from sphverify.sph.validate import as_particle_field
 
 __all__ = ["summation_density"]

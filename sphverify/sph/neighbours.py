@@ -1,7 +1,7 @@
 """Neighbour lists in compressed sparse row (CSR) form, from the compiled cell search.
 
 :func:`find_neighbours` bins the particles into cells (a counting sort,
-:func:`sphverify.sph.hydro.search.cell_grid`) and renumbers them in cell order, so that
+:func:`sphverify.sph.cell_search.cell_grid`) and renumbers them in cell order, so that
 neighbours sit close in memory; each particle's row comes from the cells its reach touches,
 its partners in ascending order. The list keeps that permutation, and the operators apply it
 and undo it, so callers may pass particles in any order and get results in their own order.
@@ -17,31 +17,12 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from sphverify.sph.cell_search import mean_support_rows, squared_distance
 from sphverify.sph.kernels import DEFAULT_KERNEL, get_kernel
 from sphverify.sph.validate import as_positions, as_smoothing_length
 
 __all__ = ["NeighbourList", "find_neighbours", "neighbours_for", "pairs_to_csr",
-           "neighbours_from_pairs", "squared_distance"]
-
-
-@numba.njit(inline="always")
-def squared_distance(x, i, j):
-    """:math:`|x_i - x_j|^2` of rows i, j of positions ``x`` (N, d), the components summed in
-    axis order; inlined into the compiled pair loops that share it (the search, the density,
-    the force and the mean-support passes), so a pair's r^2 is the same bits in each. In 3D
-    the sum is written out (``d0*d0 + d1*d1 + d2*d2``, the loop's sum: ``0 + d0*d0`` is
-    ``d0*d0`` exactly), which lets the compiler keep particle i's coordinates in registers
-    across a row."""
-    if x.shape[1] == 3:
-        d0 = x[i, 0] - x[j, 0]
-        d1 = x[i, 1] - x[j, 1]
-        d2 = x[i, 2] - x[j, 2]
-        return d0 * d0 + d1 * d1 + d2 * d2
-    r2 = 0.0
-    for a in range(x.shape[1]):
-        d = x[i, a] - x[j, a]
-        r2 += d * d
-    return r2
+           "neighbours_from_pairs"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -142,8 +123,8 @@ def find_neighbours(x, h, *, kernel: str = DEFAULT_KERNEL,
     all a pair exactly at the support is kept (the test is ``r^2 <= (q_s h)^2``, as the former
     cKDTree search had it; the kernel is zero there).
 
-    The compiled cell search of :mod:`sphverify.sph.hydro.search`
-    (:func:`~sphverify.sph.hydro.search.mean_support_rows`): the particles binned by a
+    The compiled cell search of :mod:`sphverify.sph.cell_search`
+    (:func:`~sphverify.sph.cell_search.mean_support_rows`): the particles binned by a
     counting sort into cells of half the smallest search reach, ``order`` their cell order,
     and each particle's row, its partners in ascending order, from the cells its reach
     touches. ``parallel``: the rows over numba's threads (``None``: when numba has more than
@@ -157,9 +138,6 @@ def find_neighbours(x, h, *, kernel: str = DEFAULT_KERNEL,
     >>> find_neighbours(x, 0.9).mean_neighbours   # support 1.8: the nearest on each side
     1.8
     """
-    # imported here: the hydro package imports this module
-    from sphverify.sph.hydro.search import mean_support_rows
-
     x = as_positions(x)
     h = as_smoothing_length(h, len(x))
     kern = get_kernel(kernel)

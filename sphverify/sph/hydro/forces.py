@@ -49,7 +49,7 @@ import numpy as np
 
 from sphverify.sph.hydro.blocks import blocks_of, reduce_parallel, reduce_serial
 from sphverify.sph.kernels import DEFAULT_KERNEL, get_kernel, shape_derivative_scalar
-from sphverify.sph.neighbours import squared_distance
+from sphverify.sph.cell_search import squared_distance
 
 __all__ = ["hydro_forces", "pair_forces"]
 

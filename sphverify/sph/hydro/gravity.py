@@ -57,7 +57,7 @@ import numpy as np
 
 from sphverify.sph.hydro.blocks import (blocks_of, reduce_parallel, reduce_serial,
                                         triangle_blocks)
-from sphverify.sph.neighbours import squared_distance
+from sphverify.sph.cell_search import squared_distance
 
 __all__ = ["softened_potential", "softened_force", "softening_correction",
            "pair_softening_correction", "direct_gravity",

@@ -24,7 +24,7 @@ which enters the pressure force (:mod:`sphverify.sph.hydro.forces`).
 
 The neighbour list the forces need holds every pair within the support of either particle,
 :math:`|r_{ij}| < q_s \\max(h_i, h_j)`; it is built here in CSR form with the compiled cell
-search of :mod:`sphverify.sph.hydro.search`, over particles renumbered in cell order so memory
+search of :mod:`sphverify.sph.cell_search`, over particles renumbered in cell order so memory
 is read nearly in sequence. One particle at a time: its candidates within ``REACH`` times its
 own support are gathered into a small buffer with their squared distances, Newton runs on them
 while they are in cache, and only its force pairs are written out; a particle whose h
@@ -56,7 +56,7 @@ from functools import cached_property
 import numba
 import numpy as np
 
-from sphverify.sph.hydro.search import cell_grid, gather, symmetric_pairs, to_caller_order
+from sphverify.sph.cell_search import cell_grid, gather, symmetric_pairs, to_caller_order
 from sphverify.sph.kernels import (CUBIC, DEFAULT_KERNEL, get_kernel, shape_derivative_scalar,
                                    shape_scalar, sphere_surface)
 from sphverify.sph.neighbours import NeighbourList, neighbours_from_pairs

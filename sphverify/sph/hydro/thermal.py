@@ -43,7 +43,7 @@ the heat content by exactly :math:`\\Delta t(\\int\\varepsilon\\,dm - L)` at the
 
 Neighbours: the pairs within the mean support :math:`q_s(h_i+h_j)/2` come from
 :func:`frozen_neighbours`, the compiled cell-grid search of
-:mod:`sphverify.sph.hydro.search` with each particle's own radius :math:`q_s h_i`, unless
+:mod:`sphverify.sph.cell_search` with each particle's own radius :math:`q_s h_i`, unless
 the caller passes a list. Not :func:`sphverify.sph.neighbours.find_neighbours`: its search
 reaches :math:`q_s(h_i + \\max_j h_j)/2` from each particle and filters after, and in a star h
 grows ten times from the centre to the envelope, so that radius reaches across most of the
@@ -64,7 +64,7 @@ from scipy import sparse
 
 from sphverify.sph.conduction import ConductionOperator
 from sphverify.sph.hydro.relax import RelaxationNotConverged
-from sphverify.sph.hydro.search import candidates, cell_grid, symmetric_pairs
+from sphverify.sph.cell_search import candidates, cell_grid, symmetric_pairs
 from sphverify.sph.implicit import ImplicitSolveError, Newton, SplitJacobian
 from sphverify.sph.kernels import DEFAULT_KERNEL, get_kernel
 from sphverify.sph.neighbours import NeighbourList, neighbours_from_pairs

@@ -55,10 +55,29 @@ import os
 import numba
 import numpy as np
 
-from sphverify.sph.neighbours import squared_distance
-
 __all__ = ["CellGrid", "cell_grid", "candidate_bound", "gather", "candidates",
-           "mean_support_rows", "symmetric_pairs", "to_caller_order"]
+           "mean_support_rows", "symmetric_pairs", "to_caller_order", "squared_distance"]
+
+
+@numba.njit(inline="always")
+def squared_distance(x, i, j):
+    """:math:`|x_i - x_j|^2` of rows i, j of positions ``x`` (N, d), the components summed in
+    axis order; inlined into the compiled pair loops that share it (the search, the density,
+    the force and the mean-support passes), so a pair's r^2 is the same bits in each. In 3D
+    the sum is written out (``d0*d0 + d1*d1 + d2*d2``, the loop's sum: ``0 + d0*d0`` is
+    ``d0*d0`` exactly), which lets the compiler keep particle i's coordinates in registers
+    across a row."""
+    if x.shape[1] == 3:
+        d0 = x[i, 0] - x[j, 0]
+        d1 = x[i, 1] - x[j, 1]
+        d2 = x[i, 2] - x[j, 2]
+        return d0 * d0 + d1 * d1 + d2 * d2
+    r2 = 0.0
+    for a in range(x.shape[1]):
+        d = x[i, a] - x[j, a]
+        r2 += d * d
+    return r2
+
 
 #: cell side over the smallest search radius
 CELL_FRACTION = 0.5
