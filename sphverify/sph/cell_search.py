@@ -55,6 +55,8 @@ import os
 import numba
 import numpy as np
 
+from sphverify.sph.threads import use_threads
+
 __all__ = ["CellGrid", "cell_grid", "candidate_bound", "gather", "candidates",
            "mean_support_rows", "symmetric_pairs", "to_caller_order", "squared_distance"]
 
@@ -448,9 +450,7 @@ def mean_support_rows(x: np.ndarray, h: np.ndarray, support: float,
     grid = cell_grid(x, reach)
     reach = np.ascontiguousarray(reach[grid.order])
     hs = np.ascontiguousarray(h[grid.order])
-    if parallel is None:
-        parallel = numba.get_num_threads() > 1
-    rows = _rows_parallel if parallel else _rows_serial
+    rows = _rows_parallel if use_threads(parallel) else _rows_serial
     indptr, idx, coincident = rows(grid, hs, reach, half_support, r_max * r_max, uniform)
     return grid.order, indptr, idx, bool(coincident)
 

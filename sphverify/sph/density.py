@@ -5,9 +5,10 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from sphverify.sph.kernels import DEFAULT_KERNEL, shape_scalar
 from sphverify.sph.cell_search import squared_distance
+from sphverify.sph.kernels import DEFAULT_KERNEL, shape_scalar
 from sphverify.sph.neighbours import NeighbourList, neighbours_for
+from sphverify.sph.threads import use_threads
 from sphverify.sph.validate import as_particle_field
 
 __all__ = ["summation_density"]
@@ -94,9 +95,7 @@ def summation_density(x, m, h, *, kernel: str = DEFAULT_KERNEL,
     order = neighbours.order
     xs, ms, hs = np.ascontiguousarray(x[order]), m[order], h[order]
     if backend == "numba":
-        if parallel is None:
-            parallel = numba.get_num_threads() > 1
-        rows = _density_parallel if parallel else _density_serial
+        rows = _density_parallel if use_threads(parallel) else _density_serial
         rho = rows(xs, ms, hs, neighbours.indptr, neighbours.indices, kern.kid, dim,
                    kern.sigma(dim), bool(hs.min() == hs.max()))
     elif backend == "numpy":

@@ -47,9 +47,10 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from sphverify.sph.cell_search import squared_distance
 from sphverify.sph.hydro.blocks import blocks_of, reduce_parallel, reduce_serial
 from sphverify.sph.kernels import DEFAULT_KERNEL, get_kernel, shape_derivative_scalar
-from sphverify.sph.cell_search import squared_distance
+from sphverify.sph.threads import use_threads
 
 __all__ = ["hydro_forces", "pair_forces"]
 
@@ -267,7 +268,7 @@ def pair_forces(x, v, m, P, c, solution, *, alpha=1.0, beta=2.0, kernel=DEFAULT_
         field("h", solution.h), field("rho", solution.rho), field("omega", solution.omega),
         field("P", P), field("c", c), zeta, solution.pair_indptr, solution.pair_indices,
         float(alpha), float(beta), kern.kid, dim, kern.sigma(dim), kern.support,
-        numba.get_num_threads() > 1 if parallel is None else parallel)
+        use_threads(parallel))
     acc, dudt, mu_max = np.empty((n, dim)), np.empty(n), np.empty(n)
     acc[order], dudt[order], mu_max[order] = acc_s, dudt_s, mu_s
     return acc, dudt, mu_max

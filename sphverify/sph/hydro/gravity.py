@@ -55,9 +55,10 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from sphverify.sph.cell_search import squared_distance
 from sphverify.sph.hydro.blocks import (blocks_of, reduce_parallel, reduce_serial,
                                         triangle_blocks)
-from sphverify.sph.cell_search import squared_distance
+from sphverify.sph.threads import use_threads
 
 __all__ = ["softened_potential", "softened_force", "softening_correction",
            "pair_softening_correction", "direct_gravity",
@@ -227,7 +228,7 @@ def pair_softening_correction(x, m, solution, G: float = 1.0, softening: float =
     zeta_s = _zeta_pairs(np.ascontiguousarray(np.broadcast_to(m, (n,))[order]), h, f * h,
                          np.ascontiguousarray(solution.rho[order], dtype=float),
                          solution.pair_indptr, solution.pair_indices, solution.pair_r2,
-                         float(G), numba.get_num_threads() > 1 if parallel is None else parallel)
+                         float(G), use_threads(parallel))
     zeta = np.empty(n)
     zeta[order] = zeta_s
     return zeta
@@ -322,8 +323,7 @@ def direct_gravity(x, m, h, G: float = 1.0, parallel: bool | None = None):
     x = np.ascontiguousarray(x, dtype=float)
     m = np.ascontiguousarray(np.broadcast_to(m, (len(x),)), dtype=float)
     h = np.ascontiguousarray(h, dtype=float)
-    if parallel is None:
-        parallel = numba.get_num_threads() > 1
+    parallel = use_threads(parallel)
     blocks = triangle_blocks(len(x))
     buf = np.zeros((blocks.size, 4))
     loop = _direct_parallel if parallel else _direct_serial

@@ -60,6 +60,7 @@ from sphverify.sph.cell_search import cell_grid, gather, symmetric_pairs, to_cal
 from sphverify.sph.kernels import (CUBIC, DEFAULT_KERNEL, get_kernel, shape_derivative_scalar,
                                    shape_scalar, sphere_surface)
 from sphverify.sph.neighbours import NeighbourList, neighbours_from_pairs
+from sphverify.sph.threads import use_threads
 from sphverify.sph.validate import as_particle_field, as_positions
 
 __all__ = ["DEFAULT_ETA", "SmoothingSolution", "adapt_smoothing", "SmoothingNotConverged"]
@@ -473,7 +474,7 @@ def adapt_smoothing(x, m, h_guess, *, eta: float = DEFAULT_ETA, kernel: str = DE
     grid = cell_grid(x, REACH * support * h)
     order = grid.order
     if parallel is None:  # (one chunk has nothing to share out)
-        parallel = numba.get_num_threads() > 1 and n > PARALLEL_CHUNK
+        parallel = use_threads(None) and n > PARALLEL_CHUNK
     search = _search_parallel if parallel else _search_serial
     hs, rho_s, omega_s, iterations, status, gptr, gidx, gr2 = search(
         grid, h[order], m[order], float(eta), kern.kid, dim, sigma, support, max_rebuilds,

@@ -21,6 +21,7 @@ from sphverify.sph.density import summation_density
 from sphverify.sph.kernels import DEFAULT_KERNEL, shape_derivative_scalar
 from sphverify.sph.neighbours import NeighbourList
 from sphverify.sph.surface._pairs import check_backend, pair_distance, pairs, prepare, unsort
+from sphverify.sph.threads import use_threads
 
 __all__ = ["number_density_volume", "renormalisation_matrix", "renormalisation_eigenvalue"]
 
@@ -94,9 +95,7 @@ def renormalisation_matrix(x, volume, h, *, kernel: str = DEFAULT_KERNEL,
     if backend == "numpy":
         B = _renormalisation_numpy(xs, vs, hs, nl, kern, dim)
     else:
-        if parallel is None:
-            parallel = numba.get_num_threads() > 1
-        loop = _renormalisation_parallel if parallel else _renormalisation_serial
+        loop = _renormalisation_parallel if use_threads(parallel) else _renormalisation_serial
         B = loop(xs, vs, hs, nl.indptr, nl.indices, kern.kid, dim, kern.sigma(dim))
     return unsort(B, nl)
 

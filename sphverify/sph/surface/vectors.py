@@ -26,6 +26,7 @@ import numpy as np
 from sphverify.sph.kernels import DEFAULT_KERNEL, shape_derivative_scalar, shape_scalar
 from sphverify.sph.neighbours import NeighbourList
 from sphverify.sph.surface._pairs import check_backend, pair_distance, pairs, prepare, unsort
+from sphverify.sph.threads import use_threads
 
 __all__ = ["SURFACE_FORMS", "surface_vector", "outward_normals"]
 
@@ -130,9 +131,7 @@ def surface_vector(x, volume, h, *, form: str = "first-moment", kernel: str = DE
     if backend == "numpy":
         vec = _surface_numpy(xs, vs, hs, nl, kern, dim, fid)
     else:
-        if parallel is None:
-            parallel = numba.get_num_threads() > 1
-        loop = _surface_parallel if parallel else _surface_serial
+        loop = _surface_parallel if use_threads(parallel) else _surface_serial
         vec = loop(xs, vs, hs, nl.indptr, nl.indices, kern.kid, dim, kern.sigma(dim), fid)
     return unsort(vec, nl)
 
