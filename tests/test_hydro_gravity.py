@@ -124,6 +124,43 @@ def test_direct_sum_is_the_pair_formula(small_star, softening):
     assert (e < r / 2).mean() > 0.5  # both branches are exercised, most pairs Newtonian
 
 
+def test_direct_sum_in_chunks_is_the_pair_formula():
+    # rows longer than the sum's CHUNK partners run in several chunks, each with its
+    # Newtonian pass and, where the chunk holds pairs inside their support, the kernel's
+    # pass: the same terms as the pair formula, so round-off only (1e-13 as above)
+    from sphverify.sph.hydro.gravity import CHUNK
+
+    rng = np.random.default_rng(3)
+    n = 2 * CHUNK + 77
+    x = rng.normal(size=(n, 3))
+    m = rng.uniform(0.5, 1.5, n) / n
+    eps = rng.uniform(0.05, 0.3, n)
+    d = x[:, None, :] - x[None, :, :]
+    r = np.linalg.norm(d, axis=2)
+    np.fill_diagonal(r, 1.0)
+    e = np.maximum(eps[:, None], eps[None, :])
+    force = m[None, :] * softened_force(r, e) / r
+    pot = m[None, :] * softened_potential(r, e)
+    np.fill_diagonal(force, 0.0)
+    np.fill_diagonal(pot, 0.0)
+    a, phi = direct_gravity(x, m, eps)
+    expected = -np.einsum("ij,ijk->ik", force, d)
+    assert np.abs(a - expected).max() < 1e-13 * np.abs(expected).max()
+    assert np.abs(phi - pot.sum(axis=1)).max() < 1e-13 * np.abs(phi).max()
+    inside = np.triu(r < 2 * e, 1)
+    # pairs inside their support in a row's first, second and third chunk of partners
+    chunk = [[inside[i, i + 1 + k * CHUNK:i + 1 + (k + 1) * CHUNK].any() for i in range(n)]
+             for k in range(3)]
+    assert all(any(rows) for rows in chunk)
+
+
+def test_direct_sum_refuses_particles_at_one_place():
+    # a zero distance has no direction: an error naming it, not a NaN acceleration
+    x = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    with pytest.raises(ValueError, match="two particles at one place"):
+        direct_gravity(x, np.ones(3), np.full(3, 0.1))
+
+
 @pytest.mark.parametrize("threads", [1, 2])
 def test_parallel_direct_sum_is_the_serial_one_bit_for_bit(small_star, threads):
     # both variants add each block's pairs in the same order into the block's buffer and the

@@ -22,14 +22,17 @@ the pair potential is :math:`G m_i m_j \\phi(r_{ij}, h_{ij})` with (Price & Mona
 tests). The softening length is :math:`\\epsilon_i = f h_i`, a fixed ``softening`` factor
 :math:`0 < f \\le 1` times the smoothing length (f = 1 the default: the gas's own kernel; a
 shorter softening cuts the softening's share of the relaxed star's central deficit,
-docs/notes/star-centre.md). The pair's softening is :math:`\\epsilon_{ij} = \\max(\\epsilon_i, \\epsilon_j)`,
-the convention of pytreegrav (Grudić & Gurvich 2021, whose softening radius is the kernel
-support, :math:`2\\epsilon` here), so that the direct sum checks the tree's multipole
-approximation and nothing else. The direct sum is O(N^2), each pair evaluated once and
-added to both particles, in blocks of rows (:mod:`sphverify.sph.hydro.blocks`), serially or
-spread over numba's threads (``parallel``): the same floating-point operations in the same
-order either way, so the result does not depend on the thread count. The tree (pytreegrav's Barnes–Hut, monopole, ``theta`` its opening
-angle, walked serially) is the O(N log N) path.
+docs/notes/star-centre.md). The pair's softening is
+:math:`\\epsilon_{ij} = \\max(\\epsilon_i, \\epsilon_j)`, the convention of pytreegrav
+(Grudić & Gurvich 2021, whose softening radius is the kernel support, :math:`2\\epsilon`
+here), so that the direct sum checks the tree's multipole approximation and nothing else.
+The direct sum is O(N^2), each pair evaluated once and added to both particles, in blocks
+of rows (:mod:`sphverify.sph.hydro.blocks`), serially or spread over numba's threads
+(``parallel``): the same floating-point operations in the same order either way, so the
+result does not depend on the thread count. A row's partners run in chunks whose
+Newtonian pass vectorises (:func:`direct_gravity`). The tree
+(pytreegrav's Barnes–Hut, monopole, ``theta`` its opening angle, walked serially) is the
+O(N log N) path.
 
 Since h follows the density, the pair potential changes through h as well as r; the
 softening's grad-h term (:func:`softening_correction`) puts that change into the force, so that
@@ -254,59 +257,87 @@ def softened_force(r, h) -> np.ndarray:
     return _vectorised(1, r.ravel().copy(), h.ravel().copy()).reshape(r.shape)
 
 
-@numba.njit(cache=True, inline="always")
-def _direct_block(blk, first, lo, base, x, m, eps, buf):
+#: partners of a row taken at once by the direct sum: its scratch (three arrays this long)
+#: stays in the first-level cache, and the Newtonian pass over them is one vectorised loop
+CHUNK = 512
+
+
+# error_model="numpy" drops numba's test for a zero divisor, a branch that keeps the pass
+# over the partners from vectorising; the division is the same IEEE division (the same
+# bits), and a zero distance (two particles at one place) is caught after the sum
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _direct_block(blk, first, lo, base, X, Y, Z, m, eps, E2, buf):
     """The rows of block blk of every pair (i, j > i), each pair once: its acceleration
     (over -G) and potential (over G) added to both particles, into the block's buffer
-    (columns: acceleration, potential). Beyond the pair's support (r >= 2 eps_ij, most
-    pairs) the pair is Newtonian, with one square root and one division; inside it, the
-    kernel's polynomials."""
-    n = x.shape[0]
-    off = base[blk] - lo[blk]
+    (columns: acceleration, potential). Row i's partners run in chunks of ``CHUNK``: every
+    pair Newtonian first, one square root and one division, in a loop without branches;
+    then, where the chunk has pairs inside their support (r < 2 eps_ij, few), those pairs
+    again with the kernel's polynomials; then the partners' sums and the row's, each in j
+    order: the same operations in the same order as one loop over j."""
+    n = X.shape[0]
+    a = lo[blk]
+    A0, A1, A2, A3 = np.zeros(n - a), np.zeros(n - a), np.zeros(n - a), np.zeros(n - a)
+    g, pot, r2 = np.empty(CHUNK), np.empty(CHUNK), np.empty(CHUNK)
     for i in range(first[blk], first[blk + 1]):
-        xi0, xi1, xi2 = x[i, 0], x[i, 1], x[i, 2]
-        ei, mi = eps[i], m[i]
-        a0 = a1 = a2 = phi = 0.0
-        for j in range(i + 1, n):
-            d0 = xi0 - x[j, 0]
-            d1 = xi1 - x[j, 1]
-            d2 = xi2 - x[j, 2]
-            r2 = d0 * d0 + d1 * d1 + d2 * d2
-            e = max(ei, eps[j])
-            if r2 >= 4.0 * e * e:
-                inv = 1.0 / np.sqrt(r2)
-                g = inv * inv * inv
-                pair_phi = -inv
-            else:
-                r = np.sqrt(r2)
-                g = _dphi(r, e) / r
-                pair_phi = _phi(r, e)
-            fj = m[j] * g
-            fi = mi * g
-            a0 += fj * d0
-            a1 += fj * d1
-            a2 += fj * d2
-            phi += m[j] * pair_phi
-            buf[off + j, 0] -= fi * d0
-            buf[off + j, 1] -= fi * d1
-            buf[off + j, 2] -= fi * d2
-            buf[off + j, 3] += mi * pair_phi
-        buf[off + i, 0] += a0
-        buf[off + i, 1] += a1
-        buf[off + i, 2] += a2
-        buf[off + i, 3] += phi
+        xi, yi, zi, ei, mi = X[i], Y[i], Z[i], eps[i], m[i]
+        e2i = 4.0 * ei * ei
+        t0 = t1 = t2 = t3 = 0.0
+        for s in range(i + 1, n, CHUNK):
+            e = min(s + CHUNK, n)
+            size = e - s
+            # views from 0, so that numba's indices need no wraparound test
+            x, y, z, mj, ej, e2j = X[s:e], Y[s:e], Z[s:e], m[s:e], eps[s:e], E2[s:e]
+            b0, b1, b2, b3 = A0[s - a:e - a], A1[s - a:e - a], A2[s - a:e - a], A3[s - a:e - a]
+            near = 0
+            for k in range(size):
+                d0, d1, d2 = xi - x[k], yi - y[k], zi - z[k]
+                q2 = d0 * d0 + d1 * d1 + d2 * d2
+                inv = 1.0 / np.sqrt(q2)
+                r2[k] = q2
+                g[k] = inv * inv * inv
+                pot[k] = -inv
+                near += q2 < max(e2i, e2j[k])     # r < 2 max(eps_i, eps_j)
+            if near:
+                for k in range(size):
+                    if r2[k] < max(e2i, e2j[k]):
+                        r = np.sqrt(r2[k])
+                        g[k] = _dphi(r, max(ei, ej[k])) / r
+                        pot[k] = _phi(r, max(ei, ej[k]))
+            for k in range(size):
+                f = mi * g[k]
+                b0[k] -= f * (xi - x[k])
+                b1[k] -= f * (yi - y[k])
+                b2[k] -= f * (zi - z[k])
+                b3[k] += mi * pot[k]
+            for k in range(size):
+                f = mj[k] * g[k]
+                t0 += f * (xi - x[k])
+                t1 += f * (yi - y[k])
+                t2 += f * (zi - z[k])
+                t3 += mj[k] * pot[k]
+        A0[i - a] += t0
+        A1[i - a] += t1
+        A2[i - a] += t2
+        A3[i - a] += t3
+    off = base[blk]
+    for k in range(n - a):
+        buf[off + k, 0] = A0[k]
+        buf[off + k, 1] = A1[k]
+        buf[off + k, 2] = A2[k]
+        buf[off + k, 3] = A3[k]
 
 
-@numba.njit(cache=True)
-def _direct_serial(first, lo, base, x, m, eps, buf):
+# (the error model is the caller's: the block is inlined into each variant)
+@numba.njit(cache=True, error_model="numpy")
+def _direct_serial(first, lo, base, X, Y, Z, m, eps, E2, buf):
     for blk in range(lo.size):
-        _direct_block(blk, first, lo, base, x, m, eps, buf)
+        _direct_block(blk, first, lo, base, X, Y, Z, m, eps, E2, buf)
 
 
-@numba.njit(cache=True, parallel=True)
-def _direct_parallel(first, lo, base, x, m, eps, buf):
+@numba.njit(cache=True, parallel=True, error_model="numpy")
+def _direct_parallel(first, lo, base, X, Y, Z, m, eps, E2, buf):
     for blk in numba.prange(lo.size):
-        _direct_block(blk, first, lo, base, x, m, eps, buf)
+        _direct_block(blk, first, lo, base, X, Y, Z, m, eps, E2, buf)
 
 
 def direct_gravity(x, m, h, G: float = 1.0, parallel: bool | None = None):
@@ -318,18 +349,27 @@ def direct_gravity(x, m, h, G: float = 1.0, parallel: bool | None = None):
     momentum is conserved to the round-off of the sums. ``parallel``: the blocks over
     numba's threads (``None``: when numba has more than one, ``numba.get_num_threads() >
     1``); a particle's total is its blocks' in block order whichever thread ran them, so the
-    result is bit-identical with any thread count (tested).
+    result is bit-identical with any thread count (tested). Within a row the partners run
+    in chunks of ``CHUNK``, the positions as three arrays: a branch-free Newtonian pass
+    (numba vectorises its square roots and divisions), the few pairs inside their support
+    redone with the kernel, then the sums, in the order of one loop over the partners (the
+    same bits as that loop; 2.2x faster at 3544 particles, docs/performance.md). Particles
+    at one place (a zero distance) raise a ValueError.
     """
-    x = np.ascontiguousarray(x, dtype=float)
+    x = np.asarray(x, dtype=float)
+    X, Y, Z = (np.ascontiguousarray(x[:, c]) for c in range(3))
     m = np.ascontiguousarray(np.broadcast_to(m, (len(x),)), dtype=float)
     h = np.ascontiguousarray(h, dtype=float)
     parallel = use_threads(parallel)
     blocks = triangle_blocks(len(x))
     buf = np.zeros((blocks.size, 4))
     loop = _direct_parallel if parallel else _direct_serial
-    loop(blocks.first, blocks.lo, blocks.base, x, m, h, buf)
+    loop(blocks.first, blocks.lo, blocks.base, X, Y, Z, m, h, 4.0 * h * h, buf)
     total = np.empty((len(x), 4))
     (reduce_parallel if parallel else reduce_serial)(blocks, buf, total)
+    if not np.all(np.isfinite(total)):
+        raise ValueError("direct gravity is not finite: two particles at one place, or a "
+                         "position, mass or softening that is not finite")
     return -float(G) * total[:, :3], float(G) * total[:, 3]
 
 
