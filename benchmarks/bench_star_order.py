@@ -35,7 +35,7 @@ from sphverify.methods.star import DIRECT_MAX, StarNotRelaxed
 from sphverify.verify import fit_order
 from sphverify.verify.profile import RMS_RADII
 
-#: the default counts: 1000 (the sph-star case's) doubling to 8000 (beyond DIRECT_MAX: the tree)
+#: the default counts: 1000 (the sph-star case's) doubling to 8000
 COUNTS = (1000, 2000, 4000, 8000)
 FIELDS = ("T", "rho")
 

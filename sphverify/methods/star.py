@@ -97,8 +97,10 @@ __all__ = ["STAR_TABLE", "STAR_OPTIONS", "HYDROSTATIC_TABLE", "THERMAL_TERMS", "
            "THERMAL_PATHS", "RUNAWAY", "THERMAL_TOLERANCE", "WARM_START"]
 
 
-#: above this particle count the tree replaces the direct sum (docs/notes/hydro-performance.md: cost)
-DIRECT_MAX = 5000
+#: above this particle count the tree replaces the direct sum: below about 1.4e4 the direct
+#: sum is the faster on one thread (1e4 particles: 0.19 s against the tree's 0.26 s), exact,
+#: and needs none of the tree's 30-45 s of compilation per process (docs/notes/gravity-backends.md)
+DIRECT_MAX = 10_000
 
 
 def _variable(o) -> bool:
