@@ -105,6 +105,29 @@ def test_variable_masses_follow_density_to_the_floor():
     assert np.allclose(m / m.max(), mu / mu.max(), rtol=2e-3)  # interpolation on 4000 samples
 
 
+def test_scale_length_masses_hold_h_over_the_scale_length():
+    # rho = (1 - r^2)^2: L_rho = rho/|rho'| = (1 - r^2)/(4 r). Beyond the knee radius the law
+    # makes m ~ rho L_rho^3, so (m/rho)^(1/3), h/eta, is a fixed multiple of L_rho there (to
+    # the samples' interpolation and gradient: 1 %), and masses are equal inside it
+    density = lambda r: (1.0 - r**2) ** 2  # noqa: E731
+    mass = lambda r: 4 * np.pi * (r**3 / 3 - 2 * r**5 / 5 + r**7 / 7)  # noqa: E731
+    knee, floor = 0.5, 1e-3
+    x, m = stretched_ball(4000, mass, 1.0, density=density, floor=floor, knee=knee,
+                          law="scale")
+    r = np.linalg.norm(x, axis=1)
+    assert np.isclose(m.sum(), mass(1.0), rtol=1e-12)
+    r_knee = np.sqrt(1.0 - np.sqrt(knee))
+    core = r < 0.95 * r_knee
+    assert np.ptp(m[core]) == 0.0
+    ratio = (m / density(r)) ** (1.0 / 3.0) / ((1.0 - r**2) / (4.0 * r))
+    law = (r > 1.05 * r_knee) & (m > 1.5 * floor * m.max())
+    assert law.sum() > 500
+    assert np.ptp(ratio[law]) / ratio[law].mean() < 0.01
+    # and the mass law names itself when unknown
+    with pytest.raises(ValueError, match="mass law must be one of"):
+        stretched_ball(500, mass, 1.0, density=density, floor=floor, law="steep")
+
+
 @pytest.mark.parametrize("bad", [0.0, -1.0, np.nan], ids=["zero", "negative", "nan"])
 def test_non_positive_mass_raises_naming_it(bad):
     x, _ = glass_ball(4)

@@ -10,7 +10,8 @@ names are importable from here too. The run:
 
 1. places ``n`` particles with :func:`~sphverify.sph.hydro.stretched_ball` to the ODE's
    m(r) (equal masses, or masses following rho below ``mass_knee`` times the central density
-   down to ``mass_floor``: ``masses = variable``), with h = ``eta`` (m/rho)^(1/3) (the
+   down to ``mass_floor``: ``masses = variable``, or rho L_rho^3 there: ``masses = scale``,
+   :mod:`sphverify.sph.hydro.initial`), with h = ``eta`` (m/rho)^(1/3) (the
    relaxed centre's deficit is a smoothing-length error, docs/notes/star-centre.md);
 2. sets :math:`u = c_v T_\\mathrm{ODE}(r)`, :math:`c_v = \\mathcal R/((\\gamma-1)\\mu)`;
 3. relaxes under damped hydrodynamics (pressure, Monaghan viscosity, softened self-gravity,
@@ -104,7 +105,7 @@ DIRECT_MAX = 10_000
 
 
 def _variable(o) -> bool:
-    return o["masses"] == "variable"
+    return o["masses"] != "equal"
 
 
 def _solves(o) -> bool:
@@ -118,11 +119,13 @@ _FRACTION = {"low": 0.0, "high": 1.0, "low_open": True, "high_open": True}
 #: the library's :class:`~sphverify.sph.hydro.star.RelaxSettings`)
 STAR_TABLE = OptionTable((
     Option("masses", "equal", "particle masses: equal (the paper) | variable (mass ~ rho to "
-           "mass_floor)", choices=("equal", "variable")),
+           "mass_floor) | scale (mass ~ rho L_rho^3 beyond the knee, L_rho the density's scale "
+           "length: h a fixed fraction of it, to mass_floor)",
+           choices=("equal", "variable", "scale")),
     Option("mass_floor", 0.05, "variable masses: floor of m_i / m_max", low=0.0, high=1.0,
            low_open=True, applies=_variable, when="'masses' is not 'equal'"),
-    Option("mass_knee", 1.0, "variable masses: equal above this rho / rho_c, m ~ rho below "
-           "(1: m ~ rho from the centre)", low=0.0, high=1.0, low_open=True,
+    Option("mass_knee", 1.0, "variable masses: equal above this rho / rho_c, m ~ rho (scale: "
+           "rho L_rho^3) below (1: from the centre)", low=0.0, high=1.0, low_open=True,
            applies=_variable, when="'masses' is not 'equal'"),
     Option("t_damp", 0.5, "damping time, in units of sqrt(R^3/(G M))", **_POSITIVE),
     Option("thermal_speedup", 1.0, "conduction, generation and surface loss times this "
@@ -275,11 +278,12 @@ def solve_star(scene: Scene, n: int, o) -> Solution:
                          f"got {p['a_rad']!r}")
     ref = scene.exact
     R = ref.radius
-    density = (lambda r: float(ref.profile([r])["rho"][0])) if o["masses"] == "variable" \
-        else None
-    floor = o["mass_floor"] if o["masses"] == "variable" else None
+    variable = o["masses"] != "equal"
+    density = (lambda r: float(ref.profile([r])["rho"][0])) if variable else None
+    floor = o["mass_floor"] if variable else None
     x, m = stretched_ball(n, lambda r: 0.0 if r <= 0 else float(ref.profile([r])["m"][0]),
-                          R, density=density, floor=floor, knee=o["mass_knee"], seed=o["seed"],
+                          R, density=density, floor=floor, knee=o["mass_knee"],
+                          law="scale" if o["masses"] == "scale" else "density", seed=o["seed"],
                           samples=800)
     c_v = p["gas_constant"] / ((5.0 / 3.0 - 1.0) * p["mu"])
     T0 = ref(np.linalg.norm(x, axis=1))

@@ -15,6 +15,14 @@ gives a particle count profile :math:`N(r)`, while keeping the glass's local ord
   keeps particles it would lose with equal masses. ``knee`` k = 1 is mass proportional to
   density from the centre (the number density uniform in the core, so the core is *coarser*
   than with equal masses, docs/notes/star-masses.md); k < 1 keeps the core's equal masses and resolution.
+- Scale-length masses (``law = "scale"``): outside the knee radius :math:`r_k`, where
+  :math:`\\rho(r_k) = k\\rho_c`, the mass follows :math:`\\rho L_\\rho^3`, with
+  :math:`L_\\rho = \\rho/|d\\rho/dr|` the density's scale length,
+  :math:`\\mu(r) = \\min(1, \\max(g(r)/g(r_k), f))`, :math:`g = \\rho L_\\rho^3`, and 1 inside
+  :math:`r_k`. Since :math:`h = \\eta (m/\\rho)^{1/3}`, h is then a fixed fraction of
+  :math:`L_\\rho` down to the floor: the kernel's smoothing error of a curved profile, about
+  :math:`0.1 (h/L_\\rho)^2` (docs/notes/star-masses.md), the same from the knee out, instead of
+  growing towards the edge as with :math:`m \\propto \\rho` (uniform h there).
 """
 
 from __future__ import annotations
@@ -24,7 +32,10 @@ from scipy import integrate
 
 from sphverify.sph.glass import glass_ball
 
-__all__ = ["stretched_ball", "glass_resolution"]
+__all__ = ["stretched_ball", "glass_resolution", "MASS_LAWS"]
+
+#: the variable-mass laws (module doc): m ~ rho below the knee, or m ~ rho L_rho^3 beyond it
+MASS_LAWS = ("density", "scale")
 
 
 def glass_resolution(n_particles: int) -> int:
@@ -54,9 +65,27 @@ def _glass_core(n_particles: int, seed: int):
     return s[keep] / cut, radius[keep] / cut
 
 
+def _scale_weight(r, rho, knee, floor):
+    """mu(r) of the scale-length law on the samples r, rho (module doc): 1 inside the knee
+    radius, min(1, max(g/g(r_k), floor)) beyond it, g = rho L_rho^3; where rho is zero (the
+    edge) L_rho is zero and the floor holds."""
+    slope = np.abs(np.gradient(rho, r))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        L = np.where(slope > 0, rho / slope, np.inf)
+    g = rho * L**3
+    inside = rho > knee * rho[0]
+    k = int(np.argmin(inside))          # the first sample at or below the knee density
+    if inside[k] or not np.isfinite(g[k]) or not g[k] > 0:
+        raise ValueError(f"scale-length masses: no finite density scale length where rho "
+                         f"falls to the knee {knee!r} rho_c")
+    weight = np.minimum(1.0, np.maximum(np.nan_to_num(g / g[k], nan=0.0), floor))
+    weight[inside] = 1.0
+    return weight
+
+
 def stretched_ball(n_particles: int, mass_profile, R: float, *, density=None,
-                   floor: float | None = None, knee: float = 1.0, seed: int = 0,
-                   samples: int = 4000):
+                   floor: float | None = None, knee: float = 1.0, law: str = "density",
+                   seed: int = 0, samples: int = 4000):
     """Positions (N, 3) and masses (N,) matching the cumulative mass ``mass_profile(r)``.
 
     Parameters
@@ -70,6 +99,8 @@ def stretched_ball(n_particles: int, mass_profile, R: float, *, density=None,
     floor : None for equal masses; else the floor f of the masses, in units of the largest.
     knee : variable masses: the density, in units of the central rho_c, above which masses are
         equal (module doc); 1 makes them proportional to rho from the centre.
+    law : variable masses: ``"density"`` (m ~ rho below the knee) or ``"scale"`` (m ~ rho
+        L_rho^3 beyond the knee radius, L_rho the density's scale length on the samples).
     seed : the glass tile's seed.
 
     Examples
@@ -100,7 +131,12 @@ def stretched_ball(n_particles: int, mass_profile, R: float, *, density=None,
         rho = np.asarray([density(ri) for ri in r], dtype=float)
         if np.any(rho < 0) or not rho[0] > 0:
             raise ValueError("density profile must be non-negative with rho(0) > 0")
-        weight = np.minimum(1.0, np.maximum(rho / (knee * rho[0]), floor))
+        if law == "density":
+            weight = np.minimum(1.0, np.maximum(rho / (knee * rho[0]), floor))
+        elif law == "scale":
+            weight = _scale_weight(r, rho, knee, floor)
+        else:
+            raise ValueError(f"mass law must be one of {MASS_LAWS}, got {law!r}")
         count = integrate.cumulative_trapezoid(4.0 * np.pi * r**2 * rho / weight, r, initial=0)
     s, radius = _glass_core(n_particles, seed)
     target = np.interp(radius**3, count / count[-1], r)
