@@ -43,9 +43,12 @@ from sphverify.methods.star import StarNotRelaxed
 from sphverify.catalogue import make_scene
 
 BIN = 0.05
+#: the hydro criteria are stated (K/|Omega| < 1e-4, virial < 1 %: the recorded runs'), not
+#: left to the scene, whose defaults became the balanced star's stricter 1e-6 and 1e-3
 OPTIONS = {"masses": "variable", "thermal": "explicit", "thermal_speedup": 1e-6,
            "balance_tolerance": 0.999999, "eta": 1.0, "softening": 0.5,
-           "mass_knee": 0.1, "mass_floor": 1e-3}
+           "mass_knee": 0.1, "mass_floor": 1e-3, "kinetic_fraction": 1e-4,
+           "virial_tolerance": 0.01}
 
 
 def scale_length(ref, field, r, dr=1e-4):

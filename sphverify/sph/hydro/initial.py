@@ -32,7 +32,7 @@ from scipy import integrate
 
 from sphverify.sph.glass import glass_ball
 
-__all__ = ["stretched_ball", "glass_resolution", "MASS_LAWS"]
+__all__ = ["stretched_ball", "glass_resolution", "mass_weight", "MASS_LAWS"]
 
 #: the variable-mass laws (module doc): m ~ rho below the knee, or m ~ rho L_rho^3 beyond it
 MASS_LAWS = ("density", "scale")
@@ -65,20 +65,27 @@ def _glass_core(n_particles: int, seed: int):
     return s[keep] / cut, radius[keep] / cut
 
 
-def _scale_weight(r, rho, knee, floor):
-    """mu(r) of the scale-length law on the samples r, rho (module doc): 1 inside the knee
-    radius, min(1, max(g/g(r_k), floor)) beyond it, g = rho L_rho^3; where rho is zero (the
-    edge) L_rho is zero and the floor holds."""
+def mass_weight(r, rho, knee: float, floor: float, law: str = "density") -> np.ndarray:
+    """The relative particle mass mu(r) in [floor, 1] of a variable-mass law (module doc) on
+    the samples ``r`` (from the centre), ``rho`` (``rho[0]`` the central density):
+    ``"density"``, min(1, max(rho/(knee rho_c), floor)); ``"scale"``, 1 inside the knee
+    radius and min(1, max(g/g(r_k), floor)) beyond it, g = rho L_rho^3 with L_rho from the
+    samples' gradient (zero where rho is: the floor holds at the edge)."""
+    if law == "density":
+        return np.minimum(1.0, np.maximum(rho / (knee * rho[0]), floor))
+    if law != "scale":
+        raise ValueError(f"mass law must be one of {MASS_LAWS}, got {law!r}")
     slope = np.abs(np.gradient(rho, r))
     with np.errstate(divide="ignore", invalid="ignore"):
         L = np.where(slope > 0, rho / slope, np.inf)
-    g = rho * L**3
+        g = rho * L**3
     inside = rho > knee * rho[0]
     k = int(np.argmin(inside))          # the first sample at or below the knee density
     if inside[k] or not np.isfinite(g[k]) or not g[k] > 0:
         raise ValueError(f"scale-length masses: no finite density scale length where rho "
                          f"falls to the knee {knee!r} rho_c")
-    weight = np.minimum(1.0, np.maximum(np.nan_to_num(g / g[k], nan=0.0), floor))
+    with np.errstate(invalid="ignore"):
+        weight = np.minimum(1.0, np.maximum(np.nan_to_num(g / g[k], nan=0.0), floor))
     weight[inside] = 1.0
     return weight
 
@@ -131,12 +138,7 @@ def stretched_ball(n_particles: int, mass_profile, R: float, *, density=None,
         rho = np.asarray([density(ri) for ri in r], dtype=float)
         if np.any(rho < 0) or not rho[0] > 0:
             raise ValueError("density profile must be non-negative with rho(0) > 0")
-        if law == "density":
-            weight = np.minimum(1.0, np.maximum(rho / (knee * rho[0]), floor))
-        elif law == "scale":
-            weight = _scale_weight(r, rho, knee, floor)
-        else:
-            raise ValueError(f"mass law must be one of {MASS_LAWS}, got {law!r}")
+        weight = mass_weight(r, rho, knee, floor, law)
         count = integrate.cumulative_trapezoid(4.0 * np.pi * r**2 * rho / weight, r, initial=0)
     s, radius = _glass_core(n_particles, seed)
     target = np.interp(radius**3, count / count[-1], r)
