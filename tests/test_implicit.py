@@ -168,3 +168,48 @@ def test_error_control_is_refused_for_other_integrators_and_bad_tolerances():
         solve(scene, "sph", 6, {"time_tol": 1e-4, "integrator": "backward-euler"})
     with pytest.raises(ValueError, match="'time_tol' must lie in"):
         solve(scene, "sph", 6, {"time_tol": 2.0, "integrator": "tr-bdf2"})
+
+
+
+def _lattice_laplacian(side, decades):
+    # a conduction matrix on a cubic lattice of side^3 particles, each paired with its 26
+    # nearest (past the sparse LU's rule of at most 16 entries a row, so Krylov), the
+    # conductivity rising by `decades` across the lattice (a light envelope's diffusivity
+    # decades above the core's), rows summing to zero
+    g = np.stack(np.meshgrid(*[np.arange(side)] * 3, indexing="ij"), -1).reshape(-1, 3)
+    k = 10.0 ** (decades * g[:, 0] / (side - 1))
+    rows, cols, c = [], [], []
+    for d in [(a, b, e) for a in (-1, 0, 1) for b in (-1, 0, 1) for e in (-1, 0, 1)]:
+        if d == (0, 0, 0):
+            continue
+        q = g + np.asarray(d)
+        inside = np.all((q >= 0) & (q < side), axis=1)
+        i = (g[inside] @ [side * side, side, 1])
+        j = (q[inside] @ [side * side, side, 1])
+        rows.append(i)
+        cols.append(j)
+        c.append(np.sqrt(k[i] * k[j]) / np.dot(d, d))
+    n = side**3
+    A = sparse.csr_matrix((np.concatenate(c), (np.concatenate(rows), np.concatenate(cols))),
+                          shape=(n, n))
+    return A - sparse.diags(np.asarray(A.sum(axis=1)).ravel())
+
+
+@pytest.mark.parametrize("decades,steps,past_jacobi", [(0.0, 1e2, False), (4.0, 1e4, True)])
+def test_a_krylov_solve_past_jacobis_reach_falls_back_to_a_sparse_lu(decades, steps,
+                                                                     past_jacobi):
+    # 13^3 unknowns. A uniform conductivity at 100 explicit limits: Jacobi-preconditioned
+    # GMRES converges and nothing else is built (the equal-mass stars' case, whose bits must
+    # not change); four decades at 1e4 limits of the least diffusive particle: Jacobi runs
+    # out of its budget and the sparse LU solves. Either way the answer is the exact solve's
+    # to the Krylov tolerance inside Newton (1e-8 on the residual; the error may be the
+    # matrix's condition times that, so 1e-6)
+    J = _lattice_laplacian(13, decades)
+    n = J.shape[0]
+    a_dt = steps / abs(J.diagonal()).min()
+    newton = Newton(lambda X: J @ X, lambda X: (J, np.zeros((0, n))))
+    b = np.random.default_rng(4).uniform(1.0, 2.0, n)
+    x = newton.filter(b, a_dt, b)
+    exact = sparse.linalg.spsolve((sparse.identity(n) - a_dt * J).tocsc(), b)
+    assert newton.past_jacobi is past_jacobi
+    assert np.linalg.norm(x - exact) <= 1e-6 * np.linalg.norm(exact)

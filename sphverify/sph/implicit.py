@@ -32,7 +32,13 @@ for :math:`X`, by Newton's method with the sparse Jacobian :math:`J = \\partial 
 Linear systems: a sparse LU (SuperLU) for narrow-banded (1D) systems up to :data:`DIRECT_MAX`
 unknowns; otherwise conjugate gradients (symmetric Jacobians) or GMRES with a Jacobi
 preconditioner, whose cost grows linearly with the number of pairs (a 3D LU fills in almost
-densely: 50 ms for 900 particles, measured).
+densely: 50 ms for 900 particles, measured). A Krylov solve that has not converged within
+:data:`JACOBI_BUDGET` is solved again, and so are the same solver's later systems, by a sparse
+LU up to :data:`LU_FALLBACK_MAX` unknowns, beyond by GMRES with an incomplete LU
+preconditioner: a variable-mass star's thermal solve, its light envelope's diffusivity
+decades above the core's, took Jacobi-preconditioned GMRES 14 000 iterations for one system
+of 1000 particles and the incomplete LU did no better (docs/notes/star-masses.md), while the
+equal-mass stars' systems converge within 3 restarts and keep their bits.
 """
 
 from __future__ import annotations
@@ -56,6 +62,15 @@ DIRECT_MAX = 40_000
 #: and the energy budget is kept to round-off), looser inside Newton's iterations, whose final
 #: update is then accurate to this fraction of itself (below ``Newton.tol``)
 KRYLOV_RTOL = {"linear": 1e-13, "newton": 1e-8}
+#: the Jacobi-preconditioned Krylov solve's budget before the incomplete LU takes over: GMRES
+#: restart cycles (of scipy's 20 iterations) or conjugate-gradient iterations
+JACOBI_BUDGET = {"gmres": 50, "cg": 1000}
+#: past the Jacobi budget, unknowns up to which the stage matrix is factorised exactly (a 3D
+#: pair matrix of 2e4 particles fills in 60 times: 5 s), beyond which an incomplete LU
+#: preconditions GMRES
+LU_FALLBACK_MAX = 20_000
+#: the incomplete LU's drop tolerance and fill factor (SuperLU's ILUTP, scipy's spilu)
+ILU_DROP, ILU_FILL = 1e-5, 10.0
 #: TR-BDF2's stage fraction, 2 - sqrt(2): both stages then share a = gamma / 2
 GAMMA = 2.0 - math.sqrt(2.0)
 #: TR-BDF2's local error is C dt^3 y^(3) (Bank et al. 1985): C = -0.0404 at this gamma
@@ -123,6 +138,7 @@ class Newton:
         self.iterations = 0
         self.step_index = 0
         self._cached = None  # (a_dt, solve) of the linear case
+        self.past_jacobi = False  # a Jacobi-preconditioned solve ran out of its budget
 
     def _solver(self, J, a_dt: float):
         """``r -> (I - a_dt J)^{-1} r``: a sparse LU for narrow-banded (1D) or small systems,
@@ -145,11 +161,35 @@ class Newton:
                                     dtype=float)
         preconditioner = splinalg.LinearOperator((n, n), matvec=lambda v: v / diagonal,
                                                  dtype=float)
-        method = splinalg.cg if self.symmetric else splinalg.gmres
+        name = "cg" if self.symmetric else "gmres"
+        method = getattr(splinalg, name)
         rtol = KRYLOV_RTOL["linear" if self.linear else "newton"]
+        fallback = []   # the stage matrix's LU or incomplete LU, built when first needed
 
         def solve(b):
-            x, info = method(M, b, rtol=rtol, atol=0.0, M=preconditioner, maxiter=5000)
+            info = 1
+            if not self.past_jacobi:
+                x, info = method(M, b, rtol=rtol, atol=0.0, M=preconditioner,
+                                 maxiter=JACOBI_BUDGET[name])
+            if info != 0:
+                self.past_jacobi = True   # and for the next stage matrices: they are alike
+                if not fallback:
+                    S = sparse.identity(n, format="csc") - a_dt * split.tocsr().tocsc()
+                    if n <= LU_FALLBACK_MAX:
+                        try:
+                            fallback.append(splinalg.splu(S).solve)
+                        except RuntimeError as err:   # SuperLU: an exactly singular matrix
+                            raise ImplicitSolveError(f"implicit step {self.step_index}: "
+                                                     f"{err}") from None
+                    else:
+                        ilu = splinalg.spilu(S, drop_tol=ILU_DROP, fill_factor=ILU_FILL)
+                        fallback.append(splinalg.LinearOperator((n, n), matvec=ilu.solve,
+                                                                dtype=float))
+                if n <= LU_FALLBACK_MAX:
+                    return fallback[0](b)
+                # gmres: the incomplete LU breaks the symmetry cg needs
+                x, info = splinalg.gmres(M, b, rtol=rtol, atol=0.0, M=fallback[0],
+                                         maxiter=5000)
             if info != 0:
                 raise ImplicitSolveError(
                     f"implicit step {self.step_index}: the linear solver did not converge "
