@@ -32,13 +32,14 @@ for :math:`X`, by Newton's method with the sparse Jacobian :math:`J = \\partial 
 Linear systems: a sparse LU (SuperLU) for narrow-banded (1D) systems up to :data:`DIRECT_MAX`
 unknowns; otherwise conjugate gradients (symmetric Jacobians) or GMRES with a Jacobi
 preconditioner, whose cost grows linearly with the number of pairs (a 3D LU fills in almost
-densely: 50 ms for 900 particles, measured). A Krylov solve that has not converged within
-:data:`JACOBI_BUDGET` is solved again, and so are the same solver's later systems, by a sparse
-LU up to :data:`LU_FALLBACK_MAX` unknowns, beyond by GMRES with an incomplete LU
-preconditioner: a variable-mass star's thermal solve, its light envelope's diffusivity
-decades above the core's, took Jacobi-preconditioned GMRES 14 000 iterations for one system
-of 1000 particles and the incomplete LU did no better (docs/notes/star-masses.md), while the
-equal-mass stars' systems converge within 3 restarts and keep their bits.
+densely: 50 ms for 900 particles, measured). A Krylov solve of up to :data:`LU_FALLBACK_MAX`
+unknowns that has not converged within :data:`JACOBI_BUDGET` is solved again by a sparse LU,
+and so are the same solver's later systems (beyond, one that fails its full budget is solved
+again by GMRES with an incomplete LU preconditioner): a variable-mass star's thermal solve, its
+light envelope's diffusivity decades above the core's, took Jacobi-preconditioned GMRES 14 000
+iterations for one system of 1000 particles and the incomplete LU did no better
+(docs/notes/star-masses.md), while the equal-mass stars' systems converge within 3 restarts and
+keep their bits.
 """
 
 from __future__ import annotations
@@ -62,8 +63,12 @@ DIRECT_MAX = 40_000
 #: and the energy budget is kept to round-off), looser inside Newton's iterations, whose final
 #: update is then accurate to this fraction of itself (below ``Newton.tol``)
 KRYLOV_RTOL = {"linear": 1e-13, "newton": 1e-8}
-#: the Jacobi-preconditioned Krylov solve's budget before the incomplete LU takes over: GMRES
-#: restart cycles (of scipy's 20 iterations) or conjugate-gradient iterations
+#: the Krylov solve's budget: GMRES restart cycles (of scipy's 20 iterations) or
+#: conjugate-gradient iterations
+KRYLOV_MAXITER = 5000
+#: the Jacobi-preconditioned solve's budget, up to LU_FALLBACK_MAX unknowns, before the sparse
+#: LU takes over (beyond, Jacobi keeps the full KRYLOV_MAXITER, and the incomplete LU is a
+#: rescue from a solve that would have failed)
 JACOBI_BUDGET = {"gmres": 50, "cg": 1000}
 #: past the Jacobi budget, unknowns up to which the stage matrix is factorised exactly (a 3D
 #: pair matrix of 2e4 particles fills in 60 times: 5 s), beyond which an incomplete LU
@@ -165,12 +170,13 @@ class Newton:
         method = getattr(splinalg, name)
         rtol = KRYLOV_RTOL["linear" if self.linear else "newton"]
         fallback = []   # the stage matrix's LU or incomplete LU, built when first needed
+        budget = JACOBI_BUDGET[name] if n <= LU_FALLBACK_MAX else KRYLOV_MAXITER
 
         def solve(b):
             info = 1
             if not self.past_jacobi:
                 x, info = method(M, b, rtol=rtol, atol=0.0, M=preconditioner,
-                                 maxiter=JACOBI_BUDGET[name])
+                                 maxiter=budget)
             if info != 0:
                 self.past_jacobi = True   # and for the next stage matrices: they are alike
                 if not fallback:
@@ -189,7 +195,7 @@ class Newton:
                     return fallback[0](b)
                 # gmres: the incomplete LU breaks the symmetry cg needs
                 x, info = splinalg.gmres(M, b, rtol=rtol, atol=0.0, M=fallback[0],
-                                         maxiter=5000)
+                                         maxiter=KRYLOV_MAXITER)
             if info != 0:
                 raise ImplicitSolveError(
                     f"implicit step {self.step_index}: the linear solver did not converge "
