@@ -192,7 +192,12 @@ class Newton:
                         fallback.append(splinalg.LinearOperator((n, n), matvec=ilu.solve,
                                                                 dtype=float))
                 if n <= LU_FALLBACK_MAX:
-                    return fallback[0](b)
+                    x = fallback[0](b)
+                    if not np.all(np.isfinite(x)):
+                        raise ImplicitSolveError(f"implicit step {self.step_index}: the sparse "
+                                                 f"LU gave non-finite values (a singular stage "
+                                                 f"matrix)")
+                    return x
                 # gmres: the incomplete LU breaks the symmetry cg needs
                 x, info = splinalg.gmres(M, b, rtol=rtol, atol=0.0, M=fallback[0],
                                          maxiter=KRYLOV_MAXITER)
