@@ -110,6 +110,13 @@ class SplitJacobian:
         return (self.matrix + sparse.diags(self.diagonal)).tocsr()
 
 
+def _stage_matrix(split: SplitJacobian, a_dt: float) -> sparse.csc_matrix:
+    """:math:`I - a\\Delta t\\,J` in CSC form, for SuperLU's LU or incomplete LU."""
+    M = sparse.identity(split.matrix.shape[0], format="csr") - a_dt * split.tocsr()
+    M.sum_duplicates()
+    return M.tocsc()
+
+
 class Newton:
     """Solver of the stage equations :math:`X - a\\Delta t f(X) = b`.
 
@@ -158,9 +165,7 @@ class Newton:
             raise ImplicitSolveError(f"implicit step {self.step_index}: the Jacobian has "
                                      f"non-finite entries")
         if n <= DIRECT_MAX and (A.nnz <= 16 * n or n <= 300):
-            M = sparse.identity(n, format="csr") - a_dt * split.tocsr()
-            M.sum_duplicates()
-            return splinalg.splu(M.tocsc()).solve
+            return splinalg.splu(_stage_matrix(split, a_dt)).solve
         diagonal = 1.0 - a_dt * (A.diagonal() + d)
         M = splinalg.LinearOperator((n, n), matvec=lambda v: v - a_dt * (A @ v + d * v),
                                     dtype=float)
@@ -169,8 +174,32 @@ class Newton:
         name = "cg" if self.symmetric else "gmres"
         method = getattr(splinalg, name)
         rtol = KRYLOV_RTOL["linear" if self.linear else "newton"]
-        fallback = []   # the stage matrix's LU or incomplete LU, built when first needed
         budget = JACOBI_BUDGET[name] if n <= LU_FALLBACK_MAX else KRYLOV_MAXITER
+
+        def rescue():
+            # past the Jacobi budget: b -> (x, info) by the stage matrix's sparse LU, or by
+            # GMRES preconditioned with its incomplete LU (which breaks the symmetry cg needs)
+            S = _stage_matrix(split, a_dt)
+            if n > LU_FALLBACK_MAX:
+                ilu = splinalg.spilu(S, drop_tol=ILU_DROP, fill_factor=ILU_FILL)
+                P = splinalg.LinearOperator((n, n), matvec=ilu.solve, dtype=float)
+                return lambda b: splinalg.gmres(M, b, rtol=rtol, atol=0.0, M=P,
+                                                maxiter=KRYLOV_MAXITER)
+            try:
+                lu = splinalg.splu(S)
+            except RuntimeError as err:   # SuperLU: an exactly singular matrix
+                raise ImplicitSolveError(f"implicit step {self.step_index}: {err}") from None
+
+            def exact(b):
+                x = lu.solve(b)
+                if not np.all(np.isfinite(x)):
+                    raise ImplicitSolveError(f"implicit step {self.step_index}: the sparse LU "
+                                             f"gave non-finite values (a singular stage "
+                                             f"matrix)")
+                return x, 0
+            return exact
+
+        fallback = []   # rescue(), built at the first solve that needs it
 
         def solve(b):
             info = 1
@@ -180,27 +209,8 @@ class Newton:
             if info != 0:
                 self.past_jacobi = True   # and for the next stage matrices: they are alike
                 if not fallback:
-                    S = sparse.identity(n, format="csc") - a_dt * split.tocsr().tocsc()
-                    if n <= LU_FALLBACK_MAX:
-                        try:
-                            fallback.append(splinalg.splu(S).solve)
-                        except RuntimeError as err:   # SuperLU: an exactly singular matrix
-                            raise ImplicitSolveError(f"implicit step {self.step_index}: "
-                                                     f"{err}") from None
-                    else:
-                        ilu = splinalg.spilu(S, drop_tol=ILU_DROP, fill_factor=ILU_FILL)
-                        fallback.append(splinalg.LinearOperator((n, n), matvec=ilu.solve,
-                                                                dtype=float))
-                if n <= LU_FALLBACK_MAX:
-                    x = fallback[0](b)
-                    if not np.all(np.isfinite(x)):
-                        raise ImplicitSolveError(f"implicit step {self.step_index}: the sparse "
-                                                 f"LU gave non-finite values (a singular stage "
-                                                 f"matrix)")
-                    return x
-                # gmres: the incomplete LU breaks the symmetry cg needs
-                x, info = splinalg.gmres(M, b, rtol=rtol, atol=0.0, M=fallback[0],
-                                         maxiter=KRYLOV_MAXITER)
+                    fallback.append(rescue())
+                x, info = fallback[0](b)
             if info != 0:
                 raise ImplicitSolveError(
                     f"implicit step {self.step_index}: the linear solver did not converge "
