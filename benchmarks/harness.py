@@ -243,6 +243,15 @@ def binned_h(r, m, rho, eta, radius, width, bins):
     return centres, which, h_bin
 
 
+def scale_length(ref, field, r, dr=1e-4):
+    """|f / f'| of the ODE star's ``field`` at radii ``r`` (central difference of width
+    ``2 dr`` R): the length over which T or rho changes by its own size, which h has to
+    resolve where both fall to zero at R."""
+    R = ref.radius
+    up, down = ref.profile(r + dr * R)[field], ref.profile(r - dr * R)[field]
+    return np.abs(ref.profile(r)[field] * 2.0 * dr * R / (up - down))
+
+
 @contextlib.contextmanager
 def patched(module, **replacements):
     """Within the block, ``module``'s attributes named as the keywords are the values given;

@@ -17,9 +17,8 @@ import argparse
 import numpy as np
 from scipy import integrate
 
-from sphverify.cases.star import StarReference
 from sphverify.catalogue import make_scene
-from sphverify.sph.hydro.initial import mass_weight
+from sphverify.sph.hydro.initial import density_scale_length, mass_weight
 
 #: the (law, knee, floor) rows printed
 LAWS = [("equal", 1.0, 1.0)] + [("variable", k, f) for k, f in ((1.0, 1e-3), (0.1, 1e-3))] \
@@ -50,11 +49,10 @@ def main(argv=None):
     parser.add_argument("--n", type=float, nargs="+", default=[2e4, 5e4])
     parser.add_argument("--eta", type=float, default=1.0)
     args = parser.parse_args(argv)
-    ref = StarReference(make_scene("sph-star").params)
+    ref = make_scene("sph-star").exact
     r = np.linspace(0.0, ref.radius, 4001)
     rho = ref.profile(r)["rho"]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        L = np.abs(rho / np.gradient(rho, r))
+    L = density_scale_length(r, rho)
     for n in args.n:
         for law, knee, floor in LAWS:
             r5, h_core, ratio = design(r, rho, L, n, args.eta, law, knee, floor)

@@ -40,7 +40,7 @@ import sys
 import time
 
 import numpy as np
-from benchmarks.harness import binned_h, percent_row, star_run_line
+from benchmarks.harness import binned_h, percent_row, scale_length, star_run_line
 
 import sphverify.methods.star as st
 from sphverify.methods import solve
@@ -51,15 +51,6 @@ from sphverify.sweep import record_of
 
 
 BIN = 0.05
-
-
-def scale_length(ref, field, r, dr=1e-4):
-    """|f / f'| of the ODE star's ``field`` at radii ``r`` (central difference of width
-    ``2 dr`` R): the length over which T or rho changes by its own size, which h has to
-    resolve where both fall to zero at R."""
-    R = ref.radius
-    up, down = ref.profile(r + dr * R)[field], ref.profile(r - dr * R)[field]
-    return np.abs(ref.profile(r)[field] * 2.0 * dr * R / (up - down))
 
 
 def envelope_rows(r, m, rho, medians, ref, eta, bins=20):

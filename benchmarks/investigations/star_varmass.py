@@ -36,7 +36,7 @@ import sys
 import time
 
 import numpy as np
-from benchmarks.harness import binned_h
+from benchmarks.harness import binned_h, scale_length
 
 from sphverify.methods import solve
 from sphverify.methods.star import StarNotRelaxed
@@ -49,14 +49,6 @@ OPTIONS = {"masses": "variable", "thermal": "explicit", "thermal_speedup": 1e-6,
            "balance_tolerance": 0.999999, "eta": 1.0, "softening": 0.5,
            "mass_knee": 0.1, "mass_floor": 1e-3, "kinetic_fraction": 1e-4,
            "virial_tolerance": 0.01}
-
-
-def scale_length(ref, field, r, dr=1e-4):
-    """|f / f'| of the ODE star's ``field`` at radii ``r`` (central difference of width
-    ``2 dr`` R): the length over which T or rho changes by its own size."""
-    R = ref.radius
-    up, down = ref.profile(r + dr * R)[field], ref.profile(r - dr * R)[field]
-    return np.abs(ref.profile(r)[field] * 2.0 * dr * R / (up - down))
 
 
 def bin_rows(r, m, rho, medians, ref, eta, bins=20):

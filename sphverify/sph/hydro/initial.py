@@ -32,7 +32,8 @@ from scipy import integrate
 
 from sphverify.sph.glass import glass_ball
 
-__all__ = ["stretched_ball", "glass_resolution", "mass_weight", "MASS_LAWS"]
+__all__ = ["stretched_ball", "glass_resolution", "mass_weight", "density_scale_length",
+           "MASS_LAWS"]
 
 #: the variable-mass laws (module doc): m ~ rho below the knee, or m ~ rho L_rho^3 beyond it
 MASS_LAWS = ("density", "scale")
@@ -65,6 +66,14 @@ def _glass_core(n_particles: int, seed: int):
     return s[keep] / cut, radius[keep] / cut
 
 
+def density_scale_length(r, rho) -> np.ndarray:
+    """L_rho = rho/|d rho/dr| on the samples ``r``, ``rho`` (numpy's gradient): infinite
+    where the density is flat, zero where it is zero."""
+    slope = np.abs(np.gradient(rho, r))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(slope > 0, rho / slope, np.inf)
+
+
 def mass_weight(r, rho, knee: float, floor: float, law: str = "density") -> np.ndarray:
     """The relative particle mass mu(r) in [floor, 1] of a variable-mass law (module doc) on
     the samples ``r`` (from the centre), ``rho`` (``rho[0]`` the central density):
@@ -75,9 +84,8 @@ def mass_weight(r, rho, knee: float, floor: float, law: str = "density") -> np.n
         return np.minimum(1.0, np.maximum(rho / (knee * rho[0]), floor))
     if law != "scale":
         raise ValueError(f"mass law must be one of {MASS_LAWS}, got {law!r}")
-    slope = np.abs(np.gradient(rho, r))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        L = np.where(slope > 0, rho / slope, np.inf)
+    L = density_scale_length(r, rho)
+    with np.errstate(invalid="ignore"):
         g = rho * L**3
     inside = rho > knee * rho[0]
     k = int(np.argmin(inside))          # the first sample at or below the knee density
