@@ -213,3 +213,43 @@ def test_a_krylov_solve_past_jacobis_reach_falls_back_to_a_sparse_lu(decades, st
     exact = sparse.linalg.spsolve((sparse.identity(n) - a_dt * J).tocsc(), b)
     assert newton.past_jacobi is past_jacobi
     assert np.linalg.norm(x - exact) <= 1e-6 * np.linalg.norm(exact)
+
+
+def test_past_jacobi_the_next_stage_matrices_reuse_one_lu_as_preconditioner():
+    # the four-decade lattice past Jacobi's reach: its first system is factorised; the next,
+    # at pseudo-steps 1.5 and 3 times longer (a thermal solve's growing step), converge by
+    # GMRES preconditioned with that LU within one restart cycle, so none is factorised
+    # again, and each is the exact solve's to the Krylov tolerance (1e-8 on the residual,
+    # so 1e-6 on the solution as above)
+    J = _lattice_laplacian(13, 4.0)
+    n = J.shape[0]
+    a_dt = 1e4 / abs(J.diagonal()).min()
+    newton = Newton(lambda X: J @ X, lambda X: (J, np.zeros((0, n))))
+    b = np.random.default_rng(5).uniform(1.0, 2.0, n)
+    for growth in (1.0, 1.5, 3.0):
+        x = newton.filter(b, growth * a_dt, b)
+        exact = sparse.linalg.spsolve((sparse.identity(n) - growth * a_dt * J).tocsc(), b)
+        assert np.linalg.norm(x - exact) <= 1e-6 * np.linalg.norm(exact)
+    assert newton.past_jacobi
+    assert newton.factorisations == 1
+
+
+def test_a_diverging_newton_stops_at_its_first_growing_update():
+    # X - a f(X) = 0 with the residual arctan(X): Newton's iteration on arctan diverges from
+    # |X0| > 1.39 (each update larger than the last, until the stage matrix 1/(1 + X^2) is
+    # 0 in floating point, an ImplicitSolveError too) and converges from 0.5. With
+    # ``diverging`` the failure is raised at the second update instead; the convergent case
+    # is the same either way
+    a_dt = 0.5
+    rate = lambda X: (X - np.arctan(X)) / a_dt                              # noqa: E731
+    jac = lambda X: (sparse.csr_matrix(np.diag((1.0 - 1.0 / (1.0 + X**2)) / a_dt)),  # noqa: E731
+                     np.zeros((0, 1)))
+    spent = {}
+    for diverging in (True, False):
+        newton = Newton(rate, jac, max_iter=25, diverging=diverging)
+        with pytest.raises(ImplicitSolveError):
+            newton.solve(np.zeros(1), a_dt, np.array([2.0]))
+        spent[diverging] = newton.iterations
+        root = Newton(rate, jac, diverging=diverging).solve(np.zeros(1), a_dt, np.array([0.5]))
+        assert abs(root[0]) < 1e-10
+    assert spent[True] == 2 < spent[False]

@@ -34,8 +34,11 @@ unknowns; otherwise conjugate gradients (symmetric Jacobians) or GMRES with a Ja
 preconditioner, whose cost grows linearly with the number of pairs (a 3D LU fills in almost
 densely: 50 ms for 900 particles, measured). A Krylov solve of up to :data:`LU_FALLBACK_MAX`
 unknowns that has not converged within :data:`JACOBI_BUDGET` is solved again by a sparse LU,
-and so are the same solver's later systems (beyond, one that fails its full budget is solved
-again by GMRES with an incomplete LU preconditioner): a variable-mass star's thermal solve, its
+and the same solver's later systems by GMRES preconditioned with that factorisation (a
+neighbouring stage matrix's inverse), refactorised only when it does not converge within
+:data:`LAGGED_BUDGET` (a 3D factorisation of 1e4 particles takes seconds, one solve with it
+milliseconds); beyond, one that fails its full budget is solved
+again by GMRES with an incomplete LU preconditioner: a variable-mass star's thermal solve, its
 light envelope's diffusivity decades above the core's, took Jacobi-preconditioned GMRES 14 000
 iterations for one system of 1000 particles and the incomplete LU did no better
 (docs/notes/star-masses.md), while the equal-mass stars' systems converge within 3 restarts and
@@ -74,6 +77,9 @@ JACOBI_BUDGET = {"gmres": 50, "cg": 1000}
 #: pair matrix of 2e4 particles fills in 60 times: 5 s), beyond which an incomplete LU
 #: preconditions GMRES
 LU_FALLBACK_MAX = 20_000
+#: GMRES iterations (one restart cycle) a stage matrix is given with an earlier stage
+#: matrix's LU as preconditioner before it is factorised itself (Implicit module doc)
+LAGGED_BUDGET = 40
 #: the incomplete LU's drop tolerance and fill factor (SuperLU's ILUTP, scipy's spilu)
 ILU_DROP, ILU_FILL = 1e-5, 10.0
 #: TR-BDF2's stage fraction, 2 - sqrt(2): both stages then share a = gamma / 2
@@ -136,21 +142,29 @@ class Newton:
     symmetric : whether :math:`J_T` is symmetric (conjugate gradients for large systems).
     tol : Newton stops when :math:`\\max|\\delta T| \\le` ``tol`` times :math:`\\max(1, \\max|T|)`.
     max_iter : iterations before :class:`ImplicitSolveError`.
+    diverging : raise :class:`ImplicitSolveError` as soon as an update is larger than the one
+        before it (a contraction rate :math:`\\theta = |\\delta_k|/|\\delta_{k-1}| > 1`,
+        Hairer & Wanner 1996, sec. IV.8), instead of spending ``max_iter``: for a caller that
+        retries a failed stage at a shorter step (pseudo-time continuation), whose failed
+        stages would otherwise cost ``max_iter`` linear solves each.
     """
 
     def __init__(self, rate: Callable[[np.ndarray], np.ndarray], jacobian, *,
                  integrated: int = 0, symmetric: bool = False, tol: float = 1e-10,
-                 max_iter: int = 25):
+                 max_iter: int = 25, diverging: bool = False):
         self.rate = rate
         self.linear = not callable(jacobian)
         self.jacobian = jacobian
         self.integrated = integrated
         self.symmetric = symmetric
         self.tol, self.max_iter = tol, max_iter
+        self.diverging = diverging
         self.iterations = 0
         self.step_index = 0
         self._cached = None  # (a_dt, solve) of the linear case
         self.past_jacobi = False  # a Jacobi-preconditioned solve ran out of its budget
+        self.lagged = None        # past it: the last factorised stage matrix's LU
+        self.factorisations = 0   # of the fallback's stage matrices
 
     def _solver(self, J, a_dt: float):
         """``r -> (I - a_dt J)^{-1} r``: a sparse LU for narrow-banded (1D) or small systems,
@@ -165,7 +179,7 @@ class Newton:
             raise ImplicitSolveError(f"implicit step {self.step_index}: the Jacobian has "
                                      f"non-finite entries")
         if n <= DIRECT_MAX and (A.nnz <= 16 * n or n <= 300):
-            return splinalg.splu(_stage_matrix(split, a_dt)).solve
+            return self._factorised(_stage_matrix(split, a_dt)).solve
         diagonal = 1.0 - a_dt * (A.diagonal() + d)
         M = splinalg.LinearOperator((n, n), matvec=lambda v: v - a_dt * (A @ v + d * v),
                                     dtype=float)
@@ -185,19 +199,36 @@ class Newton:
                 P = splinalg.LinearOperator((n, n), matvec=ilu.solve, dtype=float)
                 return lambda b: splinalg.gmres(M, b, rtol=rtol, atol=0.0, M=P,
                                                 maxiter=KRYLOV_MAXITER)
-            try:
-                lu = splinalg.splu(S)
-            except RuntimeError as err:   # SuperLU: an exactly singular matrix
-                raise ImplicitSolveError(f"implicit step {self.step_index}: {err}") from None
 
-            def exact(b):
-                x = lu.solve(b)
+            def factorised(b):
+                self.lagged = self._factorised(S)
+                self.factorisations += 1
+                x = self.lagged.solve(b)
                 if not np.all(np.isfinite(x)):
                     raise ImplicitSolveError(f"implicit step {self.step_index}: the sparse LU "
                                              f"gave non-finite values (a singular stage "
                                              f"matrix)")
                 return x, 0
-            return exact
+
+            def lagged(b):
+                # an earlier stage matrix's LU preconditions this one's GMRES for one restart
+                # cycle; the answer stands if the residual is below rtol of b (the Jacobi
+                # solve's test) or the correction that LU gives the residual is below rtol of
+                # the answer (the LU is near the inverse, so that correction is near the
+                # error, while the residual may not reach rtol of b: the exact LU's does not
+                # on a matrix of condition 1e8); else the matrix is factorised afresh
+                if self.lagged is not None:
+                    P = splinalg.LinearOperator((n, n), matvec=self.lagged.solve, dtype=float)
+                    x, info = splinalg.gmres(M, b, rtol=rtol, atol=0.0, M=P,
+                                             restart=LAGGED_BUDGET, maxiter=1)
+                    if np.all(np.isfinite(x)):
+                        if info == 0:
+                            return x, 0
+                        correction = self.lagged.solve(b - M @ x)
+                        if np.linalg.norm(correction) <= rtol * np.linalg.norm(x):
+                            return x, 0
+                return factorised(b)
+            return lagged
 
         fallback = []   # rescue(), built at the first solve that needs it
 
@@ -218,6 +249,14 @@ class Newton:
             return x
 
         return solve
+
+    def _factorised(self, S):
+        """SuperLU's factorisation of the stage matrix ``S``; an exactly singular one (a
+        Newton iterate that ran away, say) is an :class:`ImplicitSolveError`."""
+        try:
+            return splinalg.splu(S)
+        except RuntimeError as err:
+            raise ImplicitSolveError(f"implicit step {self.step_index}: {err}") from None
 
     def _delta(self, solve, G, residual, a_dt):
         m = self.integrated
@@ -248,17 +287,21 @@ class Newton:
         X = np.array(guess, dtype=float)
         n = len(X) - self.integrated
         change = math.inf
-        for _ in range(self.max_iter):
+        for k in range(self.max_iter):
             residual = X - a_dt * self.rate(X) - b
             J, G = self.jacobian(X)
             delta = self._delta(self._solver(J, a_dt), G, residual, a_dt)
             X = X + delta
             self.iterations += 1
-            change = float(np.max(np.abs(delta[:n])))
+            last, change = change, float(np.max(np.abs(delta[:n])))
             if not math.isfinite(change):
                 break
             if change <= self.tol * max(1.0, float(np.max(np.abs(X[:n])))):
                 return X
+            if self.diverging and change > last:
+                raise ImplicitSolveError(
+                    f"implicit step {self.step_index}: Newton diverging at iteration {k + 1} "
+                    f"(update {change:.3e} after {last:.3e})")
         raise ImplicitSolveError(
             f"implicit step {self.step_index}: Newton did not converge in {self.max_iter} "
             f"iterations (last update {change:.3e}, residual "

@@ -225,7 +225,7 @@ def thermal_equilibrium(x, m, rho, h, T0, c_v: float, laws: ThermalLaws, *, dt0:
     if not (dt0 > 0 and math.isfinite(dt0)):
         raise ValueError(f"first pseudo-time step must be positive, got {dt0!r}")
     system = FrozenThermal(x, m, rho, h, c_v, laws, kernel=kernel, neighbours=neighbours)
-    newton = Newton(system.rate, system.jacobian, tol=1e-12, max_iter=12)
+    newton = Newton(system.rate, system.jacobian, tol=1e-12, max_iter=12, diverging=True)
     dt, steps = float(dt0), 0
     res = system.relative_residual(T)
     while res > tol:
