@@ -4,8 +4,9 @@ equilibrium give the ODE's T, as the equal-mass star's does? (docs/notes/star-ma
 
     NUMBA_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 \
         python -m benchmarks.investigations.star_frozen_masses N [KNEE] [FLOOR] [--rho ode|sph]
+            [--masses equal|variable]
 
-For equal masses and for ``masses = variable`` (m ~ rho below KNEE rho_c down to FLOOR m_max;
+For equal masses and for ``masses = variable`` (or only the one ``--masses`` names) (m ~ rho below KNEE rho_c down to FLOOR m_max;
 0.1 and 1e-3 unless given) the particles are the star relaxed on the hydrostatic path at the
 ODE's T (star_varmass.py's, eta and softening the scene's defaults; relaxed once and saved in
 /tmp, loaded after), with rho = rho_ODE(r_i) (or ``--rho sph``, the star's own summation) for
@@ -144,13 +145,18 @@ def main(argv):
     rho_from = "ode"
     if "--rho" in argv:
         k = argv.index("--rho"); rho_from = argv[k + 1]; del argv[k:k + 2]
+    which = ("equal", "variable")
+    if "--masses" in argv:
+        k = argv.index("--masses"); which = (argv[k + 1],); del argv[k:k + 2]
     n = int(argv[0])
     knee = float(argv[1]) if len(argv) > 1 else 0.1
     floor = float(argv[2]) if len(argv) > 2 else 1e-3
     scene = make_scene("sph-star")
     eta = STAR_OPTIONS["eta"]
-    study(scene, n, None, 1.0, eta, rho_from)
-    study(scene, n, floor, knee, eta, rho_from)
+    if "equal" in which:
+        study(scene, n, None, 1.0, eta, rho_from)
+    if "variable" in which:
+        study(scene, n, floor, knee, eta, rho_from)
 
 
 if __name__ == "__main__":
