@@ -42,13 +42,15 @@ from sphverify.sph.surface.renormalisation import renormalisation_eigenvalue
 
 def relaxed(n, floor, knee, eta, path):
     """x, m, h and the summation rho of the star relaxed on the hydrostatic path at the
-    ODE's T (star_varmass.py's: the thermal terms slowed 10^6 times), stopped by the hydro
+    ODE's T (star_varmass.py's: the thermal terms slowed 10^6 times, K/|Omega| < 1e-4, a
+    virial residual below 0.01: the 1e4-particle stars hover above 1e-6), stopped by the hydro
     criteria alone (the relaxation handed no laws, so no balance: the variable-mass star's
     light edge, at the ODE's T, radiates hundreds of times its generation through the grey
     layer), relaxed once and saved to ``path``, loaded after; x about the centre of mass."""
     if not os.path.exists(path):
         from benchmarks.harness import _with_relaxation
-        opts = {"thermal": "explicit", "thermal_speedup": 1e-6, "eta": eta, "softening": 0.5}
+        opts = {"thermal": "explicit", "thermal_speedup": 1e-6, "eta": eta, "softening": 0.5,
+                "kinetic_fraction": 1e-4, "virial_tolerance": 0.01}
         if floor is not None:
             opts.update(masses="variable", mass_knee=knee, mass_floor=floor)
         cap = {}
