@@ -78,7 +78,7 @@ JACOBI_BUDGET = {"gmres": 50, "cg": 1000}
 #: preconditions GMRES
 LU_FALLBACK_MAX = 20_000
 #: GMRES iterations (one restart cycle) a stage matrix is given with an earlier stage
-#: matrix's LU as preconditioner before it is factorised itself (Implicit module doc)
+#: matrix's LU as preconditioner before it is factorised itself (module doc)
 LAGGED_BUDGET = 40
 #: the incomplete LU's drop tolerance and fill factor (SuperLU's ILUTP, scipy's spilu)
 ILU_DROP, ILU_FILL = 1e-5, 10.0
