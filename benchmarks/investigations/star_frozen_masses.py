@@ -6,8 +6,9 @@ equilibrium give the ODE's T, as the equal-mass star's does? (docs/notes/star-ma
         python -m benchmarks.investigations.star_frozen_masses N [KNEE] [FLOOR] [--rho ode|sph]
             [--masses equal|variable]
 
-For equal masses and for ``masses = variable`` (or only the one ``--masses`` names) (m ~ rho below KNEE rho_c down to FLOOR m_max;
-0.1 and 1e-3 unless given) the particles are the star relaxed on the hydrostatic path at the
+For equal masses and for ``masses = variable`` (or only the one ``--masses`` names; m ~ rho
+below KNEE rho_c down to FLOOR m_max, 0.1 and 1e-3 unless given) the particles are the star
+relaxed on the hydrostatic path at the
 ODE's T (star_varmass.py's, eta and softening the scene's defaults; relaxed once and saved in
 /tmp, loaded after), with rho = rho_ODE(r_i) (or ``--rho sph``, the star's own summation) for
 the thermal laws. Printed for each, per 0.05 R_ode bin from the centre (medians):
@@ -33,8 +34,8 @@ from sphverify.catalogue import make_scene
 from sphverify.methods.star import STAR_OPTIONS
 from sphverify.sph.hydro.smoothing import adapt_smoothing
 from sphverify.sph.hydro.star import StarLaws
-from sphverify.sph.hydro.thermal import (FrozenThermal, ThermalLaws, frozen_neighbours,
-                                         thermal_equilibrium)
+from benchmarks.investigations.star_frozen_ode import laws_with
+from sphverify.sph.hydro.thermal import FrozenThermal, frozen_neighbours, thermal_equilibrium
 from sphverify.sph.surface import detect_surface
 from sphverify.sph.surface.detect import number_density_volume
 from sphverify.sph.surface.renormalisation import renormalisation_eigenvalue
@@ -98,38 +99,41 @@ def study(scene, n, floor, knee, eta, rho_from):
     row("particles", r, np.ones(n), R, "{:6.0f}", agg=np.sum)
     row("h/R %", r, 100 * h / R, R)
     row("rho_SPH/rho_ODE-1 %", r, 100 * (rho_sph / ode["rho"] - 1), R)
-    zero = ThermalLaws(conductivity=laws.conductivity, conductivity_dT=laws.conductivity_dT,
-                       generation=laws.generation, generation_dT=laws.generation_dT,
-                       cooling=lambda T: np.zeros(n), cooling_dT=lambda T: np.zeros(n))
+    zero = laws_with(laws, lambda T: np.zeros(n), lambda T: np.zeros(n))
     Q = FrozenThermal(x, m, rho, h, c_v, zero, neighbours=pairs).heating(T_ode)
     row("conduction / -eps %", r, -100 * Q / eps, R)
-    frozen = laws.frozen(x, m, rho, h, neighbours=pairs)
-    k = laws.conductivity(T_ode, rho)
-    dt0 = 10.0 * float(np.min(0.1 * h**2 * rho * c_v / k))
-    eq = thermal_equilibrium(x, m, rho, h, T_ode, c_v, frozen, dt0=dt0, tol=1e-8,
-                             max_steps=400, neighbours=pairs)
+    eq, frozen = frozen_equilibrium(laws, x, m, rho, h, T_ode, c_v, pairs)
     row("equilibrium T/T_ODE-1 %", r, 100 * (eq.T / T_ode - 1), R)
     loss = frozen.cooling(eq.T) * m / rho
-    share = np.zeros(n)
-    share[:] = loss / loss.sum()
-    row("radiated share %", r, 100 * share, R, agg=np.sum)
+    row("radiated share %", r, 100 * loss / loss.sum(), R, agg=np.sum)
     mask = laws.surface_mask
     print(f"  equilibrium: L / L_ODE {eq.luminosity / L_ode:.3f}, int eps dm / L_ODE "
           f"{eq.generation / L_ode:.3f}; {int(mask.sum())} radiating particles at r/R "
           f"{np.percentile(r[mask], 10) / R:.3f}-{np.percentile(r[mask], 90) / R:.3f} "
           f"(10-90 %), {eq.steps} pseudo-steps")
-    detector(x, h, r, R, eta)
+    detector(x, h, r, R, eta, pairs)
     return eq
 
 
-def detector(x, h, r, R, eta):
-    """Section 4 of the module doc."""
+def frozen_equilibrium(laws, x, m, rho, h, T0, c_v, pairs):
+    """The thermal equilibrium of the frozen particles under ``laws`` (a StarLaws), from T0,
+    its first pseudo-step ten explicit diffusion limits as in the star's own solves; returns
+    it and the frozen ThermalLaws."""
+    frozen = laws.frozen(x, m, rho, h, neighbours=pairs)
+    dt0 = 10.0 * float(np.min(0.1 * h**2 * rho * c_v / laws.conductivity(T0, rho)))
+    eq = thermal_equilibrium(x, m, rho, h, T0, c_v, frozen, dt0=dt0, tol=1e-8,
+                             max_steps=400, neighbours=pairs)
+    return eq, frozen
+
+
+def detector(x, h, r, R, eta, pairs):
+    """Section 4 of the module doc, on ``pairs``, the list for (x, h)."""
     h_number = adapt_smoothing(x, 1.0, h, eta=eta).h
-    for label, hh in (("marked, star's h", h), ("marked, number h", h_number)):
-        mask = detect_surface(x, hh, method="eigenvalue", neighbours=frozen_neighbours(x, hh))
-        row(label, r, mask.astype(float), R, "{:6.0f}", agg=np.sum)
-    pairs = frozen_neighbours(x, h)
     mask = detect_surface(x, h, method="eigenvalue", neighbours=pairs)
+    number_mask = detect_surface(x, h_number, method="eigenvalue",
+                                 neighbours=frozen_neighbours(x, h_number))
+    for label, marked in (("marked, star's h", mask), ("marked, number h", number_mask)):
+        row(label, r, marked.astype(float), R, "{:6.0f}", agg=np.sum)
     lam = renormalisation_eigenvalue(x, number_density_volume(x, h, neighbours=pairs), h,
                                      neighbours=pairs)
     count = cKDTree(x).query_ball_point(x, 2.0 * h, return_length=True) - 1

@@ -18,22 +18,11 @@ import sys
 
 import numpy as np
 
-from benchmarks.investigations.star_frozen_masses import relaxed, row
+from benchmarks.investigations.star_frozen_masses import frozen_equilibrium, relaxed, row
 from sphverify.catalogue import make_scene
 from sphverify.methods.star import STAR_OPTIONS
 from sphverify.sph.hydro.star import StarLaws
-from sphverify.sph.hydro.thermal import frozen_neighbours, thermal_equilibrium
-
-
-def equilibrium(scene, x, m, rho, h, T0):
-    ref, p = scene.exact, scene.params
-    laws = StarLaws(p, ref.eps0, grey=STAR_OPTIONS["grey_offset"])
-    c_v = p["gas_constant"] / ((5.0 / 3.0 - 1.0) * p["mu"])
-    pairs = frozen_neighbours(x, h)
-    frozen = laws.frozen(x, m, rho, h, neighbours=pairs)
-    dt0 = 10.0 * float(np.min(0.1 * h**2 * rho * c_v / laws.conductivity(T0, rho)))
-    return thermal_equilibrium(x, m, rho, h, T0, c_v, frozen, dt0=dt0, tol=1e-8,
-                               max_steps=400, neighbours=pairs)
+from sphverify.sph.hydro.thermal import frozen_neighbours
 
 
 def main(argv):
@@ -48,10 +37,14 @@ def main(argv):
     x, m, h, rho = relaxed(n, 1e-3, 0.1, eta, f"/tmp/star-variable-0.1-0.001-{n}-{eta:g}.npz")
     r = np.linalg.norm(x, axis=1)
     T0 = scene.exact.profile(r)["T"]
+    p = scene.params
+    laws = StarLaws(p, scene.exact.eps0, grey=STAR_OPTIONS["grey_offset"])
+    c_v = p["gas_constant"] / ((5.0 / 3.0 - 1.0) * p["mu"])
     T = {}
     for s in (-eps, eps):
         f = 1.0 + s
-        eq = equilibrium(scene, x * f, m, rho / f**3, h * f, T0)
+        eq, _ = frozen_equilibrium(laws, x * f, m, rho / f**3, h * f, T0, c_v,
+                                   frozen_neighbours(x * f, h * f))
         T[s] = eq.T
         print(f"scale 1 {s:+g}: L/L_ODE {eq.luminosity / scene.exact.luminosity:.4f}, "
               f"{eq.steps} pseudo-steps")
